@@ -1,0 +1,186 @@
+"""Load one robot model file into both MuJoCo and pinocchio, with its joint metadata.
+
+The same file (MJCF, or URDF) feeds the simulated plant (MuJoCo) and every model-based
+computation of identification and control (pinocchio), so the two can never disagree about
+kinematics or inertia. Only hinge (revolute) joints are supported.
+
+MJCF has no field for gear ratio or velocity limit; bcfe reads them from
+``<custom><numeric name="bcfe_gear_ratio" .../><numeric name="bcfe_velocity_limit" .../>``
+(one value per joint), falling back to a motor actuator's ``gear`` and to +inf.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from bcfe_tools.errors import ModelError
+from bcfe_tools.paths import bundled_robots, robot_file
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A robot model and its joint metadata, arrays in model (joint) order.
+
+    Attributes:
+        name: bundled name or the file's stem.
+        path: the model file.
+        joint_names: hinge joint names, shape (n,).
+        lower, upper: position limits [rad], shape (n,).
+        velocity_limit: [rad/s], shape (n,) (+inf where the file gives none).
+        effort_limit: [N m], shape (n,) (+inf where the file gives none).
+        gear_ratio: reducer ratio motor:joint, shape (n,) (1 where the file gives none).
+        tcp_frame: name of the tool-centre-point site/frame (``tcp`` when present).
+    """
+
+    name: str
+    path: Path
+    joint_names: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity_limit: np.ndarray
+    effort_limit: np.ndarray
+    gear_ratio: np.ndarray
+    tcp_frame: str
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.joint_names)
+
+    def joint_index(self, name: str) -> int:
+        """Index of a joint by name; ModelError naming the known joints otherwise."""
+        try:
+            return self.joint_names.index(name)
+        except ValueError:
+            raise ModelError(
+                f"{self.path}: no joint named '{name}' (joints: {', '.join(self.joint_names)})"
+            ) from None
+
+    def mujoco_model(self):
+        """A fresh ``mujoco.MjModel`` loaded from :attr:`path`."""
+        return _load_mujoco(self.path)
+
+    def pinocchio_model(self):
+        """A fresh ``pinocchio.Model`` loaded from :attr:`path`."""
+        return _load_pinocchio(self.path)
+
+
+@contextlib.contextmanager
+def _quiet_stderr():
+    """Silence C-level stderr chatter of model parsers (they also raise on error)."""
+    try:
+        fd = os.dup(2)
+    except OSError:  # no stderr to silence
+        yield
+        return
+    with open(os.devnull, "w") as null:
+        os.dup2(null.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(fd, 2)
+            os.close(fd)
+
+
+def _load_mujoco(path: Path):
+    import mujoco
+
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except Exception as exc:  # mujoco raises ValueError with the parser's message
+        msg = str(exc).strip().splitlines()
+        raise ModelError(f"{path}: MuJoCo cannot load the model: {' '.join(msg)[:300]}") from None
+
+
+def _load_pinocchio(path: Path):
+    import pinocchio as pin
+
+    try:
+        with _quiet_stderr():
+            if path.suffix.lower() == ".urdf":
+                return pin.buildModelFromUrdf(str(path))
+            return pin.buildModelFromMJCF(str(path))
+    except Exception as exc:
+        raise ModelError(f"{path}: pinocchio cannot load the model: {str(exc)[:300]}") from None
+
+
+def _custom_numeric(model, name: str, n: int, path: Path) -> np.ndarray | None:
+    import mujoco
+
+    nid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name)
+    if nid < 0:
+        return None
+    adr, size = model.numeric_adr[nid], model.numeric_size[nid]
+    if size != n:
+        raise ModelError(f"{path}: custom numeric '{name}' has {size} values, expected {n} (one per joint)")
+    return np.array(model.numeric_data[adr : adr + size], dtype=float)
+
+
+def load_robot(name_or_path: str | os.PathLike) -> Robot:
+    """Load a bundled robot by name (``"indy7"``) or any MJCF/URDF file with hinge joints.
+
+    Raises:
+        ModelError: the file is missing, unparsable, has no joints, or has a non-hinge
+            joint (free, ball, slide); the message names the file.
+    """
+    import mujoco
+
+    text = str(name_or_path)
+    if text in bundled_robots():
+        path, name = robot_file(text), text
+    else:
+        path = Path(text).expanduser()
+        name = path.stem
+        if not path.is_file():
+            raise ModelError(
+                f"{path}: robot model not found (give a bundled name: "
+                f"{', '.join(bundled_robots())}, or a path to an MJCF .xml or URDF .urdf file)"
+            )
+        if path.suffix.lower() not in (".xml", ".mjcf", ".urdf"):
+            raise ModelError(f"{path}: unsupported model file type '{path.suffix}' (expected .xml/.mjcf or .urdf)")
+    model = _load_mujoco(path)
+    if model.njnt == 0:
+        raise ModelError(f"{path}: the model has no joints")
+    kinds = {int(mujoco.mjtJoint.mjJNT_FREE): "free", int(mujoco.mjtJoint.mjJNT_BALL): "ball",
+             int(mujoco.mjtJoint.mjJNT_SLIDE): "slide"}
+    for j in range(model.njnt):
+        t = int(model.jnt_type[j])
+        if t != int(mujoco.mjtJoint.mjJNT_HINGE):
+            jname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"#{j}"
+            raise ModelError(
+                f"{path}: joint '{jname}' is a {kinds.get(t, 'non-hinge')} joint; bcfe supports hinge (revolute) joints only"
+            )
+    n = model.njnt
+    names = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}" for j in range(n))
+    pmodel = _load_pinocchio(path)
+    pnames = tuple(pmodel.names[1:])
+    if pmodel.nq != n or pnames != names:
+        raise ModelError(
+            f"{path}: MuJoCo and pinocchio read different joints ({', '.join(names)} vs {', '.join(pnames)})"
+        )
+    limited = model.jnt_limited.astype(bool)
+    lower = np.where(limited, model.jnt_range[:, 0], -np.inf)
+    upper = np.where(limited, model.jnt_range[:, 1], np.inf)
+    if path.suffix.lower() == ".urdf":  # MuJoCo drops URDF effort/velocity limits; pinocchio keeps them
+        effort = np.where(pmodel.effortLimit > 0, pmodel.effortLimit, np.inf)
+        velocity = np.where(pmodel.velocityLimit > 0, pmodel.velocityLimit, np.inf)
+    else:
+        frc_limited = model.jnt_actfrclimited.astype(bool)
+        effort = np.where(frc_limited, model.jnt_actfrcrange[:, 1], np.inf)
+        velocity = _custom_numeric(model, "bcfe_velocity_limit", n, path)
+        velocity = np.full(n, np.inf) if velocity is None else velocity
+    gear = _custom_numeric(model, "bcfe_gear_ratio", n, path)
+    if gear is None:
+        gear = np.ones(n)
+        for a in range(model.nu):
+            if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT:
+                gear[model.actuator_trnid[a, 0]] = abs(model.actuator_gear[a, 0])
+    tcp = "tcp" if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "tcp") >= 0 else pmodel.frames[-1].name
+    for arr in (lower, upper, velocity, effort, gear):
+        arr.setflags(write=False)
+    return Robot(name=name, path=path.resolve(), joint_names=names, lower=lower, upper=upper,
+                 velocity_limit=velocity, effort_limit=effort, gear_ratio=gear, tcp_frame=tcp)

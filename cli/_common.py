@@ -1,0 +1,33 @@
+"""Shared CLI plumbing: error reporting, the rich console."""
+from __future__ import annotations
+
+from rich.console import Console
+from rich.markup import escape
+
+from bcfe_tools.errors import BcfeError
+
+console = Console()
+err_console = Console(stderr=True)
+
+
+def report(exc: BcfeError) -> int:
+    """Print one clear line for a bcfe error on stderr; return the exit code 2."""
+    err_console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
+    return 2
+
+
+def run_guarded(app, args: list[str] | None = None) -> int:
+    """Run the Typer app as the console script does and return its exit code.
+
+    Typer/click handle usage errors themselves (exit 2 with a usage message); a
+    :class:`BcfeError` raised by the library becomes one line on stderr and exit code 2.
+    Tests call this with an argument list.
+    """
+    try:
+        app(args=args, prog_name="bcfe")
+    except SystemExit as exc:
+        code = exc.code
+        return code if isinstance(code, int) else (0 if code is None else 1)
+    except BcfeError as exc:
+        return report(exc)
+    return 0

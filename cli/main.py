@@ -1,0 +1,32 @@
+"""Entry point of the ``bcfe`` command: registers the sub-commands and turns every
+:class:`bcfe_tools.errors.BcfeError` into one red line on stderr and exit code 2."""
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from bcfe_cli import fit_bound, identify, plant_demo, run
+from bcfe_cli._common import run_guarded
+
+app = typer.Typer(
+    name="bcfe",
+    help="Bounded compensation with friction estimation: identify joint friction, fit "
+    "velocity-dependent compensation bounds, and run the bounded NRIC controller on a "
+    "simulated robot arm.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+app.command("identify")(identify.identify)
+app.command("fit-bound")(fit_bound.fit_bound)
+app.command("run")(run.run)
+app.command("plant-demo")(plant_demo.plant_demo)
+
+
+def main() -> None:  # pragma: no cover - console entry
+    sys.exit(run_guarded(app))
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
