@@ -1,0 +1,170 @@
+"""Numba kernels of the plant's 1 kHz path: ground-truth friction, thermal state, sensors.
+
+Everything per step happens in two compiled calls around ``mj_step`` on preallocated
+arrays (no Python-level numpy in the loop):
+
+- :func:`friction_pre` linearises the friction over the coming step in the next velocity,
+  τ_f = τ0 + D q̇_{k+1}, writes τ_cmd,sat − τ0 into ``qfrc_applied`` and D into
+  ``dof_damping`` so that MuJoCo's implicit integrator treats the stiff part implicitly
+  (backward Euler; the bristle spring σ0 and damper σ1 are stable at any step size).
+- :func:`friction_post` completes the exact bristle update with the velocity the step
+  produced, updates the temperature and the load torque, and (once per control period)
+  produces the measurement.
+
+Row layouts of the parameter array ``P`` (NP, n), the state array ``S`` (NS, n) and the
+scalar array ``F`` are fixed by the constants below and filled by :mod:`.plant`.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# --- P rows: parameters per joint (constant during a run) ---
+P_FC, P_FS, P_VS, P_S0, P_S1, P_S2 = 0, 1, 2, 3, 4, 5
+P_KLOAD, P_R1, P_PH1, P_R2, P_PH2 = 6, 7, 8, 9, 10
+P_ATC, P_ATV, P_TREF, P_RTH, P_ETH, P_CU, P_TAMB = 11, 12, 13, 14, 15, 16, 17
+P_EFF, P_ENC, P_ARM = 18, 19, 20
+NP = 21
+
+# --- S rows: state per joint ---
+S_Z, S_T, S_LOAD, S_QMPREV, S_DQF = 0, 1, 2, 3, 4
+S_E, S_PHI, S_TAU0, S_D, S_TAUSAT, S_TAUF = 5, 6, 7, 8, 9, 10
+S_OUT = 11     # rows 11..14: current measurement q, dq, tau, temp
+S_DELAY = 15   # rows 15..18: measurement delayed by one tick
+NS = 19
+
+# --- F: scalars ---
+F_H, F_BETA, F_LOAD, F_RIPPLE, F_THERMAL, F_FRICTION, F_SENSORS, F_LATENCY, F_TRES, F_DTC = range(10)
+NF = 10
+
+
+@njit(cache=True, fastmath=False)
+def friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping):
+    """Saturate τ_cmd [N m]; linearise LuGre over the step; write qfrc_applied, dof_damping.
+
+    LuGre with the step's bristle rate a = σ0|q̇_k|/g frozen (exact exponential update):
+        z_{k+1} = z e^{−ah} + q̇_{k+1} h φ,  φ = (1 − e^{−ah})/(ah)
+        τ_f = σ0 z_{k+1} + σ1 (z_{k+1} − z)/h + σ2 q̇_{k+1} = τ0 + D q̇_{k+1}
+    with the Stribeck level g = Fc' + (Fs' − Fc') exp(−(q̇/vs)²) where
+        Fc' = Fc (1 + ripple(q)) c_T + k_load |τ_load|,  Fs' likewise,
+        ripple(q) = r1 sin(q + φ1) + r2 sin(2q + φ2),  c_T = 1 − α_c (T − T_ref),
+        σ2' = σ2 (1 − α_v (T − T_ref)).
+    """
+    n = tau_cmd.shape[0]
+    h = F[F_H]
+    for i in range(n):
+        lim = P[P_EFF, i]
+        u = tau_cmd[i]
+        if u > lim:
+            u = lim
+        elif u < -lim:
+            u = -lim
+        S[S_TAUSAT, i] = u
+        if F[F_FRICTION] == 0.0:
+            S[S_TAU0, i] = 0.0
+            S[S_D, i] = 0.0
+            qfrc_applied[i] = u
+            dof_damping[i] = 0.0
+            continue
+        q = qpos[i]
+        v = qvel[i]
+        scale = 1.0
+        if F[F_RIPPLE] != 0.0:
+            scale += P[P_R1, i] * np.sin(q + P[P_PH1, i]) + P[P_R2, i] * np.sin(2.0 * q + P[P_PH2, i])
+        s2 = P[P_S2, i]
+        if F[F_THERMAL] != 0.0:
+            dT = S[S_T, i] - P[P_TREF, i]
+            scale *= 1.0 - P[P_ATC, i] * dT
+            s2 *= 1.0 - P[P_ATV, i] * dT
+        extra = 0.0
+        if F[F_LOAD] != 0.0:
+            extra = P[P_KLOAD, i] * abs(S[S_LOAD, i])
+        fc = P[P_FC, i] * scale + extra
+        fs = P[P_FS, i] * scale + extra
+        r = v / P[P_VS, i]
+        g = fc + (fs - fc) * np.exp(-r * r)
+        s0 = P[P_S0, i]
+        s1 = P[P_S1, i]
+        ah = s0 * abs(v) / g * h
+        e = np.exp(-ah)
+        if ah > 1e-8:
+            phi = (1.0 - e) / ah
+        else:
+            phi = 1.0 - 0.5 * ah
+        z = S[S_Z, i]
+        tau0 = z * (s0 * e + s1 * (e - 1.0) / h)
+        D = (s0 * h + s1) * phi + s2
+        S[S_E, i] = e
+        S[S_PHI, i] = phi
+        S[S_TAU0, i] = tau0
+        S[S_D, i] = D
+        qfrc_applied[i] = u - tau0
+        dof_damping[i] = D
+
+
+@njit(cache=True, fastmath=False)
+def friction_post(P, F, S, qpos, qvel, qacc, noise, sense, out):
+    """Finish the step: bristle state, applied friction, load torque, temperature; then,
+    if ``sense``, the measurement into ``out`` (4, n): q, dq, tau, temp.
+
+    noise: current-loop torque noise of this tick [N m], shape (n,).
+    """
+    n = qvel.shape[0]
+    h = F[F_H]
+    for i in range(n):
+        v1 = qvel[i]
+        tauf = S[S_TAU0, i] + S[S_D, i] * v1
+        S[S_TAUF, i] = tauf
+        if F[F_FRICTION] != 0.0:
+            S[S_Z, i] = S[S_Z, i] * S[S_E, i] + v1 * h * S[S_PHI, i]
+            # link-side load carried by the reducer: τ_cmd − τ_f − J_rotor q̈ [N m]
+            S[S_LOAD, i] = S[S_TAUSAT, i] - tauf - P[P_ARM, i] * qacc[i]
+            if F[F_THERMAL] != 0.0:
+                u = S[S_TAUSAT, i]
+                power = abs(tauf * v1) + P[P_CU, i] * u * u                     # [W]
+                tss = P[P_TAMB, i] + P[P_RTH, i] * power                         # [°C]
+                S[S_T, i] = tss + (S[S_T, i] - tss) * P[P_ETH, i]
+    if not sense:
+        return
+    for i in range(n):
+        if F[F_SENSORS] != 0.0:
+            step = P[P_ENC, i]
+            qm = np.floor(qpos[i] / step + 0.5) * step
+            raw = (qm - S[S_QMPREV, i]) / F[F_DTC]
+            S[S_QMPREV, i] = qm
+            S[S_DQF, i] += F[F_BETA] * (raw - S[S_DQF, i])
+            tm = S[S_T, i]
+            res = F[F_TRES]
+            if res > 0.0:
+                tm = np.floor(tm / res + 0.5) * res
+            cur_q, cur_dq, cur_tau, cur_temp = qm, S[S_DQF, i], S[S_TAUSAT, i] + noise[i], tm
+        else:
+            cur_q, cur_dq, cur_tau, cur_temp = qpos[i], qvel[i], S[S_TAUSAT, i], S[S_T, i]
+        if F[F_LATENCY] != 0.0:
+            out[0, i] = S[S_DELAY, i]
+            out[1, i] = S[S_DELAY + 1, i]
+            out[2, i] = S[S_DELAY + 2, i]
+            out[3, i] = S[S_DELAY + 3, i]
+            S[S_DELAY, i] = cur_q
+            S[S_DELAY + 1, i] = cur_dq
+            S[S_DELAY + 2, i] = cur_tau
+            S[S_DELAY + 3, i] = cur_temp
+        else:
+            out[0, i] = cur_q
+            out[1, i] = cur_dq
+            out[2, i] = cur_tau
+            out[3, i] = cur_temp
+
+
+@njit(cache=True)
+def apply_push(force, p_tcp, p_com, xfrc):
+    """xfrc_applied of the TCP's body: force [N] and its moment (p_tcp − p_com) × force [N m]."""
+    rx = p_tcp[0] - p_com[0]
+    ry = p_tcp[1] - p_com[1]
+    rz = p_tcp[2] - p_com[2]
+    xfrc[0] = force[0]
+    xfrc[1] = force[1]
+    xfrc[2] = force[2]
+    xfrc[3] = ry * force[2] - rz * force[1]
+    xfrc[4] = rz * force[0] - rx * force[2]
+    xfrc[5] = rx * force[1] - ry * force[0]

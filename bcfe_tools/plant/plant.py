@@ -1,0 +1,252 @@
+"""The simulated real robot: MuJoCo rigid body + ground-truth friction + sensors + scene.
+
+One :meth:`Plant.step` is one control period (profile ``dt``, 1 ms by default): the
+command is saturated at the effort limits, the friction of :mod:`._kernels` is applied
+(stiff part implicit through MuJoCo's joint damping), MuJoCo integrates, and the sensors
+produce a :class:`Measurement` — what a real controller would read.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from bcfe_tools.errors import ProfileError
+from bcfe_tools.plant import _kernels as K
+from bcfe_tools.plant.profile import Profile
+from bcfe_tools.plant.scene import PLATE_NAME, Scene, build_model
+
+_NOISE_BLOCK = 4096  # control ticks of torque noise drawn at once
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What the robot's controller reads at one tick (arrays shape (n,), model order).
+
+    Attributes:
+        t: time [s].
+        q: encoder position [rad] (quantised to one count).
+        dq: velocity [rad/s] (differenced encoder, first-order filtered).
+        tau: torque [N m] (commanded torque after saturation + current-loop noise).
+        temp: motor temperature [°C] (as a real robot reports it).
+    """
+
+    t: float
+    q: np.ndarray
+    dq: np.ndarray
+    tau: np.ndarray
+    temp: np.ndarray
+
+
+class Plant:
+    """The simulated real robot.
+
+    Args:
+        robot: a :class:`~bcfe_tools.robot.Robot`.
+        profile: a validated :class:`~bcfe_tools.plant.profile.Profile` whose joints match
+            the robot's joint names (ProfileError otherwise).
+        seed: seed of the sensor noise.
+        scene: plate and push (:class:`~bcfe_tools.plant.scene.Scene`).
+        ideal: no friction and perfect sensors (same rigid body, same saturation); the
+            "ideal motion" that scenario metrics compare against.
+    """
+
+    def __init__(self, robot, profile: Profile, seed: int = 0, scene: Scene | None = None,
+                 ideal: bool = False) -> None:
+        if tuple(profile.joints) != tuple(robot.joint_names):
+            raise ProfileError(
+                f"{profile.source}: key 'joints' lists {len(profile.joints)} joints "
+                f"({', '.join(profile.joints)}) but the model {robot.path} has {robot.n} "
+                f"({', '.join(robot.joint_names)}); the profile needs one [joints.<name>] "
+                "per model joint, in model order"
+            )
+        self.robot = robot
+        self.profile = profile
+        self.seed = seed
+        self.scene = scene if scene is not None else Scene()
+        self.ideal = ideal
+        self.n = n = robot.n
+        self.dt = profile.dt                                    # control period [s]
+        h = profile.dt / profile.substeps                       # physics step [s]
+        self.model = build_model(robot, self.scene, profile.plate, h)
+        self.data = mujoco.MjData(self.model)
+        m, d = self.model, self.data
+        if m.nv != n:
+            raise ProfileError(f"{robot.path}: model has {m.nv} DOF but {n} joints")
+        self._substeps = profile.substeps
+
+        P = np.zeros((K.NP, n))
+        for i, jt in enumerate(profile.joints.values()):
+            P[K.P_FC, i], P[K.P_FS, i], P[K.P_VS, i] = jt.Fc, jt.Fs, jt.vs
+            P[K.P_S0, i], P[K.P_S1, i], P[K.P_S2, i] = jt.sigma0, jt.sigma1, jt.sigma2
+            P[K.P_KLOAD, i] = jt.load_coeff
+            P[K.P_R1, i], P[K.P_PH1, i] = jt.ripple1, jt.ripple1_phase
+            P[K.P_R2, i], P[K.P_PH2, i] = jt.ripple2, jt.ripple2_phase
+            P[K.P_ATC, i], P[K.P_ATV, i] = jt.temp_coeff_coulomb, jt.temp_coeff_viscous
+            P[K.P_RTH, i], P[K.P_CU, i] = jt.thermal_resistance, jt.copper_loss
+            P[K.P_ETH, i] = np.exp(-h / jt.thermal_time_constant)
+        P[K.P_TREF] = profile.thermal.reference
+        P[K.P_TAMB] = profile.thermal.ambient
+        P[K.P_EFF] = robot.effort_limit
+        P[K.P_ENC] = 2 * np.pi / (profile.sensors.encoder_counts * robot.gear_ratio)
+        P[K.P_ARM] = m.dof_armature
+        self._P = P
+        eff = profile.effects
+        F = np.zeros(K.NF)
+        F[K.F_H] = h
+        F[K.F_DTC] = self.dt
+        F[K.F_BETA] = 1.0 - np.exp(-2 * np.pi * profile.sensors.velocity_filter_hz * self.dt)
+        F[K.F_LOAD] = float(eff.load_dependent_coulomb)
+        F[K.F_RIPPLE] = float(eff.ripple)
+        F[K.F_THERMAL] = float(eff.thermal and not ideal)
+        F[K.F_FRICTION] = float(not ideal)
+        F[K.F_SENSORS] = float(not ideal)
+        F[K.F_LATENCY] = float(profile.sensors.latency_ticks if not ideal else 0)
+        F[K.F_TRES] = profile.sensors.temp_resolution
+        self._F = F
+        self._S = np.zeros((K.NS, n))
+        self._noise_sigma = 0.0 if ideal else profile.sensors.torque_noise * np.where(
+            np.isfinite(robot.effort_limit), robot.effort_limit, 0.0)
+        # cached views of MuJoCo's buffers (valid for the life of self.data)
+        self._qpos, self._qvel, self._qacc = d.qpos, d.qvel, d.qacc
+        self._qfrc, self._damp = d.qfrc_applied, m.dof_damping
+        self._plate_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, PLATE_NAME) if self.scene.plate else -1
+        self._tcp_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, robot.tcp_frame)
+        self._push = self.scene.push
+        if self._push is not None:
+            if self._tcp_site < 0:
+                raise ProfileError(f"{robot.path}: a push needs a TCP site named '{robot.tcp_frame}'")
+            body = int(m.site_bodyid[self._tcp_site])
+            self._xfrc = d.xfrc_applied[body]
+            self._site_pos = d.site_xpos[self._tcp_site]
+            self._com = d.xipos[body]
+            self._push_force = np.zeros(3)
+        self.reset(np.zeros(n))
+
+    # ------------------------------------------------------------------ run
+    def reset(self, q0, dq0=None, seed: int | None = None) -> Measurement:
+        """Start at q0 [rad] (and dq0 [rad/s], default 0) at t = 0, bristles relaxed,
+        motors at the profile's initial temperature. ``seed`` restarts the sensor noise
+        (default: the plant's seed). Returns the measurement at t = 0."""
+        n = self.n
+        q0 = np.asarray(q0, dtype=float).reshape(-1)
+        dq0 = np.zeros(n) if dq0 is None else np.asarray(dq0, dtype=float).reshape(-1)
+        if q0.shape != (n,) or dq0.shape != (n,) or not (np.all(np.isfinite(q0)) and np.all(np.isfinite(dq0))):
+            raise ValueError(f"reset needs q0 and dq0 of {n} finite values; got shapes {q0.shape}, {dq0.shape}")
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        d.qpos[:] = q0
+        d.qvel[:] = dq0
+        self._damp[:] = 0.0
+        mujoco.mj_forward(m, d)
+        S = self._S
+        S[:] = 0.0
+        S[K.S_T] = self.profile.thermal.initial
+        S[K.S_LOAD] = d.qfrc_bias  # link-side load at rest: gravity (+ Coriolis) [N m]
+        S[K.S_E] = 1.0
+        S[K.S_PHI] = 1.0
+        if self.ideal:
+            qm = q0.copy()
+        else:
+            qm = np.floor(q0 / self._P[K.P_ENC] + 0.5) * self._P[K.P_ENC]
+        S[K.S_QMPREV] = qm
+        S[K.S_DQF] = dq0
+        temp = S[K.S_T].copy()
+        if not self.ideal and self.profile.sensors.temp_resolution > 0:
+            r = self.profile.sensors.temp_resolution
+            temp = np.floor(temp / r + 0.5) * r
+        for row, val in zip(range(K.S_DELAY, K.S_DELAY + 4), (qm, dq0, np.zeros(n), temp)):
+            S[row] = val
+        self._rng = np.random.default_rng(self.seed if seed is None else seed)
+        self._noise = np.zeros((0, n))
+        self._k_noise = 0
+        self._tick = 0
+        self.t = 0.0
+        if self._push is not None:
+            self._xfrc[:] = 0.0
+        return Measurement(0.0, qm.copy(), dq0.copy(), np.zeros(n), temp)
+
+    def _refill_noise(self) -> None:
+        self._noise = self._rng.standard_normal((_NOISE_BLOCK, self.n)) * self._noise_sigma
+        self._k_noise = 0
+
+    def step(self, tau_cmd) -> Measurement:
+        """Apply ``tau_cmd`` [N m] (shape (n,); saturated at the effort limits) for one
+        control period and return the measurement at its end.
+
+        The 1 kHz path: no validation (``tau_cmd`` must be a float array of shape (n,)).
+        """
+        if self._k_noise >= self._noise.shape[0]:
+            self._refill_noise()
+        noise = self._noise[self._k_noise]
+        self._k_noise += 1
+        if self._push is not None:
+            self._apply_push()
+        out = np.empty((4, self.n))
+        P, F, S, m, d = self._P, self._F, self._S, self.model, self.data
+        for s in range(self._substeps):
+            K.friction_pre(tau_cmd, P, F, S, self._qpos, self._qvel, self._qfrc, self._damp)
+            mujoco.mj_step(m, d)
+            K.friction_post(P, F, S, self._qpos, self._qvel, self._qacc, noise,
+                            s == self._substeps - 1, out)
+        self._tick += 1
+        self.t = t = self._tick * self.dt
+        return Measurement(t, out[0], out[1], out[2], out[3])
+
+    def _apply_push(self) -> None:
+        scale = self._push.scale(self.t)
+        np.multiply(self._push.force, scale, out=self._push_force)
+        K.apply_push(self._push_force, self._site_pos, self._com, self._xfrc)
+
+    # ------------------------------------------------------- ground truth
+    @property
+    def true_q(self) -> np.ndarray:
+        """True joint position [rad], shape (n,) (a copy)."""
+        return self.data.qpos.copy()
+
+    @property
+    def true_dq(self) -> np.ndarray:
+        """True joint velocity [rad/s], shape (n,) (a copy)."""
+        return self.data.qvel.copy()
+
+    @property
+    def friction_torque(self) -> np.ndarray:
+        """Ground-truth friction of the last step [N m], shape (n,): the joint sees
+        τ_cmd,sat − friction_torque (so it has the sign of the motion when sliding)."""
+        return self._S[K.S_TAUF].copy()
+
+    @property
+    def bristle_state(self) -> np.ndarray:
+        """LuGre bristle deflection z [rad], shape (n,) (a copy)."""
+        return self._S[K.S_Z].copy()
+
+    @property
+    def temperature(self) -> np.ndarray:
+        """True motor temperature [°C], shape (n,) (a copy)."""
+        return self._S[K.S_T].copy()
+
+    @property
+    def applied_torque(self) -> np.ndarray:
+        """The saturated command of the last step [N m], shape (n,) (a copy)."""
+        return self._S[K.S_TAUSAT].copy()
+
+    def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """True TCP position [m] (3,) and rotation (3, 3), world frame, at the current state."""
+        mujoco.mj_kinematics(self.model, self.data)
+        sid = self._tcp_site
+        return self.data.site_xpos[sid].copy(), self.data.site_xmat[sid].reshape(3, 3).copy()
+
+    def plate_force(self) -> float:
+        """Normal contact force on the plate [N] (sum over its contacts; 0 without a plate)."""
+        if self._plate_geom < 0:
+            return 0.0
+        d, gid = self.data, self._plate_geom
+        total = 0.0
+        f6 = np.zeros(6)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if c.geom1 == gid or c.geom2 == gid:
+                mujoco.mj_contactForce(self.model, d, i, f6)
+                total += f6[0]
+        return float(total)
