@@ -1,10 +1,53 @@
-"""`bcfe run` (being built; see its issue)."""
+"""`bcfe run`: the paper's Exp1 (tracking) and Exp2 (compliance) on the simulated robot with
+the bounded NRIC controller; writes metrics.json, metrics.md, Fig-6/Fig-7 PNGs and traces."""
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Annotated
+
 import typer
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from bcfe_cli._common import console
 
 
-def run() -> None:
-    """Not built yet."""
-    typer.echo("bcfe run: not built yet", err=True)
-    raise typer.Exit(1)
+def run(
+    config: Annotated[Path | None, typer.Option(help="bcfe.toml (or a folder holding one); default: the newest "
+                                                 "runs/*/fit-bound/bcfe.toml, else the bundled defaults.")] = None,
+    scenario: Annotated[str, typer.Option(help="exp1 (tracking), exp2 (plate + push) or all.")] = "all",
+    mode: Annotated[str | None, typer.Option(help="Only this mode: none, ff, bounded or nric.")] = None,
+    alpha: Annotated[list[float] | None, typer.Option(help="Constant bound alpha*w [N m] (repeatable); "
+                                                       "runs mode bounded with these instead of the default set.")] = None,
+    duration: Annotated[float | None, typer.Option(help="Length of every run [s] (default: the full scenario).")] = None,
+    seed: Annotated[int, typer.Option(help="Plant noise seed (the same for every run).")] = 0,
+    out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/run beside the config's run).")] = None,
+    workers: Annotated[int, typer.Option(help="Worker processes for the runs.")] = 1,
+    profile: Annotated[str, typer.Option(help="Plant profile: bundled name or .toml path.")] = "indy7_default",
+) -> None:
+    """Run Exp1 and/or Exp2 and print the metrics table."""
+    from bcfe_tools.scenarios.plan import plan_runs
+    from bcfe_tools.scenarios.report import table_rows
+    from bcfe_tools.scenarios.runner import run_experiments
+
+    runs = plan_runs(scenario, mode, alpha or None)
+    with Progress(TextColumn("{task.description:<22}"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
+                  TimeElapsedColumn(), console=console, transient=False) as bar:
+        tasks = {r.key: bar.add_task(r.key, total=1.0) for r in runs}
+
+        def progress(key: str, k: int, n: int) -> None:
+            bar.update(tasks[key], completed=k / max(n, 1))
+
+        outcome = run_experiments(runs, config=config, out=out, profile=profile, seed=seed, duration=duration,
+                                  workers=workers, on_progress=progress)
+    header, rows = table_rows(outcome.entries)
+    table = Table(title="bcfe run: metrics (against the ideal motion)")
+    for h in header:
+        table.add_column(h, justify="left" if h in ("scenario", "run") else "right")
+    for r in rows:
+        table.add_row(*r)
+    console.print(table)
+    for c in outcome.checks:
+        mark = "[green]yes[/]" if c.holds else "[red]NO[/]"
+        console.print(f"  {mark}  {c.expected}: {c.measured}", highlight=False)
+    console.print(f"wrote {outcome.out}/metrics.json, metrics.md, {len(outcome.figures)} figures, traces/")

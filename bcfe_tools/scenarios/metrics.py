@@ -1,0 +1,120 @@
+"""Scenario metrics: tracking against the ideal motion, plate force, push compliance.
+
+All functions are pure: arrays in, numbers out, SI units. The ideal motion is the same
+nominal controller on the friction-free plant with perfect sensors (``Plant(..., ideal=True)``),
+sampled on the same time grid as the run.
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+#: A sample counts as in contact with the plate above this normal force [N].
+CONTACT_THRESHOLD_N = 1.0
+#: Return tolerance after a push is released [m] (issue 5, §4).
+RETURN_TOLERANCE_M = 2e-3
+
+
+def position_error(p: np.ndarray, p_ideal: np.ndarray) -> np.ndarray:
+    """Euclidean TCP position error [m] per sample; p, p_ideal (T, 3) [m] → (T,)."""
+    return np.linalg.norm(np.asarray(p) - np.asarray(p_ideal), axis=1)
+
+
+def orientation_error(R: np.ndarray, R_ideal: np.ndarray) -> np.ndarray:
+    """Rotation angle [rad] of R_idealᵀ R per sample; (T, 3, 3) each → (T,).
+
+    Uses ‖R − R_ideal‖_F = 2√2 sin(θ/2), accurate for small angles (unlike arccos of the trace).
+    """
+    d = np.linalg.norm((np.asarray(R) - np.asarray(R_ideal)).reshape(len(R), 9), axis=1)
+    return 2.0 * np.arcsin(np.clip(d / (2.0 * math.sqrt(2.0)), 0.0, 1.0))
+
+
+def rms(x: np.ndarray) -> float:
+    """Root mean square of a 1-D array (0 for an empty one)."""
+    x = np.asarray(x, dtype=float)
+    return float(np.sqrt(np.mean(x * x))) if x.size else 0.0
+
+
+def intervals(mask: np.ndarray, t: np.ndarray) -> list[tuple[float, float]]:
+    """Maximal runs of True in ``mask`` as (t_first, t_last) pairs [s]."""
+    m = np.asarray(mask, dtype=bool)
+    if not m.any():
+        return []
+    edges = np.diff(np.concatenate([[0], m.astype(np.int8), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    return [(float(t[a]), float(t[b])) for a, b in zip(starts, ends)]
+
+
+class TrackingMetrics(NamedTuple):
+    """rms/max TCP position error [m] and rms orientation error [rad] against the ideal motion."""
+
+    rms_position_error_m: float
+    max_position_error_m: float
+    rms_orientation_error_rad: float
+
+
+def tracking_metrics(p, R, p_ideal, R_ideal, mask: np.ndarray | None = None) -> TrackingMetrics:
+    """Tracking errors over the samples selected by ``mask`` (all when None)."""
+    e = position_error(p, p_ideal)
+    o = orientation_error(R, R_ideal)
+    if mask is not None:
+        e, o = e[mask], o[mask]
+    return TrackingMetrics(rms(e), float(e.max()) if e.size else 0.0, rms(o))
+
+
+class PlateMetrics(NamedTuple):
+    """Peak and mean normal plate force [N] (mean over the contact samples only) and the
+    total contact time [s]; both forces are 0 when the TCP never touched the plate."""
+
+    peak_plate_force_n: float
+    mean_plate_force_n: float
+    contact_time_s: float
+
+
+def plate_metrics(force: np.ndarray, dt: float, threshold: float = CONTACT_THRESHOLD_N) -> PlateMetrics:
+    """Plate-force metrics from the normal-force history [N] sampled every dt [s]."""
+    f = np.asarray(force, dtype=float)
+    contact = f > threshold
+    if not contact.any():
+        return PlateMetrics(float(f.max(initial=0.0)), 0.0, 0.0)
+    return PlateMetrics(float(f.max()), float(f[contact].mean()), float(contact.sum() * dt))
+
+
+class PushMetrics(NamedTuple):
+    """Push response.
+
+    push_displacement_m: largest TCP distance [m] from its position at push onset, while the
+    push acts. return_time_s: time [s] from release until the TCP is back within
+    ``tolerance`` of that position and stays there to the end of the run; None when it never
+    returns. final_offset_m: distance [m] at the end of the run.
+    """
+
+    push_displacement_m: float
+    return_time_s: float | None
+    final_offset_m: float
+
+
+def push_metrics(t: np.ndarray, p: np.ndarray, t_on: float, t_release: float,
+                 tolerance: float = RETURN_TOLERANCE_M) -> PushMetrics:
+    """Displacement under a push acting on [t_on, t_release] [s] and the return after it."""
+    t = np.asarray(t, dtype=float)
+    p = np.asarray(p, dtype=float)
+    k_on = int(np.searchsorted(t, t_on))
+    if k_on >= len(t):
+        raise ValueError(f"push onset {t_on} s is after the end of the run ({t[-1]:.3f} s)")
+    d = np.linalg.norm(p - p[k_on], axis=1)
+    during = (t >= t_on) & (t <= t_release)
+    disp = float(d[during].max())
+    after = t > t_release
+    if not after.any():
+        return PushMetrics(disp, None, float(d[-1]))
+    outside = after & (d > tolerance)
+    if not outside.any():
+        ret = 0.0
+    elif outside[-1]:
+        ret = None
+    else:
+        ret = float(t[np.flatnonzero(outside)[-1] + 1] - t_release)
+    return PushMetrics(disp, ret, float(d[-1]))

@@ -1,0 +1,145 @@
+"""Per-run metrics, the issue's expected outcomes (§7) as measured checks, and the
+``metrics.json`` / ``metrics.md`` contents."""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from bcfe_tools.scenarios import metrics as mt
+from bcfe_tools.scenarios.spec import Scenario
+from bcfe_tools.scenarios.trace import Trace
+
+#: Samples within this long after an interaction window still count as interaction [s].
+SETTLE_MARGIN_S = 0.5
+
+
+def _bound_kind(tr: Trace) -> str:
+    s = tr.spec
+    return {"none": "none", "ff": "zero", "nric": "unbounded"}.get(
+        s.mode, "config f(dq)" if s.alpha is None else "constant alpha*w")
+
+
+def free_motion_mask(scenario: Scenario, t: np.ndarray, plate_force: np.ndarray) -> np.ndarray:
+    """True where no interaction (plate contact, push) acts, nor did within SETTLE_MARGIN_S."""
+    mask = np.ones(len(t), dtype=bool)
+    for t0, t1, _ in scenario.interaction_windows(t, plate_force):
+        mask &= ~((t >= t0) & (t <= t1 + SETTLE_MARGIN_S))
+    return mask
+
+
+def run_metrics(scenario: Scenario, tr: Trace, ideal: Trace) -> dict:
+    """One ``metrics.json`` entry: identification of the run plus its metrics (SI units)."""
+    T = min(len(tr.t), len(ideal.t))
+    tm = mt.tracking_metrics(tr.p[:T], tr.R[:T], ideal.p[:T], ideal.R[:T])
+    e = {"scenario": scenario.name, "run": tr.spec.label, "mode": tr.spec.mode,
+         "alpha": tr.spec.alpha if tr.spec.mode in ("ff", "bounded") else None,
+         "bound": _bound_kind(tr), **tm._asdict()}
+    if scenario.name == "exp2":
+        free = free_motion_mask(scenario, tr.t[:T], tr.plate_force[:T])
+        e["rms_position_error_free_m"] = mt.tracking_metrics(
+            tr.p[:T], tr.R[:T], ideal.p[:T], ideal.R[:T], free).rms_position_error_m
+        e.update(mt.plate_metrics(tr.plate_force, tr.dt)._asdict())
+        ps = scenario.push
+        if ps is not None and ps.t_start < tr.t[-1]:
+            e.update(mt.push_metrics(tr.t, tr.p, ps.t_start, ps.t_release)._asdict())
+        else:
+            e.update(push_displacement_m=None, return_time_s=None, final_offset_m=None)
+    e["fault_ticks"] = int(np.count_nonzero(tr.fault))
+    e["duration_s"] = float(tr.t[-1])
+    e["wall_time_s"] = tr.wall_time_s
+    e["real_time_factor"] = float(tr.t[-1] / tr.wall_time_s) if tr.wall_time_s > 0 else None
+    return e
+
+
+class Check(NamedTuple):
+    """One expected outcome: what the issue asks, what was measured, and whether it holds."""
+
+    name: str
+    expected: str
+    measured: str
+    holds: bool
+
+
+def _get(entries, scenario, run, key):
+    for e in entries:
+        if e["scenario"] == scenario and e["run"] == run:
+            v = e.get(key)
+            return None if v is None or (isinstance(v, float) and math.isnan(v)) else v
+    return None
+
+
+def expectations(entries: list[dict]) -> list[Check]:
+    """The issue's §7 outcomes, for those whose runs are present."""
+    out: list[Check] = []
+    rms = {e["run"]: e["rms_position_error_m"] for e in entries if e["scenario"] == "exp1"}
+    alphas = sorted((e["alpha"], e["run"]) for e in entries
+                    if e["scenario"] == "exp1" and e["mode"] == "bounded" and e["alpha"] is not None)
+    if len(alphas) >= 2:
+        vals = [rms[r] for _, r in alphas]
+        out.append(Check("exp1_rms_falls_with_alpha", "RMS error falls as alpha grows",
+                         ", ".join(f"a={a:g}: {rms[r] * 1e3:.3f} mm" for a, r in alphas),
+                         all(b < a for a, b in zip(vals, vals[1:]))))
+    a15, nric, none = rms.get("bounded-a15"), rms.get("nric"), rms.get("none")
+    if a15 is not None and nric is not None:
+        out.append(Check("exp1_a15_vs_nric", "RMS(alpha=15) <= 1.5 x RMS(nric)",
+                         f"ratio {a15 / nric:.2f}", a15 <= 1.5 * nric))
+    if a15 is not None and none is not None:
+        out.append(Check("exp1_a15_vs_none", "RMS(alpha=15) <= 0.25 x RMS(none)",
+                         f"ratio {a15 / none:.3f}", a15 <= 0.25 * none))
+    pk15, pkn = _get(entries, "exp2", "bounded-a15", "peak_plate_force_n"), _get(entries, "exp2", "nric", "peak_plate_force_n")
+    if pk15 is not None and pkn:
+        out.append(Check("exp2_plate_force", "peak plate force(alpha=15) <= 0.3 x nric's",
+                         f"{pk15:.1f} N vs {pkn:.1f} N, ratio {pk15 / pkn:.2f}", pk15 <= 0.3 * pkn))
+    d15, dn = _get(entries, "exp2", "bounded-a15", "push_displacement_m"), _get(entries, "exp2", "nric", "push_displacement_m")
+    if d15 is not None and dn:
+        out.append(Check("exp2_push_yield", "push displacement(alpha=15) >= 3 x nric's",
+                         f"{d15 * 1e3:.2f} mm vs {dn * 1e3:.2f} mm, ratio {d15 / dn:.1f}", d15 >= 3.0 * dn))
+    if d15 is not None:
+        rt = _get(entries, "exp2", "bounded-a15", "return_time_s")
+        out.append(Check("exp2_a15_returns", "alpha=15 returns within 2 mm after release",
+                         "never" if rt is None else f"after {rt:.2f} s", rt is not None))
+    fit = rms.get("bounded-fitted")
+    if fit is not None and alphas:
+        best_a, best_r = min(alphas, key=lambda ar: rms[ar[1]])
+        out.append(Check("fitted_tracking", "fitted f(dq) RMS <= best constant alpha's (exp1)",
+                         f"{fit * 1e3:.3f} mm vs a={best_a:g}: {rms[best_r] * 1e3:.3f} mm", fit <= rms[best_r]))
+    pkf = _get(entries, "exp2", "bounded-fitted", "peak_plate_force_n")
+    if pkf is not None and pk15 is not None:
+        out.append(Check("fitted_compliance", "fitted f(dq) peak plate force <= alpha=15's (exp2)",
+                         f"{pkf:.1f} N vs {pk15:.1f} N", pkf <= pk15))
+    return out
+
+
+_COLUMNS = [("rms_position_error_m", "RMS pos [mm]", 1e3), ("max_position_error_m", "max pos [mm]", 1e3),
+            ("rms_orientation_error_rad", "RMS rot [mrad]", 1e3),
+            ("rms_position_error_free_m", "RMS pos free [mm]", 1e3),
+            ("peak_plate_force_n", "peak plate [N]", 1.0), ("mean_plate_force_n", "mean plate [N]", 1.0),
+            ("push_displacement_m", "push disp [mm]", 1e3), ("return_time_s", "return [s]", 1.0)]
+
+
+def table_rows(entries: list[dict]) -> tuple[list[str], list[list[str]]]:
+    """Header and formatted rows of the metrics table (columns used by any entry)."""
+    cols = [c for c in _COLUMNS if any(c[0] in e for e in entries)]
+    header = ["scenario", "run"] + [c[1] for c in cols]
+    rows = []
+    for e in entries:
+        row = [e["scenario"], e["run"]]
+        for key, _, scale in cols:
+            v = e.get(key, "")
+            row.append("" if key not in e else ("never" if v is None and key == "return_time_s" else
+                                                "–" if v is None else f"{v * scale:.3f}"))
+        rows.append(row)
+    return header, rows
+
+
+def markdown(entries: list[dict], checks: list[Check]) -> str:
+    """``metrics.md``: the metrics table and the expected-outcome checks."""
+    header, rows = table_rows(entries)
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    if checks:
+        lines += ["", "| expected outcome (issue 5, §7) | measured | holds |", "|---|---|---|"]
+        lines += [f"| {c.expected} | {c.measured} | {'yes' if c.holds else 'NO'} |" for c in checks]
+    return "\n".join(lines) + "\n"

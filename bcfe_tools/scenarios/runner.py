@@ -1,0 +1,184 @@
+"""`bcfe run` as a library call: resolve the config, run every planned run (optionally in
+worker processes), compute metrics, write ``metrics.json``, ``metrics.md``, figures and
+per-run traces into ``runs/<stamp>/run/`` (staged: nothing is left half-written).
+"""
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+
+from bcfe_tools.errors import ConfigError, RunError
+from bcfe_tools.runs import default_out, latest_stage, staged_output
+from bcfe_tools.scenarios.report import expectations, markdown, run_metrics
+from bcfe_tools.scenarios.spec import Scenario, build_scenario
+from bcfe_tools.scenarios.trace import RunSpec, Trace
+
+Progress = Callable[[str, int, int], None]  # (run key, ticks done, ticks total)
+
+
+@dataclass(frozen=True)
+class RunContext:
+    """Everything a worker needs to make one run (picklable).
+
+    config_path: the bcfe.toml used (None: bundled defaults of ``robot``); profile: plant
+    profile name or path; seed: plant seed (same for every run); duration: override [s].
+    """
+
+    robot: str
+    config_path: str | None
+    profile: str
+    seed: int
+    duration: float | None = None
+
+
+def resolve_config(config: str | os.PathLike | None, root=None) -> tuple[object, Path | None]:
+    """(config, path) from ``--config`` (file or folder holding bcfe.toml), else the newest
+    ``runs/*/fit-bound/bcfe.toml``, else the bundled defaults (path None)."""
+    from bcfe_tools.bounds.config import default_config, load_config
+
+    if config is not None:
+        p = Path(config).expanduser()
+        if p.is_dir():
+            p = p / "bcfe.toml"
+        if not p.is_file():
+            raise ConfigError(f"{p}: controller config not found (expected a bcfe.toml file or a folder holding one)")
+        return load_config(p), p
+    try:
+        p = latest_stage("fit-bound", root=root, required_file="bcfe.toml") / "bcfe.toml"
+    except RunError:
+        return default_config("indy7"), None
+    return load_config(p), p
+
+
+def _load(ctx: RunContext):
+    from bcfe_tools.bounds.config import default_config, load_config
+    from bcfe_tools.plant import load_profile
+    from bcfe_tools.robot import load_robot
+
+    robot = load_robot(ctx.robot)
+    cfg = default_config(ctx.robot) if ctx.config_path is None else load_config(ctx.config_path)
+    return robot, cfg, load_profile(ctx.profile)
+
+
+def _one(ctx: RunContext, spec: RunSpec, queue=None) -> Trace:
+    """Worker entry: load everything in this process and simulate one run."""
+    from bcfe_tools.scenarios.simulate import simulate
+
+    robot, cfg, profile = _load(ctx)
+    scenario = build_scenario(spec.scenario, robot, ctx.duration)
+    tick = None if queue is None else (lambda k, n: queue.put((spec.key, k, n)))
+    return simulate(spec, scenario, robot, cfg, profile, ctx.seed, on_tick=tick)
+
+
+def execute(runs: list[RunSpec], ctx: RunContext, workers: int = 1,
+            on_progress: Progress | None = None) -> dict[str, Trace]:
+    """Simulate ``runs``; ``workers`` > 1 uses that many spawned processes. → {key: Trace}."""
+    if workers < 1:
+        raise RunError(f"--workers must be >= 1, got {workers}")
+    out: dict[str, Trace] = {}
+    if workers == 1 or len(runs) == 1:
+        from bcfe_tools.scenarios.simulate import simulate
+
+        robot, cfg, profile = _load(ctx)
+        for spec in runs:
+            scenario = build_scenario(spec.scenario, robot, ctx.duration)
+            tick = None if on_progress is None else (lambda k, n, key=spec.key: on_progress(key, k, n))
+            out[spec.key] = simulate(spec, scenario, robot, cfg, profile, ctx.seed, on_tick=tick)
+            if on_progress:
+                n = len(out[spec.key].t)
+                on_progress(spec.key, n, n)
+        return out
+    mp = multiprocessing.get_context("spawn")  # no fork of a process with threads (rich, BLAS)
+    with mp.Manager() as mgr, ProcessPoolExecutor(max_workers=workers, mp_context=mp) as pool:
+        queue = mgr.Queue()
+        futures = {pool.submit(_one, ctx, spec, queue): spec for spec in runs}
+        pending = set(futures)
+        while pending:
+            done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
+            while not queue.empty():
+                key, k, n = queue.get()
+                if on_progress:
+                    on_progress(key, k, n)
+            for f in done:
+                spec = futures[f]
+                out[spec.key] = f.result()  # re-raises the worker's BcfeError
+                if on_progress:
+                    n = len(out[spec.key].t)
+                    on_progress(spec.key, n, n)
+    return {spec.key: out[spec.key] for spec in runs}
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """Where the outputs went, the metric entries, the checks and the figures written."""
+
+    out: Path
+    entries: list
+    checks: list
+    figures: list
+
+
+def write_outputs(out_dir: Path, ctx: RunContext, scenarios: dict[str, Scenario],
+                  traces: dict[str, Trace], config_label: str) -> tuple[list, list, list]:
+    """Metrics, table, figures and traces into ``out_dir`` (an already-staged folder)."""
+    from bcfe_tools.scenarios import figures
+
+    entries, figs = [], []
+    for name, sc in scenarios.items():
+        ideal = traces[f"{name}/ideal"]
+        runs = [tr for k, tr in traces.items() if k.startswith(f"{name}/") and not tr.spec.ideal]
+        entries += [run_metrics(sc, tr, ideal) for tr in runs]
+        if name == "exp1" and runs:
+            figs.append(figures.fig6(sc, runs, ideal, out_dir / "fig6_exp1.png"))
+        if name == "exp2":
+            figs += [figures.fig7(sc, tr, out_dir / f"fig7_exp2_{tr.spec.label}.png") for tr in runs]
+    checks = expectations(entries)
+    (out_dir / "traces").mkdir()
+    for tr in traces.values():
+        tr.to_frame().to_parquet(out_dir / "traces" / f"{tr.spec.scenario}_{tr.spec.label}.parquet")
+    doc = {"robot": ctx.robot, "config": config_label, "plant_profile": ctx.profile, "seed": ctx.seed,
+           "scenarios": {n: {"duration_s": sc.duration, "q0_rad": sc.q0.tolist(),
+                             "corners_m": sc.path.corners.tolist(),
+                             "plate": None if sc.plate is None else {"center_m": sc.plate.center,
+                                                                      "half_size_m": sc.plate.half_size},
+                             "push": None if sc.push is None else sc.push.__dict__}
+                         for n, sc in scenarios.items()},
+           "runs": entries, "expectations": [c._asdict() for c in checks]}
+    (out_dir / "metrics.json").write_text(json.dumps(doc, indent=2, default=_json_default) + "\n")
+    (out_dir / "metrics.md").write_text(markdown(entries, checks))
+    return entries, checks, [out_dir / f.name for f in figs]
+
+
+def _json_default(o):
+    import numpy as np
+
+    if isinstance(o, np.ndarray | np.generic):
+        return o.tolist()
+    if isinstance(o, tuple):
+        return list(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def run_experiments(runs: list[RunSpec], config=None, out=None, profile: str = "indy7_default", seed: int = 0,
+                    duration: float | None = None, workers: int = 1, on_progress: Progress | None = None,
+                    root=None) -> RunOutcome:
+    """Resolve the config, simulate ``runs``, write everything; returns the outcome."""
+    cfg, cfg_path = resolve_config(config, root)
+    ctx = RunContext(robot=cfg.robot, config_path=None if cfg_path is None else str(cfg_path.resolve()),
+                     profile=profile, seed=int(seed), duration=duration)
+    from bcfe_tools.robot import load_robot
+
+    robot = load_robot(ctx.robot)
+    scenarios = {n: build_scenario(n, robot, duration) for n in dict.fromkeys(r.scenario for r in runs)}
+    _load(ctx)  # fail fast on a bad profile before spawning workers
+    out_path = Path(out) if out is not None else default_out("run", None if cfg_path is None else cfg_path.parent, root)
+    traces = execute(runs, ctx, workers, on_progress)
+    label = "bundled defaults" if cfg_path is None else str(cfg_path)
+    with staged_output(out_path) as tmp:
+        entries, checks, figs = write_outputs(tmp, ctx, scenarios, traces, label)
+    return RunOutcome(out_path, entries, checks, [out_path / f.name for f in figs])

@@ -1,0 +1,108 @@
+"""Closed loop of one run: the simulated plant and the bounded NRIC controller at the
+control rate, recording a :class:`~bcfe_tools.scenarios.trace.Trace`.
+
+The controller sees only the plant's measurements (q, q̇, t). The recorder reads the
+plant's ground-truth TCP pose and plate force, which is what the scenario metrics compare.
+Every run of a set uses the same seed, so the sensor-noise realisation is common to all
+modes and differences come from the controller alone.
+"""
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from bcfe_tools.errors import RunError
+from bcfe_tools.robot import Robot
+from bcfe_tools.scenarios.spec import Scenario
+from bcfe_tools.scenarios.trace import RunSpec, Trace
+
+MODES = ("none", "ff", "bounded", "nric")
+#: Mode the ideal motion is run in: with no friction and perfect sensors there is no
+#: disturbance, so every mode reduces to the nominal closed loop (checked by a test).
+IDEAL_MODE = "none"
+
+
+def make_scene(scenario: Scenario, ideal: bool):
+    """The plant scene of a scenario (free space for the ideal motion)."""
+    from bcfe_tools.plant import Plate, Push, Scene
+
+    if ideal:
+        return Scene(plate=None, push=None)
+    plate = push = None
+    if scenario.plate is not None:
+        plate = Plate(pos=np.array(scenario.plate.center), quat=np.array([1.0, 0.0, 0.0, 0.0]),
+                      half_size=np.array(scenario.plate.half_size))
+    if scenario.push is not None:
+        ps = scenario.push
+        push = Push(t_start=ps.t_start, duration=ps.duration, force=np.array(ps.force), ramp=ps.ramp)
+    return Scene(plate=plate, push=push)
+
+
+def make_target(scenario: Scenario):
+    """A function t [s] → the controller's task-space target at t (constant orientation)."""
+    from bcfe_tools.control import TaskTarget
+
+    R = np.array(scenario.R)
+    zero = np.zeros(3)
+
+    def target(t: float):
+        s = scenario.path.sample(t)
+        return TaskTarget(p=s.p, R=R, v=np.concatenate([s.v, zero]), a=np.concatenate([s.a, zero]))
+
+    return target
+
+
+def simulate(spec: RunSpec, scenario: Scenario, robot: Robot, cfg, profile, seed: int,
+             on_tick: Callable[[int, int], None] | None = None) -> Trace:
+    """Run ``spec`` on ``scenario`` for ``scenario.duration`` seconds at the config's rate.
+
+    Args:
+        cfg: the controller config (``bcfe_tools.bounds.config.ControllerConfig``).
+        profile: the plant profile (``bcfe_tools.plant.load_profile``).
+        seed: plant noise seed (recorded in the trace).
+        on_tick: called as on_tick(k, n_steps) every 500 ticks (progress).
+    """
+    from bcfe_tools.control import BoundedNric
+    from bcfe_tools.plant import Plant
+
+    if spec.mode not in MODES:
+        raise RunError(f"unknown mode '{spec.mode}' (expected one of: {', '.join(MODES)})")
+    dt = 1.0 / float(cfg.control_rate_hz)
+    plant = Plant(robot, profile, seed=seed, scene=make_scene(scenario, spec.ideal), ideal=spec.ideal)
+    mode = IDEAL_MODE if spec.ideal else spec.mode
+    alpha = spec.alpha if mode == "bounded" else None
+    ctrl = BoundedNric(robot, cfg, mode=mode, alpha=alpha, space="task", dt=dt)
+    target = make_target(scenario)
+    steps = int(round(scenario.duration / dt)) + 1
+    n = robot.n
+    rec = {k: np.empty((steps, n)) for k in ("q", "dq", "tau", "tau_a", "to_real", "bound")}
+    t = np.empty(steps)
+    p = np.empty((steps, 3))
+    R = np.empty((steps, 3, 3))
+    p_des = np.empty((steps, 3))
+    force = np.empty(steps)
+    fault = np.zeros(steps, dtype=bool)
+    m = plant.reset(scenario.q0)
+    ctrl.reset(m.q, m.dq)
+    wall = time.perf_counter()
+    for k in range(steps):
+        tgt = target(m.t)
+        tau = ctrl.step(m.t, m.q, m.dq, tgt)
+        last = ctrl.last
+        t[k] = m.t
+        rec["q"][k], rec["dq"][k], rec["tau"][k] = m.q, m.dq, tau
+        rec["tau_a"][k], rec["to_real"][k], rec["bound"][k] = last.tau_a, last.to_real, last.bound
+        fault[k] = bool(last.fault)
+        p[k], R[k] = plant.tcp_pose()
+        p_des[k] = tgt.p
+        force[k] = plant.plate_force()
+        if on_tick is not None and k % 500 == 0:
+            on_tick(k, steps)
+        if k + 1 < steps:
+            m = plant.step(tau)
+    wall = time.perf_counter() - wall
+    return Trace(spec=spec, joint_names=robot.joint_names, seed=seed, t=t, q=rec["q"], dq=rec["dq"],
+                 tau=rec["tau"], p=p, R=R, p_des=p_des, plate_force=force, tau_a=rec["tau_a"],
+                 to_real=rec["to_real"], bound=rec["bound"], fault=fault, wall_time_s=wall)
