@@ -1,0 +1,316 @@
+"""numba kernels of the controller tick: everything after the pinocchio calls, in one call.
+
+Every array is float64 in SI units; shapes use n = number of joints. The kernels trust
+their inputs (the :class:`~bcfe_tools.control.nric.BoundedNric` constructor validated
+them) and allocate only a few small temporaries. Equation numbers refer to the paper.
+
+Packed arrays (row indices below):
+  P  (9, n)  per-joint parameters: Kc = K + 1/γ², Kp, KI (eq. 3), torque limit, friction
+             feed-forward parameters F0..F3, joint-space gains live in PJ.
+  FM (n,)    friction model per joint: 0 none, 1 static, 2 LuGre steady state.
+  BV, BF (n, m), BM (n,)  bound tables f_i(|q̇|): breakpoints [rad/s], values [N m], counts.
+  S  (4, n)  state: q_n [rad], q̇_n [rad/s], ∫e_rn [rad s], last good measured q [rad].
+  D  (7, n)  diagnostics of the last tick: τ, τ_c, τ_a, to_real, to_nominal, bound, τ̂_f [N m].
+  SC (4,)    scalars: dt [s], sign width [rad/s], manipulability threshold w0, μ²_max.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# rows of P
+KC, KP, KI, LIM, F0, F1, F2, F3 = range(8)
+N_P = 8
+# rows of S
+QN, DQN, INTEG, QGOOD = range(4)
+# rows of D
+TAU, TAU_C, TAU_A, TO_REAL, TO_NOM, BOUND, TAU_FF = range(7)
+N_D = 7
+# scalars
+DT, SIGN_W, W0, MU2 = range(4)
+# modes
+MODE_NONE, MODE_FF, MODE_BOUNDED, MODE_NRIC = range(4)
+# return codes
+OK, BAD_MEASUREMENT, NONFINITE_RESULT = range(3)
+
+
+@njit(cache=True)
+def log3(R, out):
+    """Rotation vector ω (3,) [rad] with exp([ω]×) = R, for a rotation matrix R (3, 3)."""
+    c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
+    c = min(1.0, max(-1.0, c))
+    th = math.acos(c)
+    vx = R[2, 1] - R[1, 2]
+    vy = R[0, 2] - R[2, 0]
+    vz = R[1, 0] - R[0, 1]
+    if th < 1e-5:  # θ/(2 sin θ) = 1/2 + θ²/12 + O(θ⁴)
+        k = 0.5 + th * th / 12.0
+        out[0] = k * vx
+        out[1] = k * vy
+        out[2] = k * vz
+    elif math.pi - th < 1e-3:  # near π: axis from the symmetric part, sign from the skew part
+        d = 1.0 - c
+        b00 = (R[0, 0] - c) / d
+        b11 = (R[1, 1] - c) / d
+        b22 = (R[2, 2] - c) / d
+        if b00 >= b11 and b00 >= b22:
+            a0 = math.sqrt(max(b00, 0.0))
+            a1 = 0.5 * (R[0, 1] + R[1, 0]) / d / a0
+            a2 = 0.5 * (R[0, 2] + R[2, 0]) / d / a0
+        elif b11 >= b22:
+            a1 = math.sqrt(max(b11, 0.0))
+            a0 = 0.5 * (R[0, 1] + R[1, 0]) / d / a1
+            a2 = 0.5 * (R[1, 2] + R[2, 1]) / d / a1
+        else:
+            a2 = math.sqrt(max(b22, 0.0))
+            a0 = 0.5 * (R[0, 2] + R[2, 0]) / d / a2
+            a1 = 0.5 * (R[1, 2] + R[2, 1]) / d / a2
+        if a0 * vx + a1 * vy + a2 * vz < 0.0:
+            a0, a1, a2 = -a0, -a1, -a2
+        nrm = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+        out[0] = th * a0 / nrm
+        out[1] = th * a1 / nrm
+        out[2] = th * a2 / nrm
+    else:
+        k = th / (2.0 * math.sin(th))
+        out[0] = k * vx
+        out[1] = k * vy
+        out[2] = k * vz
+
+
+@njit(cache=True)
+def cholesky(A, L):
+    """Lower Cholesky factor L of a symmetric positive definite A (reads the lower triangle).
+
+    Returns the product of L's diagonal (= sqrt(det A)), or -1.0 if A is not positive definite.
+    """
+    m = A.shape[0]
+    prod = 1.0
+    for j in range(m):
+        s = A[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return -1.0
+        ljj = math.sqrt(s)
+        L[j, j] = ljj
+        prod *= ljj
+        for i in range(j + 1, m):
+            s = A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / ljj
+    return prod
+
+
+@njit(cache=True)
+def cho_solve(L, b, x):
+    """Solve (L Lᵀ) x = b in place of ``x`` (x may alias b)."""
+    m = L.shape[0]
+    for i in range(m):
+        s = b[i]
+        for k in range(i):
+            s -= L[i, k] * x[k]
+        x[i] = s / L[i, i]
+    for i in range(m - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, m):
+            s -= L[k, i] * x[k]
+        x[i] = s / L[i, i]
+
+
+@njit(cache=True)
+def task_qdd(J, Jdq, p, R, dq_n, pd, Rd, vd, ad, TG, w0, mu2max, qdd):
+    """Eq. (8) acceleration: q̈ = J⁻¹(p̈_cmd − J̇ q̇_n), damped near singularities.
+
+    p̈_cmd = a_d + M_d⁻¹(K_d e_p + B_d (v_d − ṗ_n)), e_p = (p_d − p_n, log(R_d R_nᵀ)),
+    ṗ_n = J q̇_n (world-aligned linear and angular velocity). With v_d = a_d = 0 this is
+    eq. (8) as printed. J⁻¹ is applied as Jᵀ (J Jᵀ + μ² I)⁻¹ with μ² = 0 when the
+    manipulability w = sqrt(det J Jᵀ) ≥ w0 and μ² = μ²_max (1 − w/w0)² below it
+    (Nakamura and Hanafusa 1986). TG rows: M_d, K_d, B_d (6,). Returns μ².
+    """
+    n = J.shape[1]
+    e = np.empty(6)
+    Re = np.empty((3, 3))
+    for i in range(3):
+        e[i] = pd[i] - p[i]
+        for j in range(3):
+            Re[i, j] = Rd[i, 0] * R[j, 0] + Rd[i, 1] * R[j, 1] + Rd[i, 2] * R[j, 2]
+    eo = np.empty(3)
+    log3(Re, eo)
+    e[3] = eo[0]
+    e[4] = eo[1]
+    e[5] = eo[2]
+    acc = np.empty(6)
+    for k in range(6):
+        pdot = 0.0
+        for j in range(n):
+            pdot += J[k, j] * dq_n[j]
+        acc[k] = ad[k] + (TG[1, k] * e[k] + TG[2, k] * (vd[k] - pdot)) / TG[0, k] - Jdq[k]
+    A = np.empty((6, 6))
+    for i in range(6):
+        for k in range(i + 1):
+            s = 0.0
+            for j in range(n):
+                s += J[i, j] * J[k, j]
+            A[i, k] = s
+            A[k, i] = s
+    L = np.zeros((6, 6))
+    w = cholesky(A, L)
+    mu2 = 0.0
+    if w < w0:
+        mu2 = mu2max * (1.0 - max(w, 0.0) / w0) ** 2
+        for i in range(6):
+            A[i, i] += mu2
+        cholesky(A, L)
+    cho_solve(L, acc, acc)
+    for j in range(n):
+        s = 0.0
+        for k in range(6):
+            s += J[k, j] * acc[k]
+        qdd[j] = s
+    return mu2
+
+
+@njit(cache=True)
+def joint_qdd(q_n, dq_n, qd, dqd, ddqd, PJ, qdd):
+    """Eq. (7) acceleration: q̈ = q̈_d + k_v (q̇_d − q̇_n) + k_p (q_d − q_n); PJ rows kp, kv."""
+    for i in range(q_n.shape[0]):
+        qdd[i] = ddqd[i] + PJ[1, i] * (dqd[i] - dq_n[i]) + PJ[0, i] * (qd[i] - q_n[i])
+
+
+@njit(cache=True)
+def interp_bound(BV, BF, BM, i, x):
+    """f_i(x) from joint i's piecewise-linear table, flat outside (same as numpy.interp)."""
+    m = BM[i]
+    if m == 1 or x <= BV[i, 0]:
+        return BF[i, 0]
+    if x >= BV[i, m - 1]:
+        return BF[i, m - 1]
+    k = 1
+    while BV[i, k] < x:
+        k += 1
+    x0 = BV[i, k - 1]
+    s = (x - x0) / (BV[i, k] - x0)
+    return BF[i, k - 1] + s * (BF[i, k] - BF[i, k - 1])
+
+
+@njit(cache=True)
+def friction_ff(model, F0_, F1_, F2_, F3_, v, width):
+    """Friction feed-forward τ̂_f [N m] at velocity v [rad/s], sign smoothed as tanh(v/width).
+
+    model 1: static, sign·[Fc + Fv1(1 − exp(−|v|/Fv2))] with (F0..F2) = (Fc, Fv1, Fv2);
+    model 2: LuGre steady state, sign·[Fc + (Fs − Fc) exp(−(v/vs)²)] + σ2 v with
+    (F0..F3) = (Fc, Fs, vs, σ2); model 0: none.
+    """
+    if model == 0:
+        return 0.0
+    s = math.tanh(v / width)
+    if model == 1:
+        return s * (F0_ + F1_ * (1.0 - math.exp(-abs(v) / F2_)))
+    r = v / F2_
+    return s * (F0_ + (F1_ - F0_) * math.exp(-r * r)) + F3_ * v
+
+
+@njit(cache=True)
+def finish(mode, ff_nominal, M, b, qdd, q, dq, P, FM, BV, BF, BM, S, D, SC):
+    """Eq. (3), the λ law of eq. (10), the feed-forward, saturation and the nominal plant step.
+
+    τ_c = M q̈ + b (eq. 7/8); e_rn = q_n − q_r; τ_a = Kc (ė_rn + Kp e_rn + KI ∫e_rn);
+    to_real = clip(τ_a, ±f(|q̇_r|)), to_nominal = τ_a − to_real; τ = sat(τ_c + τ̂_f + to_real);
+    nominal plant M q̈_n + b = τ_c − to_nominal integrated by semi-implicit Euler.
+    In mode none τ = sat(τ_c) with τ_c from the measured state. Returns a code (OK, ...).
+    """
+    n = q.shape[0]
+    for i in range(n):
+        if not (math.isfinite(q[i]) and math.isfinite(dq[i])):
+            return BAD_MEASUREMENT
+    dt = SC[DT]
+    width = SC[SIGN_W]
+    tau = np.empty(n)
+    tn = np.empty(n)
+    for i in range(n):
+        tc = b[i]
+        for j in range(n):
+            tc += M[i, j] * qdd[j]
+        D[TAU_C, i] = tc
+        if mode == MODE_NONE:
+            tau[i] = tc
+            tn[i] = 0.0
+            continue
+        e = S[QN, i] - q[i]  # e_rn = q_n - q_r [rad]
+        de = S[DQN, i] - dq[i]
+        integ = S[INTEG, i] + e * dt
+        ta = P[KC, i] * (de + P[KP, i] * e + P[KI, i] * integ)  # eq. (3)
+        f = interp_bound(BV, BF, BM, i, abs(dq[i]))
+        tr = min(max(ta, -f), f)  # λ law: |to_real| ≤ f
+        v_ff = S[DQN, i] if ff_nominal else dq[i]
+        ff = friction_ff(FM[i], P[F0, i], P[F1, i], P[F2, i], P[F3, i], v_ff, width)
+        tau[i] = tc + ff + tr
+        tn[i] = ta - tr
+        D[TAU_A, i] = ta
+        D[TO_REAL, i] = tr
+        D[TO_NOM, i] = ta - tr
+        D[BOUND, i] = f
+        D[TAU_FF, i] = ff
+    for i in range(n):
+        lim = P[LIM, i]
+        t = min(max(tau[i], -lim), lim)
+        if not math.isfinite(t):
+            return NONFINITE_RESULT
+        tau[i] = t
+    if mode == MODE_NONE:
+        for i in range(n):
+            D[TAU, i] = tau[i]
+            S[QN, i] = q[i]
+            S[DQN, i] = dq[i]
+            S[QGOOD, i] = q[i]
+        return OK
+    # nominal plant, eq. (10) second line in this sign convention: q̈_n = q̈ − M⁻¹ to_nominal
+    L = np.zeros((n, n))
+    if cholesky(M, L) < 0.0:
+        return NONFINITE_RESULT
+    cho_solve(L, tn, tn)
+    qn_new = np.empty(n)
+    dqn_new = np.empty(n)
+    for i in range(n):
+        dqn_new[i] = S[DQN, i] + dt * (qdd[i] - tn[i])
+        qn_new[i] = S[QN, i] + dt * dqn_new[i]
+        if not (math.isfinite(dqn_new[i]) and math.isfinite(qn_new[i])):
+            return NONFINITE_RESULT
+    for i in range(n):
+        S[INTEG, i] += (S[QN, i] - q[i]) * dt
+        S[DQN, i] = dqn_new[i]
+        S[QN, i] = qn_new[i]
+        S[QGOOD, i] = q[i]
+        D[TAU, i] = tau[i]
+    return OK
+
+
+@njit(cache=True)
+def tick_task(mode, ff_nominal, M, b, J, Jdq, p, R, pd, Rd, vd, ad, TG, q, dq, P, FM, BV, BF, BM, S, D, SC):
+    """One task-space tick (eq. 8 then :func:`finish`); pinocchio terms at the controlled state.
+
+    The controlled state is (q_n, q̇_n) = S[QN], S[DQN], or the measured (q, q̇) in mode none.
+    """
+    n = q.shape[0]
+    qdd = np.empty(n)
+    if mode == MODE_NONE:
+        task_qdd(J, Jdq, p, R, dq, pd, Rd, vd, ad, TG, SC[W0], SC[MU2], qdd)
+    else:
+        task_qdd(J, Jdq, p, R, S[DQN], pd, Rd, vd, ad, TG, SC[W0], SC[MU2], qdd)
+    return finish(mode, ff_nominal, M, b, qdd, q, dq, P, FM, BV, BF, BM, S, D, SC)
+
+
+@njit(cache=True)
+def tick_joint(mode, ff_nominal, M, b, qd, dqd, ddqd, PJ, q, dq, P, FM, BV, BF, BM, S, D, SC):
+    """One joint-space tick (eq. 7 then :func:`finish`)."""
+    n = q.shape[0]
+    qdd = np.empty(n)
+    if mode == MODE_NONE:
+        joint_qdd(q, dq, qd, dqd, ddqd, PJ, qdd)
+    else:
+        joint_qdd(S[QN], S[DQN], qd, dqd, ddqd, PJ, qdd)
+    return finish(mode, ff_nominal, M, b, qdd, q, dq, P, FM, BV, BF, BM, S, D, SC)

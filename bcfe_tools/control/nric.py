@@ -1,0 +1,255 @@
+"""The bounded NRIC controller (the paper's Fig. 2, eqs. (3), (7)/(8), (10)).
+
+Per tick, from the measured (q_r, q̇_r) only:
+
+    τ_c        = eq. (7) (joint space) or eq. (8) (task space) on the nominal state (q_n, q̇_n)
+    e_rn       = q_n − q_r
+    τ_a        = (K + I/γ²)(ė_rn + Kp e_rn + KI ∫e_rn)                        eq. (3)
+    to_real    = (I − Λ) τ_a = clip(τ_a, ±f(|q̇_r|)),  to_nominal = Λ τ_a      eq. (10), λ law
+    τ (real)   = sat(τ_c + τ̂_f(q̇) + to_real)
+    nominal    M(q_n) q̈_n + C q̇_n + g = τ_c − to_nominal, semi-implicit Euler over dt
+
+Sign convention: with e_rn = q_n − q_r, τ_a is the torque that *added* to the real plant
+drives it toward the nominal one, i.e. minus the paper's τ_a of eqs. (2)/(10) (where the
+real plant gets τ_c − (I − Λ)τ_a and the nominal τ_c + Λτ_a). The split is sign-symmetric,
+so Λ is the paper's. M_n = M_r, C_n = C_r, g_n = g_r (the paper's assumption): the nominal
+plant is the pinocchio model of the same robot file. Derivations: docs/control.md.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from bcfe_tools.control import _kernels as K
+from bcfe_tools.control.feedforward import DEFAULT_SIGN_WIDTH, pack_friction
+from bcfe_tools.control.split import alpha_bound
+from bcfe_tools.control.targets import Diagnostics, JointTarget, TaskTarget
+from bcfe_tools.dynamics import RigidBody
+from bcfe_tools.errors import BcfeError, ConfigError
+
+MODES = ("none", "ff", "bounded", "nric")
+SPACES = ("task", "joint")
+_LWA = pin.LOCAL_WORLD_ALIGNED
+
+
+class ControlError(BcfeError):
+    """The controller was used wrongly (state shape, non-finite reset state, step before reset)."""
+
+
+def _pack_bounds(tables) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Bound tables → padded breakpoints (n, m) [rad/s], values (n, m) [N m], counts (n,)."""
+    m = max(len(t.velocity) for t in tables)
+    BV = np.zeros((len(tables), m))
+    BF = np.zeros((len(tables), m))
+    BM = np.zeros(len(tables), dtype=np.int64)
+    for i, t in enumerate(tables):
+        k = len(t.velocity)
+        BV[i, :k], BF[i, :k], BM[i] = t.velocity, t.value, k
+    return BV, BF, BM
+
+
+class _Const:
+    """A one-row bound table (constant f_i)."""
+
+    def __init__(self, c: float) -> None:
+        self.velocity = np.array([0.0])
+        self.value = np.array([c])
+
+
+class BoundedNric:
+    """Bounded NRIC controller for one robot; call :meth:`reset`, then :meth:`step` each tick.
+
+    Args:
+        robot: :class:`~bcfe_tools.robot.Robot` (its pinocchio model is the nominal plant).
+        cfg: :class:`~bcfe_tools.bounds.config.ControllerConfig` for the same joints.
+        mode: ``none`` (nominal controller on the measured state; no feed-forward, no
+            compensation), ``ff`` (feed-forward, bound 0: Λ = I), ``bounded`` (bound α·w
+            if ``alpha`` is given, else the config's f_i(|q̇|)), ``nric`` (Λ = 0).
+        alpha: constant bound scale [N m] for mode ``bounded`` (w = 1, 1, 1, .5, .5, .5).
+        space: ``task`` (eq. 8, needs 6 joints) or ``joint`` (eq. 7).
+        dt: control period [s]; None: 1 / cfg.control_rate_hz.
+        sign_width: feed-forward sign smoothing tanh(q̇/width) [rad/s].
+        ff_velocity: velocity the feed-forward is evaluated at: ``measured`` q̇_r or ``nominal`` q̇_n.
+        singular_threshold: manipulability sqrt(det J Jᵀ) below which eq. (8) is damped.
+        singular_damping: μ²_max of the damping at zero manipulability [m² | 1].
+
+    Raises:
+        ConfigError: unknown mode/space, joints of ``cfg`` and ``robot`` differ, bad alpha/dt.
+    """
+
+    def __init__(self, robot, cfg, mode: str = "bounded", alpha: float | None = None,
+                 space: str = "task", dt: float | None = None, *,
+                 sign_width: float = DEFAULT_SIGN_WIDTH, ff_velocity: str = "measured",
+                 singular_threshold: float = 1e-3, singular_damping: float = 1e-2) -> None:
+        if mode not in MODES:
+            raise ConfigError(f"controller mode '{mode}' unknown (expected one of: {', '.join(MODES)})")
+        if space not in SPACES:
+            raise ConfigError(f"controller space '{space}' unknown (expected one of: {', '.join(SPACES)})")
+        if tuple(cfg.joint_names) != tuple(robot.joint_names):
+            raise ConfigError(f"config joints ({', '.join(cfg.joint_names)}) do not match robot "
+                              f"'{robot.name}' joints ({', '.join(robot.joint_names)})")
+        n = robot.n
+        if space == "task" and n != 6:
+            raise ConfigError(f"task-space control (eq. 8) needs a 6-joint arm; robot '{robot.name}' has {n} "
+                              "(use space='joint')")
+        if alpha is not None:
+            if mode != "bounded":
+                raise ConfigError(f"alpha applies to mode 'bounded' only (mode is '{mode}'; leave alpha=None)")
+            if not (float(alpha) >= 0):
+                raise ConfigError(f"alpha must be ≥ 0 [N m] (∞ allowed), got {alpha}")
+        dt = 1.0 / float(cfg.control_rate_hz) if dt is None else float(dt)
+        if not (math.isfinite(dt) and dt > 0):
+            raise ConfigError(f"control period dt must be a positive number of seconds, got {dt}")
+        if not (sign_width > 0 and math.isfinite(sign_width)):
+            raise ConfigError(f"sign_width must be > 0 [rad/s], got {sign_width}")
+        if ff_velocity not in ("measured", "nominal"):
+            raise ConfigError(f"ff_velocity '{ff_velocity}' unknown (expected 'measured' or 'nominal')")
+        if not (singular_threshold > 0 and singular_damping >= 0):
+            raise ConfigError("singular_threshold must be > 0 and singular_damping ≥ 0")
+
+        self.robot, self.cfg, self.mode, self.alpha, self.space, self.dt = robot, cfg, mode, alpha, space, dt
+        self.n = n
+        self._body = RigidBody(robot)
+        self._model, self._data, self._fid = self._body.model, self._body.data, self._body.tcp_id
+        self._mode = MODES.index(mode)
+        self._none = mode == "none"
+        self._task = space == "task"
+        self._ffn = ff_velocity == "nominal"
+
+        nr = cfg.nric
+        P = np.zeros((K.N_P, n))
+        P[K.KC] = np.asarray(nr.K, float) + 1.0 / np.asarray(nr.gamma, float) ** 2  # K + I/γ², eq. (3)
+        P[K.KP], P[K.KI] = nr.Kp, nr.KI
+        P[K.LIM] = np.minimum(np.asarray(cfg.torque_limit, float), robot.effort_limit)
+        codes, fpar = pack_friction(cfg.friction, robot.joint_names)
+        if mode == "none":
+            codes[:] = 0
+        P[K.F0:K.F3 + 1] = fpar
+        self._P, self._FM = P, codes
+        if mode == "bounded" and alpha is None:
+            tables = [cfg.bound[j] for j in robot.joint_names]
+        else:
+            c = {"none": np.zeros(n), "ff": np.zeros(n), "nric": np.full(n, np.inf)}.get(mode)
+            c = alpha_bound(alpha, n) if c is None else c
+            tables = [_Const(x) for x in c]
+        self._BV, self._BF, self._BM = _pack_bounds(tables)
+        self._PJ = np.vstack([np.asarray(cfg.joint_gains.kp, float), np.asarray(cfg.joint_gains.kv, float)])
+        tg = cfg.task_gains
+        self._TG = np.vstack([np.asarray(tg.M_d, float), np.asarray(tg.K_d, float), np.asarray(tg.B_d, float)])
+        self._SC = np.array([dt, sign_width, singular_threshold, singular_damping])
+        self._S = np.zeros((4, n))
+        self._D = np.zeros((K.N_D, n))
+        self._qn, self._dqn = self._S[K.QN], self._S[K.DQN]
+        self._z6, self._zn = np.zeros(6), np.zeros(n)
+        self._t = math.nan
+        self._ready = False
+        self._fault = False
+        self._hold = np.zeros(n)
+        self._warm_up()
+
+    # -- life cycle ---------------------------------------------------------------------
+    def _warm_up(self) -> None:
+        """Compile (or load from cache) the kernel for the types the tick will pass."""
+        S, D = self._S.copy(), self._D.copy()
+        q = np.zeros(self.n)
+        if self._task:
+            p, R = self._body.tcp_pose(q)
+            self._S[K.QN] = q
+            self._call(q, q.copy(), TaskTarget(p, np.ascontiguousarray(R)))
+        else:
+            self._call(q, q.copy(), JointTarget(q.copy()))
+        self._S[:], self._D[:] = S, D
+
+    def reset(self, q, dq=None) -> None:
+        """Start the nominal plant at the measured state q [rad] (n,), q̇ [rad/s] (n,) (None = 0).
+
+        Clears the integral of eq. (3) and a latched fault.
+        """
+        q = np.asarray(q, dtype=float)
+        dq = np.zeros(self.n) if dq is None else np.asarray(dq, dtype=float)
+        for name, x in (("q", q), ("dq", dq)):
+            if x.shape != (self.n,):
+                raise ControlError(f"reset: {name} has shape {x.shape}, expected ({self.n},) for joints "
+                                   f"{', '.join(self.robot.joint_names)}")
+            if not np.all(np.isfinite(x)):
+                raise ControlError(f"reset: {name} has non-finite entries {x}; the controller needs a valid state")
+        self._S[:] = 0.0
+        self._S[K.QN], self._S[K.DQN], self._S[K.QGOOD] = q, dq, q
+        self._D[:] = 0.0
+        self._fault = False
+        self._ready = True
+
+    # -- the tick -----------------------------------------------------------------------
+    def _call(self, q, dq, target) -> int:
+        m, d = self._model, self._data
+        qs, vs = (q, dq) if self._none else (self._qn, self._dqn)
+        if self._task:
+            pin.forwardKinematics(m, d, qs, vs, self._zn)
+            T = pin.updateFramePlacement(m, d, self._fid)
+            pin.computeJointJacobians(m, d)
+            J = pin.getFrameJacobian(m, d, self._fid, _LWA)
+            Jdq = pin.getFrameClassicalAcceleration(m, d, self._fid, _LWA).vector  # J̇ q̇ [m/s², rad/s²]
+            M = pin.crba(m, d, qs)
+            b = pin.nonLinearEffects(m, d, qs, vs)
+            v, a = target.v, target.a
+            return K.tick_task(self._mode, self._ffn, M, b, J, Jdq, T.translation, T.rotation,
+                               target.p, target.R, self._z6 if v is None else v, self._z6 if a is None else a,
+                               self._TG, q, dq, self._P, self._FM, self._BV, self._BF, self._BM,
+                               self._S, self._D, self._SC)
+        M = pin.crba(m, d, qs)
+        b = pin.nonLinearEffects(m, d, qs, vs)
+        dqd, ddqd = target.dq, target.ddq
+        return K.tick_joint(self._mode, self._ffn, M, b, target.q, self._zn if dqd is None else dqd,
+                            self._zn if ddqd is None else ddqd, self._PJ, q, dq, self._P, self._FM,
+                            self._BV, self._BF, self._BM, self._S, self._D, self._SC)
+
+    def step(self, t: float, q: np.ndarray, dq: np.ndarray, target: TaskTarget | JointTarget) -> np.ndarray:
+        """One control tick: measured q [rad] (n,), q̇ [rad/s] (n,) at time t [s] → τ [N m] (n,).
+
+        Inputs are trusted to be float64 arrays of shape (n,) (checked once in :meth:`reset`).
+        A non-finite measurement, or a non-finite result, latches a fault: from then on the
+        command is the hold torque g(q_last_good) (saturated) until :meth:`reset`.
+        """
+        if not self._ready:
+            raise ControlError("step called before reset(q, dq): the nominal plant has no initial state")
+        self._t = t
+        if self._fault:
+            return self._hold.copy()
+        code = self._call(q, dq, target) if math.isfinite(t) else K.BAD_MEASUREMENT
+        if code != K.OK:
+            self._enter_fault()
+            return self._hold.copy()
+        return self._D[K.TAU].copy()
+
+    def _enter_fault(self) -> None:
+        qg = self._S[K.QGOOD]
+        g = pin.computeGeneralizedGravity(self._model, self._data, qg)
+        lim = self._P[K.LIM]
+        self._hold = np.clip(g, -lim, lim)
+        self._D[:] = 0.0
+        self._D[K.TAU] = self._hold
+        self._fault = True
+
+    # -- diagnostics --------------------------------------------------------------------
+    @property
+    def fault(self) -> bool:
+        """True once a non-finite measurement or result was seen (latched until reset)."""
+        return self._fault
+
+    @property
+    def last(self) -> Diagnostics:
+        """Copies of the last tick's quantities (see :class:`~bcfe_tools.control.targets.Diagnostics`)."""
+        D, S = self._D, self._S
+        tau = D[K.TAU].copy()
+        return Diagnostics(t=self._t, tau=tau, tau_c=D[K.TAU_C].copy(), tau_a=D[K.TAU_A].copy(),
+                           to_real=D[K.TO_REAL].copy(), to_nominal=D[K.TO_NOM].copy(),
+                           bound=D[K.BOUND].copy(), tau_ff=D[K.TAU_FF].copy(),
+                           q_n=S[K.QN].copy(), dq_n=S[K.DQN].copy(),
+                           saturated=np.abs(tau) >= self._P[K.LIM], fault=self._fault)
+
+    @property
+    def torque_limit(self) -> np.ndarray:
+        """The saturation applied to commands [N m] (n,): min of config and model limits."""
+        return self._P[K.LIM].copy()
