@@ -1,10 +1,70 @@
-"""`bcfe fit-bound` (being built; see its issue)."""
+"""`bcfe fit-bound`: velocity-dependent compensation bounds f_i(|q̇|) from the identification
+residuals (or the paper's constant α·w), written with the gains into one ``bcfe.toml``."""
 from __future__ import annotations
 
+import math
+from pathlib import Path
+from typing import Annotated
+
 import typer
+from rich.table import Table
+
+from bcfe_cli._common import console
 
 
-def fit_bound() -> None:
-    """Not built yet."""
-    typer.echo("bcfe fit-bound: not built yet", err=True)
-    raise typer.Exit(1)
+def _v(x: float) -> str:
+    return "∞" if math.isinf(x) else f"{x:.3g}"
+
+
+def fit_bound(
+    folder: Annotated[Path | None, typer.Argument(help="Identification run folder (default: the newest "
+                                                  "runs/*/identify holding residuals.parquet).")] = None,
+    model: Annotated[str, typer.Option(help="Feed-forward model whose residuals are bounded: static or lugre.")] = "static",
+    coverage: Annotated[float, typer.Option(help="Requested fraction of samples with |residual| ≤ f, per |q̇| bin.")] = 0.99,
+    margin: Annotated[float, typer.Option(help="Safety factor on the fitted envelope.")] = 1.2,
+    confidence: Annotated[float, typer.Option(help="Confidence of the per-bin quantile upper bound.")] = 0.95,
+    bins: Annotated[int, typer.Option(help="Initial number of log-spaced |q̇| bins (thin bins are merged).")] = 12,
+    constant: Annotated[float | None, typer.Option(help="Write the paper's constant bound α·w with this α [N m] "
+                                                   "instead of fitting.")] = None,
+    weights: Annotated[str, typer.Option(help="w for --constant, one per joint.")] = "1,1,1,0.5,0.5,0.5",
+    gains: Annotated[Path | None, typer.Option(help="bcfe.toml to take the gains and limits from (default: "
+                                               "data/configs/<robot>_default.toml).")] = None,
+    out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/fit-bound beside the "
+                                             "identify folder).")] = None,
+    plots: Annotated[bool, typer.Option(help="Write one bound_<joint>.png per joint.")] = True,
+) -> None:
+    """Fit compensation bounds and write bcfe.toml for the controller."""
+    from bcfe_tools.bounds.pipeline import fit_bounds, parse_weights
+
+    res = fit_bounds(folder, model=model, coverage=coverage, margin=margin, confidence=confidence, bins=bins,
+                     constant=constant, weights=parse_weights(weights), gains=gains, out=out, plots=plots)
+    if constant is None:
+        table = Table(title=f"bcfe fit-bound: achieved coverage per |q̇| bin ({model} model, requested "
+                      f"{coverage:.1%} at {confidence:.0%} confidence, margin {margin:g})")
+        for h in ("joint", "|q̇| bin [rad/s]", "samples", "n_eff", "quantile UCB [N m]", "bound f [N m]", "coverage"):
+            table.add_column(h, justify="left" if h == "joint" else "right")
+        for j, jb in res.joints.items():
+            for k, b in enumerate(jb.bins):
+                ucb = f"{b.quantile_ucb:.3g}" + ("" if b.certified else " (max, uncertified)")
+                table.add_row(j if k == 0 else "", f"{_v(b.lo)} – {_v(b.hi)}", str(b.n), f"{b.n_eff:.0f}", ucb,
+                              f"{b.f_min:.3g} – {b.f_max:.3g}", f"{b.coverage:.2%}")
+        console.print(table)
+        summ = Table(title="fitted bound vs the constant bound of equal coverage (same samples)")
+        for h in ("joint", "coverage", "equal-coverage constant [N m]", "mean f, log |q̇| [N m]", "ratio (log)",
+                  "ratio (samples)"):
+            summ.add_column(h, justify="left" if h == "joint" else "right")
+        for j, jb in res.joints.items():
+            c = jb.comparison
+            summ.add_row(j, f"{c.coverage:.2%}", f"{c.constant:.3g}", f"{c.mean_log:.3g}", f"{c.ratio_log:.3f}",
+                         f"{c.ratio_samples:.3f}")
+        console.print(summ)
+        for j, jb in res.joints.items():
+            if not jb.fit.certified:
+                console.print(f"[yellow]warning:[/] {j}: too few effective samples for a {coverage:.1%} bound at "
+                              f"{confidence:.0%} confidence; the sample maximum was used (longer sweeps help)")
+    else:
+        for j, jb in res.joints.items():
+            console.print(f"{j}: constant bound {jb.table.value[0]:.4g} N m covers {jb.coverage:.2%} of the residuals")
+    if res.kept_default:
+        console.print(f"[yellow]note:[/] not identified, feed-forward kept from the gains file: {', '.join(res.kept_default)}")
+    console.print(f"wrote {res.out / 'bcfe.toml'}", highlight=False, soft_wrap=True)

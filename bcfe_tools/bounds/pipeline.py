@@ -1,0 +1,172 @@
+"""`bcfe fit-bound` as a library call: identification folder -> bcfe.toml, plots, summary.
+
+Stages: read identification (``identification.json``, ``residuals.parquet``) -> one bound per
+joint (velocity-dependent fit, or the paper's constant α·w) -> config from the gains file ->
+write everything into a staged output folder.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from bcfe_tools.bounds.config import default_config_path, load_config, save_config
+from bcfe_tools.bounds.fit import (
+    PAPER_WEIGHTS,
+    BoundComparison,
+    VelocityBound,
+    achieved_coverage,
+    compare_to_constant,
+    fit_velocity_bound,
+    paper_constant_bounds,
+)
+from bcfe_tools.bounds.report import BinCoverage, bin_coverage, plot_joint
+from bcfe_tools.bounds.residuals import read_identification, read_residuals
+from bcfe_tools.bounds.schema import BoundTable, ControllerConfig
+from bcfe_tools.errors import ConfigError, RunError
+from bcfe_tools.runs import default_out, latest_stage, staged_output
+
+METHOD = "order statistics (binomial), n_eff = n / tau_int (Sokal window), per log-spaced |dq| bin"
+
+
+class JointBound(NamedTuple):
+    """The outcome for one identified joint.
+
+    Attributes:
+        joint: name; table: the bound written to the config;
+        fit: the velocity-dependent fit (None with ``--constant``);
+        comparison: against the equal-coverage constant on the fit's samples (None with --constant);
+        coverage: in-sample coverage of ``table``; bins: per-bin coverage (None with --constant).
+    """
+
+    joint: str
+    table: BoundTable
+    fit: VelocityBound | None
+    comparison: BoundComparison | None
+    coverage: float
+    bins: list[BinCoverage] | None
+
+
+class FitBoundResult(NamedTuple):
+    """What `bcfe fit-bound` produced: the config, per-joint outcomes, the files written."""
+
+    config: ControllerConfig
+    joints: dict[str, JointBound]
+    kept_default: tuple[str, ...]
+    out: Path
+    files: tuple[str, ...]
+
+
+def parse_weights(text: str) -> tuple[float, ...]:
+    """``"1,1,1,0.5,0.5,0.5"`` -> floats; RunError naming the option otherwise."""
+    try:
+        return tuple(float(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise RunError(f"--weights '{text}': expected comma-separated numbers, e.g. 1,1,1,0.5,0.5,0.5") from None
+
+
+def _gains_config(robot: str, gains: str | os.PathLike | None) -> ControllerConfig:
+    if gains is not None:
+        p = Path(gains)
+        return load_config(p / "bcfe.toml" if p.is_dir() else p)
+    try:
+        return load_config(default_config_path(Path(robot).stem if robot.endswith((".xml", ".urdf")) else robot))
+    except ConfigError as exc:
+        raise ConfigError(f"{exc}; pass --gains <bcfe.toml> with the gains for this robot") from None
+
+
+def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", coverage: float = 0.99,
+               margin: float = 1.2, confidence: float = 0.95, bins: int = 12, constant: float | None = None,
+               weights: tuple[float, ...] = PAPER_WEIGHTS, gains: str | os.PathLike | None = None,
+               out: str | os.PathLike | None = None, plots: bool = True) -> FitBoundResult:
+    """Fit the bounds of an identification run and write ``bcfe.toml`` (+ plots, ``bounds.json``).
+
+    Args:
+        folder: ``runs/<stamp>/identify`` (default: the newest with residuals.parquet).
+        model: feed-forward model whose residuals are bounded: static | lugre.
+        coverage, margin, confidence, bins: see :func:`~bcfe_tools.bounds.fit.fit_velocity_bound`.
+        constant: α of the paper's constant bound α·w instead of the fit; weights: w.
+        gains: bcfe.toml to take gains and limits from (default data/configs/<robot>_default.toml).
+        out: output folder (default ``runs/<stamp>/fit-bound`` beside ``folder``).
+    """
+    folder = latest_stage("identify", required_file="residuals.parquet") if folder is None else Path(folder)
+    if not folder.is_dir():
+        raise RunError(f"{folder}: identification folder not found (expected the output folder of `bcfe identify`)")
+    ident = read_identification(folder)
+    residuals = read_residuals(folder, model)
+    base = _gains_config(ident.robot, gains)
+    names = base.joint_names
+    for j in residuals:
+        if j not in names:
+            raise RunError(f"{folder}/residuals.parquet: joint '{j}' is not a joint of robot '{base.robot}' "
+                           f"({', '.join(names)})")
+    const = paper_constant_bounds(constant, weights, names) if constant is not None else None
+    friction, bound, joints = dict(base.friction), dict(base.bound), {}
+    for j, res in residuals.items():
+        p = ident.params.get(j, {}).get(model)
+        if p is None:
+            raise RunError(f"{folder}/identification.json: joint '{j}' has no '{model}' fit (needed for --model {model})")
+        friction[j] = p
+        a, x = np.abs(res.dq), np.abs(res.r)
+        if const is not None:
+            table = const[j]
+            joints[j] = JointBound(j, table, None, None, achieved_coverage(table, a, x), None)
+        else:
+            vb = fit_velocity_bound(res, coverage, confidence, margin, bins)
+            table = vb.table
+            joints[j] = JointBound(j, table, vb, compare_to_constant(vb, a, x), achieved_coverage(table, a, x),
+                                   bin_coverage(vb, table, a, x))
+        bound[j] = table
+    if const is not None:  # the constant applies to every joint, identified or not
+        bound = dict(const)
+    kept = tuple(j for j in names if j not in residuals)
+    prov = {"source": str(folder.resolve()), "model": model, "identify_seed": -1 if ident.seed is None else ident.seed,
+            "gains_from": str(gains) if gains is not None else "bundled default"}
+    if const is not None:
+        prov.update(kind="constant", alpha=float(constant), weights=",".join(f"{w:g}" for w in weights))
+    else:
+        uncert = [j for j, jb in joints.items() if not jb.fit.certified]
+        prov.update(kind="velocity", coverage=coverage, margin=margin, confidence=confidence, bins=bins,
+                    method=METHOD, uncertified_joints=",".join(uncert))
+    prov["kept_from_gains_file"] = ",".join(kept)  # joints not identified: feed-forward (and fit bound) from the gains file
+    cfg = base.replace(friction=friction, bound=bound, provenance=prov)
+    out = default_out("fit-bound", after=folder) if out is None else Path(out)
+    files = ["bcfe.toml", "bounds.json"]
+    with staged_output(out) as tmp:
+        save_config(cfg, tmp / "bcfe.toml", header=f"Written by `bcfe fit-bound` from {folder}\n"
+                    + ("Bound: the paper's constant alpha * w." if const is not None else
+                       f"Bound: velocity-dependent, {coverage:.1%} coverage per |dq| bin at {confidence:.0%} "
+                       f"confidence, margin {margin:g}."))
+        (tmp / "bounds.json").write_text(json.dumps(_summary(joints, prov), indent=2))
+        if plots:
+            for j, jb in joints.items():
+                res = residuals[j]
+                a, x = np.abs(res.dq), np.abs(res.r)
+                c_eq = jb.comparison.constant if jb.comparison is not None else None
+                label = f"{jb.coverage:.2%} in-sample"
+                plot_joint(tmp / f"bound_{j}.png", j, a, x, jb.table, c_eq, label)
+                files.append(f"bound_{j}.png")
+    return FitBoundResult(cfg, joints, kept, out, tuple(files))
+
+
+def _num(x: float) -> float | None:
+    return None if (x is None or not math.isfinite(x)) else float(x)
+
+
+def _summary(joints: dict[str, JointBound], prov: dict) -> dict:
+    doc = {"provenance": prov, "joints": {}}
+    for j, jb in joints.items():
+        d = {"velocity": jb.table.velocity.tolist(), "value": jb.table.value.tolist(), "coverage": jb.coverage}
+        if jb.comparison is not None:
+            c = jb.comparison
+            d.update(certified=jb.fit.certified, equal_coverage_constant=c.constant, mean_bound_log=c.mean_log,
+                     mean_bound_samples=c.mean_samples, ratio_log=c.ratio_log, ratio_samples=c.ratio_samples,
+                     v_range=list(jb.fit.v_range),
+                     bins=[{"lo": b.lo, "hi": _num(b.hi), "n": b.n, "n_eff": b.n_eff, "quantile_ucb": b.quantile_ucb,
+                            "certified": b.certified, "coverage": _num(b.coverage)} for b in jb.bins])
+        doc["joints"][j] = d
+    return doc
