@@ -31,7 +31,9 @@ S_Z, S_T, S_LOAD, S_QMPREV, S_DQF = 0, 1, 2, 3, 4
 S_E, S_PHI, S_TAU0, S_D, S_TAUSAT, S_TAUF = 5, 6, 7, 8, 9, 10
 S_OUT = 11     # rows 11..14: current measurement q, dq, tau, temp
 S_DELAY = 15   # rows 15..18: measurement delayed by one tick
-NS = 19
+S_ACC = 19     # joint acceleration of the last step [rad/s²] (velocity predictor)
+S_FSMAX = 20   # this step's largest Stribeck level Fs' [N m] (bound of σ0|z|)
+NS = 21
 
 # --- F: scalars ---
 F_H, F_BETA, F_LOAD, F_RIPPLE, F_THERMAL, F_FRICTION, F_SENSORS, F_LATENCY, F_TRES, F_DTC = range(10)
@@ -42,13 +44,16 @@ NF = 10
 def friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping):
     """Saturate τ_cmd [N m]; linearise LuGre over the step; write qfrc_applied, dof_damping.
 
-    LuGre with the step's bristle rate a = σ0|q̇_k|/g frozen (exact exponential update):
+    LuGre with the step's bristle rate a = σ0|v̂|/g(v̂) frozen (exact exponential update),
+    v̂ = q̇_k + h q̈_{k−1} the predicted velocity of the step:
         z_{k+1} = z e^{−ah} + q̇_{k+1} h φ,  φ = (1 − e^{−ah})/(ah)
         τ_f = σ0 z_{k+1} + σ1 (z_{k+1} − z)/h + σ2 q̇_{k+1} = τ0 + D q̇_{k+1}
     with the Stribeck level g = Fc' + (Fs' − Fc') exp(−(q̇/vs)²) where
         Fc' = Fc (1 + ripple(q)) c_T + k_load |τ_load|,  Fs' likewise,
         ripple(q) = r1 sin(q + φ1) + r2 sin(2q + φ2),  c_T = 1 − α_c (T − T_ref),
         σ2' = σ2 (1 − α_v (T − T_ref)).
+    After the step |z| is kept within Fs'/σ0, the invariant set of the LuGre ODE (it only
+    acts when a step is under-resolved, i.e. q̇ changes a lot within one step).
     """
     n = tau_cmd.shape[0]
     h = F[F_H]
@@ -81,11 +86,13 @@ def friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping):
             extra = P[P_KLOAD, i] * abs(S[S_LOAD, i])
         fc = P[P_FC, i] * scale + extra
         fs = P[P_FS, i] * scale + extra
-        r = v / P[P_VS, i]
+        vhat = v + h * S[S_ACC, i]
+        r = vhat / P[P_VS, i]
         g = fc + (fs - fc) * np.exp(-r * r)
         s0 = P[P_S0, i]
         s1 = P[P_S1, i]
-        ah = s0 * abs(v) / g * h
+        ah = s0 * abs(vhat) / g * h
+        S[S_FSMAX, i] = fs if fs > fc else fc
         e = np.exp(-ah)
         if ah > 1e-8:
             phi = (1.0 - e) / ah
@@ -115,8 +122,15 @@ def friction_post(P, F, S, qpos, qvel, qacc, noise, sense, out):
         v1 = qvel[i]
         tauf = S[S_TAU0, i] + S[S_D, i] * v1
         S[S_TAUF, i] = tauf
+        S[S_ACC, i] = qacc[i]
         if F[F_FRICTION] != 0.0:
-            S[S_Z, i] = S[S_Z, i] * S[S_E, i] + v1 * h * S[S_PHI, i]
+            z = S[S_Z, i] * S[S_E, i] + v1 * h * S[S_PHI, i]
+            zmax = S[S_FSMAX, i] / P[P_S0, i]   # LuGre keeps σ0|z| ≤ max g = Fs'
+            if z > zmax:
+                z = zmax
+            elif z < -zmax:
+                z = -zmax
+            S[S_Z, i] = z
             # link-side load carried by the reducer: τ_cmd − τ_f − J_rotor q̈ [N m]
             S[S_LOAD, i] = S[S_TAUSAT, i] - tauf - P[P_ARM, i] * qacc[i]
             if F[F_THERMAL] != 0.0:

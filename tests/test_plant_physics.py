@@ -1,0 +1,174 @@
+"""Physics of the simulated plant against independent truth (issue 2, section 3)."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from bcfe_tools.dynamics import RigidBody
+from bcfe_tools.friction import lugre_steady_state
+from bcfe_tools.plant import Plant, load_profile
+from bcfe_tools.robot import load_robot
+
+Q0 = np.array([0.0, -0.5, -1.5, 0.0, -1.1416, 0.0])  # [rad] arm bent, tool pointing down
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot("indy7")
+
+
+@pytest.fixture(scope="module")
+def rb(robot):
+    return RigidBody(robot)
+
+
+@pytest.fixture(scope="module")
+def profile():
+    return load_profile("indy7_default")
+
+
+@pytest.fixture(scope="module")
+def plain(profile):
+    """The default profile with every extra effect off: pure LuGre + Stribeck + sensors."""
+    return profile.with_effects(load_dependent_coulomb=False, ripple=False, thermal=False)
+
+
+def _hold(plant, rb, extra, steps):
+    """Apply g(q_true) + extra for ``steps`` ticks; return the true positions (steps, n)."""
+    out = np.empty((steps, plant.n))
+    for k in range(steps):
+        plant.step(rb.gravity(plant.true_q) + extra)
+        out[k] = plant.true_q
+    return out
+
+
+def _ramp_and_hold(plant, rb, j, level, ramp, hold):
+    """Ramp joint j's torque (on top of g(q_true)) to ``level`` [N m] in ``ramp`` [s], hold
+    it for ``hold`` [s]; return joint j's true positions [rad] over the whole run."""
+    extra = np.zeros(plant.n)
+    steps = int(round((ramp + hold) / plant.dt))
+    out = np.empty(steps)
+    for k in range(steps):
+        extra[j] = level * min(1.0, (k + 1) * plant.dt / ramp)
+        plant.step(rb.gravity(plant.true_q) + extra)
+        out[k] = plant.true_q[j]
+    return out
+
+
+@pytest.mark.parametrize("name", ["indy7_default", "indy7_alt"])
+@pytest.mark.parametrize("j", range(6))
+def test_joint_sticks_below_breakaway(robot, rb, name, j):
+    """Ramped in 0.5 s to 0.8 Fs (all effects on), a joint moves < 2 Fs/σ0 in 10 s of holding."""
+    profile = load_profile(name)
+    jt = profile.joints[robot.joint_names[j]]
+    plant = Plant(robot, profile, seed=1)
+    plant.reset(Q0)
+    q = _ramp_and_hold(plant, rb, j, 0.8 * jt.Fs, 0.5, 10.0)
+    drift = np.abs(q - Q0[j]).max()
+    assert drift < 2 * jt.Fs / jt.sigma0, f"{robot.joint_names[j]} moved {drift:.3g} rad"
+
+
+@pytest.mark.parametrize("j,frac", [(0, 0.3), (2, 0.6), (5, 0.8)])
+def test_presliding_follows_lugre_curve(robot, rb, plain, j, frac):
+    """A slow ramp to τ < Fs deflects the joint by −(Fs/σ0) ln(1 − τ/Fs) (LuGre, q̇ ≪ vs) within 3 %."""
+    jt = plain.joints[robot.joint_names[j]]
+    plant = Plant(robot, plain, seed=1)
+    plant.reset(Q0)
+    q = _ramp_and_hold(plant, rb, j, frac * jt.Fs, 1.0, 0.5)
+    expected = -(jt.Fs / jt.sigma0) * np.log(1.0 - frac)
+    assert abs((q[-1] - Q0[j]) - expected) < 0.03 * expected
+
+
+@pytest.mark.parametrize("j", [0, 4])
+def test_torque_above_breakaway_slides(robot, rb, plain, j):
+    """A constant torque of 1.2 Fs starts the joint sliding (displacement ≫ Fs/σ0 in 0.3 s)."""
+    jt = plain.joints[robot.joint_names[j]]
+    plant = Plant(robot, plain, seed=1)
+    plant.reset(Q0)
+    extra = np.zeros(6)
+    extra[j] = 1.2 * jt.Fs
+    q = _hold(plant, rb, extra, 300)
+    assert q[-1, j] - Q0[j] > 20 * jt.Fs / jt.sigma0
+    assert plant.true_dq[j] > 0
+
+
+@pytest.mark.parametrize("j,v", [(0, 0.004), (0, -0.02), (0, 0.3), (4, 0.01), (4, -0.05), (4, 0.5)])
+def test_steady_friction_matches_stribeck_plus_viscous(robot, rb, plain, j, v):
+    """At constant velocity the mean measured τ − g(q) equals sign(v) g(v) + σ2 v within 1 %."""
+    jt = plain.joints[robot.joint_names[j]]
+    plant = Plant(robot, plain, seed=2)
+    plant.reset(Q0)
+    kp = np.array([1500, 1500, 800, 200, 200, 100.0])   # [N m/rad] hold the other joints
+    kv = np.array([150, 150, 80, 20, 20, 10.0])         # [N m s/rad]
+    kpv, kiv = 40 * kp[j] / 100, 400 * kp[j] / 100     # velocity PI of joint j
+    integ, ff = 0.0, jt.Fs * np.sign(v)
+    target = Q0.copy()
+    samples, vel = [], []
+    for k in range(2500):
+        q, dq = plant.true_q, plant.true_dq
+        target[j] = Q0[j] + v * k * plant.dt
+        err_v = v - dq[j]
+        integ += err_v * plant.dt
+        tau = rb.gravity(q) + kp * (target - q) - kv * dq
+        tau[j] = rb.gravity(q)[j] + ff + kpv * err_v + kiv * integ
+        m = plant.step(tau)
+        if k >= 1500:
+            samples.append(m.tau[j] - rb.gravity(q)[j])
+            vel.append(plant.true_dq[j])
+    vbar = float(np.mean(vel))
+    assert abs(vbar - v) < 1e-3 * abs(v) + 1e-6, f"velocity {vbar} not held at {v}"
+    expected = float(lugre_steady_state(vbar, jt.Fc, jt.Fs, jt.vs, jt.sigma2))
+    got = float(np.mean(samples))
+    assert abs(got - expected) < 0.01 * abs(expected), f"friction {got:.4f} vs analytic {expected:.4f}"
+
+
+def test_same_seed_same_trajectory(robot, rb, profile):
+    """Two plants with the same seed give bit-identical measurements; another seed differs."""
+    runs = []
+    for seed in (7, 7, 8):
+        plant = Plant(robot, profile, seed=seed)
+        m = plant.reset(Q0)
+        log = []
+        for k in range(400):
+            tau = rb.gravity(m.q) + 30.0 * np.sin(0.01 * k) * np.array([1, 1, 0.5, 0.2, 0.2, 0.2])
+            m = plant.step(tau)
+            log.append(np.concatenate([m.q, m.dq, m.tau, m.temp]))
+        runs.append(np.array(log))
+    assert np.array_equal(runs[0], runs[1])
+    assert not np.array_equal(runs[0], runs[2])
+
+
+def test_changing_the_profile_changes_the_motion(robot, rb):
+    """The same torque sequence moves the arm differently under the default and alt profiles."""
+    finals = []
+    for name in ("indy7_default", "indy7_alt"):
+        plant = Plant(robot, load_profile(name), seed=0)
+        plant.reset(Q0)
+        for k in range(1000):
+            plant.step(rb.gravity(plant.true_q) + np.array([40, 30, 12, 4, 4, 4.0]) * np.sin(0.004 * k))
+        finals.append(plant.true_q)
+    assert np.abs(finals[0] - finals[1]).max() > 1e-2
+
+
+@pytest.mark.parametrize("name,j", [("indy7_default", 5), ("indy7_alt", 1)])
+def test_one_ms_step_converges_to_fine_integration(robot, rb, name, j):
+    """Stick-slip under a ±1.5 Fs square wave at the 1 ms step matches 16 substeps per step:
+    position within 1 % of the motion's range, friction RMS within 8 % of Fs."""
+    base = load_profile(name)
+    jt = base.joints[robot.joint_names[j]]
+    runs = []
+    for sub in (1, 16):
+        plant = Plant(robot, dataclasses.replace(base, substeps=sub), seed=0)
+        plant.reset(Q0)
+        q, f = np.empty(1500), np.empty(1500)
+        extra = np.zeros(6)
+        for k in range(1500):
+            extra[j] = 1.5 * jt.Fs * np.sign(np.sin(0.005 * k))
+            plant.step(rb.gravity(plant.true_q) + extra)
+            q[k], f[k] = plant.true_q[j], plant.friction_torque[j]
+        runs.append((q, f))
+    (q1, f1), (q16, f16) = runs
+    assert np.abs(q1 - q16).max() < 0.01 * np.ptp(q16)
+    assert np.sqrt(np.mean((f1 - f16) ** 2)) < 0.08 * jt.Fs
