@@ -1,0 +1,94 @@
+"""Bounded, scaled nonlinear least squares with casadi + IPOPT, and the fit result type.
+
+    min_u  ½ Σ_k r_k(u)²   s.t.  lb ≤ u ≤ ub,        parameters p = scale ⊙ u (or 10^u)
+
+The solver's status is checked; a failure becomes :class:`~bcfe_tools.errors.FitError`
+naming the joint and the model. Standard errors come from the residual Jacobian J at the
+optimum: cov(p) = s² (JᵀJ)⁻¹ with s² = Σ r² / (N − p).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from bcfe_tools.errors import FitError
+
+_OK = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
+IPOPT_OPTS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
+              "ipopt.max_iter": 500, "ipopt.tol": 1e-10, "ipopt.acceptable_tol": 1e-7}
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """One fitted model of one joint.
+
+    Attributes:
+        model: "static", "lugre_steady" or "lugre_presliding".
+        params: name → value (SI units).
+        stderr: name → standard error (same units; nan where not identifiable).
+        rms: RMS residual of the fitted data [N m].
+        n: number of residuals.
+        status: IPOPT's return status; iterations: IPOPT iterations.
+    """
+
+    model: str
+    params: dict[str, float]
+    stderr: dict[str, float]
+    rms: float
+    n: int
+    status: str
+    iterations: int
+    extra: dict[str, float] = field(default_factory=dict)
+
+
+def solve_least_squares(u: ca.SX, residual: ca.SX, u0, lb, ub, *, joint: str, model: str,
+                        g: ca.SX | None = None, lbg=None, ubg=None,
+                        gauss_newton: bool = False) -> tuple[np.ndarray, str, int]:
+    """Minimise ½‖residual(u)‖² over the box [lb, ub] (and lbg ≤ g(u) ≤ ubg); returns
+    (u*, status, iterations). ``gauss_newton=True`` gives IPOPT the Gauss–Newton Hessian
+    JᵀJ (for long simulation residuals, where building the exact Hessian costs more than the
+    solve; box constraints only). Raises FitError naming ``joint`` and ``model`` on failure."""
+    nlp = {"x": u, "f": 0.5 * ca.sumsqr(residual)}
+    if g is not None:
+        nlp["g"] = g
+    try:
+        opts = dict(IPOPT_OPTS)
+        if gauss_newton:
+            J = ca.jacobian(residual, u)
+            lam_f, none = ca.SX.sym("lam_f"), ca.SX.sym("none", 0)
+            opts["hess_lag"] = ca.Function("gn", [u, none, lam_f, none], [ca.triu(lam_f * (J.T @ J))],
+                                           ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])
+        solver = ca.nlpsol("fit", "ipopt", nlp, opts)
+        args = {"x0": np.asarray(u0, float), "lbx": np.asarray(lb, float), "ubx": np.asarray(ub, float)}
+        if g is not None:
+            args.update(lbg=lbg, ubg=ubg)
+        sol = solver(**args)
+    except Exception as exc:  # casadi raises RuntimeError with its internals
+        raise FitError(f"joint '{joint}', model {model}: the solver failed ({str(exc).splitlines()[0][:160]})") from None
+    stats = solver.stats()
+    status = str(stats.get("return_status", "unknown"))
+    x = np.asarray(sol["x"], float).ravel()
+    if status not in _OK or not np.all(np.isfinite(x)):
+        raise FitError(f"joint '{joint}', model {model}: IPOPT did not converge (status {status})")
+    return x, status, int(stats.get("iter_count", -1))
+
+
+def jacobian_stderr(jac: np.ndarray, resid: np.ndarray) -> np.ndarray:
+    """Standard errors from the residual Jacobian (N, p) and residuals (N,) at the optimum."""
+    n, p = jac.shape
+    s2 = float(resid @ resid) / max(n - p, 1)
+    jtj = jac.T @ jac
+    try:
+        cov = np.linalg.pinv(jtj, rcond=1e-12) * s2
+    except np.linalg.LinAlgError:
+        return np.full(p, np.nan)
+    return np.sqrt(np.clip(np.diag(cov), 0.0, None))
+
+
+def casadi_jacobian(u: ca.SX, residual: ca.SX, u_opt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(J (N, p), r (N,)) of ``residual`` with respect to ``u`` evaluated at ``u_opt``."""
+    f = ca.Function("rj", [u], [residual, ca.jacobian(residual, u)])
+    r, J = f(u_opt)
+    return np.asarray(J, float), np.asarray(r, float).ravel()

@@ -1,0 +1,170 @@
+"""Run the sweep protocol (:mod:`.design`) on the simulated robot and log it.
+
+The controller sees only the plant's measurements (q, q̇) and the rigid-body model:
+    τ = g(q) + J_jj q̈_ref + Kp (q_ref − q) + Kd (q̇_ref − q̇) + Ki ∫(q_ref − q) dt
+for the swept joint (PID with bandwidth ω: Kp = 3Jω², Kd = 3Jω, Ki = Jω³, where J is the
+model's M_jj at the pose) and a PD plus gravity for the joints held at the pose. The
+integral, which ends up carrying the friction, is mirrored (I → −I) whenever the
+reference reverses, so plateaus after a reversal settle quickly.
+Joints are independent experiments, each from a reset at the pose with its own seed, so
+they run in parallel processes (pinocchio holds the GIL); their logs are joined in order.
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from bcfe_tools.dynamics import RigidBody
+from bcfe_tools.identify.design import SweepDesign, plateau_reference, return_move, torque_ramp
+from bcfe_tools.identify.log import JointLog, Log, concat_logs
+
+Progress = Callable[[str, str, int, int], None]  # (joint, label, ticks done, ticks total)
+_REPORT_EVERY = 500  # ticks
+_QUEUE = None
+
+
+def joint_seed(seed: int, k: int) -> int:
+    """Plant seed of joint ``k``'s experiment, derived from the run's seed."""
+    return int(np.random.SeedSequence([int(seed), int(k)]).generate_state(1)[0])
+
+
+def default_pose(robot) -> np.ndarray:
+    """The sweep pose [rad]: q = 0, clipped into the joint ranges (upright for the Indy7:
+    straight arm, no gravity load on any joint at the centre of its sweep)."""
+    return np.clip(np.zeros(robot.n), robot.lower, robot.upper)
+
+
+def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np.ndarray | None = None,
+                progress: Progress | None = None) -> Log:
+    """Sweep joint ``k`` on a fresh :class:`~bcfe_tools.plant.Plant` and return its log."""
+    from bcfe_tools.plant import Plant  # the simulated robot: the only place a profile is used
+
+    plant = Plant(robot, profile, seed=joint_seed(seed, k))
+    dt, n, name = plant.dt, robot.n, robot.joint_names[k]
+    pose = default_pose(robot) if pose is None else np.asarray(pose, float)
+    rb = RigidBody(robot)
+    J = rb.mass_matrix(pose).diagonal()
+    w = design.bandwidth
+    kp, kd = 3 * J * w ** 2, 3 * J * w  # held joints: PD with the same bandwidth
+    ki = J[k] * w ** 3
+    ref = plateau_reference(design, robot.velocity_limit[k], dt)
+    lo, hi = robot.lower[k], robot.upper[k]
+    span = float(np.max(ref.q) - np.min(ref.q))
+    centre = float(np.clip(pose[k], lo + span / 2 + 0.05, hi - span / 2 - 0.05)) if np.isfinite(lo) else pose[k]
+    q_ref = pose.copy()
+    q_ref[k] = centre + ref.q[0]
+    n_plateau = ref.q.shape[0]
+    n_back = int(round(1.0 / dt))
+    n_settle = int(round(0.5 / dt))
+    ramp_len = torque_ramp(1.0, design.ramp_s, dt).shape[0]
+    total = n_plateau + n_back + n_settle + ramp_len
+    T = np.empty(total)
+    Q, DQ, TAU, TEMP = (np.empty((total, n)) for _ in range(4))
+    m = plant.reset(q_ref)
+    integ, prev_dir = 0.0, 0.0
+    tau = np.zeros(n)
+    grav = rb.gravity
+    low_friction: list[float] = []
+    n_low = max(np.argmax(ref.level >= 2), 1)  # ticks of the two slowest levels
+    label = ""
+
+    def record(i, m):
+        T[i], Q[i], DQ[i], TAU[i], TEMP[i] = m.t, m.q, m.dq, m.tau, m.temp
+
+    for i in range(total):
+        if i < n_plateau:  # constant-velocity plateaus
+            q_ref[k] = centre + ref.q[i]
+            e = q_ref - m.q
+            de = -m.dq
+            de[k] += ref.dq[i]
+            d = np.sign(ref.dq[i])
+            if d != 0 and prev_dir != 0 and d != prev_dir:
+                integ = -integ
+            prev_dir = d if d != 0 else prev_dir
+            integ += ki * e[k] * dt
+            tau = grav(m.q) + kp * e + kd * de
+            tau[k] += integ + J[k] * ref.ddq[i]
+            if i < n_low and abs(ref.dq[i]) > 0 and ref.level[i] >= 0:
+                low_friction.append(abs(tau[k] - grav(m.q)[k]))
+            if i % _REPORT_EVERY == 0 and ref.level[i] >= 0:
+                label = f"speed {ref.level[i] + 1}/{design.n_speeds} ({abs(ref.dq[i]):.3g} rad/s)"
+        elif i < n_plateau + n_back:  # back to the pose
+            if i == n_plateau:
+                back = return_move(m.q[k], pose[k], n_back * dt, dt)
+            q_ref[k] = back[i - n_plateau]
+            tau = grav(m.q) + kp * (q_ref - m.q) - kd * m.dq
+            label = "presliding"
+        elif i < n_plateau + n_back + n_settle:  # settle, then release
+            tau = grav(m.q) + kp * (q_ref - m.q) - kd * m.dq
+            if i == n_plateau + n_back + n_settle - 1:
+                amp = design.presliding_level * float(np.median(low_friction)) if low_friction else 0.0
+                ramp = torque_ramp(amp, design.ramp_s, dt)
+        else:  # presliding: joint k released, gravity-compensated, torque ramp
+            tau = grav(m.q) + kp * (q_ref - m.q) - kd * m.dq
+            tau[k] = grav(m.q)[k] + ramp[i - n_plateau - n_back - n_settle]
+        m = plant.step(tau)
+        record(i, m)
+        if progress is not None and (i % _REPORT_EVERY == 0 or i == total - 1):
+            progress(name, label, i + 1, total)
+    joints = {nm: JointLog(q=Q[:, j], dq=DQ[:, j], tau=TAU[:, j], temp=TEMP[:, j])
+              for j, nm in enumerate(robot.joint_names)}
+    return Log(t=T, joints=joints)
+
+
+def _init_worker(queue) -> None:
+    global _QUEUE
+    _QUEUE = queue
+
+
+def _queue_progress(joint, label, done, total) -> None:
+    _QUEUE.put((joint, label, done, total))
+
+
+def _worker(args) -> Log:
+    robot_path, profile, k, design, seed, pose = args
+    from bcfe_tools.robot import load_robot
+
+    return sweep_joint(load_robot(robot_path), profile, k, design, seed, pose,
+                       progress=_queue_progress if _QUEUE is not None else None)
+
+
+def run_sweeps(robot, profile, joints: list[str], design: SweepDesign, seed: int, workers: int = 2,
+               pose: np.ndarray | None = None, progress: Progress | None = None) -> Log:
+    """Sweep each joint of ``joints`` (names, model order kept) and join their logs.
+
+    ``workers`` > 1 runs joints in that many processes; ``progress`` is called in this
+    process with (joint, label, ticks done, ticks total).
+    """
+    ks = [robot.joint_index(j) for j in joints]
+    if workers <= 1 or len(ks) == 1:
+        return concat_logs([sweep_joint(robot, profile, k, design, seed, pose, progress) for k in ks])
+    ctx = mp.get_context("fork")
+    queue = ctx.Queue()
+    robot_arg = str(robot.path) if robot.name not in ("indy7",) else robot.name
+    with ProcessPoolExecutor(max_workers=min(workers, len(ks)), mp_context=ctx,
+                             initializer=_init_worker, initargs=(queue,)) as pool:
+        futures = [pool.submit(_worker, (robot_arg, profile, k, design, seed, pose)) for k in ks]
+        while not all(f.done() for f in futures):
+            _drain(queue, progress, timeout=0.1)
+        _drain(queue, progress, timeout=0.0)
+        logs = [f.result() for f in futures]
+    return concat_logs(logs)
+
+
+def _drain(queue, progress, timeout: float) -> None:
+    import queue as _q
+
+    try:
+        item = queue.get(timeout=timeout) if timeout > 0 else queue.get_nowait()
+    except _q.Empty:
+        return
+    while True:
+        if progress is not None:
+            progress(*item)
+        try:
+            item = queue.get_nowait()
+        except _q.Empty:
+            return
