@@ -41,10 +41,10 @@ def log3(R, out):
     """Rotation vector ω (3,) [rad] with exp([ω]×) = R, for a rotation matrix R (3, 3)."""
     c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
     c = min(1.0, max(-1.0, c))
-    th = math.acos(c)
     vx = R[2, 1] - R[1, 2]
     vy = R[0, 2] - R[2, 0]
     vz = R[1, 0] - R[0, 1]
+    th = math.atan2(0.5 * math.sqrt(vx * vx + vy * vy + vz * vz), c)  # accurate near 0 and π
     if th < 1e-5:  # θ/(2 sin θ) = 1/2 + θ²/12 + O(θ⁴)
         k = 0.5 + th * th / 12.0
         out[0] = k * vx

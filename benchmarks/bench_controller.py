@@ -1,0 +1,87 @@
+"""Controller tick benchmark (issue 5 §8): task-space bounded NRIC tick on the 6-DOF Indy7.
+
+Prints the median tick [µs], the median of the same pinocchio calls the tick makes, timed
+alone in the same run on the same states, and their ratio (target: ≤ 2.5). Blocks of the two
+are interleaved so load from other processes hits both alike.
+
+    python benchmarks/bench_controller.py [--blocks 30] [--ticks 2000] [--space task|joint] [--mode bounded]
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from bcfe_tools.bounds.config import default_config
+from bcfe_tools.control import BoundedNric, JointTarget, TaskTarget
+from bcfe_tools.dynamics import RigidBody
+from bcfe_tools.robot import load_robot
+
+LWA = pin.LOCAL_WORLD_ALIGNED
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--blocks", type=int, default=30)
+    ap.add_argument("--ticks", type=int, default=2000)
+    ap.add_argument("--space", default="task", choices=("task", "joint"))
+    ap.add_argument("--mode", default="bounded")
+    args = ap.parse_args()
+
+    robot, cfg = load_robot("indy7"), default_config("indy7")
+    ctrl = BoundedNric(robot, cfg, mode=args.mode, space=args.space, dt=1e-3)
+    body = RigidBody(robot)
+    q0 = np.array([0.0, -0.5, 1.5, 0.0, 1.0, 0.0])
+    p0, R0 = body.tcp_pose(q0)
+    T = args.ticks
+    t = np.arange(T) * 1e-3
+    w = 2 * np.pi * 0.5
+    # measured states: a small oscillation about q0; targets: TCP moving along x
+    qs = q0 + 0.02 * np.sin(w * t)[:, None] * np.linspace(1, 0.5, 6)
+    dqs = 0.02 * w * np.cos(w * t)[:, None] * np.linspace(1, 0.5, 6)
+    if args.space == "task":
+        targets = [TaskTarget(p0 + np.array([0.02 * np.sin(w * tk), 0, 0]), R0,
+                              np.array([0.02 * w * np.cos(w * tk), 0, 0, 0, 0, 0]), None) for tk in t]
+    else:
+        targets = [JointTarget(qs[k] + 0.01, dqs[k], None) for k in range(T)]
+
+    m, d, fid = ctrl._model, ctrl._data, ctrl._fid  # the controller's own pinocchio model/data
+    qn, dqn, z = ctrl._qn, ctrl._dqn, np.zeros(6)
+    task = args.space == "task"
+
+    def pin_calls(k: int) -> None:  # exactly the calls BoundedNric._call makes
+        if task:
+            pin.forwardKinematics(m, d, qn, dqn, z)
+            T_ = pin.updateFramePlacement(m, d, fid)
+            pin.computeJointJacobians(m, d)
+            pin.getFrameJacobian(m, d, fid, LWA)
+            pin.getFrameClassicalAcceleration(m, d, fid, LWA).vector
+            T_.translation, T_.rotation
+        pin.crba(m, d, qn)
+        pin.nonLinearEffects(m, d, qn, dqn)
+
+    tick_us, pin_us = [], []
+    for _ in range(args.blocks):
+        ctrl.reset(qs[0], dqs[0])
+        step = ctrl.step
+        t0 = time.perf_counter()
+        for k in range(T):
+            step(t[k], qs[k], dqs[k], targets[k])
+        tick_us.append((time.perf_counter() - t0) / T * 1e6)
+        t0 = time.perf_counter()
+        for k in range(T):
+            pin_calls(k)
+        pin_us.append((time.perf_counter() - t0) / T * 1e6)
+    assert not ctrl.fault
+    tk, pc = float(np.median(tick_us)), float(np.median(pin_us))
+    print(f"space={args.space} mode={args.mode} blocks={args.blocks} x {T} ticks")
+    print(f"median tick          : {tk:7.2f} us  (IQR {np.percentile(tick_us, 25):.2f}-{np.percentile(tick_us, 75):.2f})")
+    print(f"median pinocchio only: {pc:7.2f} us  (IQR {np.percentile(pin_us, 25):.2f}-{np.percentile(pin_us, 75):.2f})")
+    print(f"ratio tick / pinocchio: {tk / pc:5.2f}  (target <= 2.5)")
+    print(f"max rate at this tick: {1e6 / tk / 1e3:6.1f} kHz")
+
+
+if __name__ == "__main__":
+    main()
