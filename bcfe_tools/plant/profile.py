@@ -101,7 +101,7 @@ class PlateMaterial:
 
     timeconst: float = 0.002
     dampratio: float = 1.0
-    solimp: tuple[float, float, float] = (0.95, 0.99, 0.0005)
+    solimp: tuple[float, float, float] = (0.99, 0.995, 0.0005)
     friction: float = 0.4
 
 
