@@ -6,6 +6,8 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich import box
+from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
@@ -27,7 +29,7 @@ def run(
 ) -> None:
     """Run Exp1 and/or Exp2 and print the metrics table."""
     from bcfe_tools.scenarios.plan import plan_runs
-    from bcfe_tools.scenarios.report import table_rows
+    from bcfe_tools.scenarios.report import INTERACTION, TRACKING, by_scenario, table_rows
     from bcfe_tools.scenarios.runner import run_experiments
 
     runs = plan_runs(scenario, mode, alpha or None)
@@ -40,13 +42,17 @@ def run(
 
         outcome = run_experiments(runs, config=config, out=out, profile=profile, seed=seed, duration=duration,
                                   workers=workers, on_progress=progress)
-    header, rows = table_rows(outcome.entries)
-    table = Table(title="bcfe run: metrics (against the ideal motion)")
-    for h in header:
-        table.add_column(h, justify="left" if h in ("scenario", "run") else "right")
-    for r in rows:
-        table.add_row(*r)
-    console.print(table)
+    for name, group in by_scenario(outcome.entries).items():
+        for keys, what in ((TRACKING, "errors against the ideal motion"), (INTERACTION, "plate and push")):
+            header, rows = table_rows(group, short=True, keys=keys)
+            if len(header) == 1:
+                continue
+            table = Table(title=f"{name}: {what}", title_justify="left", box=box.SIMPLE_HEAD)
+            for h in header:
+                table.add_column(escape(h), justify="left" if h == "run" else "right", no_wrap=True)
+            for r in rows:
+                table.add_row(*r)
+            console.print(table)
     for c in outcome.checks:
         mark = "[green]yes[/]" if c.holds else "[red]NO[/]"
         console.print(f"  {mark}  {c.expected}: {c.measured}", highlight=False)

@@ -14,7 +14,7 @@ from bcfe_tools.scenarios.ik import solve_ik
 from bcfe_tools.scenarios.path import rectangle
 from bcfe_tools.scenarios.plan import plan_runs
 from bcfe_tools.scenarios.report import expectations
-from bcfe_tools.scenarios.spec import build_scenario
+from bcfe_tools.scenarios.spec import build_scenario, tool_lowest_point
 
 
 @pytest.fixture(scope="module")
@@ -77,11 +77,12 @@ def test_joint_speeds_stay_in_the_papers_range(robot, body):
     assert 0.15 <= peak <= 0.35
 
 
-def test_exp2_plate_blocks_the_lower_edge_only(robot):
-    """The plate's top lies above the tool's lowest point on the path and below the upper edge."""
-    sc = build_scenario("exp2", robot)
-    z = sc.path.corners[:, 2]
-    assert z.min() - 0.03 < sc.plate.top < z.min()
+def test_exp2_plate_top_is_the_intrusion_above_the_tools_lowest_point(robot, body):
+    """At the lower corner the tool's lowest point lies the plate intrusion below the plate's top."""
+    sc = build_scenario("exp2", robot, plate_intrusion=0.012)
+    q = solve_ik(body, sc.path.corners[1], sc.R, sc.q0).q
+    assert sc.plate.top - tool_lowest_point(robot, q) == pytest.approx(0.012, abs=1e-6)
+    assert sc.plate.top < sc.path.corners[1, 2] < sc.path.corners[0, 2]
     assert sc.push.t_start > sc.path.t_end and sc.duration > sc.push.t_release
 
 
@@ -125,7 +126,7 @@ def test_push_metrics_on_a_known_response():
     after = t > 4
     x[after] = 0.01 * np.exp(-(t[after] - 4) / 0.5)
     p = np.c_[x, np.zeros_like(t), np.zeros_like(t)]
-    pm = mt.push_metrics(t, p, 2.0, 4.0)
+    pm = mt.push_metrics(t, p, np.zeros_like(p), 2.0, 4.0)
     assert pm.push_displacement_m == pytest.approx(0.01, rel=1e-3)
     assert pm.return_time_s == pytest.approx(0.5 * np.log(5), abs=2e-3)
 
@@ -134,7 +135,7 @@ def test_push_that_never_returns_has_no_return_time():
     """A TCP that stays 5 mm away after release has return_time None."""
     t = np.arange(0, 6, 1e-3)
     p = np.c_[np.where(t > 2, 0.005, 0.0), np.zeros_like(t), np.zeros_like(t)]
-    assert mt.push_metrics(t, p, 2.0, 4.0).return_time_s is None
+    assert mt.push_metrics(t, p, np.zeros_like(p), 2.0, 4.0).return_time_s is None
 
 
 def test_default_plan_matches_the_issue():

@@ -85,10 +85,15 @@ def plate_metrics(force: np.ndarray, dt: float, threshold: float = CONTACT_THRES
 class PushMetrics(NamedTuple):
     """Push response.
 
-    push_displacement_m: largest TCP distance [m] from its position at push onset, while the
-    push acts. return_time_s: time [s] from release until the TCP is back within
-    ``tolerance`` of that position and stays there to the end of the run; None when it never
-    returns. final_offset_m: distance [m] at the end of the run.
+    push_displacement_m: largest TCP distance [m] from its position at push onset while the
+    push acts (how far the push moves it). return_time_s: time [s] from release until the
+    TCP is within ``tolerance`` of the ideal motion and stays there to the end of the run
+    (0 if it never left; None if it never returns). final_offset_m: distance [m] to the
+    ideal motion at the end of the run.
+
+    The return is measured against the ideal motion, not the onset position, because the
+    TCP need not be at rest on its target when the push begins (after the plate, NRIC's
+    integral of eq. (3) unwinds over seconds).
     """
 
     push_displacement_m: float
@@ -96,25 +101,26 @@ class PushMetrics(NamedTuple):
     final_offset_m: float
 
 
-def push_metrics(t: np.ndarray, p: np.ndarray, t_on: float, t_release: float,
+def push_metrics(t: np.ndarray, p: np.ndarray, p_ideal: np.ndarray, t_on: float, t_release: float,
                  tolerance: float = RETURN_TOLERANCE_M) -> PushMetrics:
-    """Displacement under a push acting on [t_on, t_release] [s] and the return after it."""
+    """Displacement under a push acting on [t_on, t_release] [s] and the return after it;
+    t (T,) [s], p and p_ideal (T, 3) [m]."""
     t = np.asarray(t, dtype=float)
     p = np.asarray(p, dtype=float)
     k_on = int(np.searchsorted(t, t_on))
     if k_on >= len(t):
         raise ValueError(f"push onset {t_on} s is after the end of the run ({t[-1]:.3f} s)")
-    d = np.linalg.norm(p - p[k_on], axis=1)
     during = (t >= t_on) & (t <= t_release)
-    disp = float(d[during].max())
+    disp = float(np.linalg.norm(p[during] - p[k_on], axis=1).max())
+    e = position_error(p, p_ideal)
     after = t > t_release
     if not after.any():
-        return PushMetrics(disp, None, float(d[-1]))
-    outside = after & (d > tolerance)
+        return PushMetrics(disp, None, float(e[-1]))
+    outside = after & (e > tolerance)
     if not outside.any():
         ret = 0.0
     elif outside[-1]:
         ret = None
     else:
         ret = float(t[np.flatnonzero(outside)[-1] + 1] - t_release)
-    return PushMetrics(disp, ret, float(d[-1]))
+    return PushMetrics(disp, ret, float(e[-1]))

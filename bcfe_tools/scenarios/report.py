@@ -43,7 +43,7 @@ def run_metrics(scenario: Scenario, tr: Trace, ideal: Trace) -> dict:
         e.update(mt.plate_metrics(tr.plate_force, tr.dt)._asdict())
         ps = scenario.push
         if ps is not None and ps.t_start < tr.t[-1]:
-            e.update(mt.push_metrics(tr.t, tr.p, ps.t_start, ps.t_release)._asdict())
+            e.update(mt.push_metrics(tr.t[:T], tr.p[:T], ideal.p[:T], ps.t_start, ps.t_release)._asdict())
         else:
             e.update(push_displacement_m=None, return_time_s=None, final_offset_m=None)
     e["fault_ticks"] = int(np.count_nonzero(tr.fault))
@@ -112,34 +112,53 @@ def expectations(entries: list[dict]) -> list[Check]:
     return out
 
 
-_COLUMNS = [("rms_position_error_m", "RMS pos [mm]", 1e3), ("max_position_error_m", "max pos [mm]", 1e3),
-            ("rms_orientation_error_rad", "RMS rot [mrad]", 1e3),
-            ("rms_position_error_free_m", "RMS pos free [mm]", 1e3),
-            ("peak_plate_force_n", "peak plate [N]", 1.0), ("mean_plate_force_n", "mean plate [N]", 1.0),
-            ("push_displacement_m", "push disp [mm]", 1e3), ("return_time_s", "return [s]", 1.0)]
+_COLUMNS = [("rms_position_error_m", "RMS pos [mm]", "pos rms\n[mm]", 1e3),
+            ("max_position_error_m", "max pos [mm]", "pos max\n[mm]", 1e3),
+            ("rms_orientation_error_rad", "RMS rot [mrad]", "rot rms\n[mrad]", 1e3),
+            ("rms_position_error_free_m", "RMS pos free [mm]", "free rms\n[mm]", 1e3),
+            ("peak_plate_force_n", "peak plate [N]", "plate pk\n[N]", 1.0),
+            ("mean_plate_force_n", "mean plate [N]", "plate avg\n[N]", 1.0),
+            ("push_displacement_m", "push disp [mm]", "push\n[mm]", 1e3),
+            ("return_time_s", "return [s]", "return\n[s]", 1.0)]
 
 
-def table_rows(entries: list[dict]) -> tuple[list[str], list[list[str]]]:
-    """Header and formatted rows of the metrics table (columns used by any entry)."""
-    cols = [c for c in _COLUMNS if any(c[0] in e for e in entries)]
-    header = ["scenario", "run"] + [c[1] for c in cols]
-    rows = []
+def _cell(e: dict, key: str, scale: float) -> str:
+    v = e.get(key)
+    if v is None:
+        pushed = e.get("push_displacement_m") is not None
+        return "never" if key == "return_time_s" and pushed else "–"
+    return f"{v * scale:.3f}" if scale != 1.0 or abs(v) < 100 else f"{v:.1f}"
+
+
+TRACKING = ("rms_position_error_m", "max_position_error_m", "rms_orientation_error_rad", "rms_position_error_free_m")
+INTERACTION = ("peak_plate_force_n", "mean_plate_force_n", "push_displacement_m", "return_time_s")
+
+
+def table_rows(entries: list[dict], short: bool = False,
+               keys: tuple[str, ...] | None = None) -> tuple[list[str], list[list[str]]]:
+    """Header and formatted rows of the metrics table (the columns its entries have, or
+    only ``keys``); ``short``: two-line headers for a terminal."""
+    cols = [c for c in _COLUMNS if any(c[0] in e for e in entries) and (keys is None or c[0] in keys)]
+    header = ["run"] + [c[2] if short else c[1] for c in cols]
+    return header, [[e["run"]] + [_cell(e, c[0], c[3]) for c in cols] for e in entries]
+
+
+def by_scenario(entries: list[dict]) -> dict[str, list[dict]]:
+    """Entries grouped by scenario, in order of appearance."""
+    out: dict[str, list[dict]] = {}
     for e in entries:
-        row = [e["scenario"], e["run"]]
-        for key, _, scale in cols:
-            v = e.get(key, "")
-            row.append("" if key not in e else ("never" if v is None and key == "return_time_s" else
-                                                "–" if v is None else f"{v * scale:.3f}"))
-        rows.append(row)
-    return header, rows
+        out.setdefault(e["scenario"], []).append(e)
+    return out
 
 
 def markdown(entries: list[dict], checks: list[Check]) -> str:
-    """``metrics.md``: the metrics table and the expected-outcome checks."""
-    header, rows = table_rows(entries)
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    """``metrics.md``: one metrics table per scenario and the expected-outcome checks."""
+    lines: list[str] = []
+    for name, group in by_scenario(entries).items():
+        header, rows = table_rows(group)
+        lines += [f"### {name}", "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        lines += ["| " + " | ".join(r) + " |" for r in rows] + [""]
     if checks:
-        lines += ["", "| expected outcome (issue 5, §7) | measured | holds |", "|---|---|---|"]
+        lines += ["### expected outcomes (issue 5, §7)", "", "| expected | measured | holds |", "|---|---|---|"]
         lines += [f"| {c.expected} | {c.measured} | {'yes' if c.holds else 'NO'} |" for c in checks]
     return "\n".join(lines) + "\n"

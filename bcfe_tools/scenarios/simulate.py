@@ -22,6 +22,11 @@ MODES = ("none", "ff", "bounded", "nric")
 #: Mode the ideal motion is run in: with no friction and perfect sensors there is no
 #: disturbance, so every mode reduces to the nominal closed loop (checked by a test).
 IDEAL_MODE = "none"
+#: Velocity the friction feed-forward is evaluated at. "nominal" (q̇_n of the nominal plant)
+#: rather than the controller's default "measured": with the differenced, filtered encoder
+#: velocity the smoothed Coulomb term flips sign on velocity noise at rest and drives a
+#: ~15 Hz, ±12 N m limit cycle of joint0 in these scenarios (docs/scenarios.md).
+FF_VELOCITY = "nominal"
 
 
 def make_scene(scenario: Scenario, ideal: bool):
@@ -55,7 +60,7 @@ def make_target(scenario: Scenario):
 
 
 def simulate(spec: RunSpec, scenario: Scenario, robot: Robot, cfg, profile, seed: int,
-             on_tick: Callable[[int, int], None] | None = None) -> Trace:
+             on_tick: Callable[[int, int], None] | None = None, ff_velocity: str = FF_VELOCITY) -> Trace:
     """Run ``spec`` on ``scenario`` for ``scenario.duration`` seconds at the config's rate.
 
     Args:
@@ -63,6 +68,7 @@ def simulate(spec: RunSpec, scenario: Scenario, robot: Robot, cfg, profile, seed
         profile: the plant profile (``bcfe_tools.plant.load_profile``).
         seed: plant noise seed (recorded in the trace).
         on_tick: called as on_tick(k, n_steps) every 500 ticks (progress).
+        ff_velocity: ``nominal`` or ``measured``, passed to the controller.
     """
     from bcfe_tools.control import BoundedNric
     from bcfe_tools.plant import Plant
@@ -73,7 +79,7 @@ def simulate(spec: RunSpec, scenario: Scenario, robot: Robot, cfg, profile, seed
     plant = Plant(robot, profile, seed=seed, scene=make_scene(scenario, spec.ideal), ideal=spec.ideal)
     mode = IDEAL_MODE if spec.ideal else spec.mode
     alpha = spec.alpha if mode == "bounded" else None
-    ctrl = BoundedNric(robot, cfg, mode=mode, alpha=alpha, space="task", dt=dt)
+    ctrl = BoundedNric(robot, cfg, mode=mode, alpha=alpha, space="task", dt=dt, ff_velocity=ff_velocity)
     target = make_target(scenario)
     steps = int(round(scenario.duration / dt)) + 1
     n = robot.n

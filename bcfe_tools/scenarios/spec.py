@@ -4,8 +4,9 @@ Exp1: the TCP traces a 0.24 m × 0.18 m rectangle in the vertical y–z plane in
 the robot, tool pointing down, holding that orientation; mean edge speed 0.06 m/s (peak
 0.11 m/s), which keeps the joint speeds at 0.08–0.31 rad/s peak (checked by IK).
 Exp2: the same rectangle; a 10 mm acrylic-like plate under the first part of the lower
-edge makes the desired path go ``plate_intrusion`` into it (−z); after the rectangle, at the
-final pose, a human-like push acts on the TCP and is released.
+edge makes the desired path go ``plate_intrusion`` (20 mm) into it (−z); after the
+rectangle, at the final pose, a human-like push (57 N sideways and down, 2 s) acts on the
+TCP and is released.
 See docs/scenarios.md.
 """
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.errors import RunError
 from bcfe_tools.robot import Robot
-from bcfe_tools.scenarios.ik import StartPose, start_configuration
+from bcfe_tools.scenarios.ik import StartPose, solve_ik, start_configuration
 from bcfe_tools.scenarios.path import RectanglePath, rectangle
 
 SCENARIOS = ("exp1", "exp2")
@@ -91,13 +92,31 @@ class Scenario:
         return out
 
 
-def _tool_radius(robot: Robot) -> float:
-    """Radius [m] of the model's ``tool`` sphere (0 when there is none): the plate touches it."""
+def tool_lowest_point(robot: Robot, q: np.ndarray) -> float:
+    """Lowest height [m] of the geoms (spheres, capsules) on the body carrying the TCP at q.
+
+    This is what touches a plate under the tool (on the bundled Indy7 the link6 capsule's
+    end, radius 0.045 m, reaches lower than the ``tool`` sphere). Robot model only.
+    """
     import mujoco
 
     m = robot.mujoco_model()
-    gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "tool")
-    return float(m.geom_size[gid, 0]) if gid >= 0 else 0.0
+    d = mujoco.MjData(m)
+    d.qpos[:] = q
+    mujoco.mj_kinematics(m, d)
+    sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, robot.tcp_frame)
+    body = int(m.site_bodyid[sid]) if sid >= 0 else m.nbody - 1
+    low = np.inf
+    for g in np.flatnonzero(m.geom_bodyid == body):
+        c, r = d.geom_xpos[g], m.geom_size[g]
+        if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE:
+            low = min(low, c[2] - r[0])
+        elif m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            half = abs(d.geom_xmat[g].reshape(3, 3)[2, 2]) * r[1]
+            low = min(low, c[2] - half - r[0])
+    if sid >= 0:
+        low = min(low, float(d.site_xpos[sid][2]))
+    return float(low)
 
 
 @functools.lru_cache(maxsize=4)
@@ -111,13 +130,13 @@ def _start_pose(robot_path: str, speed: float) -> tuple[RectanglePath, StartPose
 
 
 def build_scenario(name: str, robot: Robot, duration: float | None = None, speed: float = 0.06,
-                   plate_intrusion: float = 0.010, push_force=(0.0, 0.0, -40.0),
+                   plate_intrusion: float = 0.020, push_force=(0.0, 40.0, -40.0),
                    push_duration: float = 2.0) -> Scenario:
     """Exp1 or Exp2 for ``robot``; ``duration`` [s] overrides the default length.
 
     Exp1 lasts until 1.5 s after the rectangle closes. Exp2's plate spans y ∈ [−0.20, −0.02]
     m under the lower edge (corner included) with its top ``plate_intrusion`` [m] above the
-    lowest point of the tool sphere on the path, and the push starts 1 s after the rectangle
+    lowest point of the tool (:func:`tool_lowest_point`) at the lower corner, and the push starts 1 s after the rectangle
     closes and is followed by 3 s of recovery.
     """
     if name not in SCENARIOS:
@@ -129,8 +148,9 @@ def build_scenario(name: str, robot: Robot, duration: float | None = None, speed
     if name == "exp1":
         sc = Scenario("exp1", path, R, start, duration=path.t_end + 1.5)
     else:
-        z_low = float(path.corners[:, 2].min()) - _tool_radius(robot)
-        top = z_low + plate_intrusion
+        corner = path.corners[int(np.argmin(path.corners[:, 2]))]
+        q_low = solve_ik(RigidBody(robot), corner, R, start.q0).q
+        top = tool_lowest_point(robot, q_low) + plate_intrusion
         plate = PlateSpec(center=(START_CORNER[0], -0.11, top - 0.005), half_size=(0.10, 0.09, 0.005))
         push = PushSpec(t_start=path.t_end + 1.0, duration=push_duration, force=tuple(map(float, push_force)))
         sc = Scenario("exp2", path, R, start, duration=push.t_release + 3.0, plate=plate, push=push)
