@@ -32,12 +32,15 @@ def fit_bound(
     out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/fit-bound beside the "
                                              "identify folder).")] = None,
     plots: Annotated[bool, typer.Option(help="Write one bound_<joint>.png per joint.")] = True,
+    holdout: Annotated[Path | None, typer.Option(help="Another identify folder (e.g. a sweep with another seed): "
+                                                 "report the new config's coverage on its samples.")] = None,
 ) -> None:
     """Fit compensation bounds and write bcfe.toml for the controller."""
     from bcfe_tools.bounds.pipeline import fit_bounds, parse_weights
 
     res = fit_bounds(folder, model=model, coverage=coverage, margin=margin, confidence=confidence, bins=bins,
-                     constant=constant, weights=parse_weights(weights), gains=gains, out=out, plots=plots)
+                     constant=constant, weights=parse_weights(weights), gains=gains, out=out, plots=plots,
+                     holdout=holdout)
     if constant is None:
         table = Table(title=f"bcfe fit-bound: achieved coverage per |q̇| bin ({model} model, requested "
                       f"{coverage:.1%} at {confidence:.0%} confidence, margin {margin:g})")
@@ -49,14 +52,15 @@ def fit_bound(
                 table.add_row(j if k == 0 else "", f"{_v(b.lo)} – {_v(b.hi)}", str(b.n), f"{b.n_eff:.0f}", ucb,
                               f"{b.f_min:.3g} – {b.f_max:.3g}", f"{b.coverage:.2%}")
         console.print(table)
-        summ = Table(title="fitted bound vs the constant bound of equal coverage (same samples)")
-        for h in ("joint", "coverage", "equal-coverage constant [N m]", "mean f, log |q̇| [N m]", "ratio (log)",
-                  "ratio (samples)"):
+        summ = Table(title="fitted bound f vs constant bounds on the same samples (mean of f over the data's "
+                     "log |q̇| range; ratio < 1: f is lower on average)")
+        for h in ("joint", "coverage", "mean f [N m]", "const. equal overall cov. [N m]", "ratio",
+                  "const. per-bin cov. [N m]", "ratio"):
             summ.add_column(h, justify="left" if h == "joint" else "right")
         for j, jb in res.joints.items():
             c = jb.comparison
-            summ.add_row(j, f"{c.coverage:.2%}", f"{c.constant:.3g}", f"{c.mean_log:.3g}", f"{c.ratio_log:.3f}",
-                         f"{c.ratio_samples:.3f}")
+            summ.add_row(j, f"{c.coverage:.2%}", f"{c.mean_log:.3g}", f"{c.constant:.3g}", f"{c.ratio_log:.3f}",
+                         f"{c.constant_bins:.3g}", f"{c.ratio_bins_log:.3f}")
         console.print(summ)
         for j, jb in res.joints.items():
             if not jb.fit.certified:
@@ -65,6 +69,15 @@ def fit_bound(
     else:
         for j, jb in res.joints.items():
             console.print(f"{j}: constant bound {jb.table.value[0]:.4g} N m covers {jb.coverage:.2%} of the residuals")
+    if res.held_out is not None:
+        ht = Table(title=f"held-out coverage on {holdout} (residuals against this config's feed-forward)")
+        for h in ("joint", "samples", "coverage", "worst bin (≥ 1 % of samples)", "its |q̇| range [rad/s]"):
+            ht.add_column(h, justify="left" if h == "joint" else "right")
+        for j, h in res.held_out.items():
+            rng = "" if h.worst_edges is None else f"{_v(h.worst_edges[0])} – {_v(h.worst_edges[1])}"
+            worst = "" if math.isnan(h.worst_bin) else f"{h.worst_bin:.2%}"
+            ht.add_row(j, str(h.n), f"{h.coverage:.2%}", worst, rng)
+        console.print(ht)
     if res.kept_default:
         console.print(f"[yellow]note:[/] not identified, feed-forward kept from the gains file: {', '.join(res.kept_default)}")
     console.print(f"wrote {res.out / 'bcfe.toml'}", highlight=False, soft_wrap=True)

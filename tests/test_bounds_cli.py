@@ -53,6 +53,17 @@ def test_constant_bound_option(runs, tmp_path):
     assert [float(cfg.bound[j].evaluate(0.5)) for j in cfg.joint_names] == [10, 10, 10, 5, 5, 2.5]
 
 
+def test_holdout_coverage_reported(runs, tmp_path):
+    """--holdout reports, per joint, ≥ requested − 1 pp coverage on a second synthetic sweep with another seed."""
+    fit = write_identify_folder(tmp_path / "a", seed=1, joints=("joint0", "joint4"))
+    held = write_identify_folder(tmp_path / "b", seed=2, joints=("joint0", "joint4"))
+    out = tmp_path / "fb"
+    assert run_guarded(app, ["fit-bound", str(fit), "--holdout", str(held), "--out", str(out), "--no-plots"]) == 0
+    summary = json.loads((out / "bounds.json").read_text())
+    for j in ("joint0", "joint4"):
+        assert summary["held_out"][j]["coverage"] >= 0.99 - 0.01
+
+
 def _one_line_exit2(capsys, args, *fragments):
     code = run_guarded(app, args)
     lines = _err_lines(capsys)

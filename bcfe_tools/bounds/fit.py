@@ -169,31 +169,55 @@ def equal_coverage_constant(table: BoundTable, abs_dq: np.ndarray, abs_r: np.nda
 
 
 class BoundComparison(NamedTuple):
-    """Velocity-dependent bound vs the constant of equal coverage on the same samples.
+    """Velocity-dependent bound vs constant bounds on the same samples.
 
     Attributes:
-        coverage: in-sample coverage of the table; constant: the equal-coverage constant [N m];
+        coverage: in-sample coverage of the table.
+        constant: smallest constant with the same in-sample coverage over all samples [N m]
+            ("equal overall coverage"; it may leave low-velocity bins under-covered).
+        constant_bins: margin × the largest per-bin empirical ``coverage``-quantile: the
+            constant that covers the requested fraction in *every* bin, with the same margin
+            but without the confidence inflation of the fit [N m] ("equal per-bin coverage").
         mean_log: mean of f over a log-uniform grid on the data's |q̇| range [N m];
         mean_samples: mean of f(|q̇_i|) over the samples [N m];
-        ratio_log, ratio_samples: the two means over ``constant``.
+        ratio_log, ratio_samples: the two means over ``constant``;
+        ratio_bins_log, ratio_bins_samples: the two means over ``constant_bins``.
     """
 
     coverage: float
     constant: float
+    constant_bins: float
     mean_log: float
     mean_samples: float
     ratio_log: float
     ratio_samples: float
+    ratio_bins_log: float
+    ratio_bins_samples: float
+
+
+def per_bin_constant(vb: VelocityBound, abs_dq: np.ndarray, abs_r: np.ndarray) -> float:
+    """margin × max over ``vb``'s bins of the empirical ``vb.coverage``-quantile of |r| [N m]."""
+    qs = []
+    for b in vb.bins:
+        m = (abs_dq >= b.lo) & (abs_dq < b.hi)
+        if m.any():
+            qs.append(float(np.quantile(abs_r[m], vb.coverage, method="inverted_cdf")))
+    return vb.margin * max(qs)
 
 
 def compare_to_constant(vb: VelocityBound, abs_dq: np.ndarray, abs_r: np.ndarray) -> BoundComparison:
-    """Mean of the fitted bound over the data's velocity range against the equal-coverage constant."""
+    """Mean of the fitted bound over the data's velocity range against the constant bounds."""
     c = equal_coverage_constant(vb.table, abs_dq, abs_r)
+    cb = per_bin_constant(vb, abs_dq, abs_r)
     grid = np.geomspace(vb.v_range[0], vb.v_range[1], 400)
     m_log = float(np.mean(vb.table.evaluate(grid)))
     m_s = float(np.mean(vb.table.evaluate(abs_dq)))
     cov = achieved_coverage(vb.table, abs_dq, abs_r)
-    return BoundComparison(cov, c, m_log, m_s, m_log / c if c > 0 else math.inf, m_s / c if c > 0 else math.inf)
+
+    def ratio(a: float, b: float) -> float:
+        return a / b if b > 0 else math.inf
+
+    return BoundComparison(cov, c, cb, m_log, m_s, ratio(m_log, c), ratio(m_s, c), ratio(m_log, cb), ratio(m_s, cb))
 
 
 def paper_constant_bounds(alpha: float, weights: tuple[float, ...], joint_names: tuple[str, ...]) -> dict[str, BoundTable]:

@@ -24,6 +24,7 @@ from bcfe_tools.bounds.fit import (
     fit_velocity_bound,
     paper_constant_bounds,
 )
+from bcfe_tools.bounds.holdout import HeldOut, held_out_coverage
 from bcfe_tools.bounds.report import BinCoverage, bin_coverage, plot_joint
 from bcfe_tools.bounds.residuals import read_identification, read_residuals
 from bcfe_tools.bounds.schema import BoundTable, ControllerConfig
@@ -39,7 +40,7 @@ class JointBound(NamedTuple):
     Attributes:
         joint: name; table: the bound written to the config;
         fit: the velocity-dependent fit (None with ``--constant``);
-        comparison: against the equal-coverage constant on the fit's samples (None with --constant);
+        comparison: against the constant bounds on the fit's samples (None with --constant);
         coverage: in-sample coverage of ``table``; bins: per-bin coverage (None with --constant).
     """
 
@@ -59,6 +60,7 @@ class FitBoundResult(NamedTuple):
     kept_default: tuple[str, ...]
     out: Path
     files: tuple[str, ...]
+    held_out: dict[str, HeldOut] | None = None
 
 
 def parse_weights(text: str) -> tuple[float, ...]:
@@ -82,7 +84,8 @@ def _gains_config(robot: str, gains: str | os.PathLike | None) -> ControllerConf
 def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", coverage: float = 0.99,
                margin: float = 1.2, confidence: float = 0.95, bins: int = 12, constant: float | None = None,
                weights: tuple[float, ...] = PAPER_WEIGHTS, gains: str | os.PathLike | None = None,
-               out: str | os.PathLike | None = None, plots: bool = True) -> FitBoundResult:
+               out: str | os.PathLike | None = None, plots: bool = True,
+               holdout: str | os.PathLike | None = None) -> FitBoundResult:
     """Fit the bounds of an identification run and write ``bcfe.toml`` (+ plots, ``bounds.json``).
 
     Args:
@@ -92,6 +95,8 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         constant: α of the paper's constant bound α·w instead of the fit; weights: w.
         gains: bcfe.toml to take gains and limits from (default data/configs/<robot>_default.toml).
         out: output folder (default ``runs/<stamp>/fit-bound`` beside ``folder``).
+        holdout: another identify folder; the coverage of the new config on its samples is
+            reported (:mod:`.holdout`).
     """
     folder = latest_stage("identify", required_file="residuals.parquet") if folder is None else Path(folder)
     if not folder.is_dir():
@@ -134,6 +139,12 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
                     method=METHOD, uncertified_joints=",".join(uncert))
     prov["kept_from_gains_file"] = ",".join(kept)  # joints not identified: feed-forward (and fit bound) from the gains file
     cfg = base.replace(friction=friction, bound=bound, provenance=prov)
+    held = None
+    if holdout is not None:
+        bins_of = {j: [(b.lo, b.hi) for b in jb.bins] for j, jb in joints.items() if jb.bins}
+        held = held_out_coverage(cfg, holdout, bins_of)
+        prov["holdout"] = str(Path(holdout).resolve())
+        cfg = cfg.replace(provenance=prov)
     out = default_out("fit-bound", after=folder) if out is None else Path(out)
     files = ["bcfe.toml", "bounds.json"]
     with staged_output(out) as tmp:
@@ -141,30 +152,38 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
                     + ("Bound: the paper's constant alpha * w." if const is not None else
                        f"Bound: velocity-dependent, {coverage:.1%} coverage per |dq| bin at {confidence:.0%} "
                        f"confidence, margin {margin:g}."))
-        (tmp / "bounds.json").write_text(json.dumps(_summary(joints, prov), indent=2))
+        (tmp / "bounds.json").write_text(json.dumps(_summary(joints, prov, held), indent=2))
         if plots:
             for j, jb in joints.items():
                 res = residuals[j]
                 a, x = np.abs(res.dq), np.abs(res.r)
-                c_eq = jb.comparison.constant if jb.comparison is not None else None
+                c = jb.comparison
                 label = f"{jb.coverage:.2%} in-sample"
-                plot_joint(tmp / f"bound_{j}.png", j, a, x, jb.table, c_eq, label)
+                plot_joint(tmp / f"bound_{j}.png", j, a, x, jb.table, None if c is None else c.constant, label,
+                           per_bin_constant=None if c is None else c.constant_bins,
+                           per_bin_label=None if c is None else f"{coverage:.0%} in every bin, ×{margin:g}")
                 files.append(f"bound_{j}.png")
-    return FitBoundResult(cfg, joints, kept, out, tuple(files))
+    return FitBoundResult(cfg, joints, kept, out, tuple(files), held)
 
 
 def _num(x: float) -> float | None:
     return None if (x is None or not math.isfinite(x)) else float(x)
 
 
-def _summary(joints: dict[str, JointBound], prov: dict) -> dict:
+def _summary(joints: dict[str, JointBound], prov: dict, held: dict[str, HeldOut] | None) -> dict:
     doc = {"provenance": prov, "joints": {}}
+    if held is not None:
+        doc["held_out"] = {j: {"n": h.n, "coverage": h.coverage, "worst_bin_coverage": _num(h.worst_bin),
+                               "worst_bin": None if h.worst_edges is None else [_num(e) for e in h.worst_edges]}
+                           for j, h in held.items()}
     for j, jb in joints.items():
         d = {"velocity": jb.table.velocity.tolist(), "value": jb.table.value.tolist(), "coverage": jb.coverage}
         if jb.comparison is not None:
             c = jb.comparison
-            d.update(certified=jb.fit.certified, equal_coverage_constant=c.constant, mean_bound_log=c.mean_log,
-                     mean_bound_samples=c.mean_samples, ratio_log=c.ratio_log, ratio_samples=c.ratio_samples,
+            d.update(certified=jb.fit.certified, equal_coverage_constant=c.constant,
+                     per_bin_constant=c.constant_bins, mean_bound_log=c.mean_log, mean_bound_samples=c.mean_samples,
+                     ratio_log=c.ratio_log, ratio_samples=c.ratio_samples, ratio_bins_log=c.ratio_bins_log,
+                     ratio_bins_samples=c.ratio_bins_samples,
                      v_range=list(jb.fit.v_range),
                      bins=[{"lo": b.lo, "hi": _num(b.hi), "n": b.n, "n_eff": b.n_eff, "quantile_ucb": b.quantile_ucb,
                             "certified": b.certified, "coverage": _num(b.coverage)} for b in jb.bins])

@@ -47,8 +47,10 @@ def bin_coverage(vb: VelocityBound, table: BoundTable, abs_dq: np.ndarray, abs_r
 
 
 def plot_joint(path: Path, joint: str, abs_dq: np.ndarray, abs_r: np.ndarray, table: BoundTable,
-               equal_constant: float | None, coverage_label: str, max_points: int = 40000, seed: int = 0) -> Path:
-    """Residuals |r| against |q̇| (log axis) with the bound and the constant bound of equal coverage."""
+               equal_constant: float | None, coverage_label: str, per_bin_constant: float | None = None,
+               per_bin_label: str | None = None, max_points: int = 40000, seed: int = 0) -> Path:
+    """Residuals |r| against |q̇| (log axis) with the bound and the constant bounds of equal
+    overall coverage (``equal_constant``) and of the requested coverage in every bin."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -69,7 +71,9 @@ def plot_joint(path: Path, joint: str, abs_dq: np.ndarray, abs_r: np.ndarray, ta
     grid = np.geomspace(v_min, max(float(abs_dq.max()), v_min * 10), 500)
     ax.plot(grid, table.evaluate(grid), color="k", lw=2, label=f"bound f(|q̇|) ({coverage_label})")
     if equal_constant is not None:
-        ax.axhline(equal_constant, color="tab:orange", lw=1.5, ls="--", label="constant bound, equal coverage")
+        ax.axhline(equal_constant, color="tab:orange", lw=1.5, ls="--", label="constant bound, equal overall coverage")
+    if per_bin_constant is not None:
+        ax.axhline(per_bin_constant, color="tab:green", lw=1.5, ls=":", label=f"constant bound, {per_bin_label}")
     ax.set_xscale("log")
     ax.set_xlabel("|q̇| [rad/s] (measured; |q̇| = 0 drawn at the smallest |q̇|)")
     ax.set_ylabel("|friction − model| [N m]")

@@ -27,7 +27,8 @@ class JointResiduals(NamedTuple):
 
     Attributes:
         joint: joint name; t: time [s] (n,); dq: measured velocity [rad/s] (n,);
-        r: residual friction − model [N m] (n,); plateau: plateau id (n,).
+        r: residual friction − model [N m] (n,); plateau: plateau id (n,);
+        friction: measured friction [N m] (n,) (None when only residuals are known).
     """
 
     joint: str
@@ -35,6 +36,7 @@ class JointResiduals(NamedTuple):
     dq: np.ndarray
     r: np.ndarray
     plateau: np.ndarray
+    friction: np.ndarray | None = None
 
 
 class Identification(NamedTuple):
@@ -117,5 +119,5 @@ def read_residuals(folder: str | os.PathLike, model: str) -> dict[str, JointResi
                                f"(row {int(g.index[bad[0]])}); expected finite numbers")
             cols[c] = a
         out[str(joint)] = JointResiduals(str(joint), cols["t"], cols["dq"], cols["friction"] - cols[f"model_{model}"],
-                                         cols["plateau"].astype(np.int64))
+                                         cols["plateau"].astype(np.int64), cols["friction"])
     return out

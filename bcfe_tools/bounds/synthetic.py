@@ -50,7 +50,8 @@ def synthetic_residuals(seed: int, joint: str = "joint0", speeds: np.ndarray | N
 
 def write_identify_folder(folder: str | Path, seed: int = 0, joints: tuple[str, ...] = ("joint0",),
                           robot: str = "indy7", **kwargs) -> Path:
-    """An identify-stage folder (``residuals.parquet`` + ``identification.json``) from synthetic residuals."""
+    """An identify-stage folder (``residuals.parquet`` + ``identification.json``) from synthetic
+    residuals around a pure Coulomb model of 10 N m (static Fc = 10, Fv1 = 0)."""
     import pandas as pd
 
     folder = Path(folder)
@@ -62,7 +63,7 @@ def write_identify_folder(folder: str | Path, seed: int = 0, joints: tuple[str, 
         frames.append(pd.DataFrame({"joint": j, "t": res.t, "dq": res.dq, "friction": model + res.r,
                                     "model_static": model, "model_lugre": model, "plateau": res.plateau,
                                     "settling": np.zeros(len(res.t), bool)}))
-        jd[j] = {"static": {"Fc": 10.0, "Fv1": 1.0 + i, "Fv2": 0.5},
+        jd[j] = {"static": {"Fc": 10.0, "Fv1": 0.0, "Fv2": 0.5},  # = the model column above
                  "lugre": {"Fc": 10.0, "Fs": 12.0, "vs": 0.01, "sigma0": 1e4, "sigma1": 100.0, "sigma2": 1.0}}
     pd.concat(frames, ignore_index=True).to_parquet(folder / "residuals.parquet")
     (folder / "identification.json").write_text(json.dumps({"robot": robot, "seed": seed, "source": "sim", "joints": jd}))

@@ -1,0 +1,74 @@
+"""Coverage of a config's bounds on held-out samples (another identification run).
+
+The held-out residual is computed against the config's own feed-forward, r = friction −
+τ̂_f(q̇) with τ̂_f from ``cfg.friction`` (static, or LuGre at steady state), not against the
+held-out run's fit: that is the friction the compensator would face with this config.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from bcfe_tools.bounds.residuals import read_residuals
+from bcfe_tools.bounds.schema import ControllerConfig
+from bcfe_tools.errors import RunError
+from bcfe_tools.friction import LugreParams, StaticParams
+
+
+class HeldOut(NamedTuple):
+    """Held-out coverage of one joint.
+
+    Attributes:
+        joint: name; n: samples; coverage: fraction with |r| ≤ f(|q̇|);
+        worst_bin: lowest coverage over the fit's |q̇| bins that hold ≥ 1 % of the samples, with
+        its (lo, hi) edges [rad/s] (NaN / None without bins).
+    """
+
+    joint: str
+    n: int
+    coverage: float
+    worst_bin: float
+    worst_edges: tuple[float, float] | None
+
+
+def feedforward(p, dq: np.ndarray) -> np.ndarray:
+    """τ̂_f(q̇) [N m] of a config friction entry (zero for None)."""
+    if p is None:
+        return np.zeros_like(dq)
+    if isinstance(p, StaticParams):
+        return p.evaluate(dq)
+    if isinstance(p, LugreParams):
+        return p.steady_state(dq)
+    raise TypeError(p)
+
+
+def held_out_coverage(cfg: ControllerConfig, folder: str | os.PathLike,
+                      bins: dict[str, list[tuple[float, float]]] | None = None) -> dict[str, HeldOut]:
+    """Coverage of ``cfg.bound`` on the samples of ``folder``'s residuals.parquet, per joint.
+
+    ``bins``: per joint the (lo, hi) |q̇| bins of the fit, for the worst-bin figure.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise RunError(f"{folder}: held-out identification folder not found")
+    res = read_residuals(folder, "static")  # uses its 'friction' and 'dq' columns
+    out = {}
+    for j, jr in res.items():
+        if j not in cfg.bound:
+            raise RunError(f"{folder}/residuals.parquet: joint '{j}' is not in the config's robot")
+        r = jr.friction - feedforward(cfg.friction[j], jr.dq)
+        a, x = np.abs(jr.dq), np.abs(r)
+        inside = x <= cfg.bound[j].evaluate(a)
+        worst, edges = np.nan, None
+        for lo, hi in (bins or {}).get(j, []):
+            m = (a >= lo) & (a < hi)
+            if m.sum() >= 0.01 * len(a):
+                c = float(np.mean(inside[m]))
+                if not (c >= worst):
+                    worst, edges = c, (lo, hi)
+        out[j] = HeldOut(j, len(x), float(np.mean(inside)), worst, edges)
+    return out
+
