@@ -182,3 +182,19 @@ def apply_push(force, p_tcp, p_com, xfrc):
     xfrc[3] = ry * force[2] - rz * force[1]
     xfrc[4] = rz * force[0] - rx * force[2]
     xfrc[5] = rx * force[1] - ry * force[0]
+
+
+_warm = False
+
+
+def warm_up(n: int) -> None:
+    """Load (or compile) the kernels once, so the first control tick is not the slow one."""
+    global _warm
+    if _warm:
+        return
+    P, S, F = np.ones((NP, n)), np.zeros((NS, n)), np.ones(NF)
+    v = np.zeros(n)
+    friction_pre(v, P, F, S, v.copy(), v.copy(), v.copy(), v.copy())
+    friction_post(P, F, S, v.copy(), v.copy(), v.copy(), v, True, np.empty((4, n)))
+    apply_push(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(6))
+    _warm = True

@@ -122,6 +122,7 @@ class Plant:
             self._site_pos = d.site_xpos[self._tcp_site]
             self._com = d.xipos[body]
             self._push_force = np.zeros(3)
+        K.warm_up(n)
         self.reset(np.zeros(n))
 
     # ------------------------------------------------------------------ run
