@@ -13,6 +13,9 @@ from bcfe_tools.errors import ConfigError
 from bcfe_tools.robot import load_robot
 
 DT = 1e-3
+# One-tick tests at 1 kHz with the real Indy7's 4 kHz gains: the sampling warning of reset
+# (tested in test_control_closed_loop.py) is expected here.
+pytestmark = pytest.mark.filterwarnings("ignore:.*rings at the Nyquist:RuntimeWarning")
 Q0 = np.array([0.1, -0.5, 1.4, 0.2, 1.0, -0.3])
 DQ0 = np.array([0.2, -0.1, 0.15, 0.3, -0.2, 0.25])
 

@@ -18,6 +18,7 @@ plant is the pinocchio model of the same robot file. Derivations: docs/control.m
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pinocchio as pin
@@ -175,11 +176,42 @@ class BoundedNric:
                                    f"{', '.join(self.robot.joint_names)}")
             if not np.all(np.isfinite(x)):
                 raise ControlError(f"reset: {name} has non-finite entries {x}; the controller needs a valid state")
+        if not self._none:
+            self._check_sampling(q)
         self._S[:] = 0.0
         self._S[K.QN], self._S[K.DQN], self._S[K.QGOOD] = q, dq, q
         self._D[:] = 0.0
         self._fault = False
         self._ready = True
+
+    def sampling_ratio(self, q) -> np.ndarray:
+        """dt (K + 1/γ²) / m_eff per joint at q [rad], m_eff = 1/(M⁻¹)_ii [kg m²].
+
+        The velocity part of eq. (3) is a damper Kc on q̇_n − q̇_r applied through a
+        zero-order hold: alone it gives the sampled pole 1 − ratio, so the loop rings at the
+        Nyquist frequency above 1 and is unstable at 2 (before any sensor lag).
+        """
+        M = self._body.mass_matrix(np.asarray(q, dtype=float))
+        m_eff = 1.0 / np.diag(np.linalg.inv(M))
+        return self.dt * self._P[K.KC] / m_eff
+
+    def _check_sampling(self, q: np.ndarray) -> None:
+        r = self.sampling_ratio(q)
+        i = int(np.argmax(r))
+        name, kc = self.robot.joint_names[i], self._P[K.KC, i]
+        m_eff = kc * self.dt / r[i]
+        if r[i] >= 2.0:
+            raise ConfigError(
+                f"nric.K: joint '{name}' has K + 1/γ² = {kc:g} N m s/rad on an effective inertia of "
+                f"{m_eff:.3g} kg m² at this pose; sampled at dt = {self.dt:g} s that loop is unstable "
+                f"(dt·Kc/m = {r[i]:.2f} ≥ 2). Lower K below {2 * m_eff / self.dt:.3g} or control at "
+                f"≥ {kc / (2 * m_eff):.0f} Hz")
+        if r[i] > 1.0:
+            warnings.warn(
+                f"joint '{name}': dt·(K + 1/γ²)/m_eff = {r[i]:.2f} > 1 at dt = {self.dt:g} s, so the "
+                f"auxiliary loop of eq. (3) rings at the Nyquist frequency and sensor lag can destabilise "
+                f"it; K ≤ {m_eff / self.dt:.3g} N m s/rad or a rate ≥ {kc / m_eff:.0f} Hz keeps it monotone",
+                RuntimeWarning, stacklevel=3)
 
     # -- the tick -----------------------------------------------------------------------
     def _call(self, q, dq, target) -> int:
