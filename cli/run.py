@@ -56,4 +56,6 @@ def run(
     for c in outcome.checks:
         mark = "[green]yes[/]" if c.holds else "[red]NO[/]"
         console.print(f"  {mark}  {c.expected}: {c.measured}", highlight=False)
+    for w in outcome.warnings:
+        console.print(f"[yellow]controller warning:[/] {escape(w)}", highlight=False)
     console.print(f"wrote {outcome.out}/metrics.json, metrics.md, {len(outcome.figures)} figures, traces/")

@@ -121,6 +121,7 @@ class RunOutcome:
     entries: list
     checks: list
     figures: list
+    warnings: tuple = ()
 
 
 def write_outputs(out_dir: Path, ctx: RunContext, scenarios: dict[str, Scenario],
@@ -148,10 +149,16 @@ def write_outputs(out_dir: Path, ctx: RunContext, scenarios: dict[str, Scenario]
                                                                       "half_size_m": sc.plate.half_size},
                              "push": None if sc.push is None else sc.push.__dict__}
                          for n, sc in scenarios.items()},
-           "runs": entries, "expectations": [c._asdict() for c in checks]}
+           "runs": entries, "expectations": [c._asdict() for c in checks],
+           "warnings": collect_warnings(traces)}
     (out_dir / "metrics.json").write_text(json.dumps(doc, indent=2, default=_json_default) + "\n")
     (out_dir / "metrics.md").write_text(markdown(entries, checks))
     return entries, checks, [out_dir / f.name for f in figs]
+
+
+def collect_warnings(traces: dict[str, Trace]) -> list[str]:
+    """Distinct controller warnings over all runs, each once, in order of appearance."""
+    return list(dict.fromkeys(w for tr in traces.values() for w in tr.warnings))
 
 
 def _json_default(o):
@@ -181,4 +188,5 @@ def run_experiments(runs: list[RunSpec], config=None, out=None, profile: str = "
     label = "bundled defaults" if cfg_path is None else str(cfg_path)
     with staged_output(out_path) as tmp:
         entries, checks, figs = write_outputs(tmp, ctx, scenarios, traces, label)
-    return RunOutcome(out_path, entries, checks, [out_path / f.name for f in figs])
+    return RunOutcome(out_path, entries, checks, [out_path / f.name for f in figs],
+                      tuple(collect_warnings(traces)))

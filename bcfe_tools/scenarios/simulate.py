@@ -9,6 +9,7 @@ modes and differences come from the controller alone.
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Callable
 
 import numpy as np
@@ -79,7 +80,11 @@ def simulate(spec: RunSpec, scenario: Scenario, robot: Robot, cfg, profile, seed
     plant = Plant(robot, profile, seed=seed, scene=make_scene(scenario, spec.ideal), ideal=spec.ideal)
     mode = IDEAL_MODE if spec.ideal else spec.mode
     alpha = spec.alpha if mode == "bounded" else None
-    ctrl = BoundedNric(robot, cfg, mode=mode, alpha=alpha, space="task", dt=dt, ff_velocity=ff_velocity)
+    with warnings.catch_warnings(record=True) as caught:  # kept in the trace, reported once by the runner
+        warnings.simplefilter("always")
+        ctrl = BoundedNric(robot, cfg, mode=mode, alpha=alpha, space="task", dt=dt, ff_velocity=ff_velocity)
+        m = plant.reset(scenario.q0)
+        ctrl.reset(m.q, m.dq)
     target = make_target(scenario)
     steps = int(round(scenario.duration / dt)) + 1
     n = robot.n
@@ -90,8 +95,6 @@ def simulate(spec: RunSpec, scenario: Scenario, robot: Robot, cfg, profile, seed
     p_des = np.empty((steps, 3))
     force = np.empty(steps)
     fault = np.zeros(steps, dtype=bool)
-    m = plant.reset(scenario.q0)
-    ctrl.reset(m.q, m.dq)
     wall = time.perf_counter()
     for k in range(steps):
         tgt = target(m.t)
@@ -111,4 +114,5 @@ def simulate(spec: RunSpec, scenario: Scenario, robot: Robot, cfg, profile, seed
     wall = time.perf_counter() - wall
     return Trace(spec=spec, joint_names=robot.joint_names, seed=seed, t=t, q=rec["q"], dq=rec["dq"],
                  tau=rec["tau"], p=p, R=R, p_des=p_des, plate_force=force, tau_a=rec["tau_a"],
-                 to_real=rec["to_real"], bound=rec["bound"], fault=fault, wall_time_s=wall)
+                 to_real=rec["to_real"], bound=rec["bound"], fault=fault, wall_time_s=wall,
+                 warnings=tuple(dict.fromkeys(str(w.message) for w in caught)))

@@ -1,0 +1,112 @@
+"""Closed-loop real-time factor at 1 kHz: simulated plant + bounded NRIC controller, plate
+contacts on (issue 5, §8; target ≥ 15). Prints figures; asserts nothing.
+
+Workload: the first 8 s of Exp2 with bounded α = 15 (hold, descent onto the plate, sliding
+along it, dropping off its edge), i.e. free-space and in-contact ticks. Baselines timed in
+the same run: a bare ``mj_step`` of the same MuJoCo model (plate included), ``Plant.step``
+alone (replaying the recorded commands) and ``BoundedNric.step`` alone (replaying the
+recorded measurements).
+
+    python benchmarks/bench_closed_loop.py [--seconds 8] [--repeats 3]
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import mujoco
+import numpy as np
+
+from bcfe_tools.bounds.config import default_config
+from bcfe_tools.control import BoundedNric
+from bcfe_tools.plant import Plant, load_profile
+from bcfe_tools.robot import load_robot
+from bcfe_tools.scenarios.simulate import FF_VELOCITY, make_scene, make_target, simulate
+from bcfe_tools.scenarios.spec import build_scenario
+from bcfe_tools.scenarios.trace import RunSpec
+
+
+def closed_loop(plant, ctrl, target, q0, steps):
+    """One closed-loop pass; per-tick wall time [ns] (steps,), contact flag, commands, measurements."""
+    ns = np.empty(steps, dtype=np.int64)
+    contact = np.zeros(steps, dtype=bool)
+    taus, meas = [], []
+    m = plant.reset(q0)
+    ctrl.reset(m.q, m.dq)
+    clock = time.perf_counter_ns
+    for k in range(steps):
+        t0 = clock()
+        tau = ctrl.step(m.t, m.q, m.dq, target(m.t))
+        m_next = plant.step(tau)
+        ns[k] = clock() - t0
+        contact[k] = plant.data.ncon > 0
+        taus.append(tau)
+        meas.append(m)
+        m = m_next
+    return ns, contact, taus, meas
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=8.0)
+    ap.add_argument("--repeats", type=int, default=3)
+    args = ap.parse_args()
+    robot, cfg, prof = load_robot("indy7"), default_config("indy7"), load_profile("indy7_default")
+    sc = build_scenario("exp2", robot, duration=args.seconds)
+    dt = 1.0 / cfg.control_rate_hz
+    steps = int(round(args.seconds / dt))
+    plant = Plant(robot, prof, seed=0, scene=make_scene(sc, ideal=False))
+    ctrl = BoundedNric(robot, cfg, mode="bounded", alpha=15.0, space="task", dt=dt, ff_velocity=FF_VELOCITY)
+    target = make_target(sc)
+    closed_loop(plant, ctrl, target, sc.q0, 200)  # warm-up (JIT caches, allocations)
+
+    best = None
+    for _ in range(args.repeats):
+        ns, contact, taus, meas = closed_loop(plant, ctrl, target, sc.q0, steps)
+        if best is None or ns.sum() < best[0].sum():
+            best = (ns, contact, taus, meas)
+    ns, contact, taus, meas = best
+    loop_us = ns.sum() / steps / 1e3
+
+    # baseline 1: bare mj_step on the same model (plate included), from the same start
+    d = mujoco.MjData(plant.model)
+    d.qpos[:] = sc.q0
+    t0 = time.perf_counter_ns()
+    for k in range(steps):
+        mujoco.mj_step(plant.model, d)
+    mj_us = (time.perf_counter_ns() - t0) / steps / 1e3
+
+    # baseline 2: the plant alone, replaying the recorded commands
+    plant.reset(sc.q0)
+    t0 = time.perf_counter_ns()
+    for tau in taus:
+        plant.step(tau)
+    plant_us = (time.perf_counter_ns() - t0) / steps / 1e3
+
+    # baseline 3: the controller alone, replaying the recorded measurements and targets
+    tg = [target(m.t) for m in meas]
+    ctrl.reset(meas[0].q, meas[0].dq)
+    t0 = time.perf_counter_ns()
+    for m, g in zip(meas, tg):
+        ctrl.step(m.t, m.q, m.dq, g)
+    ctrl_us = (time.perf_counter_ns() - t0) / steps / 1e3
+
+    # the scenario runner itself (closed loop + target + recording every signal)
+    tr = simulate(RunSpec("exp2", "bounded", 15.0), sc, robot, cfg, prof, seed=0)
+
+    print(f"closed loop, Exp2 first {args.seconds:g} s, bounded alpha=15, 1 kHz, best of {args.repeats}:")
+    print(f"  ticks: {steps} ({contact.sum()} with contacts)")
+    print(f"  closed-loop tick        {loop_us:8.1f} us  (median {np.median(ns) / 1e3:.1f}, "
+          f"in contact {np.median(ns[contact]) / 1e3 if contact.any() else float('nan'):.1f}, "
+          f"free {np.median(ns[~contact]) / 1e3:.1f} us)")
+    print(f"  real-time factor        {1e3 * dt * 1e3 / loop_us:8.1f}   (target >= 15)")
+    print(f"  scenario runner (simulate(), recording) real-time factor {args.seconds / tr.wall_time_s:6.1f}")
+    print("baselines in the same run:")
+    print(f"  bare mj_step            {mj_us:8.1f} us  (closed loop = {loop_us / mj_us:.1f} x)")
+    print(f"  Plant.step alone        {plant_us:8.1f} us")
+    print(f"  BoundedNric.step alone  {ctrl_us:8.1f} us  (includes computing nothing else)")
+    print(f"  rest (target, glue)     {loop_us - plant_us - ctrl_us:8.1f} us")
+
+
+if __name__ == "__main__":
+    main()
