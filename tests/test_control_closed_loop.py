@@ -59,7 +59,7 @@ def _run_one_dof(robot, cfg, dt, t_end=1.5):
         q_r[k] = q[0]
         tau = ctrl.step(t[k], q, dq, tgt)
         tau_c[k], tau_a[k] = ctrl.last.tau_c[0], ctrl.last.tau_a[0]
-        tau_d[k] = 1.0 if t[k] >= 0.5 else 0.0  # step disturbance [N m]
+        tau_d[k] = 10.0 if t[k] >= 0.5 else 0.0  # step disturbance [N m]
         dq = dq + dt * (tau + tau_d[k] - C1 * dq) / M1
         q = q + dt * dq
     return t, tau_c, tau_d, q_r, tau_a
@@ -85,9 +85,10 @@ def test_ric_loop_response_equals_its_transfer_functions(one_dof):
         t, tau_c, tau_d, q_r, _ = _run_one_dof(robot, cfg, dt)
         _, y1, _ = signal.lsim(G1, tau_c, t, interp=False)
         _, y2, _ = signal.lsim(G2, tau_d, t, interp=False)
-        errs.append(np.max(np.abs(q_r - (y1 + y2))) / np.max(np.abs(q_r)))
-    assert errs[1] < 5e-3, errs
-    assert errs[1] < 0.7 * errs[0], errs
+        errs.append(np.max(np.abs(q_r - (y1 + y2))))
+    assert errs[1] < 2e-4 * np.max(np.abs(q_r))  # whole response (0.6 rad peak)
+    assert errs[1] < 0.02 * np.max(np.abs(y2))  # the disturbance part alone (≈ 8 mrad peak)
+    assert errs[1] < 0.6 * errs[0], errs  # first-order convergence in dt
 
 
 def test_ric_and_dob_with_eq5_filter_are_the_same_transfer_functions():
