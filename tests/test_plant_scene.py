@@ -39,13 +39,24 @@ def test_plate_carries_the_push_at_rest(robot, rb, plate):
         plant.step(rb.gravity(plant.true_q) - damping * plant.true_dq)
     assert np.abs(plant.true_dq).max() < 1e-3                 # at rest
     assert plant.plate_force() == pytest.approx(50.0, rel=0.05)
-    p, _ = plant.tcp_pose()
-    assert p[2] - TOOL_REACH > plate.top()[2] - 2e-4          # < 0.2 mm into the plate
+
+
+@pytest.mark.parametrize("force", [50.0, 400.0])
+def test_plate_contact_is_about_as_stiff_as_acrylic_on_steel(robot, rb, plate, force):
+    """Pressed at rest, the contact stiffness F/δ is 2e6–2e7 N/m (Hertz for a 45 mm steel cap on
+    acrylic: 3.7e6 N/m at 50 N, 7.4e6 N/m at 400 N)."""
+    push = Push(t_start=0.1, duration=5.0, force=[0.0, 0.0, -force], ramp=0.2)
+    plant = Plant(robot, load_profile("indy7_default"), scene=Scene(plate=plate, push=push), ideal=True)
+    plant.reset(Q0)
+    damping = np.array([5, 5, 5, 1, 1, 1.0])                  # [N m s/rad]
+    for _ in range(1200):
+        plant.step(rb.gravity(plant.true_q) - damping * plant.true_dq)
+    depth = plate.top()[2] - (plant.tcp_pose()[0][2] - TOOL_REACH)   # [m]
+    assert 2e6 < plant.plate_force() / depth < 2e7
 
 
 def test_plate_stops_the_tcp_of_the_real_plant(robot, rb, plate):
-    """A joint PD aiming 5 cm below the plate is stopped on it: at rest within F/5e5 N/m of the
-    surface (acrylic-on-steel-like stiffness), never more than 2 mm in during the impact."""
+    """A joint PD aiming 5 cm below the plate is stopped on it, never more than 2 mm in."""
     plant = Plant(robot, load_profile("indy7_default"), scene=Scene(plate=plate), seed=0)
     m = plant.reset(Q0)
     J = rb.tcp_jacobian(Q0)
@@ -60,7 +71,6 @@ def test_plate_stops_the_tcp_of_the_real_plant(robot, rb, plate):
     assert force > 50.0                                       # it presses hard
     v_tcp = rb.tcp_jacobian(plant.true_q) @ plant.true_dq
     assert abs(v_tcp[2]) < 1e-3                               # stopped along the normal [m/s]
-    assert depth[-1] < force / 5e5
     assert max(depth) < 2e-3
 
 

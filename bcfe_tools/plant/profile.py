@@ -99,9 +99,9 @@ class PlateMaterial:
     """Contact of the plate with the tool: MuJoCo solref (timeconst [s], dampratio [-]),
     solimp (dmin, dmax, width [m]) and sliding friction coefficient [-]."""
 
-    timeconst: float = 0.002
+    timeconst: float = 0.01
     dampratio: float = 1.0
-    solimp: tuple[float, float, float] = (0.99, 0.995, 0.0005)
+    solimp: tuple[float, float, float] = (0.9, 0.95, 0.001)
     friction: float = 0.4
 
 

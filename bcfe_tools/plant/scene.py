@@ -121,7 +121,7 @@ def build_model(robot, scene: Scene, material, timestep: float):
         p = scene.plate
         spec.worldbody.add_geom(
             name=PLATE_NAME, type=mujoco.mjtGeom.mjGEOM_BOX, size=p.half_size.tolist(),
-            pos=p.pos.tolist(), quat=p.quat.tolist(), contype=0, conaffinity=1, condim=3,
+            pos=p.pos.tolist(), quat=p.quat.tolist(), contype=0, conaffinity=1, condim=3, priority=1,
             solref=[material.timeconst, material.dampratio], solimp=[*material.solimp, 0.5, 2.0],
             friction=[material.friction, 0.005, 0.0001], rgba=[0.6, 0.8, 1.0, 0.4],
         )
