@@ -23,7 +23,9 @@ def fit_bound(
     coverage: Annotated[float, typer.Option(help="Requested fraction of samples with |residual| ≤ f, per |q̇| bin.")] = 0.99,
     margin: Annotated[float, typer.Option(help="Safety factor on the fitted envelope.")] = 1.2,
     confidence: Annotated[float, typer.Option(help="Confidence of the per-bin quantile upper bound.")] = 0.95,
-    bins: Annotated[int, typer.Option(help="Initial number of log-spaced |q̇| bins (thin bins are merged).")] = 12,
+    bins: Annotated[int, typer.Option(help="Initial number of log-spaced |q̇| bins (thin bins are merged).")] = 6,
+    slack: Annotated[float, typer.Option(help="Merge bins until the quantile bound's rank level is ≤ coverage + "
+                                         "slack·(1 − coverage); 1 = merge only where no bound exists.")] = 0.7,
     constant: Annotated[float | None, typer.Option(help="Write the paper's constant bound α·w with this α [N m] "
                                                    "instead of fitting.")] = None,
     weights: Annotated[str, typer.Option(help="w for --constant, one per joint.")] = "1,1,1,0.5,0.5,0.5",
@@ -38,7 +40,7 @@ def fit_bound(
     """Fit compensation bounds and write bcfe.toml for the controller."""
     from bcfe_tools.bounds.pipeline import fit_bounds, parse_weights
 
-    res = fit_bounds(folder, model=model, coverage=coverage, margin=margin, confidence=confidence, bins=bins,
+    res = fit_bounds(folder, model=model, coverage=coverage, margin=margin, confidence=confidence, bins=bins, slack=slack,
                      constant=constant, weights=parse_weights(weights), gains=gains, out=out, plots=plots,
                      holdout=holdout)
     if constant is None:

@@ -6,7 +6,8 @@ Construction (derived in docs/bounds.md):
    of |q̇| (the lowest bin reaches down to 0).
 2. Per bin, a 95 %-confidence upper bound u_b on the ``coverage``-quantile of |r| by order
    statistics with the effective sample size n_eff = n/τ_int (:mod:`.quantile`). Bins whose
-   n_eff is too small for that bound are merged with a neighbour until every bin has one.
+   n_eff is too small for a bound at rank level ≤ coverage + slack·(1 − coverage) are merged
+   with their thinner neighbour (a bound that merely exists is often the bin's maximum).
 3. Envelope g_b, from high to low velocity: g_b = max(u_b, g_{b+1}) (non-increasing in |q̇|)
    unless the data show with confidence that the quantile rises, i.e. the lower bound
    l_{b+1} > u_b; then g_b = u_b.
@@ -23,7 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from bcfe_tools.bounds.quantile import QuantileBound, min_samples, quantile_bounds
+from bcfe_tools.bounds.quantile import QuantileBound, min_samples, quantile_bounds, samples_for_level
 from bcfe_tools.bounds.residuals import JointResiduals
 from bcfe_tools.bounds.schema import BoundTable
 from bcfe_tools.errors import FitError
@@ -80,7 +81,7 @@ def _bin_stats(res, a, x, edges, lo_i, hi_i, p, conf) -> QuantileBound:
 
 
 def fit_velocity_bound(res: JointResiduals, coverage: float = 0.99, confidence: float = 0.95,
-                       margin: float = 1.2, n_bins: int = 12) -> VelocityBound:
+                       margin: float = 1.2, n_bins: int = 6, slack: float = 0.7) -> VelocityBound:
     """Fit f_i(|q̇|) ≥ |r_i| with ``coverage`` per bin at ``confidence``, times ``margin``.
 
     Args:
@@ -89,6 +90,9 @@ def fit_velocity_bound(res: JointResiduals, coverage: float = 0.99, confidence: 
         confidence: confidence of the per-bin upper bound, in (0, 1).
         margin: safety factor ≥ 1 applied to the envelope.
         n_bins: initial number of log-spaced bins (merged where data are thin).
+        slack: bins are merged until their order-statistic rank sits at a level of at most
+            coverage + slack·(1 − coverage) (0.7: 99.7 % for a 99 % bound; 1: merely exists,
+            often the bin maximum). Larger bins, tighter per-bin bounds; fewer bins, less shape.
     """
     if not (0 < coverage < 1 and 0 < confidence < 1 and margin > 0 and n_bins >= 1):
         raise FitError(f"joint '{res.joint}': need 0 < coverage < 1, 0 < confidence < 1, margin > 0, bins ≥ 1 "
@@ -111,8 +115,9 @@ def fit_velocity_bound(res: JointResiduals, coverage: float = 0.99, confidence: 
             cache[g] = _bin_stats(res, a, x, edges, g[0], g[1], coverage, confidence)
         return cache[g]
 
+    need = samples_for_level(coverage, confidence, coverage + slack * (1.0 - coverage))
     while len(groups) > 1:  # merge thin bins into their thinner neighbour
-        thin = [i for i, g in enumerate(groups) if not st(g).certified]
+        thin = [i for i, g in enumerate(groups) if not st(g).certified or st(g).n_eff < need]
         if not thin:
             break
         i = min(thin, key=lambda k: st(groups[k]).n_eff)

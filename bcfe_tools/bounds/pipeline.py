@@ -82,7 +82,8 @@ def _gains_config(robot: str, gains: str | os.PathLike | None) -> ControllerConf
 
 
 def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", coverage: float = 0.99,
-               margin: float = 1.2, confidence: float = 0.95, bins: int = 12, constant: float | None = None,
+               margin: float = 1.2, confidence: float = 0.95, bins: int = 6, slack: float = 0.7,
+               constant: float | None = None,
                weights: tuple[float, ...] = PAPER_WEIGHTS, gains: str | os.PathLike | None = None,
                out: str | os.PathLike | None = None, plots: bool = True,
                holdout: str | os.PathLike | None = None) -> FitBoundResult:
@@ -91,7 +92,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
     Args:
         folder: ``runs/<stamp>/identify`` (default: the newest with residuals.parquet).
         model: feed-forward model whose residuals are bounded: static | lugre.
-        coverage, margin, confidence, bins: see :func:`~bcfe_tools.bounds.fit.fit_velocity_bound`.
+        coverage, margin, confidence, bins, slack: see :func:`~bcfe_tools.bounds.fit.fit_velocity_bound`.
         constant: α of the paper's constant bound α·w instead of the fit; weights: w.
         gains: bcfe.toml to take gains and limits from (default data/configs/<robot>_default.toml).
         out: output folder (default ``runs/<stamp>/fit-bound`` beside ``folder``).
@@ -121,7 +122,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
             table = const[j]
             joints[j] = JointBound(j, table, None, None, achieved_coverage(table, a, x), None)
         else:
-            vb = fit_velocity_bound(res, coverage, confidence, margin, bins)
+            vb = fit_velocity_bound(res, coverage, confidence, margin, bins, slack)
             table = vb.table
             joints[j] = JointBound(j, table, vb, compare_to_constant(vb, a, x), achieved_coverage(table, a, x),
                                    bin_coverage(vb, table, a, x))
@@ -135,7 +136,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         prov.update(kind="constant", alpha=float(constant), weights=",".join(f"{w:g}" for w in weights))
     else:
         uncert = [j for j, jb in joints.items() if not jb.fit.certified]
-        prov.update(kind="velocity", coverage=coverage, margin=margin, confidence=confidence, bins=bins,
+        prov.update(kind="velocity", coverage=coverage, margin=margin, confidence=confidence, bins=bins, slack=slack,
                     method=METHOD, uncertified_joints=",".join(uncert))
     prov["kept_from_gains_file"] = ",".join(kept)  # joints not identified: feed-forward (and fit bound) from the gains file
     cfg = base.replace(friction=friction, bound=bound, provenance=prov)

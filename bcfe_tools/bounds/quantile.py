@@ -33,6 +33,29 @@ def min_samples(p: float, confidence: float) -> int:
     return int(math.ceil(math.log(1.0 - confidence) / math.log(p)))
 
 
+def samples_for_level(p: float, confidence: float, level: float) -> int:
+    """Smallest n whose upper-bound rank satisfies ucb_rank(n)/n ≤ ``level`` (p < level ≤ 1).
+
+    The rank's level k/n exceeds p by the price of the confidence; it falls towards p as n
+    grows (about p + z_c √(p(1−p)/n) for large n).
+    """
+    lo = min_samples(p, confidence)
+    if level >= 1.0:
+        return lo
+    n = lo
+    while ucb_rank(n, p, confidence) / n > level:
+        n = int(n * 1.25) + 1
+    hi, lo = n, n // 1.25 if n > lo else lo
+    lo = int(lo)
+    while lo < hi:  # the level decreases with n up to the rank's integer steps; bisect is close enough
+        mid = (lo + hi) // 2
+        if ucb_rank(mid, p, confidence) / mid <= level:
+            hi = mid
+        else:
+            lo = mid + 1
+    return hi
+
+
 def ucb_rank(n: int, p: float, confidence: float) -> int | None:
     """Smallest k (1-based) with P(Bin(n, p) ≤ k − 1) ≥ confidence; None when k would exceed n."""
     if n < 1:

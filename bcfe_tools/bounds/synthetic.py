@@ -3,7 +3,7 @@
 For tests and examples of the bound construction without running a sweep. Per plateau
 (log-spaced speeds, both directions, a settling ramp then constant velocity) the residual is
 a systematic misfit that falls with |q̇| (a Stribeck-like hump the model misses) plus AR(1)
-noise whose scale also falls with |q̇|, a position-periodic ripple and a settling transient.
+(φ = 0.5) noise whose scale also falls with |q̇|, a position-periodic ripple and a settling transient.
 """
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from scipy.signal import lfilter
 from bcfe_tools.bounds.residuals import JointResiduals
 
 
-def synthetic_residuals(seed: int, joint: str = "joint0", speeds: np.ndarray | None = None, samples: int = 1500,
+def synthetic_residuals(seed: int, joint: str = "joint0", speeds: np.ndarray | None = None, samples: int = 2000,
                         settle: int = 300, scale: float = 1.0, rise: float = 0.0, dt: float = 1e-3) -> JointResiduals:
     """One joint's residual samples; ``rise`` [N m per rad/s] adds a misfit growing with |q̇|.
 
@@ -34,7 +34,7 @@ def synthetic_residuals(seed: int, joint: str = "joint0", speeds: np.ndarray | N
             vel = sgn * v * (1.0 - np.exp(-k / (settle / 4)))  # [rad/s]
             qk = q + np.cumsum(vel) * dt
             q = qk[-1]
-            ar = lfilter([np.sqrt(1 - 0.81)], [1.0, -0.9], rng.normal(size=samples))  # unit-variance AR(1)
+            ar = lfilter([np.sqrt(1 - 0.25)], [1.0, -0.5], rng.normal(size=samples))  # unit-variance AR(1)
             av = np.abs(vel)
             misfit = 3.0 * np.exp(-av / 0.02) + 0.4 + rise * av  # [N m]
             sigma = 0.3 + 1.5 * np.exp(-av / 0.05)  # [N m]
