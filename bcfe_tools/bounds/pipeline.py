@@ -162,7 +162,8 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
                 label = f"{jb.coverage:.2%} in-sample"
                 plot_joint(tmp / f"bound_{j}.png", j, a, x, jb.table, None if c is None else c.constant, label,
                            per_bin_constant=None if c is None else c.constant_bins,
-                           per_bin_label=None if c is None else f"{coverage:.0%} in every bin, ×{margin:g}")
+                           per_bin_label=None if c is None else f"{coverage:.0%} in every bin, ×{margin:g}",
+                           v_floor=None if jb.fit is None else jb.fit.v_range[0] / 10)
                 files.append(f"bound_{j}.png")
     return FitBoundResult(cfg, joints, kept, out, tuple(files), held)
 

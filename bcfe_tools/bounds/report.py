@@ -48,9 +48,13 @@ def bin_coverage(vb: VelocityBound, table: BoundTable, abs_dq: np.ndarray, abs_r
 
 def plot_joint(path: Path, joint: str, abs_dq: np.ndarray, abs_r: np.ndarray, table: BoundTable,
                equal_constant: float | None, coverage_label: str, per_bin_constant: float | None = None,
-               per_bin_label: str | None = None, max_points: int = 40000, seed: int = 0) -> Path:
+               per_bin_label: str | None = None, v_floor: float | None = None, max_points: int = 40000,
+               seed: int = 0) -> Path:
     """Residuals |r| against |q̇| (log axis) with the bound and the constant bounds of equal
-    overall coverage (``equal_constant``) and of the requested coverage in every bin."""
+    overall coverage (``equal_constant``) and of the requested coverage in every bin.
+
+    |q̇| below ``v_floor`` [rad/s] (default: the smallest positive |q̇|) is drawn at ``v_floor``.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -58,6 +62,7 @@ def plot_joint(path: Path, joint: str, abs_dq: np.ndarray, abs_r: np.ndarray, ta
 
     pos = abs_dq[abs_dq > 0]
     v_min = float(pos.min()) if pos.size else 1e-4
+    v_min = max(v_min, v_floor) if v_floor is not None else v_min
     shown = np.maximum(abs_dq, v_min)
     idx = np.arange(len(abs_r))
     if len(idx) > max_points:  # thin for a readable, small figure (seeded, so reproducible)
@@ -75,7 +80,7 @@ def plot_joint(path: Path, joint: str, abs_dq: np.ndarray, abs_r: np.ndarray, ta
     if per_bin_constant is not None:
         ax.axhline(per_bin_constant, color="tab:green", lw=1.5, ls=":", label=f"constant bound, {per_bin_label}")
     ax.set_xscale("log")
-    ax.set_xlabel("|q̇| [rad/s] (measured; |q̇| = 0 drawn at the smallest |q̇|)")
+    ax.set_xlabel(f"|q̇| [rad/s] (measured; |q̇| < {v_min:.2g} drawn at {v_min:.2g})")
     ax.set_ylabel("|friction − model| [N m]")
     ax.set_title(f"{joint}: residual friction and compensation bound")
     ax.grid(True, which="both", alpha=0.3)
