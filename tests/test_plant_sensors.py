@@ -133,3 +133,15 @@ def test_real_plant_differs_from_ideal(robot, rb, profile):
         _run(plant, rb, 500)
         ends.append(plant.true_q)
     assert np.abs(ends[0] - ends[1]).max() > 1e-2
+
+
+def test_bad_commands_are_refused_with_the_joint_named(robot, profile):
+    """A NaN command raises ValueError naming the joint; a wrong-length command names the size."""
+    plant = Plant(robot, profile, seed=0)
+    plant.reset(Q0)
+    with pytest.raises(ValueError, match="non-finite torque command for joint2"):
+        plant.step(np.array([0, 0, np.nan, 0, 0, 0.0]))
+    assert np.all(np.isfinite(plant.true_q))
+    with pytest.raises(ValueError, match="needs 6 values.*shape \\(5,\\)"):
+        plant.step(np.zeros(5))
+    assert plant.step([0, 0, 0, 0, 0, 0]).q.shape == (6,)   # a list is converted

@@ -54,12 +54,17 @@ def friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping):
         σ2' = σ2 (1 − α_v (T − T_ref)).
     After the step |z| is kept within Fs'/σ0, the invariant set of the LuGre ODE (it only
     acts when a step is under-resolved, i.e. q̇ changes a lot within one step).
+    Returns the number of non-finite commands (0 normally; they are applied as 0).
     """
     n = tau_cmd.shape[0]
     h = F[F_H]
+    bad = 0
     for i in range(n):
         lim = P[P_EFF, i]
         u = tau_cmd[i]
+        if not np.isfinite(u):
+            bad += 1
+            u = 0.0
         if u > lim:
             u = lim
         elif u < -lim:
@@ -107,6 +112,7 @@ def friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping):
         S[S_D, i] = D
         qfrc_applied[i] = u - tau0
         dof_damping[i] = D
+    return bad
 
 
 @njit(cache=True, fastmath=False)

@@ -75,6 +75,7 @@ class Plant:
         if m.nv != n:
             raise ProfileError(f"{robot.path}: model has {m.nv} DOF but {n} joints")
         self._substeps = profile.substeps
+        self._shape = (n,)
 
         P = np.zeros((K.NP, n))
         for i, jt in enumerate(profile.joints.values()):
@@ -176,8 +177,12 @@ class Plant:
         """Apply ``tau_cmd`` [N m] (shape (n,); saturated at the effort limits) for one
         control period and return the measurement at its end.
 
-        The 1 kHz path: no validation (``tau_cmd`` must be a float array of shape (n,)).
+        The 1 kHz path: a float64 array of shape (n,) is used as is; anything else is
+        converted once (ValueError for a wrong size); a non-finite entry raises ValueError
+        after the step (that joint got 0 N m).
         """
+        if tau_cmd.__class__ is not np.ndarray or tau_cmd.shape != self._shape or tau_cmd.dtype != np.float64:
+            tau_cmd = self._as_command(tau_cmd)
         if self._k_noise >= self._noise.shape[0]:
             self._refill_noise()
         noise = self._noise[self._k_noise]
@@ -186,14 +191,26 @@ class Plant:
             self._apply_push()
         out = np.empty((4, self.n))
         P, F, S, m, d = self._P, self._F, self._S, self.model, self.data
+        bad = 0
         for s in range(self._substeps):
-            K.friction_pre(tau_cmd, P, F, S, self._qpos, self._qvel, self._qfrc, self._damp)
+            bad += K.friction_pre(tau_cmd, P, F, S, self._qpos, self._qvel, self._qfrc, self._damp)
             mujoco.mj_step(m, d)
             K.friction_post(P, F, S, self._qpos, self._qvel, self._qacc, noise,
                             s == self._substeps - 1, out)
         self._tick += 1
         self.t = t = self._tick * self.dt
+        if bad:
+            names = [nm for nm, u in zip(self.robot.joint_names, tau_cmd) if not np.isfinite(u)]
+            raise ValueError(f"non-finite torque command for {', '.join(names)} at t = {t - self.dt:g} s "
+                             "(applied as 0 N m)")
         return Measurement(t, out[0], out[1], out[2], out[3])
+
+    def _as_command(self, tau_cmd) -> np.ndarray:
+        tau = np.ascontiguousarray(tau_cmd, dtype=np.float64).reshape(-1)
+        if tau.shape != self._shape:
+            raise ValueError(f"tau_cmd needs {self.n} values (joints {', '.join(self.robot.joint_names)}), "
+                             f"got shape {np.shape(tau_cmd)}")
+        return tau
 
     def _apply_push(self) -> None:
         scale = self._push.scale(self.t)
