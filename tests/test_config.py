@@ -148,3 +148,16 @@ def test_programmatic_construction_is_validated():
         ControllerConfig(**{**{f: getattr(cfg, f) for f in ("robot", "joint_names", "control_rate_hz", "friction",
                              "nric", "joint_gains", "task_gains", "torque_limit")},
                             "bound": {j: cfg.bound[j] for j in cfg.joint_names[:5]}})
+
+
+def test_relative_robot_path_resolves_beside_the_config(tmp_path, raw):
+    """A relative `robot` path is taken relative to the config file's folder."""
+    import shutil
+
+    from bcfe_tools.paths import robot_file
+
+    shutil.copy(robot_file("indy7"), tmp_path / "arm.xml")
+    doc = copy.deepcopy(raw)
+    doc["robot"] = "arm.xml"
+    cfg = load_config(_write(tmp_path, doc))
+    assert cfg.robot == str((tmp_path / "arm.xml").resolve()) and cfg.n == 6
