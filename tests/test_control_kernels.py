@@ -63,8 +63,8 @@ def test_bound_interpolation_matches_bound_table(vel, vals, x):
     """The kernel's piecewise-linear bound equals BoundTable.evaluate (numpy.interp), flat outside."""
     vel = np.sort(np.asarray(vel))
     tab = BoundTable(vel, np.asarray(vals[: len(vel)]))
-    BV, BF, BM = tab.velocity[None, :], tab.value[None, :], np.array([len(vel)])
-    assert K.interp_bound(BV, BF, BM, 0, x) == pytest.approx(float(tab.evaluate(x)), rel=1e-12, abs=1e-12)
+    B = np.vstack([tab.velocity, tab.value])  # one joint: breakpoints row, values row
+    assert K.interp_bound(B, len(vel), 0, x) == pytest.approx(float(tab.evaluate(x)), rel=1e-12, abs=1e-12)
 
 
 def test_friction_kernel_matches_the_friction_laws():

@@ -2,16 +2,19 @@
 
 Every array is float64 in SI units; shapes use n = number of joints. The kernels trust
 their inputs (the :class:`~bcfe_tools.control.nric.BoundedNric` constructor validated
-them) and allocate only a few small temporaries. Equation numbers refer to the paper.
+them). Equation numbers refer to the paper. Arguments are packed into few arrays because
+each argument of a numba call costs about 0.1 µs to dispatch.
 
 Packed arrays (row indices below):
-  P  (9, n)  per-joint parameters: Kc = K + 1/γ², Kp, KI (eq. 3), torque limit, friction
-             feed-forward parameters F0..F3, joint-space gains live in PJ.
-  FM (n,)    friction model per joint: 0 none, 1 static, 2 LuGre steady state.
-  BV, BF (n, m), BM (n,)  bound tables f_i(|q̇|): breakpoints [rad/s], values [N m], counts.
-  S  (4, n)  state: q_n [rad], q̇_n [rad/s], ∫e_rn [rad s], last good measured q [rad].
-  D  (7, n)  diagnostics of the last tick: τ, τ_c, τ_a, to_real, to_nominal, bound, τ̂_f [N m].
-  SC (4,)    scalars: dt [s], sign width [rad/s], manipulability threshold w0, μ²_max.
+  P  (12, n) per-joint constants: Kc = K + 1/γ², Kp, KI (eq. 3), torque limit [N m],
+             friction feed-forward parameters F0..F3, joint-space k_p, k_v (eq. 7), friction
+             model code (0 none, 1 static, 2 LuGre steady state), bound table length m_i.
+  B  (2n, m) bound tables f_i(|q̇|): rows 0..n−1 breakpoints [rad/s], rows n..2n−1 values [N m].
+  G  (4, 6)  task gains M_d, K_d, B_d (eq. 8) and scalars: dt [s], sign width [rad/s],
+             manipulability threshold w0, μ²_max, mode code, feed-forward-at-nominal flag.
+  X  (16, n) state: q_n [rad], q̇_n [rad/s], ∫e_rn [rad s], last good measured q [rad];
+             diagnostics of the last tick: τ, τ_c, τ_a, to_real, to_nominal, bound, τ̂_f [N m];
+             then scratch rows.
 """
 from __future__ import annotations
 
@@ -21,15 +24,13 @@ import numpy as np
 from numba import njit
 
 # rows of P
-KC, KP, KI, LIM, F0, F1, F2, F3 = range(8)
-N_P = 8
-# rows of S
-QN, DQN, INTEG, QGOOD = range(4)
-# rows of D
-TAU, TAU_C, TAU_A, TO_REAL, TO_NOM, BOUND, TAU_FF = range(7)
-N_D = 7
-# scalars
-DT, SIGN_W, W0, MU2 = range(4)
+KC, KP, KI, LIM, F0, F1, F2, F3, JKP, JKV, FMODEL, BCOUNT = range(12)
+N_P = 12
+# rows of X: state, diagnostics, scratch
+QN, DQN, INTEG, QGOOD, TAU, TAU_C, TAU_A, TO_REAL, TO_NOM, BOUND, TAU_FF, W0_, W1_, W2_, W3_, W4_ = range(16)
+N_X = 16
+# entries of G[3]
+DT, SIGN_W, W0, MU2, MODE, FF_NOM = range(6)
 # modes
 MODE_NONE, MODE_FF, MODE_BOUNDED, MODE_NRIC = range(4)
 # return codes
@@ -129,7 +130,7 @@ def task_qdd(J, Jdq, p, R, dq_n, pd, Rd, vd, ad, TG, w0, mu2max, qdd):
     ṗ_n = J q̇_n (world-aligned linear and angular velocity). With v_d = a_d = 0 this is
     eq. (8) as printed. J⁻¹ is applied as Jᵀ (J Jᵀ + μ² I)⁻¹ with μ² = 0 when the
     manipulability w = sqrt(det J Jᵀ) ≥ w0 and μ² = μ²_max (1 − w/w0)² below it
-    (Nakamura and Hanafusa 1986). TG rows: M_d, K_d, B_d (6,). Returns μ².
+    (Nakamura and Hanafusa 1986). TG rows 0-2: M_d, K_d, B_d (6,). Returns μ².
     """
     n = J.shape[1]
     e = np.empty(6)
@@ -175,26 +176,29 @@ def task_qdd(J, Jdq, p, R, dq_n, pd, Rd, vd, ad, TG, w0, mu2max, qdd):
 
 
 @njit(cache=True)
-def joint_qdd(q_n, dq_n, qd, dqd, ddqd, PJ, qdd):
-    """Eq. (7) acceleration: q̈ = q̈_d + k_v (q̇_d − q̇_n) + k_p (q_d − q_n); PJ rows kp, kv."""
+def joint_qdd(q_n, dq_n, qd, dqd, ddqd, P, qdd):
+    """Eq. (7) acceleration: q̈ = q̈_d + k_v (q̇_d − q̇_n) + k_p (q_d − q_n)."""
     for i in range(q_n.shape[0]):
-        qdd[i] = ddqd[i] + PJ[1, i] * (dqd[i] - dq_n[i]) + PJ[0, i] * (qd[i] - q_n[i])
+        qdd[i] = ddqd[i] + P[JKV, i] * (dqd[i] - dq_n[i]) + P[JKP, i] * (qd[i] - q_n[i])
 
 
 @njit(cache=True)
-def interp_bound(BV, BF, BM, i, x):
-    """f_i(x) from joint i's piecewise-linear table, flat outside (same as numpy.interp)."""
-    m = BM[i]
-    if m == 1 or x <= BV[i, 0]:
-        return BF[i, 0]
-    if x >= BV[i, m - 1]:
-        return BF[i, m - 1]
+def interp_bound(B, m, i, x):
+    """f_i(x) from joint i's piecewise-linear table of m rows, flat outside (as numpy.interp).
+
+    B rows 0..n−1 hold breakpoints, rows n..2n−1 the values (n = B.shape[0] // 2).
+    """
+    j = B.shape[0] // 2 + i
+    if m == 1 or x <= B[i, 0]:
+        return B[j, 0]
+    if x >= B[i, m - 1]:
+        return B[j, m - 1]
     k = 1
-    while BV[i, k] < x:
+    while B[i, k] < x:
         k += 1
-    x0 = BV[i, k - 1]
-    s = (x - x0) / (BV[i, k] - x0)
-    return BF[i, k - 1] + s * (BF[i, k] - BF[i, k - 1])
+    x0 = B[i, k - 1]
+    s = (x - x0) / (B[i, k] - x0)
+    return B[j, k - 1] + s * (B[j, k] - B[j, k - 1])
 
 
 @njit(cache=True)
@@ -215,46 +219,49 @@ def friction_ff(model, F0_, F1_, F2_, F3_, v, width):
 
 
 @njit(cache=True)
-def finish(mode, ff_nominal, M, b, qdd, q, dq, P, FM, BV, BF, BM, S, D, SC):
+def finish(M, b, qdd, q, dq, P, B, G, X):
     """Eq. (3), the λ law of eq. (10), the feed-forward, saturation and the nominal plant step.
 
     τ_c = M q̈ + b (eq. 7/8); e_rn = q_n − q_r; τ_a = Kc (ė_rn + Kp e_rn + KI ∫e_rn);
     to_real = clip(τ_a, ±f(|q̇_r|)), to_nominal = τ_a − to_real; τ = sat(τ_c + τ̂_f + to_real);
     nominal plant M q̈_n + b = τ_c − to_nominal integrated by semi-implicit Euler.
     In mode none τ = sat(τ_c) with τ_c from the measured state. Returns a code (OK, ...).
+    The state rows of X change only when the code is OK.
     """
     n = q.shape[0]
     for i in range(n):
         if not (math.isfinite(q[i]) and math.isfinite(dq[i])):
             return BAD_MEASUREMENT
-    dt = SC[DT]
-    width = SC[SIGN_W]
-    tau = np.empty(n)
-    tn = np.empty(n)
+    mode = int(G[3, MODE])
+    ff_nominal = G[3, FF_NOM] != 0.0
+    dt = G[3, DT]
+    width = G[3, SIGN_W]
+    tau = X[W0_]
+    tn = X[W1_]
     for i in range(n):
         tc = b[i]
         for j in range(n):
             tc += M[i, j] * qdd[j]
-        D[TAU_C, i] = tc
+        X[TAU_C, i] = tc
         if mode == MODE_NONE:
             tau[i] = tc
             tn[i] = 0.0
             continue
-        e = S[QN, i] - q[i]  # e_rn = q_n - q_r [rad]
-        de = S[DQN, i] - dq[i]
-        integ = S[INTEG, i] + e * dt
+        e = X[QN, i] - q[i]  # e_rn = q_n - q_r [rad]
+        de = X[DQN, i] - dq[i]
+        integ = X[INTEG, i] + e * dt
         ta = P[KC, i] * (de + P[KP, i] * e + P[KI, i] * integ)  # eq. (3)
-        f = interp_bound(BV, BF, BM, i, abs(dq[i]))
+        f = interp_bound(B, int(P[BCOUNT, i]), i, abs(dq[i]))
         tr = min(max(ta, -f), f)  # λ law: |to_real| ≤ f
-        v_ff = S[DQN, i] if ff_nominal else dq[i]
-        ff = friction_ff(FM[i], P[F0, i], P[F1, i], P[F2, i], P[F3, i], v_ff, width)
+        v_ff = X[DQN, i] if ff_nominal else dq[i]
+        ff = friction_ff(int(P[FMODEL, i]), P[F0, i], P[F1, i], P[F2, i], P[F3, i], v_ff, width)
         tau[i] = tc + ff + tr
         tn[i] = ta - tr
-        D[TAU_A, i] = ta
-        D[TO_REAL, i] = tr
-        D[TO_NOM, i] = ta - tr
-        D[BOUND, i] = f
-        D[TAU_FF, i] = ff
+        X[TAU_A, i] = ta
+        X[TO_REAL, i] = tr
+        X[TO_NOM, i] = ta - tr
+        X[BOUND, i] = f
+        X[TAU_FF, i] = ff
     for i in range(n):
         lim = P[LIM, i]
         t = min(max(tau[i], -lim), lim)
@@ -263,54 +270,50 @@ def finish(mode, ff_nominal, M, b, qdd, q, dq, P, FM, BV, BF, BM, S, D, SC):
         tau[i] = t
     if mode == MODE_NONE:
         for i in range(n):
-            D[TAU, i] = tau[i]
-            S[QN, i] = q[i]
-            S[DQN, i] = dq[i]
-            S[QGOOD, i] = q[i]
+            X[TAU, i] = tau[i]
+            X[QN, i] = q[i]
+            X[DQN, i] = dq[i]
+            X[QGOOD, i] = q[i]
         return OK
     # nominal plant, eq. (10) second line in this sign convention: q̈_n = q̈ − M⁻¹ to_nominal
     L = np.zeros((n, n))
     if cholesky(M, L) < 0.0:
         return NONFINITE_RESULT
     cho_solve(L, tn, tn)
-    qn_new = np.empty(n)
-    dqn_new = np.empty(n)
+    qn_new = X[W2_]
+    dqn_new = X[W3_]
     for i in range(n):
-        dqn_new[i] = S[DQN, i] + dt * (qdd[i] - tn[i])
-        qn_new[i] = S[QN, i] + dt * dqn_new[i]
+        dqn_new[i] = X[DQN, i] + dt * (qdd[i] - tn[i])
+        qn_new[i] = X[QN, i] + dt * dqn_new[i]
         if not (math.isfinite(dqn_new[i]) and math.isfinite(qn_new[i])):
             return NONFINITE_RESULT
     for i in range(n):
-        S[INTEG, i] += (S[QN, i] - q[i]) * dt
-        S[DQN, i] = dqn_new[i]
-        S[QN, i] = qn_new[i]
-        S[QGOOD, i] = q[i]
-        D[TAU, i] = tau[i]
+        X[INTEG, i] += (X[QN, i] - q[i]) * dt
+        X[DQN, i] = dqn_new[i]
+        X[QN, i] = qn_new[i]
+        X[QGOOD, i] = q[i]
+        X[TAU, i] = tau[i]
     return OK
 
 
 @njit(cache=True)
-def tick_task(mode, ff_nominal, M, b, J, Jdq, p, R, pd, Rd, vd, ad, TG, q, dq, P, FM, BV, BF, BM, S, D, SC):
+def tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, q, dq, P, B, G, X):
     """One task-space tick (eq. 8 then :func:`finish`); pinocchio terms at the controlled state.
 
-    The controlled state is (q_n, q̇_n) = S[QN], S[DQN], or the measured (q, q̇) in mode none.
+    The controlled state is (q_n, q̇_n) = X[QN], X[DQN], or the measured (q, q̇) in mode none.
     """
-    n = q.shape[0]
-    qdd = np.empty(n)
-    if mode == MODE_NONE:
-        task_qdd(J, Jdq, p, R, dq, pd, Rd, vd, ad, TG, SC[W0], SC[MU2], qdd)
-    else:
-        task_qdd(J, Jdq, p, R, S[DQN], pd, Rd, vd, ad, TG, SC[W0], SC[MU2], qdd)
-    return finish(mode, ff_nominal, M, b, qdd, q, dq, P, FM, BV, BF, BM, S, D, SC)
+    qdd = X[W4_]
+    dq_c = dq if int(G[3, MODE]) == MODE_NONE else X[DQN]
+    task_qdd(J, Jdq, p, R, dq_c, pd, Rd, vd, ad, G, G[3, W0], G[3, MU2], qdd)
+    return finish(M, b, qdd, q, dq, P, B, G, X)
 
 
 @njit(cache=True)
-def tick_joint(mode, ff_nominal, M, b, qd, dqd, ddqd, PJ, q, dq, P, FM, BV, BF, BM, S, D, SC):
+def tick_joint(M, b, qd, dqd, ddqd, q, dq, P, B, G, X):
     """One joint-space tick (eq. 7 then :func:`finish`)."""
-    n = q.shape[0]
-    qdd = np.empty(n)
-    if mode == MODE_NONE:
-        joint_qdd(q, dq, qd, dqd, ddqd, PJ, qdd)
+    qdd = X[W4_]
+    if int(G[3, MODE]) == MODE_NONE:
+        joint_qdd(q, dq, qd, dqd, ddqd, P, qdd)
     else:
-        joint_qdd(S[QN], S[DQN], qd, dqd, ddqd, PJ, qdd)
-    return finish(mode, ff_nominal, M, b, qdd, q, dq, P, FM, BV, BF, BM, S, D, SC)
+        joint_qdd(X[QN], X[DQN], qd, dqd, ddqd, P, qdd)
+    return finish(M, b, qdd, q, dq, P, B, G, X)

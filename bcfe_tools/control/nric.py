@@ -39,16 +39,15 @@ class ControlError(BcfeError):
     """The controller was used wrongly (state shape, non-finite reset state, step before reset)."""
 
 
-def _pack_bounds(tables) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Bound tables → padded breakpoints (n, m) [rad/s], values (n, m) [N m], counts (n,)."""
-    m = max(len(t.velocity) for t in tables)
-    BV = np.zeros((len(tables), m))
-    BF = np.zeros((len(tables), m))
-    BM = np.zeros(len(tables), dtype=np.int64)
+def _pack_bounds(tables) -> tuple[np.ndarray, np.ndarray]:
+    """Bound tables → B (2n, m): breakpoints [rad/s] then values [N m], and counts (n,)."""
+    n, m = len(tables), max(len(t.velocity) for t in tables)
+    B = np.zeros((2 * n, m))
+    counts = np.zeros(n)
     for i, t in enumerate(tables):
         k = len(t.velocity)
-        BV[i, :k], BF[i, :k], BM[i] = t.velocity, t.value, k
-    return BV, BF, BM
+        B[i, :k], B[n + i, :k], counts[i] = t.velocity, t.value, k
+    return B, counts
 
 
 class _Const:
@@ -128,21 +127,24 @@ class BoundedNric:
         if mode == "none":
             codes[:] = 0
         P[K.F0:K.F3 + 1] = fpar
-        self._P, self._FM = P, codes
+        P[K.FMODEL] = codes
+        P[K.JKP], P[K.JKV] = cfg.joint_gains.kp, cfg.joint_gains.kv
         if mode == "bounded" and alpha is None:
             tables = [cfg.bound[j] for j in robot.joint_names]
         else:
             c = {"none": np.zeros(n), "ff": np.zeros(n), "nric": np.full(n, np.inf)}.get(mode)
             c = alpha_bound(alpha, n) if c is None else c
             tables = [_Const(x) for x in c]
-        self._BV, self._BF, self._BM = _pack_bounds(tables)
-        self._PJ = np.vstack([np.asarray(cfg.joint_gains.kp, float), np.asarray(cfg.joint_gains.kv, float)])
+        self._B, P[K.BCOUNT] = _pack_bounds(tables)
+        self._P = P
         tg = cfg.task_gains
-        self._TG = np.vstack([np.asarray(tg.M_d, float), np.asarray(tg.K_d, float), np.asarray(tg.B_d, float)])
-        self._SC = np.array([dt, sign_width, singular_threshold, singular_damping])
-        self._S = np.zeros((4, n))
-        self._D = np.zeros((K.N_D, n))
-        self._qn, self._dqn = self._S[K.QN], self._S[K.DQN]
+        G = np.zeros((4, 6))
+        G[0], G[1], G[2] = tg.M_d, tg.K_d, tg.B_d
+        G[3, [K.DT, K.SIGN_W, K.W0, K.MU2, K.MODE, K.FF_NOM]] = (
+            dt, sign_width, singular_threshold, singular_damping, self._mode, float(self._ffn))
+        self._G = G
+        self._X = np.zeros((K.N_X, n))
+        self._qn, self._dqn = self._X[K.QN], self._X[K.DQN]
         self._z6, self._zn = np.zeros(6), np.zeros(n)
         self._t = math.nan
         self._ready = False
@@ -153,15 +155,14 @@ class BoundedNric:
     # -- life cycle ---------------------------------------------------------------------
     def _warm_up(self) -> None:
         """Compile (or load from cache) the kernel for the types the tick will pass."""
-        S, D = self._S.copy(), self._D.copy()
+        X = self._X.copy()
         q = np.zeros(self.n)
         if self._task:
             p, R = self._body.tcp_pose(q)
-            self._S[K.QN] = q
             self._call(q, q.copy(), TaskTarget(p, np.ascontiguousarray(R)))
         else:
             self._call(q, q.copy(), JointTarget(q.copy()))
-        self._S[:], self._D[:] = S, D
+        self._X[:] = X
 
     def reset(self, q, dq=None) -> None:
         """Start the nominal plant at the measured state q [rad] (n,), q̇ [rad/s] (n,) (None = 0).
@@ -178,9 +179,8 @@ class BoundedNric:
                 raise ControlError(f"reset: {name} has non-finite entries {x}; the controller needs a valid state")
         if not self._none:
             self._check_sampling(q)
-        self._S[:] = 0.0
-        self._S[K.QN], self._S[K.DQN], self._S[K.QGOOD] = q, dq, q
-        self._D[:] = 0.0
+        self._X[:] = 0.0
+        self._X[K.QN], self._X[K.DQN], self._X[K.QGOOD] = q, dq, q
         self._fault = False
         self._ready = True
 
@@ -226,16 +226,14 @@ class BoundedNric:
             M = pin.crba(m, d, qs)
             b = pin.nonLinearEffects(m, d, qs, vs)
             v, a = target.v, target.a
-            return K.tick_task(self._mode, self._ffn, M, b, J, Jdq, T.translation, T.rotation,
-                               target.p, target.R, self._z6 if v is None else v, self._z6 if a is None else a,
-                               self._TG, q, dq, self._P, self._FM, self._BV, self._BF, self._BM,
-                               self._S, self._D, self._SC)
+            return K.tick_task(M, b, J, Jdq, T.translation, T.rotation, target.p, target.R,
+                               self._z6 if v is None else v, self._z6 if a is None else a,
+                               q, dq, self._P, self._B, self._G, self._X)
         M = pin.crba(m, d, qs)
         b = pin.nonLinearEffects(m, d, qs, vs)
         dqd, ddqd = target.dq, target.ddq
-        return K.tick_joint(self._mode, self._ffn, M, b, target.q, self._zn if dqd is None else dqd,
-                            self._zn if ddqd is None else ddqd, self._PJ, q, dq, self._P, self._FM,
-                            self._BV, self._BF, self._BM, self._S, self._D, self._SC)
+        return K.tick_joint(M, b, target.q, self._zn if dqd is None else dqd, self._zn if ddqd is None else ddqd,
+                            q, dq, self._P, self._B, self._G, self._X)
 
     def step(self, t: float, q: np.ndarray, dq: np.ndarray, target: TaskTarget | JointTarget) -> np.ndarray:
         """One control tick: measured q [rad] (n,), q̇ [rad/s] (n,) at time t [s] → τ [N m] (n,).
@@ -253,15 +251,15 @@ class BoundedNric:
         if code != K.OK:
             self._enter_fault()
             return self._hold.copy()
-        return self._D[K.TAU].copy()
+        return self._X[K.TAU].copy()
 
     def _enter_fault(self) -> None:
-        qg = self._S[K.QGOOD]
+        qg = self._X[K.QGOOD]
         g = pin.computeGeneralizedGravity(self._model, self._data, qg)
         lim = self._P[K.LIM]
         self._hold = np.clip(g, -lim, lim)
-        self._D[:] = 0.0
-        self._D[K.TAU] = self._hold
+        self._X[K.TAU:K.TAU_FF + 1] = 0.0
+        self._X[K.TAU] = self._hold
         self._fault = True
 
     # -- diagnostics --------------------------------------------------------------------
@@ -273,12 +271,12 @@ class BoundedNric:
     @property
     def last(self) -> Diagnostics:
         """Copies of the last tick's quantities (see :class:`~bcfe_tools.control.targets.Diagnostics`)."""
-        D, S = self._D, self._S
-        tau = D[K.TAU].copy()
-        return Diagnostics(t=self._t, tau=tau, tau_c=D[K.TAU_C].copy(), tau_a=D[K.TAU_A].copy(),
-                           to_real=D[K.TO_REAL].copy(), to_nominal=D[K.TO_NOM].copy(),
-                           bound=D[K.BOUND].copy(), tau_ff=D[K.TAU_FF].copy(),
-                           q_n=S[K.QN].copy(), dq_n=S[K.DQN].copy(),
+        X = self._X
+        tau = X[K.TAU].copy()
+        return Diagnostics(t=self._t, tau=tau, tau_c=X[K.TAU_C].copy(), tau_a=X[K.TAU_A].copy(),
+                           to_real=X[K.TO_REAL].copy(), to_nominal=X[K.TO_NOM].copy(),
+                           bound=X[K.BOUND].copy(), tau_ff=X[K.TAU_FF].copy(),
+                           q_n=X[K.QN].copy(), dq_n=X[K.DQN].copy(),
                            saturated=np.abs(tau) >= self._P[K.LIM], fault=self._fault)
 
     @property
