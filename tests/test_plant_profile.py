@@ -119,3 +119,13 @@ def test_joints_not_matching_the_model_are_rejected(tmp_path, robot):
     renamed.write_text(DEFAULT_TEXT.replace("[joints.joint3]", "[joints.wrist1]"))
     with pytest.raises(ProfileError, match="wrist1.*joint3"):
         Plant(robot, load_profile(renamed))
+
+
+def test_programmatic_joint_change_is_validated():
+    """with_joint refuses a negative parameter or an unknown key, naming the key."""
+    prof = load_profile("indy7_default")
+    assert prof.with_joint("joint1", Fc=5.0).joints["joint1"].Fc == 5.0
+    with pytest.raises(ProfileError, match="joints.joint1.sigma2"):
+        prof.with_joint("joint1", sigma2=-1.0)
+    with pytest.raises(ProfileError, match="joints.joint1.mu"):
+        prof.with_joint("joint1", mu=0.1)

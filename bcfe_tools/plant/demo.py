@@ -95,17 +95,18 @@ def plot_demo(run: DemoRun, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     n = len(run.joint_names)
-    fig, ax = plt.subplots(3, n, figsize=(3.0 * n, 7), sharex=True, squeeze=False)
+    fig, ax = plt.subplots(3, n, figsize=(3.0 * n, 7.5), squeeze=False)
     for j, name in enumerate(run.joint_names):
         ax[0, j].plot(run.t, run.q_ref[:, j], "k--", lw=1, label="reference")
         ax[0, j].plot(run.t, run.q[:, j], lw=1, label="measured")
         ax[0, j].set_title(name)
         ax[1, j].plot(run.dq[:, j], run.friction[:, j], lw=0.8)
+        ax[1, j].set_xlabel("measured dq [rad/s]")
         ax[2, j].plot(run.t, run.tau[:, j], lw=0.6)
         ax[2, j].set_xlabel("t [s]")
     ax[0, 0].set_ylabel("q [rad]")
     ax[0, 0].legend(fontsize=7)
-    ax[1, 0].set_ylabel("true friction [N m]\nvs measured dq [rad/s]")
+    ax[1, 0].set_ylabel("true friction [N m]")
     ax[2, 0].set_ylabel("measured tau [N m]")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -136,8 +136,16 @@ class Profile:
         """A copy with some ground-truth parameters of one joint changed."""
         if name not in self.joints:
             raise ProfileError(f"{self.source}: no joint '{name}' (joints: {', '.join(self.joints)})")
+        unknown = sorted(set(fields) - set(_JOINT_KEYS))
+        if unknown:
+            raise ProfileError(f"{self.source}: unknown key 'joints.{name}.{unknown[0]}'")
+        for key, value in fields.items():
+            lower, strict = _JOINT_KEYS[key]
+            _real(self.source, f"joints.{name}.{key}", value, lower, strict)
         joints = dict(self.joints)
-        joints[name] = dataclasses.replace(joints[name], **fields)
+        joints[name] = dataclasses.replace(joints[name], **{k: float(v) for k, v in fields.items()})
+        if joints[name].Fs < joints[name].Fc:
+            raise ProfileError(f"{self.source}: key 'joints.{name}.Fs' must be ≥ Fc")
         return dataclasses.replace(self, joints=joints)
 
 
