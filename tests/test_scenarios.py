@@ -167,3 +167,12 @@ def test_expectations_flag_a_failed_outcome():
                 "rms_position_error_m": v} for a, v in ((5.0, 1e-3), (10.0, 2e-3))]
     (check,) = [c for c in expectations(entries) if c.name == "exp1_rms_falls_with_alpha"]
     assert not check.holds
+
+
+def test_contact_intervals_bridge_short_gaps():
+    """Contact runs separated by less than the merge gap become one window; longer gaps do not."""
+    t = np.arange(0, 1, 1e-3)
+    mask = ((t > 0.1) & (t < 0.2)) | ((t > 0.21) & (t < 0.3)) | ((t > 0.6) & (t < 0.7))
+    assert len(mt.intervals(mask, t)) == 3
+    merged = mt.intervals(mask, t, merge_gap=0.05)
+    assert len(merged) == 2 and merged[0][0] == pytest.approx(0.101) and merged[0][1] == pytest.approx(0.299)

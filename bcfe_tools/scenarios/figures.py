@@ -39,13 +39,14 @@ def fig6(scenario: Scenario, traces: list[Trace], ideal: Trace, out: Path) -> Pa
         c, ls = _style(tr.spec.label, k)
         ax0.plot(tr.p @ u, tr.p[:, 2], color=c, ls=ls, lw=1.1, label=tr.spec.label)
         e = position_error(tr.p, ideal.p[: len(tr.p)]) * 1e3
-        ax1.plot(tr.t, np.maximum(e, 1e-4), color=c, ls=ls, lw=1.0, label=tr.spec.label)
+        ax1.plot(tr.t, np.maximum(e, 1e-3), color=c, ls=ls, lw=1.0, label=tr.spec.label)
     ax0.set_xlabel("y [m]")
     ax0.set_ylabel("z [m]")
     ax0.set_aspect("equal", adjustable="datalim")
     ax0.set_title(f"{scenario.name}: TCP path in the rectangle's plane")
     ax0.legend(fontsize=8, ncol=2)
     ax1.set_yscale("log")
+    ax1.set_ylim(bottom=1e-2)
     ax1.set_xlabel("t [s]")
     ax1.set_ylabel("position error to ideal [mm]")
     ax1.grid(True, which="both", alpha=0.3)
@@ -100,12 +101,16 @@ def fig7(scenario: Scenario, tr: Trace, out: Path) -> Path:
         name = tr.joint_names[j]
         ax.plot(tr.t, tr.tau_a[:, j], color="tab:blue", lw=1.0, label=r"$\tau_a$")
         ax.plot(tr.t, tr.to_real[:, j], color="tab:red", lw=0.8, label=r"$(I-\Lambda)\tau_a$ (to real)")
-        ax.plot(tr.t, tr.bound[:, j], color="black", ls="--", lw=0.8, label=r"$\pm f(\dot q)$")
-        ax.plot(tr.t, -tr.bound[:, j], color="black", ls="--", lw=0.8)
+        b = np.where(np.isfinite(tr.bound[:, j]), tr.bound[:, j], np.nan)
+        if np.isfinite(b).any():
+            ax.plot(tr.t, b, color="black", ls="--", lw=0.8, label=r"$\pm f(\dot q)$")
+            ax.plot(tr.t, -b, color="black", ls="--", lw=0.8)
+        else:
+            ax.plot([], [], color="black", ls="--", lw=0.8, label=r"$f = \infty$ (unbounded)")
         _shade(ax, windows)
-        lim = np.nanmax(np.abs(tr.tau_a[:, j])) if len(tr.t) else 1.0
-        bmax = np.nanmax(tr.bound[:, j]) if np.isfinite(tr.bound[:, j]).any() else 0.0
-        top = 1.15 * max(lim, bmax if np.isfinite(bmax) else 0.0, 1e-3)
+        lim = float(np.nanmax(np.abs(tr.tau_a[:, j]))) if len(tr.t) else 1.0
+        bmax = float(np.nanmax(b)) if np.isfinite(b).any() else 0.0
+        top = 1.15 * max(lim, bmax, 1e-3)
         ax.set_ylim(-top, top)
         ax.set_xlabel("t [s]")
         ax.set_ylabel("[N m]")

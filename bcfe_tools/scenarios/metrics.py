@@ -37,14 +37,22 @@ def rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(x * x))) if x.size else 0.0
 
 
-def intervals(mask: np.ndarray, t: np.ndarray) -> list[tuple[float, float]]:
-    """Maximal runs of True in ``mask`` as (t_first, t_last) pairs [s]."""
+def intervals(mask: np.ndarray, t: np.ndarray, merge_gap: float = 0.0) -> list[tuple[float, float]]:
+    """Maximal runs of True in ``mask`` as (t_first, t_last) pairs [s]; runs separated by
+    less than ``merge_gap`` [s] are merged (a tool sliding on a plate loses contact for a
+    millisecond or two at a time)."""
     m = np.asarray(mask, dtype=bool)
     if not m.any():
         return []
     edges = np.diff(np.concatenate([[0], m.astype(np.int8), [0]]))
     starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
-    return [(float(t[a]), float(t[b])) for a, b in zip(starts, ends)]
+    out = [(float(t[starts[0]]), float(t[ends[0]]))]
+    for a, b in zip(starts[1:], ends[1:]):
+        if t[a] - out[-1][1] < merge_gap:
+            out[-1] = (out[-1][0], float(t[b]))
+        else:
+            out.append((float(t[a]), float(t[b])))
+    return out
 
 
 class TrackingMetrics(NamedTuple):

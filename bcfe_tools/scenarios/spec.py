@@ -80,13 +80,14 @@ class Scenario:
         return self.start.q0
 
     def interaction_windows(self, t: np.ndarray, plate_force: np.ndarray | None = None,
-                            threshold: float = 1.0) -> list[tuple[float, float, str]]:
-        """(t0, t1, kind) windows of plate contact (from the force history [N]) and of the push."""
+                            threshold: float = 1.0, merge_gap: float = 0.05) -> list[tuple[float, float, str]]:
+        """(t0, t1, kind) windows of plate contact (force above ``threshold`` [N], gaps shorter
+        than ``merge_gap`` [s] bridged) and of the push."""
         from bcfe_tools.scenarios.metrics import intervals
 
         out = []
         if plate_force is not None:
-            out += [(a, b, "plate") for a, b in intervals(np.asarray(plate_force) > threshold, t)]
+            out += [(a, b, "plate") for a, b in intervals(np.asarray(plate_force) > threshold, t, merge_gap)]
         if self.push is not None:
             out.append((self.push.t_start, self.push.t_release, "push"))
         return out
