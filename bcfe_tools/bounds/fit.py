@@ -88,15 +88,15 @@ def fit_velocity_bound(res: JointResiduals, coverage: float = 0.99, confidence: 
         res: the joint's residual samples (time order).
         coverage: requested fraction of samples with |r| ≤ f, in (0, 1).
         confidence: confidence of the per-bin upper bound, in (0, 1).
-        margin: safety factor ≥ 1 applied to the envelope.
+        margin: safety factor (> 0, normally ≥ 1) applied to the envelope.
         n_bins: initial number of log-spaced bins (merged where data are thin).
         slack: bins are merged until their order-statistic rank sits at a level of at most
             coverage + slack·(1 − coverage) (0.7: 99.7 % for a 99 % bound; 1: merely exists,
             often the bin maximum). Larger bins, tighter per-bin bounds; fewer bins, less shape.
     """
-    if not (0 < coverage < 1 and 0 < confidence < 1 and margin > 0 and n_bins >= 1):
-        raise FitError(f"joint '{res.joint}': need 0 < coverage < 1, 0 < confidence < 1, margin > 0, bins ≥ 1 "
-                       f"(got {coverage}, {confidence}, {margin}, {n_bins})")
+    if not (0 < coverage < 1 and 0 < confidence < 1 and margin > 0 and n_bins >= 1 and 0 < slack <= 1):
+        raise FitError(f"joint '{res.joint}': need 0 < coverage < 1, 0 < confidence < 1, margin > 0, bins ≥ 1, "
+                       f"0 < slack ≤ 1 (got {coverage}, {confidence}, {margin}, {n_bins}, {slack})")
     a, x = np.abs(res.dq), np.abs(res.r)
     if len(x) < min_samples(coverage, confidence):
         raise FitError(f"joint '{res.joint}': {len(x)} residual samples; a {coverage:.1%} bound at "
