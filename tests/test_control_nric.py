@@ -249,3 +249,37 @@ def test_config_for_other_joints_is_rejected(setup):
                         bound={f"j{i}": BoundTable.constant(1.0) for i in range(6)})
     with pytest.raises(ConfigError, match="do not match robot 'indy7' joints"):
         BoundedNric(robot, other)
+
+
+def test_feedforward_never_reaches_the_nominal_plant(setup):
+    """Fed the same measurements, controllers with and without τ̂_f keep identical nominal states and τ_a."""
+    robot, cfg, _ = setup
+    bare = cfg.replace(friction={j: None for j in cfg.joint_names})
+    with_ff = BoundedNric(robot, cfg, mode="bounded", alpha=10.0, space="joint", dt=DT)
+    without = BoundedNric(robot, bare, mode="bounded", alpha=10.0, space="joint", dt=DT)
+    for c in (with_ff, without):
+        c.reset(Q0, DQ0)
+    rng = np.random.default_rng(3)
+    for k in range(30):
+        q, dq = Q0 + rng.normal(scale=0.01, size=6), DQ0 + rng.normal(scale=0.1, size=6)
+        tau1 = with_ff.step(k * DT, q, dq, JointTarget(Q0))
+        tau0 = without.step(k * DT, q, dq, JointTarget(Q0))
+        a, b = with_ff.last, without.last
+        np.testing.assert_array_equal(a.q_n, b.q_n)
+        np.testing.assert_array_equal(a.tau_a, b.tau_a)
+        assert np.any(a.tau_ff != 0) and np.all(b.tau_ff == 0)
+        np.testing.assert_allclose(tau1 - tau0, a.tau_ff, rtol=1e-12, atol=1e-9)
+
+
+def test_the_controller_package_never_imports_the_plant():
+    """Importing bcfe_tools.control (and building a controller) loads no bcfe_tools.plant module."""
+    import subprocess
+    import sys
+
+    code = ("import sys, warnings; warnings.simplefilter('ignore');"
+            "from bcfe_tools.robot import load_robot; from bcfe_tools.bounds.config import default_config;"
+            "from bcfe_tools.control import BoundedNric;"
+            "BoundedNric(load_robot('indy7'), default_config('indy7'), space='joint').reset([0, -0.5, 1.5, 0, 1, 0]);"
+            "print(sorted(m for m in sys.modules if m.startswith('bcfe_tools.plant')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
