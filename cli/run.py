@@ -19,10 +19,12 @@ def run(
                                                  "runs/*/fit-bound/bcfe.toml, else the bundled defaults.")] = None,
     scenario: Annotated[str, typer.Option(help="exp1 (tracking), exp2 (plate + push) or all.")] = "all",
     mode: Annotated[str | None, typer.Option(help="Only this mode: none, ff, bounded or nric.")] = None,
-    alpha: Annotated[list[float] | None, typer.Option(help="Constant bound alpha*w [N m] (repeatable); "
+    alpha: Annotated[list[float] | None, typer.Option(help="Constant bound alpha*w in N m (repeatable); "
                                                        "runs mode bounded with these instead of the default set.")] = None,
-    duration: Annotated[float | None, typer.Option(help="Length of every run [s] (default: the full scenario).")] = None,
-    seed: Annotated[int, typer.Option(help="Plant noise seed (the same for every run).")] = 0,
+    duration: Annotated[float | None, typer.Option(help="Length of every run in seconds (default: the full scenario).")] = None,
+    seed: Annotated[int, typer.Option(help="Plant seed, the same for every run and recorded. With the bundled "
+                                       "plant only the reported torque is noisy, which the controller does not read, "
+                                       "so results do not depend on it.")] = 0,
     out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/run beside the config's run).")] = None,
     workers: Annotated[int, typer.Option(help="Worker processes for the runs.")] = 1,
     profile: Annotated[str, typer.Option(help="Plant profile: bundled name or .toml path.")] = "indy7_default",

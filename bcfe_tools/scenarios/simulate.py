@@ -3,8 +3,10 @@ control rate, recording a :class:`~bcfe_tools.scenarios.trace.Trace`.
 
 The controller sees only the plant's measurements (q, q̇, t). The recorder reads the
 plant's ground-truth TCP pose and plate force, which is what the scenario metrics compare.
-Every run of a set uses the same seed, so the sensor-noise realisation is common to all
-modes and differences come from the controller alone.
+Every run of a set uses the same seed, so any sensor-noise realisation is common to all
+modes and differences come from the controller alone. (With the bundled plant the seeded
+noise is only in the reported joint torque, which the controller does not read, so the
+closed loop is deterministic whatever the seed.)
 """
 from __future__ import annotations
 
