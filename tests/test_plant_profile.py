@@ -129,3 +129,17 @@ def test_programmatic_joint_change_is_validated():
         prof.with_joint("joint1", sigma2=-1.0)
     with pytest.raises(ProfileError, match="joints.joint1.mu"):
         prof.with_joint("joint1", mu=0.1)
+
+
+def test_every_profile_key_is_documented():
+    """Each key of the bundled profile appears (as `key`) in docs/plant.md."""
+    import tomllib
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "plant.md").read_text()
+    data = tomllib.loads(DEFAULT_TEXT)
+    keys = {k for k, v in data.items() if not isinstance(v, dict)}
+    for table in ("effects", "sensors", "thermal", "plate"):
+        keys |= set(data[table])
+    keys |= set(data["joints"]["joint0"])
+    missing = sorted(k for k in keys if f"`{k}`" not in doc)
+    assert not missing, f"undocumented profile keys: {missing}"
