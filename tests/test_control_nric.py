@@ -127,21 +127,28 @@ def test_feedforward_is_added_to_the_real_command_only(setup):
 def test_tick_split_is_split_compensation(setup, mode, alpha):
     """Every tick's (to_real, to_nominal) equals split_compensation(τ_a, bound) with the mode's bound."""
     robot, cfg, _ = setup
-    table = BoundTable(np.array([0.0, 0.1, 0.5]), np.array([4.0, 9.0, 20.0]))
-    cfg = cfg.replace(bound={j: table for j in cfg.joint_names})
+    rows = [(0.0, 4.0), (0.1, 9.0), (0.5, 20.0), (0.8, 22.0), (1.0, 25.0), (1.5, 30.0)]
+    tables = [BoundTable(np.array([r[0] for r in rows[: i + 1]]), np.array([r[1] for r in rows[: i + 1]]))
+              for i in range(6)]  # joint i has a table of i + 1 rows
+    cfg = cfg.replace(bound=dict(zip(cfg.joint_names, tables)))
     ctrl = BoundedNric(robot, cfg, mode=mode, alpha=alpha, space="joint", dt=DT)
     ctrl.reset(Q0, DQ0)
     rng = np.random.default_rng(11)
-    for k in range(20):
-        dq_r = DQ0 + rng.normal(scale=0.2, size=6)
-        ctrl.step(k * DT, Q0 + rng.normal(scale=0.01, size=6), dq_r, JointTarget(Q0))
+    inside = outside = 0
+    for k in range(40):
+        scale = 10 ** rng.uniform(-5, -1)  # errors from far inside to far outside the bound
+        dq_r = ctrl.last.dq_n + rng.normal(scale=scale, size=6)
+        ctrl.step(k * DT, ctrl.last.q_n + rng.normal(scale=scale / 10, size=6), dq_r, JointTarget(Q0))
         last = ctrl.last
+        inside += np.sum(np.abs(last.tau_a) <= last.bound)
+        outside += np.sum(np.abs(last.tau_a) > last.bound)
         expected_bound = {"ff": np.zeros(6), "nric": np.full(6, np.inf)}.get(
-            mode, alpha_bound(alpha, 6) if alpha is not None else table.evaluate(np.abs(dq_r)))
+            mode, alpha_bound(alpha, 6) if alpha is not None else cfg.bound_values(np.abs(dq_r)))
         np.testing.assert_allclose(last.bound, expected_bound, rtol=1e-12)
         split = split_compensation(last.tau_a, last.bound)
         np.testing.assert_array_equal(last.to_real, split.to_real)
         np.testing.assert_allclose(last.to_nominal, split.to_nominal, rtol=1e-12, atol=1e-12)
+    assert (inside > 0 or mode == "ff") and (outside > 0 or mode == "nric")  # both branches were exercised
 
 
 def test_commands_saturate_at_the_effort_limits(setup):
