@@ -290,3 +290,15 @@ def test_the_controller_package_never_imports_the_plant():
             "print(sorted(m for m in sys.modules if m.startswith('bcfe_tools.plant')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_feedforward_at_the_nominal_velocity_when_asked(setup):
+    """With ff_velocity='nominal', τ̂_f is evaluated at the nominal q̇_n of the tick, not the measured q̇."""
+    robot, cfg, _ = setup
+    ctrl = BoundedNric(robot, cfg, mode="bounded", alpha=15.0, space="joint", dt=DT, ff_velocity="nominal")
+    ctrl.reset(Q0, DQ0)
+    for k in range(5):
+        dq_n = ctrl.last.dq_n
+        ctrl.step(k * DT, Q0, -DQ0, JointTarget(Q0))  # measured velocity of the opposite sign
+        np.testing.assert_allclose(ctrl.last.tau_ff, friction_feedforward(dq_n, cfg.friction, robot.joint_names),
+                                   rtol=1e-12)
