@@ -28,13 +28,24 @@ def run(
     out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/run beside the config's run).")] = None,
     workers: Annotated[int, typer.Option(help="Worker processes for the runs.")] = 1,
     profile: Annotated[str, typer.Option(help="Plant profile: bundled name or .toml path.")] = "indy7_default",
+    speed: Annotated[float | None, typer.Option(help="Mean TCP speed along each edge in m/s (default 0.06).")] = None,
+    plate_intrusion: Annotated[float | None, typer.Option(
+        help="Exp2: how far the desired path runs into the plate, in m (default 0.02).")] = None,
+    push_force: Annotated[tuple[float, float, float] | None, typer.Option(
+        help="Exp2: peak push force at the TCP, world x y z in N (default 0 40 -40).")] = None,
+    push_duration: Annotated[float | None, typer.Option(help="Exp2: push length incl. ramps in s (default 2).")] = None,
 ) -> None:
     """Run Exp1 and/or Exp2 and print the metrics table."""
+    from bcfe_tools.errors import RunError
     from bcfe_tools.scenarios.plan import plan_runs
     from bcfe_tools.scenarios.report import INTERACTION, TRACKING, by_scenario, table_rows
-    from bcfe_tools.scenarios.runner import run_experiments
+    from bcfe_tools.scenarios.runner import prepare, run_prepared
 
     runs = plan_runs(scenario, mode, alpha or None)
+    if workers < 1:
+        raise RunError(f"--workers must be >= 1, got {workers}")
+    prep = prepare(runs, config=config, out=out, profile=profile, seed=seed, duration=duration, speed=speed,
+                   plate_intrusion=plate_intrusion, push_force=push_force, push_duration=push_duration)
     with Progress(TextColumn("{task.description:<22}"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
                   TimeElapsedColumn(), console=console, transient=False) as bar:
         tasks = {r.key: bar.add_task(r.key, total=1.0) for r in runs}
@@ -42,8 +53,7 @@ def run(
         def progress(key: str, k: int, n: int) -> None:
             bar.update(tasks[key], completed=k / max(n, 1))
 
-        outcome = run_experiments(runs, config=config, out=out, profile=profile, seed=seed, duration=duration,
-                                  workers=workers, on_progress=progress)
+        outcome = run_prepared(prep, workers=workers, on_progress=progress)
     for name, group in by_scenario(outcome.entries).items():
         for keys, what in ((TRACKING, "errors against the ideal motion"), (INTERACTION, "plate and push")):
             header, rows = table_rows(group, short=True, keys=keys)

@@ -78,13 +78,17 @@ def test_two_workers_give_the_same_metrics_as_one(tmp_path, runs_root):
     (["--mode", "nric", "--alpha", "3"], "--alpha"),
     (["--duration", "-1"], "--duration"),
     (["--workers", "0"], "--workers"),
+    (["--plate-intrusion", "0.5"], "--plate-intrusion"),
+    (["--speed", "0"], "--speed"),
 ])
 def test_bad_option_is_one_line_and_exit_2(tmp_path, runs_root, capsys, args, needle):
     """A bad option value exits 2 with one error line naming it and writes nothing."""
     out = tmp_path / "out"
     assert run_guarded(app, ["run", *args, "--out", str(out)]) == 2
-    err = capsys.readouterr().err.strip()
+    cap = capsys.readouterr()
+    err = cap.err.strip()
     assert err.count("\n") == 0 and needle in err and "Traceback" not in err
+    assert "%" not in cap.out  # rejected before any progress bar is shown
     assert not out.exists()
 
 

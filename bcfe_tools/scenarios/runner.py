@@ -26,7 +26,9 @@ class RunContext:
     """Everything a worker needs to make one run (picklable).
 
     config_path: the bcfe.toml used (None: bundled defaults of ``robot``); profile: plant
-    profile name or path; seed: plant seed (same for every run); duration: override [s].
+    profile name or path; seed: plant seed (same for every run); duration: override [s];
+    scenario_options: keyword arguments of :func:`build_scenario` as (name, value) pairs
+    (speed, plate_intrusion, push_force, push_duration).
     """
 
     robot: str
@@ -34,6 +36,11 @@ class RunContext:
     profile: str
     seed: int
     duration: float | None = None
+    scenario_options: tuple = ()
+
+    def scenario(self, name: str, robot) -> Scenario:
+        """The scenario ``name`` with this context's duration and options."""
+        return build_scenario(name, robot, self.duration, **dict(self.scenario_options))
 
 
 def resolve_config(config: str | os.PathLike | None, root=None) -> tuple[object, Path | None]:
@@ -70,7 +77,7 @@ def _one(ctx: RunContext, spec: RunSpec, queue=None) -> Trace:
     from bcfe_tools.scenarios.simulate import simulate
 
     robot, cfg, profile = _load(ctx)
-    scenario = build_scenario(spec.scenario, robot, ctx.duration)
+    scenario = ctx.scenario(spec.scenario, robot)
     tick = None if queue is None else (lambda k, n: queue.put((spec.key, k, n)))
     return simulate(spec, scenario, robot, cfg, profile, ctx.seed, on_tick=tick)
 
@@ -86,7 +93,7 @@ def execute(runs: list[RunSpec], ctx: RunContext, workers: int = 1,
 
         robot, cfg, profile = _load(ctx)
         for spec in runs:
-            scenario = build_scenario(spec.scenario, robot, ctx.duration)
+            scenario = ctx.scenario(spec.scenario, robot)
             tick = None if on_progress is None else (lambda k, n, key=spec.key: on_progress(key, k, n))
             out[spec.key] = simulate(spec, scenario, robot, cfg, profile, ctx.seed, on_tick=tick)
             if on_progress:
@@ -143,6 +150,7 @@ def write_outputs(out_dir: Path, ctx: RunContext, scenarios: dict[str, Scenario]
     for tr in traces.values():
         tr.to_frame().to_parquet(out_dir / "traces" / f"{tr.spec.scenario}_{tr.spec.label}.parquet")
     doc = {"robot": ctx.robot, "config": config_label, "plant_profile": ctx.profile, "seed": ctx.seed,
+           "scenario_options": dict(ctx.scenario_options),
            "scenarios": {n: {"duration_s": sc.duration, "q0_rad": sc.q0.tolist(),
                              "corners_m": sc.path.corners.tolist(),
                              "plate": None if sc.plate is None else {"center_m": sc.plate.center,
@@ -171,22 +179,49 @@ def _json_default(o):
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
-def run_experiments(runs: list[RunSpec], config=None, out=None, profile: str = "indy7_default", seed: int = 0,
-                    duration: float | None = None, workers: int = 1, on_progress: Progress | None = None,
-                    root=None) -> RunOutcome:
-    """Resolve the config, simulate ``runs``, write everything; returns the outcome."""
+@dataclass(frozen=True)
+class Prepared:
+    """A checked set of runs, ready to simulate: nothing of it has run yet."""
+
+    runs: list
+    ctx: RunContext
+    scenarios: dict
+    out: Path
+    config_label: str
+
+
+def prepare(runs: list[RunSpec], config=None, out=None, profile: str = "indy7_default", seed: int = 0,
+            duration: float | None = None, root=None, **scenario_options) -> Prepared:
+    """Resolve the config and output folder and build the scenarios, raising any BcfeError
+    (bad config, profile, option) before anything is simulated. ``scenario_options`` go to
+    :func:`build_scenario` (None values are dropped)."""
     cfg, cfg_path = resolve_config(config, root)
     ctx = RunContext(robot=cfg.robot, config_path=None if cfg_path is None else str(cfg_path.resolve()),
-                     profile=profile, seed=int(seed), duration=duration)
+                     profile=profile, seed=int(seed), duration=duration,
+                     scenario_options=tuple((k, v) for k, v in scenario_options.items() if v is not None))
     from bcfe_tools.robot import load_robot
 
     robot = load_robot(ctx.robot)
-    scenarios = {n: build_scenario(n, robot, duration) for n in dict.fromkeys(r.scenario for r in runs)}
+    scenarios = {n: ctx.scenario(n, robot) for n in dict.fromkeys(r.scenario for r in runs)}
     _load(ctx)  # fail fast on a bad profile before spawning workers
     out_path = Path(out) if out is not None else default_out("run", None if cfg_path is None else cfg_path.parent, root)
-    traces = execute(runs, ctx, workers, on_progress)
     label = "bundled defaults" if cfg_path is None else str(cfg_path)
-    with staged_output(out_path) as tmp:
-        entries, checks, figs = write_outputs(tmp, ctx, scenarios, traces, label)
-    return RunOutcome(out_path, entries, checks, [out_path / f.name for f in figs],
-                      tuple(collect_warnings(traces)))
+    return Prepared(list(runs), ctx, scenarios, out_path, label)
+
+
+def run_prepared(prep: Prepared, workers: int = 1, on_progress: Progress | None = None) -> RunOutcome:
+    """Simulate a :class:`Prepared` set and write its outputs (staged) → the outcome."""
+    traces = execute(prep.runs, prep.ctx, workers, on_progress)
+    with staged_output(prep.out) as tmp:
+        entries, checks, figs = write_outputs(tmp, prep.ctx, prep.scenarios, traces, prep.config_label)
+    return RunOutcome(prep.out, entries, checks, [prep.out / f.name for f in figs], tuple(collect_warnings(traces)))
+
+
+def run_experiments(runs: list[RunSpec], config=None, out=None, profile: str = "indy7_default", seed: int = 0,
+                    duration: float | None = None, workers: int = 1, on_progress: Progress | None = None,
+                    root=None, **scenario_options) -> RunOutcome:
+    """:func:`prepare` then :func:`run_prepared`: what `bcfe run` does."""
+    if workers < 1:
+        raise RunError(f"--workers must be >= 1, got {workers}")
+    prep = prepare(runs, config, out, profile, seed, duration, root, **scenario_options)
+    return run_prepared(prep, workers, on_progress)

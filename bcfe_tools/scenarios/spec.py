@@ -142,6 +142,14 @@ def build_scenario(name: str, robot: Robot, duration: float | None = None, speed
     """
     if name not in SCENARIOS:
         raise RunError(f"unknown scenario '{name}' (expected one of: {', '.join(SCENARIOS)})")
+    if not (0.0 < speed <= 0.5):
+        raise RunError(f"--speed must be in (0, 0.5] m/s, got {speed}")
+    if not (0.0 <= plate_intrusion <= 0.1):
+        raise RunError(f"--plate-intrusion must be in [0, 0.1] m, got {plate_intrusion}")
+    if not (push_duration > 0.4):
+        raise RunError(f"--push-duration must be > 0.4 s (two 0.2 s ramps), got {push_duration}")
+    if len(tuple(push_force)) != 3 or not np.all(np.isfinite(np.asarray(push_force, dtype=float))):
+        raise RunError(f"--push-force must be three finite numbers (N, world x y z), got {push_force}")
     if robot.n != 6:
         raise RunError(f"{robot.path}: the bundled scenarios are defined for a 6-joint arm, got {robot.n} joints")
     path, start = _start_pose(str(robot.path), float(speed))
