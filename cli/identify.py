@@ -1,10 +1,128 @@
-"""`bcfe identify` (being built; see its issue)."""
+"""`bcfe identify`: sweep the simulated robot (or read a recorded log) and fit the paper's
+static friction model and LuGre to every joint (docs/identify.md)."""
 from __future__ import annotations
 
+import json
+import time
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
 import typer
+from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeRemainingColumn
+from rich.table import Table
+
+from bcfe_cli._common import console, err_console
+from bcfe_tools.errors import LogError
 
 
-def identify() -> None:
-    """Not built yet."""
-    typer.echo("bcfe identify: not built yet", err=True)
-    raise typer.Exit(1)
+def _parse_floats(text: str, what: str) -> np.ndarray:
+    try:
+        return np.array([float(x) for x in text.replace(" ", "").split(",") if x != ""], dtype=float)
+    except ValueError:
+        raise typer.BadParameter(f"{what} must be comma-separated numbers in rad, e.g. 0,0,1.57; got '{text}'")
+
+
+def identify(
+    joints: Optional[str] = typer.Option(None, help="Comma-separated joint names to identify (default: all)."),
+    speeds: int = typer.Option(12, min=2, help="Plateau speeds per direction (log-spaced)."),
+    v_min: float = typer.Option(0.005, "--v-min", min=1e-4, help="Slowest plateau speed [rad/s]."),
+    plateau_s: float = typer.Option(1.2, "--plateau-s", min=0.3, help="Full plateau duration at low speed [s]."),
+    centres: int = typer.Option(3, min=1, help="Repeat the speed series about this many centres 2π/centres apart "
+                                               "(gravity-free joints only; averages position-dependent friction)."),
+    seed: int = typer.Option(0, help="Seed of the simulated robot's sensor noise."),
+    plant: str = typer.Option("indy7_default", help="Plant profile of the simulated robot (bundled name or .toml)."),
+    robot: str = typer.Option("indy7", help="Robot model: bundled name or an MJCF/URDF file."),
+    log: Optional[Path] = typer.Option(None, help="Fit a recorded log (CSV or Parquet) instead of sweeping."),
+    pose: Optional[str] = typer.Option(None, help="Pose [rad] of every model joint, comma-separated: the sweep pose, "
+                                                  "or where joints absent from --log are held (default 0)."),
+    out: Optional[Path] = typer.Option(None, help="Output folder (default runs/<stamp>/identify)."),
+    workers: int = typer.Option(2, min=1, help="Processes for the sweeps and fits (joints are independent)."),
+    as_json: bool = typer.Option(False, "--json", help="Print identification.json to stdout."),
+) -> None:
+    """Identify joint friction: constant-velocity and presliding sweeps, then casadi/IPOPT fits
+    of the paper's static model and LuGre. Writes log.parquet, identification.json,
+    residuals.parquet and friction.png."""
+    from bcfe_tools.identify.design import SweepDesign
+    from bcfe_tools.identify.log import Log, read_log
+    from bcfe_tools.identify.outputs import identification_dict, write_outputs
+    from bcfe_tools.identify.pipeline import identify_log
+    from bcfe_tools.robot import load_robot
+    from bcfe_tools.runs import default_out, staged_output
+
+    t_start = time.perf_counter()
+    rob = load_robot(robot)
+    pose_arr = None
+    if pose is not None:
+        pose_arr = _parse_floats(pose, "--pose")
+        if pose_arr.shape != (rob.n,):
+            raise typer.BadParameter(f"--pose needs {rob.n} values (joints {', '.join(rob.joint_names)}), "
+                                     f"got {pose_arr.size}")
+    wanted = None
+    if joints is not None:
+        wanted = [j.strip() for j in joints.split(",") if j.strip()]
+        for j in wanted:
+            rob.joint_index(j)  # ModelError naming the known joints
+    show = err_console if as_json else console
+    timings: dict[str, float] = {}
+    if log is not None:
+        data = read_log(log, rob)
+        if wanted is not None:
+            missing = [j for j in wanted if j not in data.joints]
+            if missing:
+                raise LogError(f"{log}: --joints asks for {', '.join(missing)}, which the log does not hold "
+                               f"(it holds {', '.join(data.joint_names)})")
+        source, run_seed = "log", None
+    else:
+        from bcfe_tools.identify.sweep import run_sweeps
+        from bcfe_tools.plant import load_profile
+
+        profile = load_profile(plant)
+        design = SweepDesign(n_speeds=speeds, v_min=v_min, plateau_s=plateau_s, centres=centres)
+        names = wanted if wanted is not None else list(rob.joint_names)
+        names = [n for n in rob.joint_names if n in names]
+        t0 = time.perf_counter()
+        with Progress(TextColumn("{task.description:<40}"), BarColumn(), TaskProgressColumn(),
+                      TimeRemainingColumn(), console=show, transient=False) as bar:
+            tasks = {n: bar.add_task(f"{n}: waiting", total=1) for n in names}
+
+            def on_progress(joint, label, done, total):
+                bar.update(tasks[joint], completed=done, total=total, description=f"{joint}: {label}")
+
+            data = run_sweeps(rob, profile, names, design, seed, workers=workers, pose=pose_arr, progress=on_progress)
+        timings["simulation"] = time.perf_counter() - t0
+        source, run_seed = "sim", seed
+    fit_log = data if wanted is None else Log(t=data.t, joints={j: data.joints[j] for j in wanted}, source=data.source)
+    t0 = time.perf_counter()
+    with show.status("fitting friction models (casadi/IPOPT)…"):
+        ident = identify_log(fit_log, rob, pose_arr, workers=workers)
+    timings["fitting"] = time.perf_counter() - t0
+    extra = {"robot_model": str(rob.path), "plant_profile": plant if source == "sim" else None,
+             "log_file": str(log) if log is not None else None}
+    doc = identification_dict(ident, run_seed, source, extra)
+    out_dir = Path(out) if out is not None else default_out("identify")
+    with staged_output(out_dir) as tmp:
+        write_outputs(tmp, ident, data, doc)
+        timings["total"] = time.perf_counter() - t_start
+        doc["timings_s"].update(timings)
+        (tmp / "identification.json").write_text(json.dumps(doc, indent=2) + "\n")
+    _summary(show, doc, out_dir)
+    if as_json:
+        typer.echo(json.dumps(doc, indent=2))
+
+
+def _summary(show, doc: dict, out_dir: Path) -> None:
+    table = Table(title=f"friction identified ({doc['source']}, robot {doc['robot']})")
+    for col in ("joint", "Fc", "Fv1", "Fv2", "static rms", "LuGre Fc", "Fs", "vs", "σ0", "σ1", "σ2", "LuGre rms",
+                "plateaus"):
+        table.add_column(col, justify="right")
+    for name, j in doc["joints"].items():
+        s, lg = j["static"], j["lugre"]
+        table.add_row(name, f"{s['Fc']:.3g}", f"{s['Fv1']:.3g}", f"{s['Fv2']:.3g}", f"{j['static_rms']:.3g}",
+                      f"{lg['Fc']:.3g}", f"{lg['Fs']:.3g}", f"{lg['vs']:.3g}", f"{lg['sigma0']:.3g}",
+                      f"{lg['sigma1']:.3g}", f"{lg['sigma2']:.3g}", f"{j['lugre_rms']:.3g}", str(j["n_plateaus"]))
+    show.print(table)
+    show.print("units: N m, rad/s (Fv2, vs), N m/rad (σ0), N m s/rad (σ1, σ2); rms over plateau means [N m]")
+    t = doc["timings_s"]
+    parts = ", ".join(f"{k} {v:.1f} s" for k, v in t.items() if k in ("simulation", "fitting", "total"))
+    show.print(f"wrote {out_dir} ({parts})")

@@ -27,17 +27,24 @@ class SweepDesign:
         presliding_level: ramp amplitude as a fraction of the breakaway estimate [-].
         ramp_s: duration of each of the four legs of the torque ramp [s].
         bandwidth: position-loop bandwidth ω of the sweep controller [rad/s].
+        centres: the whole speed series is repeated about this many centres spaced 2π/centres
+            apart (position-dependent friction, e.g. reducer ripple, then averages out over an
+            output revolution) — only for joints whose gravity torque stays below
+            ``gravity_free`` × their effort limit over that range (load-dependent friction
+            would otherwise bias the fit more than ripple); other joints use the pose only.
     """
 
     n_speeds: int = 12
     v_min: float = 0.005
     v_max_frac: float = 0.8
-    plateau_s: float = 2.0
+    plateau_s: float = 1.2
     span: float = 2.0
     accel: float = 10.0
     presliding_level: float = 0.8
     ramp_s: float = 1.5
     bandwidth: float = 80.0
+    centres: int = 3
+    gravity_free: float = 0.05
 
     def speeds(self, v_limit: float) -> np.ndarray:
         """The plateau speeds [rad/s] (n_speeds,), ascending."""
@@ -77,14 +84,30 @@ def velocity_profile(targets: list[tuple[float, float, int]], accel: float, dt: 
     return Reference(q=q, dq=dq, ddq=ddq, level=np.concatenate(out_l).astype(int))
 
 
-def plateau_reference(design: SweepDesign, v_limit: float, dt: float) -> Reference:
-    """The plateau part of one joint's sweep, ending at rest near the start position."""
+def plateau_reference(design: SweepDesign, v_limit: float, dt: float, span: float | None = None) -> Reference:
+    """The plateau part of one joint's sweep about one centre, ending at rest near its start."""
+    span = design.span if span is None else span
     targets: list[tuple[float, float, int]] = [(0.0, 0.3, -1)]
     for k, v in enumerate(design.speeds(v_limit)):
-        full = min(design.plateau_s, design.span / v)
+        full = min(design.plateau_s, span / v)
         targets += [(v, full / 2, k), (-v, full, k), (v, full / 2, k)]
     targets.append((0.0, 0.3, -1))
     return velocity_profile(targets, design.accel, dt)
+
+
+def centre_offsets(design: SweepDesign, lower: float, upper: float, pose: float, multi: bool) -> tuple[np.ndarray, float]:
+    """Centres of the speed series (offsets from the pose, [rad]) and the span [rad] that
+    keeps every plateau inside the joint range [lower, upper] with a 0.05 rad margin."""
+    if not multi or design.centres <= 1:
+        offs = np.zeros(1)
+    else:
+        step = 2 * np.pi / design.centres
+        offs = (np.arange(design.centres) - (design.centres - 1) / 2) * step
+    room = np.min(np.minimum(upper - (pose + offs), (pose + offs) - lower)) - 0.05
+    if room < 0.1:  # the range is too small for several centres: sweep about the pose only
+        offs = np.zeros(1)
+        room = min(upper - pose, pose - lower) - 0.05
+    return offs, float(min(design.span, 2 * room - 0.7))
 
 
 def return_move(q_from: float, q_to: float, duration: float, dt: float) -> np.ndarray:

@@ -103,7 +103,7 @@ def fit_presliding(segments: list[tuple[np.ndarray, np.ndarray, np.ndarray]], st
     r, J = fun(x)
     r, J = np.asarray(r).ravel(), np.asarray(J)
     se_u = jacobian_stderr(J, r)
-    sigma0, sigma1 = 10 ** x[0], x[1] * SIGMA1_SCALE
+    sigma0, sigma1 = 10 ** x[0], max(x[1], 0.0) * SIGMA1_SCALE
     se = {"sigma0": float(se_u[0] * np.log(10) * sigma0), "sigma1": float(se_u[1] * SIGMA1_SCALE)}
     return FitResult("lugre_presliding", {"sigma0": float(sigma0), "sigma1": float(sigma1)}, se,
                      float(np.sqrt(np.mean(r ** 2))), int(r.shape[0]), status, it,

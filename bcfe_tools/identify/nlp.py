@@ -16,8 +16,10 @@ import numpy as np
 from bcfe_tools.errors import FitError
 
 _OK = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
+_STALLED = {"Search_Direction_Becomes_Too_Small"}
 IPOPT_OPTS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
-              "ipopt.max_iter": 500, "ipopt.tol": 1e-10, "ipopt.acceptable_tol": 1e-7}
+              "ipopt.max_iter": 300, "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6,
+              "ipopt.acceptable_iter": 5}
 
 
 @dataclass(frozen=True)
@@ -70,6 +72,13 @@ def solve_least_squares(u: ca.SX, residual: ca.SX, u0, lb, ub, *, joint: str, mo
     stats = solver.stats()
     status = str(stats.get("return_status", "unknown"))
     x = np.asarray(sol["x"], float).ravel()
+    if status in _STALLED and np.all(np.isfinite(x)):
+        # IPOPT stalls at a flat optimum on a bound (e.g. the static model's Fv2 at its
+        # upper bound when the viscous part is linear); accept it if it improved on the start
+        cost = ca.Function("cost", [u], [nlp["f"]])
+        if float(cost(x)) <= float(cost(np.clip(np.asarray(u0, float), lb, ub))) * (1 + 1e-9):
+            status = f"{status} (accepted: flat optimum)"
+            return x, status, int(stats.get("iter_count", -1))
     if status not in _OK or not np.all(np.isfinite(x)):
         raise FitError(f"joint '{joint}', model {model}: IPOPT did not converge (status {status})")
     return x, status, int(stats.get("iter_count", -1))

@@ -75,7 +75,7 @@ def identify_joint(joint: str, s: FrictionSamples) -> JointIdentification:
     # breakaway estimate: mean |friction| of the slowest plateaus, one per direction
     order = np.argsort(np.abs(v))
     slow = [np.abs(f[i]) for i in order[: max(2, len(order) // 6)]]
-    breakaway = max(float(np.mean(slow)), steady.params["Fs"])
+    breakaway = float(np.mean(slow))
     segs = find_presliding(s.t, s.dq, s.friction, breakaway, exclude=plateaus)
     pre = fit_presliding([(s.t[a.start:a.stop], s.q[a.start:a.stop], s.friction[a.start:a.stop]) for a in segs],
                          steady.params, joint)

@@ -58,9 +58,11 @@ def moving_average(x: np.ndarray, n: int) -> np.ndarray:
 
 
 def velocity_noise(dq: np.ndarray) -> float:
-    """Robust estimate of the sample-to-sample velocity noise [rad/s] (MAD of differences)."""
-    d = np.diff(dq)
-    return float(1.4826 * np.median(np.abs(d - np.median(d))) / np.sqrt(2.0)) + 1e-12
+    """Robust estimate of the sample-to-sample velocity noise [rad/s]: the median absolute
+    deviation of q̇ from its 11-sample moving average (quantised q̇ included)."""
+    dev = np.abs(dq - moving_average(dq, 11))
+    mad = float(np.median(dev))
+    return 1.4826 * (mad if mad > 0 else float(np.mean(dev))) + 1e-12
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -119,8 +121,11 @@ def find_plateaus(t: np.ndarray, q: np.ndarray, dq: np.ndarray) -> list[Plateau]
 
 def find_presliding(t: np.ndarray, dq: np.ndarray, friction: np.ndarray, breakaway: float,
                     exclude: list[Plateau] = ()) -> list[Presliding]:
-    """Presliding segments of one joint: still for ≥ ``MIN_STILL_S`` while the friction
-    torque spans at least 30 % of ``breakaway`` [N m] and at least half the largest span seen.
+    """Presliding segments of one joint: still (|q̇| below ``STILL_SPEED``) while the
+    friction torque is changing, for ≥ ``MIN_STILL_S``, with a swing of at least 30 % of
+    ``breakaway`` [N m] and at least half the largest swing seen. Stretches where the
+    friction stays constant (joint merely held) carry no presliding information and
+    separate segments.
 
     Args:
         t [s], dq [rad/s], friction [N m]: arrays (T,); breakaway: a breakaway level [N m]
@@ -133,14 +138,19 @@ def find_presliding(t: np.ndarray, dq: np.ndarray, friction: np.ndarray, breakaw
     still = np.abs(v) < max(STILL_SPEED, 2 * floor)
     for p in exclude:
         still[p.start:p.stop] = False
+    # "changing": the 0.1 s-smoothed friction moves by > 5 % of breakaway within ±0.25 s
+    fs = moving_average(friction, max(int(round(0.1 / dt)), 1))
+    h = max(int(round(0.25 / dt)), 1)
+    pad = np.pad(fs, h, mode="edge")
+    change = np.abs(pad[2 * h:] - pad[:-2 * h])
+    active = moving_average((change > 0.05 * breakaway).astype(float), 2 * h) > 0
     n_min = max(int(round(MIN_STILL_S / dt)), 10)
     cands = []
-    for a, b in _runs(still):
+    for a, b in _runs(still & active):
         if b - a < n_min:
             continue
-        f = moving_average(friction[a:b], w)
-        span = float(np.percentile(f, 99) - np.percentile(f, 1))
-        cands.append((a, b, span))
+        f = fs[a:b]
+        cands.append((a, b, float(np.max(f) - np.min(f))))
     if not cands:
         return []
     best = max(c[2] for c in cands)

@@ -18,11 +18,13 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from bcfe_tools.dynamics import RigidBody
-from bcfe_tools.identify.design import SweepDesign, plateau_reference, return_move, torque_ramp
+from bcfe_tools.identify.design import (Reference, SweepDesign, centre_offsets, plateau_reference, return_move,
+                                        torque_ramp)
 from bcfe_tools.identify.log import JointLog, Log, concat_logs
 
 Progress = Callable[[str, str, int, int], None]  # (joint, label, ticks done, ticks total)
 _REPORT_EVERY = 500  # ticks
+KD_INERTIA_FLOOR = 0.2  # [kg m²]
 _QUEUE = None
 
 
@@ -37,6 +39,42 @@ def default_pose(robot) -> np.ndarray:
     return np.clip(np.zeros(robot.n), robot.lower, robot.upper)
 
 
+def gravity_free(robot, rb: RigidBody, k: int, pose: np.ndarray, lo: float, hi: float, limit: float) -> bool:
+    """True when joint k's gravity torque stays below ``limit`` [N m] for q_k in [lo, hi]."""
+    q = pose.copy()
+    worst = 0.0
+    for x in np.linspace(lo, hi, 25):
+        q[k] = x
+        worst = max(worst, abs(rb.gravity(q)[k]))
+    return worst <= limit
+
+
+def joint_reference(robot, rb: RigidBody, k: int, pose: np.ndarray, design: SweepDesign, dt: float):
+    """The plateau part of joint k's sweep: the speed series about each centre, joined by
+    minimum-jerk transits. Returns (Reference with absolute q [rad], centres [rad])."""
+    lo, hi, v_lim = robot.lower[k], robot.upper[k], robot.velocity_limit[k]
+    lo_f = lo if np.isfinite(lo) else pose[k] - np.pi - 0.5
+    hi_f = hi if np.isfinite(hi) else pose[k] + np.pi + 0.5
+    offs, span = centre_offsets(design, lo_f, hi_f, pose[k], multi=True)
+    if len(offs) > 1:
+        reach = (pose[k] + offs[0] - span / 2, pose[k] + offs[-1] + span / 2)
+        limit = design.gravity_free * (robot.effort_limit[k] if np.isfinite(robot.effort_limit[k]) else 100.0)
+        if not gravity_free(robot, rb, k, pose, reach[0], reach[1], limit):
+            offs, span = centre_offsets(design, lo_f, hi_f, pose[k], multi=False)
+    parts, pos = [], pose[k]
+    for c in pose[k] + offs:
+        if abs(c - pos) > 1e-9:
+            dur = max(1.0, 1.5 * abs(c - pos))
+            mv = return_move(pos, c, dur, dt)
+            parts.append(Reference(q=mv, dq=np.gradient(mv, dt), ddq=np.gradient(np.gradient(mv, dt), dt),
+                                   level=np.full(mv.shape[0], -1)))
+        r = plateau_reference(design, v_lim, dt, span)
+        parts.append(Reference(q=c + r.q, dq=r.dq, ddq=r.ddq, level=r.level))
+        pos = c + r.q[-1]
+    ref = Reference(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("q", "dq", "ddq", "level")))
+    return ref, pose[k] + offs
+
+
 def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np.ndarray | None = None,
                 progress: Progress | None = None) -> Log:
     """Sweep joint ``k`` on a fresh :class:`~bcfe_tools.plant.Plant` and return its log."""
@@ -48,16 +86,16 @@ def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np
     rb = RigidBody(robot)
     J = rb.mass_matrix(pose).diagonal()
     w = design.bandwidth
-    kp, kd = 3 * J * w ** 2, 3 * J * w  # held joints: PD with the same bandwidth
+    kp = 3 * J * w ** 2
+    # velocity gain on at least KD_INERTIA_FLOOR: light joints (wrist, J ~ 0.1 kg m²) limit-cycle
+    # at low speed with Kd = 3Jω (measured on the plant: velocity ripple 60 % → 8 % at 5 mrad/s)
+    kd = 3 * np.maximum(J, KD_INERTIA_FLOOR) * w
     ki = J[k] * w ** 3
-    ref = plateau_reference(design, robot.velocity_limit[k], dt)
-    lo, hi = robot.lower[k], robot.upper[k]
-    span = float(np.max(ref.q) - np.min(ref.q))
-    centre = float(np.clip(pose[k], lo + span / 2 + 0.05, hi - span / 2 - 0.05)) if np.isfinite(lo) else pose[k]
+    ref, centres = joint_reference(robot, rb, k, pose, design, dt)
     q_ref = pose.copy()
-    q_ref[k] = centre + ref.q[0]
+    q_ref[k] = ref.q[0]
     n_plateau = ref.q.shape[0]
-    n_back = int(round(1.0 / dt))
+    n_back = int(round(max(1.0, 1.5 * abs(ref.q[-1] - pose[k])) / dt))
     n_settle = int(round(0.5 / dt))
     ramp_len = torque_ramp(1.0, design.ramp_s, dt).shape[0]
     total = n_plateau + n_back + n_settle + ramp_len
@@ -76,7 +114,7 @@ def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np
 
     for i in range(total):
         if i < n_plateau:  # constant-velocity plateaus
-            q_ref[k] = centre + ref.q[i]
+            q_ref[k] = ref.q[i]
             e = q_ref - m.q
             de = -m.dq
             de[k] += ref.dq[i]

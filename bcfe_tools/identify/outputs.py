@@ -1,0 +1,69 @@
+"""Write the identification stage's outputs (docs/architecture.md, docs/identify.md):
+
+    log.parquet, identification.json, residuals.parquet, friction.png
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from bcfe_tools.identify.log import Log, write_log
+from bcfe_tools.identify.pipeline import Identification, residual_table
+
+
+def _clean(x):
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_clean(v) for v in x]
+    if isinstance(x, float | np.floating):
+        return float(x) if np.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+def identification_dict(ident: Identification, seed: int | None, source: str, extra: dict | None = None) -> dict:
+    """The content of ``identification.json`` (SI units; non-finite numbers become null)."""
+    joints = {}
+    for name, ji in ident.joints.items():
+        v = np.array([p.velocity for p in ji.points])
+        joints[name] = {
+            "static": ji.static.params,
+            "lugre": ji.lugre,
+            "static_stderr": ji.static.stderr,
+            "lugre_stderr": ji.lugre_stderr,
+            "static_rms": ji.static.rms,
+            "lugre_rms": ji.lugre_steady.rms,
+            "presliding_rms": ji.presliding.rms,
+            "n_plateaus": len(ji.plateaus),
+            "n_presliding_segments": len(ji.presliding_segments),
+            "n_presliding_samples": ji.presliding.n,
+            "velocity_range": [float(np.min(np.abs(v))), float(np.max(np.abs(v)))],
+            "solver_status": {"static": ji.static.status, "lugre_steady": ji.lugre_steady.status,
+                              "lugre_presliding": ji.presliding.status},
+            "plateaus": [{"velocity": p.velocity, "friction": p.friction, "stderr": p.stderr, "n": p.n}
+                         for p in ji.points],
+        }
+    doc = {"robot": ident.robot, "seed": seed, "source": source, "units": "SI (N m, rad, rad/s, N m s/rad, N m/rad)",
+           "joints": joints, "timings_s": ident.timings}
+    if extra:
+        doc.update(extra)
+    return _clean(doc)
+
+
+def write_outputs(out: Path, ident: Identification, log: Log, doc: dict, plot: bool = True) -> dict[str, Path]:
+    """Write all outputs into the (staging) folder ``out``; returns name → path."""
+    out = Path(out)
+    paths = {"log": write_log(log, out / "log.parquet")}
+    paths["identification"] = out / "identification.json"
+    paths["identification"].write_text(json.dumps(doc, indent=2) + "\n")
+    paths["residuals"] = out / "residuals.parquet"
+    residual_table(ident).to_parquet(paths["residuals"], index=False)
+    if plot:
+        from bcfe_tools.identify.plot import friction_figure
+
+        paths["figure"] = friction_figure(ident, out / "friction.png")
+    return paths

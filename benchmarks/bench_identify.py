@@ -1,0 +1,90 @@
+"""Benchmark and accuracy table of `bcfe identify` (issue 3, §6 and §7).
+
+Runs the full 6-joint `bcfe identify` with defaults on a plant profile, prints the wall
+time split into simulation and fitting, then compares the fit with the profile's ground
+truth (this script, like the accuracy tests, may read the profile):
+
+- LuGre Fc, Fs, σ2 (target within 5 %), vs (20 %), σ0 (30 %), σ1 (no target) per joint;
+- the static model's RMS residual over the plateau means against the RMS residual of the
+  same model fitted (same code) to the noise-free true steady-state curve at the same
+  plateau velocities (target ratio ≤ 1.5).
+
+    python benchmarks/bench_identify.py [--plant indy7_default] [--workers 2] [--seed 0]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bcfe_cli._common import run_guarded
+from bcfe_cli.main import app
+from bcfe_tools.friction import lugre_steady_state
+from bcfe_tools.identify.fit_steady import fit_static
+from bcfe_tools.plant import load_profile
+
+TARGETS = {"Fc": 5.0, "Fs": 5.0, "sigma2": 5.0, "vs": 20.0, "sigma0": 30.0, "sigma1": None}
+
+
+def accuracy(doc: dict, profile) -> list[dict]:
+    """Per joint: relative errors [%] of the LuGre parameters and the static RMS ratio."""
+    rows = []
+    for name, j in doc["joints"].items():
+        truth = profile.joints[name]
+        err = {k: 100.0 * (j["lugre"][k] - getattr(truth, k)) / getattr(truth, k) for k in TARGETS}
+        v = np.array([p["velocity"] for p in j["plateaus"]])
+        f_true = lugre_steady_state(v, truth.Fc, truth.Fs, truth.vs, truth.sigma2)
+        best = fit_static(v, f_true, name)
+        rows.append({"joint": name, **err, "static_rms": j["static_rms"], "static_rms_true": best.rms,
+                     "ratio": j["static_rms"] / best.rms})
+    return rows
+
+
+def print_table(rows: list[dict], title: str) -> bool:
+    print(f"\n{title}")
+    head = "joint    " + " ".join(f"{k:>8s}" for k in TARGETS) + "  static_rms  true_fit_rms  ratio"
+    print(head)
+    ok = True
+    for r in rows:
+        cells = []
+        for k, lim in TARGETS.items():
+            bad = lim is not None and abs(r[k]) > lim
+            ok &= not bad
+            cells.append(f"{r[k]:+7.1f}{'!' if bad else ' '}")
+        bad = r["ratio"] > 1.5
+        ok &= not bad
+        print(f"{r['joint']:8s} " + " ".join(cells) +
+              f"  {r['static_rms']:10.3f}  {r['static_rms_true']:12.3f}  {r['ratio']:5.2f}{'!' if bad else ''}")
+    print("targets: Fc, Fs, sigma2 ±5 %, vs ±20 %, sigma0 ±30 %, ratio ≤ 1.5 ('!' marks a miss)")
+    return ok
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--plant", default="indy7_default")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "identify"
+        t0 = time.perf_counter()
+        code = run_guarded(app, ["identify", "--plant", args.plant, "--workers", str(args.workers),
+                                 "--seed", str(args.seed), "--out", str(out)])
+        wall = time.perf_counter() - t0
+        if code != 0:
+            raise SystemExit(f"bcfe identify failed with exit code {code}")
+        doc = json.loads((out / "identification.json").read_text())
+    t = doc["timings_s"]
+    print(f"bcfe identify --plant {args.plant} --workers {args.workers}: wall {wall:.1f} s "
+          f"(simulation {t['simulation']:.1f} s, fitting {t['fitting']:.1f} s of which friction samples "
+          f"{t['friction_samples']:.1f} s; targets: total ≤ 60 s, fitting ≤ 10 s)")
+    ok = print_table(accuracy(doc, load_profile(args.plant)), f"accuracy against {args.plant}")
+    print("all targets met" if ok else "some targets missed")
+
+
+if __name__ == "__main__":
+    main()
