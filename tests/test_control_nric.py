@@ -302,3 +302,18 @@ def test_feedforward_at_the_nominal_velocity_when_asked(setup):
         ctrl.step(k * DT, Q0, -DQ0, JointTarget(Q0))  # measured velocity of the opposite sign
         np.testing.assert_allclose(ctrl.last.tau_ff, friction_feedforward(dq_n, cfg.friction, robot.joint_names),
                                    rtol=1e-12)
+
+
+@pytest.mark.parametrize("space, bad, match", [
+    ("task", lambda tg: JointTarget(Q0), "expects a TaskTarget"),
+    ("task", lambda tg: tg._replace(R=tg.R[:2]), r"TaskTarget.R must be a float64 numpy array of shape \(3, 3\)"),
+    ("task", lambda tg: tg._replace(p=[0.1, 0.2, 0.3]), r"TaskTarget.p must be a float64 numpy array"),
+    ("joint", lambda tg: JointTarget(Q0.astype(int)), r"JointTarget.q must be a float64 numpy array .* int64"),
+])
+def test_first_step_checks_the_target(setup, space, bad, match):
+    """The first tick after reset names a target of the wrong kind, shape or dtype (ControlError)."""
+    robot, cfg, body = setup
+    ctrl = BoundedNric(robot, cfg, mode="nric", space=space, dt=DT)
+    ctrl.reset(Q0, DQ0)
+    with pytest.raises(ControlError, match=match):
+        ctrl.step(0.0, Q0, DQ0, bad(_task_target(body, Q0)))

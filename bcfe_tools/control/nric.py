@@ -183,6 +183,7 @@ class BoundedNric:
         self._X[K.QN], self._X[K.DQN], self._X[K.QGOOD] = q, dq, q
         self._fault = False
         self._ready = True
+        self._checked = False
 
     def sampling_ratio(self, q) -> np.ndarray:
         """dt (K + 1/γ²) / m_eff per joint at q [rad], m_eff = 1/(M⁻¹)_ii [kg m²].
@@ -247,11 +248,34 @@ class BoundedNric:
         self._t = t
         if self._fault:
             return self._hold.copy()
+        if not self._checked:  # once per reset: types and shapes the kernel relies on
+            self._check_inputs(q, dq, target)
+            self._checked = True
         code = self._call(q, dq, target) if math.isfinite(t) else K.BAD_MEASUREMENT
         if code != K.OK:
             self._enter_fault()
             return self._hold.copy()
         return self._X[K.TAU].copy()
+
+    def _check_inputs(self, q, dq, target) -> None:
+        kind = TaskTarget if self._task else JointTarget
+        if not isinstance(target, kind):
+            raise ControlError(f"step: target is a {type(target).__name__}; this {self.space}-space controller "
+                               f"expects a {kind.__name__}")
+        n = self.n
+        shapes = {"q": (q, (n,)), "dq": (dq, (n,))}
+        if self._task:
+            shapes.update({"TaskTarget.p": (target.p, (3,)), "TaskTarget.R": (target.R, (3, 3)),
+                           "TaskTarget.v": (target.v, (6,)), "TaskTarget.a": (target.a, (6,))})
+        else:
+            shapes.update({"JointTarget.q": (target.q, (n,)), "JointTarget.dq": (target.dq, (n,)),
+                           "JointTarget.ddq": (target.ddq, (n,))})
+        for name, (x, shape) in shapes.items():
+            if x is None and "Target" in name and not name.endswith((".p", ".R", ".q")):
+                continue
+            if not (isinstance(x, np.ndarray) and x.dtype == np.float64 and x.shape == shape):
+                got = f"{type(x).__name__} {getattr(x, 'dtype', '')} {getattr(x, 'shape', '')}".strip()
+                raise ControlError(f"step: {name} must be a float64 numpy array of shape {shape}, got {got}")
 
     def _enter_fault(self) -> None:
         qg = self._X[K.QGOOD]
