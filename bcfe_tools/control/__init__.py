@@ -5,12 +5,13 @@
     ctrl.reset(q, dq)
     tau = ctrl.step(t, q, dq, TaskTarget(p, R))
 
-Modules: :mod:`.split` (the λ law, eq. 10), :mod:`.feedforward` (τ̂_f), :mod:`.targets`
+Modules: :mod:`.split` (the λ law, eq. 10), :mod:`.feedforward` (τ̂_f), :mod:`.checks`, :mod:`.targets`
 (targets and diagnostics), :mod:`.nric` (the controller), :mod:`._kernels` (numba tick).
 The controller sees only measurements; it never imports :mod:`bcfe_tools.plant`.
 """
 from bcfe_tools.control.feedforward import friction_feedforward
-from bcfe_tools.control.nric import MODES, SPACES, BoundedNric, ControlError
+from bcfe_tools.control.checks import ControlError
+from bcfe_tools.control.nric import MODES, SPACES, BoundedNric
 from bcfe_tools.control.split import Split, alpha_bound, split_compensation
 from bcfe_tools.control.targets import Diagnostics, JointTarget, TaskTarget
 

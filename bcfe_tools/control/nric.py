@@ -18,25 +18,21 @@ plant is the pinocchio model of the same robot file. Derivations: docs/control.m
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 import pinocchio as pin
 
 from bcfe_tools.control import _kernels as K
+from bcfe_tools.control.checks import ControlError, check_inputs, check_sampling
 from bcfe_tools.control.feedforward import DEFAULT_SIGN_WIDTH, pack_friction
 from bcfe_tools.control.split import alpha_bound
 from bcfe_tools.control.targets import Diagnostics, JointTarget, TaskTarget
 from bcfe_tools.dynamics import RigidBody
-from bcfe_tools.errors import BcfeError, ConfigError
+from bcfe_tools.errors import ConfigError
 
 MODES = ("none", "ff", "bounded", "nric")
 SPACES = ("task", "joint")
 _LWA = pin.LOCAL_WORLD_ALIGNED
-
-
-class ControlError(BcfeError):
-    """The controller was used wrongly (state shape, non-finite reset state, step before reset)."""
 
 
 def _pack_bounds(tables) -> tuple[np.ndarray, np.ndarray]:
@@ -178,7 +174,7 @@ class BoundedNric:
             if not np.all(np.isfinite(x)):
                 raise ControlError(f"reset: {name} has non-finite entries {x}; the controller needs a valid state")
         if not self._none:
-            self._check_sampling(q)
+            check_sampling(self.sampling_ratio(q), self._P[K.KC], self.dt, self.robot.joint_names)
         self._X[:] = 0.0
         self._X[K.QN], self._X[K.DQN], self._X[K.QGOOD] = q, dq, q
         self._fault = False
@@ -195,24 +191,6 @@ class BoundedNric:
         M = self._body.mass_matrix(np.asarray(q, dtype=float))
         m_eff = 1.0 / np.diag(np.linalg.inv(M))
         return self.dt * self._P[K.KC] / m_eff
-
-    def _check_sampling(self, q: np.ndarray) -> None:
-        r = self.sampling_ratio(q)
-        i = int(np.argmax(r))
-        name, kc = self.robot.joint_names[i], self._P[K.KC, i]
-        m_eff = kc * self.dt / r[i]
-        if r[i] >= 2.0:
-            raise ConfigError(
-                f"nric.K: joint '{name}' has K + 1/γ² = {kc:g} N m s/rad on an effective inertia of "
-                f"{m_eff:.3g} kg m² at this pose; sampled at dt = {self.dt:g} s that loop is unstable "
-                f"(dt·Kc/m = {r[i]:.2f} ≥ 2). Lower K below {2 * m_eff / self.dt:.3g} or control at "
-                f"≥ {kc / (2 * m_eff):.0f} Hz")
-        if r[i] > 1.0:
-            warnings.warn(
-                f"joint '{name}': dt·(K + 1/γ²)/m_eff = {r[i]:.2f} > 1 at dt = {self.dt:g} s, so the "
-                f"auxiliary loop of eq. (3) rings at the Nyquist frequency and sensor lag can destabilise "
-                f"it; K ≤ {m_eff / self.dt:.3g} N m s/rad or a rate ≥ {kc / m_eff:.0f} Hz keeps it monotone",
-                RuntimeWarning, stacklevel=3)
 
     # -- the tick -----------------------------------------------------------------------
     def _call(self, q, dq, target) -> int:
@@ -249,33 +227,13 @@ class BoundedNric:
         if self._fault:
             return self._hold.copy()
         if not self._checked:  # once per reset: types and shapes the kernel relies on
-            self._check_inputs(q, dq, target)
+            check_inputs(self._task, self.n, q, dq, target)
             self._checked = True
         code = self._call(q, dq, target) if math.isfinite(t) else K.BAD_MEASUREMENT
         if code != K.OK:
             self._enter_fault()
             return self._hold.copy()
         return self._X[K.TAU].copy()
-
-    def _check_inputs(self, q, dq, target) -> None:
-        kind = TaskTarget if self._task else JointTarget
-        if not isinstance(target, kind):
-            raise ControlError(f"step: target is a {type(target).__name__}; this {self.space}-space controller "
-                               f"expects a {kind.__name__}")
-        n = self.n
-        shapes = {"q": (q, (n,)), "dq": (dq, (n,))}
-        if self._task:
-            shapes.update({"TaskTarget.p": (target.p, (3,)), "TaskTarget.R": (target.R, (3, 3)),
-                           "TaskTarget.v": (target.v, (6,)), "TaskTarget.a": (target.a, (6,))})
-        else:
-            shapes.update({"JointTarget.q": (target.q, (n,)), "JointTarget.dq": (target.dq, (n,)),
-                           "JointTarget.ddq": (target.ddq, (n,))})
-        for name, (x, shape) in shapes.items():
-            if x is None and "Target" in name and not name.endswith((".p", ".R", ".q")):
-                continue
-            if not (isinstance(x, np.ndarray) and x.dtype == np.float64 and x.shape == shape):
-                got = f"{type(x).__name__} {getattr(x, 'dtype', '')} {getattr(x, 'shape', '')}".strip()
-                raise ControlError(f"step: {name} must be a float64 numpy array of shape {shape}, got {got}")
 
     def _enter_fault(self) -> None:
         qg = self._X[K.QGOOD]
