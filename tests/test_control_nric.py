@@ -203,6 +203,24 @@ def test_singular_pose_gives_a_finite_damped_command(setup):
     assert not ctrl.fault
 
 
+def test_near_singular_pose_uses_damped_least_squares(setup):
+    """Below the manipulability threshold q̈ = Jᵀ(J Jᵀ + μ² I)⁻¹ p̈_cmd with μ² = μ²_max (1 − w/w0)²."""
+    robot, cfg, body = setup
+    q = np.array([0.0, 0.2, 0.01, 0.0, 0.5, 0.0])  # elbow almost straight: w ≈ 1.2e-4 < w0 = 1e-3
+    ctrl = BoundedNric(robot, cfg, mode="ff", space="task", dt=DT, singular_threshold=1e-3, singular_damping=1e-2)
+    ctrl.reset(q)
+    p, R = body.tcp_pose(q)
+    tg = TaskTarget(p + np.array([0.0, 0.01, -0.01]), R)
+    ctrl.step(0.0, q, np.zeros(6), tg)
+    qdd = ctrl.last.dq_n / DT
+    J = body.tcp_jacobian(q)
+    w = np.sqrt(np.linalg.det(J @ J.T))
+    assert w < 1e-3
+    mu2 = 1e-2 * (1 - w / 1e-3) ** 2
+    acc = cfg.task_gains.K_d * np.concatenate([tg.p - p, np.zeros(3)]) / cfg.task_gains.M_d  # q̇ = 0: J̇q̇ = 0
+    np.testing.assert_allclose(qdd, J.T @ np.linalg.solve(J @ J.T + mu2 * np.eye(6), acc), rtol=1e-8, atol=1e-8)
+
+
 def test_diagnostics_are_copies(setup):
     """Changing an array of ctrl.last changes neither the controller nor the next snapshot."""
     robot, cfg, _ = setup
