@@ -70,8 +70,10 @@ def _get(entries, scenario, run, key):
     return None
 
 
-def expectations(entries: list[dict]) -> list[Check]:
-    """The issue's §7 outcomes, for those whose runs are present."""
+def expectations(entries: list[dict], fitted_is_constant: bool = False) -> list[Check]:
+    """The issue's §7 outcomes, for those whose runs are present. ``fitted_is_constant``:
+    the config's f(q̇) is a constant (bundled defaults), said in the fitted checks."""
+    note = " (the config's f is constant)" if fitted_is_constant else ""
     out: list[Check] = []
     rms = {e["run"]: e["rms_position_error_m"] for e in entries if e["scenario"] == "exp1"}
     alphas = sorted((e["alpha"], e["run"]) for e in entries
@@ -104,11 +106,11 @@ def expectations(entries: list[dict]) -> list[Check]:
     if fit is not None and alphas:
         best_a, best_r = min(alphas, key=lambda ar: rms[ar[1]])
         out.append(Check("fitted_tracking", "fitted f(dq) RMS <= best constant alpha's (exp1)",
-                         f"{fit * 1e3:.3f} mm vs a={best_a:g}: {rms[best_r] * 1e3:.3f} mm", fit <= rms[best_r]))
+                         f"{fit * 1e3:.3f} mm vs a={best_a:g}: {rms[best_r] * 1e3:.3f} mm{note}", fit <= rms[best_r]))
     pkf = _get(entries, "exp2", "bounded-fitted", "peak_plate_force_n")
     if pkf is not None and pk15 is not None:
         out.append(Check("fitted_compliance", "fitted f(dq) peak plate force <= alpha=15's (exp2)",
-                         f"{pkf:.1f} N vs {pk15:.1f} N", pkf <= pk15))
+                         f"{pkf:.1f} N vs {pk15:.1f} N{note}", pkf <= pk15))
     return out
 
 

@@ -145,12 +145,15 @@ def write_outputs(out_dir: Path, ctx: RunContext, scenarios: dict[str, Scenario]
             figs.append(figures.fig6(sc, runs, ideal, out_dir / "fig6_exp1.png"))
         if name == "exp2":
             figs += [figures.fig7(sc, tr, out_dir / f"fig7_exp2_{tr.spec.label}.png") for tr in runs]
-    checks = expectations(entries)
+    _, cfg, _ = _load(ctx)
+    bounds = {j: {"velocity_rad_s": cfg.bound[j].velocity.tolist(), "value_n_m": cfg.bound[j].value.tolist()}
+              for j in cfg.joint_names}
+    checks = expectations(entries, fitted_is_constant=all(len(b["value_n_m"]) == 1 for b in bounds.values()))
     (out_dir / "traces").mkdir()
     for tr in traces.values():
         tr.to_frame().to_parquet(out_dir / "traces" / f"{tr.spec.scenario}_{tr.spec.label}.parquet")
     doc = {"robot": ctx.robot, "config": config_label, "plant_profile": ctx.profile, "seed": ctx.seed,
-           "scenario_options": dict(ctx.scenario_options),
+           "scenario_options": dict(ctx.scenario_options), "config_bound": bounds,
            "scenarios": {n: {"duration_s": sc.duration, "q0_rad": sc.q0.tolist(),
                              "corners_m": sc.path.corners.tolist(),
                              "plate": None if sc.plate is None else {"center_m": sc.plate.center,
