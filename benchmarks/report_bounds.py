@@ -68,9 +68,11 @@ def main() -> None:
                   "const. equal overall cov. [N m] | ratio | const. 99 % every bin ×margin [N m] | ratio |")
             print("|---|---|---|---|---|---|---|---|---|---|")
             for j, jb in res.joints.items():
-                c, h = jb.comparison, res.held_out[j]
-                worst = "" if h.worst_edges is None else f"{h.worst_bin:.2%} at {h.worst_edges[0]:.3g}–{h.worst_edges[1]:.3g}"
-                print(f"| {j} | {len(jb.bins)} | {c.coverage:.2%} | {h.coverage:.2%} | {worst} | {c.mean_log:.3g} | "
+                c, h = jb.comparison, res.held_out.get(j)
+                worst = "" if h is None or h.worst_edges is None else \
+                    f"{h.worst_bin:.2%} at {h.worst_edges[0]:.3g}–{h.worst_edges[1]:.3g}"
+                held = "—" if h is None else f"{h.coverage:.2%}"
+                print(f"| {j} | {len(jb.bins)} | {c.coverage:.2%} | {held} | {worst} | {c.mean_log:.3g} | "
                       f"{c.constant:.3g} | {c.ratio_log:.3f} | {c.constant_bins:.3g} | {c.ratio_bins_log:.3f} |")
             print()
     # the paper's constant bound for reference, against the static feed-forward fitted on the fit sweep
@@ -80,7 +82,8 @@ def main() -> None:
     print("| joint | bound [N m] | in-sample cov. | held-out cov. |")
     print("|---|---|---|---|")
     for j, jb in res.joints.items():
-        print(f"| {j} | {jb.table.value[0]:.3g} | {jb.coverage:.2%} | {held[j].coverage:.2%} |")
+        hc = "—" if j not in held else f"{held[j].coverage:.2%}"
+        print(f"| {j} | {jb.table.value[0]:.3g} | {jb.coverage:.2%} | {hc} |")
     print(f"\nfigures and configs: {args.out}/fit-bound-*/")
 
 

@@ -115,11 +115,14 @@ def test_envelope_table_dominates_every_bin():
 
 
 def test_thin_data_is_flagged_not_certified():
-    """When even all samples together are too few effective samples, the fit says it is not certified."""
-    res = synthetic_residuals(9, speeds=[0.01, 0.1], samples=400, settle=50)
+    """Samples in blocks of 20 identical values (≈ 100 effective of 2000) are too few: the fit says so and uses the max."""
+    rng = np.random.default_rng(9)
+    n = 2000
+    r = np.repeat(rng.exponential(size=n // 20), 20)
+    res = JointResiduals("joint2", np.arange(n) * 1e-3, np.geomspace(0.01, 1.0, n), r, np.zeros(n, int))
     vb = fit_velocity_bound(res)
-    assert not vb.certified and len(vb.bins) == 1
-    assert vb.table.value[0] == pytest.approx(1.2 * np.max(np.abs(res.r)))
+    assert not vb.certified and len(vb.bins) == 1 and vb.bins[0].stats.n_eff < 299
+    assert vb.table.value[0] == pytest.approx(1.2 * r.max())
 
 
 def test_too_few_samples_is_a_fit_error():

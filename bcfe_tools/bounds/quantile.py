@@ -12,12 +12,16 @@ confidence c, whatever the distribution. It exists only when n ≥ ln(1 − c)/l
 P(Bin(n, p) ≥ k) ≥ c gives a lower confidence bound.
 
 Residual samples logged at 1 kHz are not independent: noise is filtered, reducer ripple
-and the velocity filter correlate neighbours over tens to hundreds of samples. We use the
-effective sample size n_eff = n / τ_int, with τ_int the integrated autocorrelation time of
-the samples (Sokal's automatic window), and pick the order statistic at the same *level*
-k_eff / n_eff that the binomial rule picks for n_eff independent samples. That is exact for
-independent data (τ_int = 1) and an approximation otherwise; docs/bounds.md says what it
-does and does not cover.
+and the velocity filter correlate neighbours, and the largest residuals come in clusters
+(a reversal transient exceeds the quantile for tens of samples at once). We use the
+effective sample size n_eff = n / τ_int, with τ_int the integrated autocorrelation time
+(Sokal's automatic window) of the exceedance indicator 1{x ≥ q̂_p}: the long-run variance of
+the empirical CDF at the quantile is p(1 − p) τ_int / n, the quantity the binomial argument
+needs (the same idea as the quantile ESS of Vehtari et al., "Rank-normalization, folding,
+and localization", Bayesian Analysis 2021). The order statistic is then taken at the same
+*level* k_eff / n_eff that the binomial rule picks for n_eff independent samples. That is
+exact for independent data (τ_int = 1) and an asymptotic approximation otherwise;
+docs/bounds.md says what it does and does not cover.
 """
 from __future__ import annotations
 
@@ -80,12 +84,12 @@ def lcb_rank(n: int, p: float, confidence: float) -> int | None:
     return k if k >= 1 else None
 
 
-def integrated_autocorr_time(runs: list[np.ndarray], c: float = 5.0) -> float:
+def integrated_autocorr_time(runs: list[np.ndarray], c: float = 5.0, centre: float | None = None) -> float:
     """τ_int = 1 + 2 Σ_{k=1}^{M} ρ(k) of the pooled runs (each contiguous in time) [samples].
 
-    Each run is centred on its own mean (slow systematic offsets between runs are not
-    counted as noise; see the module docstring); ρ is the pooled biased autocorrelation;
-    M is Sokal's window, the smallest M ≥ c τ_int(M). Returns ≥ 1, ≤ the longest run.
+    Each run is centred on its own mean, or on ``centre`` when given; ρ is the pooled biased
+    autocorrelation (lags never cross a run boundary); M is Sokal's window, the smallest
+    M ≥ c τ_int(M). Returns ≥ 1, ≤ the longest run.
     """
     runs = [np.asarray(r, float) for r in runs if len(r) > 1]
     if not runs:
@@ -93,7 +97,7 @@ def integrated_autocorr_time(runs: list[np.ndarray], c: float = 5.0) -> float:
     longest = max(len(r) for r in runs)
     acov = np.zeros(longest)
     for r in runs:
-        x = r - r.mean()
+        x = r - (r.mean() if centre is None else centre)
         m = len(x)
         f = np.fft.rfft(x, 2 * m)
         a = np.fft.irfft(f * np.conj(f))[:m]
@@ -130,14 +134,26 @@ class QuantileBound(NamedTuple):
     certified: bool
 
 
-def quantile_bounds(x: np.ndarray, runs: list[np.ndarray], p: float, confidence: float) -> QuantileBound:
+def quantile_bounds(x: np.ndarray, runs: list[np.ndarray], p: float, confidence: float,
+                    ess: str = "indicator") -> QuantileBound:
     """Upper and lower ``confidence`` bounds on the ``p``-quantile of ``x`` (all samples), with
-    the effective sample size taken from ``runs`` (the same samples split into contiguous runs)."""
+    the effective sample size taken from ``runs`` (the same samples split into contiguous runs).
+
+    ``ess="indicator"``: τ_int of the exceedance indicator 1{x ≥ q̂_p} (centred on its overall
+    rate), whose long-run variance is that of the empirical CDF at the quantile;
+    ``ess="value"``: τ_int of the values themselves, each run centred on its own mean.
+    """
     x = np.sort(np.asarray(x, float))
     n = len(x)
     if n == 0:
         return QuantileBound(math.nan, math.nan, math.nan, 0, 1.0, 0.0, False)
-    tau = integrated_autocorr_time(runs)
+    if ess == "indicator":  # clustering of exceedances of the empirical quantile (the quantile's own variance)
+        q_hat = x[min(n, max(1, int(math.ceil(p * n)))) - 1]
+        ind = [(np.asarray(r) >= q_hat).astype(float) for r in runs]  # ≥: ties (quantised or held values) count
+        rate = float(np.mean(x >= q_hat))
+        tau = integrated_autocorr_time(ind, centre=rate) if 0 < rate < 1 else 1.0
+    else:
+        tau = integrated_autocorr_time(runs)
     n_eff = n / tau
     m = max(int(math.floor(n_eff)), 1)
 
