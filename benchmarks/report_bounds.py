@@ -64,16 +64,21 @@ def main() -> None:
             dt = time.perf_counter() - t0
             print(f"## --model {model} --margin {margin:g} (coverage 0.99, confidence 0.95; fit + plots "
                   f"{dt:.2f} s)\n")
+            print("mean f over the data's |q̇| range: uniform in |q̇| / uniform in log |q̇| / over the samples; "
+                  "ratio = that mean / the constant\n")
             print("| joint | bins | in-sample cov. | held-out cov. | worst held-out bin | mean f [N m] | "
-                  "const. equal overall cov. [N m] | ratio | const. 99 % every bin ×margin [N m] | ratio |")
+                  "const. equal overall cov. [N m] | ratio (lin / log / samples) | const. 99 % every bin ×margin [N m] "
+                  "| ratio (lin / log / samples) |")
             print("|---|---|---|---|---|---|---|---|---|---|")
             for j, jb in res.joints.items():
                 c, h = jb.comparison, res.held_out.get(j)
                 worst = "" if h is None or h.worst_edges is None else \
                     f"{h.worst_bin:.2%} at {h.worst_edges[0]:.3g}–{h.worst_edges[1]:.3g}"
                 held = "—" if h is None else f"{h.coverage:.2%}"
-                print(f"| {j} | {len(jb.bins)} | {c.coverage:.2%} | {held} | {worst} | {c.mean_log:.3g} | "
-                      f"{c.constant:.3g} | {c.ratio_log:.3f} | {c.constant_bins:.3g} | {c.ratio_bins_log:.3f} |")
+                print(f"| {j} | {len(jb.bins)} | {c.coverage:.2%} | {held} | {worst} | "
+                      f"{c.mean_lin:.3g} / {c.mean_log:.3g} / {c.mean_samples:.3g} | {c.constant:.3g} | "
+                      f"{c.ratio_lin:.3f} / {c.ratio_log:.3f} / {c.ratio_samples:.3f} | {c.constant_bins:.3g} | "
+                      f"{c.ratio_bins_lin:.3f} / {c.ratio_bins_log:.3f} / {c.ratio_bins_samples:.3f} |")
             print()
     # the paper's constant bound for reference, against the static feed-forward fitted on the fit sweep
     res = fit_bounds(fit_dir, constant=15.0, out=args.out / "fit-bound-constant15", plots=False)

@@ -54,15 +54,18 @@ def fit_bound(
                 table.add_row(j if k == 0 else "", f"{_v(b.lo)} – {_v(b.hi)}", str(b.n), f"{b.n_eff:.0f}", ucb,
                               f"{b.f_min:.3g} – {b.f_max:.3g}", f"{b.coverage:.2%}")
         console.print(table)
-        summ = Table(title="fitted bound f vs constant bounds on the same samples (mean of f over the data's "
-                     "log |q̇| range; ratio < 1: f is lower on average)")
-        for h in ("joint", "coverage", "mean f [N m]", "const. equal overall cov. [N m]", "ratio",
-                  "const. per-bin cov. [N m]", "ratio"):
+        summ = Table(title="fitted bound f vs constant bounds on the same samples: mean of f over the data's "
+                     "|q̇| range (uniform in |q̇| / in log |q̇| / over the samples) and its ratio to each constant "
+                     "(< 1: f is lower on average)")
+        for h in ("joint", "coverage", "mean f [N m]", "const., equal overall cov. [N m]", "ratio",
+                  f"const., {coverage:.0%} in every bin ×margin [N m]", "ratio"):
             summ.add_column(h, justify="left" if h == "joint" else "right")
         for j, jb in res.joints.items():
             c = jb.comparison
-            summ.add_row(j, f"{c.coverage:.2%}", f"{c.mean_log:.3g}", f"{c.constant:.3g}", f"{c.ratio_log:.3f}",
-                         f"{c.constant_bins:.3g}", f"{c.ratio_bins_log:.3f}")
+            summ.add_row(j, f"{c.coverage:.2%}", f"{c.mean_lin:.3g} / {c.mean_log:.3g} / {c.mean_samples:.3g}",
+                         f"{c.constant:.3g}", f"{c.ratio_lin:.2f} / {c.ratio_log:.2f} / {c.ratio_samples:.2f}",
+                         f"{c.constant_bins:.3g}",
+                         f"{c.ratio_bins_lin:.2f} / {c.ratio_bins_log:.2f} / {c.ratio_bins_samples:.2f}")
         console.print(summ)
         for j, jb in res.joints.items():
             if not jb.fit.certified:

@@ -80,7 +80,7 @@ def test_mean_bound_below_equal_coverage_constant():
     vb = fit_velocity_bound(res)
     cmp = compare_to_constant(vb, np.abs(res.dq), np.abs(res.r))
     assert cmp.coverage >= P
-    assert cmp.ratio_log < 1.0 and cmp.ratio_samples < 1.0
+    assert cmp.ratio_lin < 1.0 and cmp.ratio_log < 1.0 and cmp.ratio_samples < 1.0
 
 
 def test_bound_non_increasing_when_residual_falls_with_velocity():

@@ -183,19 +183,22 @@ class BoundComparison(NamedTuple):
         constant_bins: margin × the largest per-bin empirical ``coverage``-quantile: the
             constant that covers the requested fraction in *every* bin, with the same margin
             but without the confidence inflation of the fit [N m] ("equal per-bin coverage").
-        mean_log: mean of f over a log-uniform grid on the data's |q̇| range [N m];
-        mean_samples: mean of f(|q̇_i|) over the samples [N m];
-        ratio_log, ratio_samples: the two means over ``constant``;
-        ratio_bins_log, ratio_bins_samples: the two means over ``constant_bins``.
+        mean_lin, mean_log, mean_samples: mean of f over the data's |q̇| range
+            [v_lo, v_hi] uniform in |q̇|, uniform in log |q̇|, and over the samples [N m].
+        ratio_lin, ratio_log, ratio_samples: those means over ``constant``;
+        ratio_bins_lin, ratio_bins_log, ratio_bins_samples: those means over ``constant_bins``.
     """
 
     coverage: float
     constant: float
     constant_bins: float
+    mean_lin: float
     mean_log: float
     mean_samples: float
+    ratio_lin: float
     ratio_log: float
     ratio_samples: float
+    ratio_bins_lin: float
     ratio_bins_log: float
     ratio_bins_samples: float
 
@@ -214,15 +217,16 @@ def compare_to_constant(vb: VelocityBound, abs_dq: np.ndarray, abs_r: np.ndarray
     """Mean of the fitted bound over the data's velocity range against the constant bounds."""
     c = equal_coverage_constant(vb.table, abs_dq, abs_r)
     cb = per_bin_constant(vb, abs_dq, abs_r)
-    grid = np.geomspace(vb.v_range[0], vb.v_range[1], 400)
-    m_log = float(np.mean(vb.table.evaluate(grid)))
-    m_s = float(np.mean(vb.table.evaluate(abs_dq)))
-    cov = achieved_coverage(vb.table, abs_dq, abs_r)
+    lo, hi = vb.v_range
+    means = (float(np.mean(vb.table.evaluate(np.linspace(lo, hi, 2000)))),
+             float(np.mean(vb.table.evaluate(np.geomspace(lo, hi, 2000)))),
+             float(np.mean(vb.table.evaluate(abs_dq))))
 
     def ratio(a: float, b: float) -> float:
         return a / b if b > 0 else math.inf
 
-    return BoundComparison(cov, c, cb, m_log, m_s, ratio(m_log, c), ratio(m_s, c), ratio(m_log, cb), ratio(m_s, cb))
+    return BoundComparison(achieved_coverage(vb.table, abs_dq, abs_r), c, cb, *means,
+                           *(ratio(m, c) for m in means), *(ratio(m, cb) for m in means))
 
 
 def paper_constant_bounds(alpha: float, weights: tuple[float, ...], joint_names: tuple[str, ...]) -> dict[str, BoundTable]:

@@ -182,10 +182,7 @@ def _summary(joints: dict[str, JointBound], prov: dict, held: dict[str, HeldOut]
         d = {"velocity": jb.table.velocity.tolist(), "value": jb.table.value.tolist(), "coverage": jb.coverage}
         if jb.comparison is not None:
             c = jb.comparison
-            d.update(certified=jb.fit.certified, equal_coverage_constant=c.constant,
-                     per_bin_constant=c.constant_bins, mean_bound_log=c.mean_log, mean_bound_samples=c.mean_samples,
-                     ratio_log=c.ratio_log, ratio_samples=c.ratio_samples, ratio_bins_log=c.ratio_bins_log,
-                     ratio_bins_samples=c.ratio_bins_samples,
+            d.update(certified=jb.fit.certified, **{k: v for k, v in c._asdict().items() if k != "coverage"},
                      v_range=list(jb.fit.v_range),
                      bins=[{"lo": b.lo, "hi": _num(b.hi), "n": b.n, "n_eff": b.n_eff, "quantile_ucb": b.quantile_ucb,
                             "certified": b.certified, "coverage": _num(b.coverage)} for b in jb.bins])
