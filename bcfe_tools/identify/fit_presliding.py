@@ -94,11 +94,21 @@ def fit_presliding(segments: list[tuple[np.ndarray, np.ndarray, np.ndarray]], st
     u = ca.SX.sym("u", 2 + m)  # log10 σ0, σ1/SIGMA1_SCALE, (σ0 z0)_i / Fs
     s0, s1 = 10 ** u[0], u[1] * SIGMA1_SCALE
     res = ca.vertcat(*[_symbolic(v, dt, u[2 + i] * fs, s0, s1, steady) - f for i, (v, f) in enumerate(data)])
-    u0 = [np.log10(s0_start), 1.0] + [float(f[0]) / fs for _, f in data]
     lb = [np.log10(SIGMA0_RANGE[0]), 0.0] + [-1.0] * m
     ub = [np.log10(SIGMA0_RANGE[1]), 1e3] + [1.0] * m
-    x, status, it = solve_least_squares(u, res, u0, lb, ub, joint=joint, model="lugre (presliding)",
-                                       gauss_newton=True)
+    w0 = [float(np.clip(f[0] / fs, -1, 1)) for _, f in data]
+    last: FitError | None = None
+    # Gauss–Newton Hessian from two starts, then the exact Hessian (slower, more robust)
+    for s0_try, s1_try, gn in ((s0_start, 1.0, True), (3 * s0_start, 10.0, True), (s0_start, 1.0, False)):
+        u0 = [np.log10(np.clip(s0_try, *SIGMA0_RANGE)), s1_try] + w0
+        try:
+            x, status, it = solve_least_squares(u, res, u0, lb, ub, joint=joint, model="lugre (presliding)",
+                                               gauss_newton=gn)
+            break
+        except FitError as exc:
+            last = exc
+    else:
+        raise last
     fun = ca.Function("r", [u], [res, ca.jacobian(res, u)])
     r, J = fun(x)
     r, J = np.asarray(r).ravel(), np.asarray(J)

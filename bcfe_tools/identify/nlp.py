@@ -16,7 +16,7 @@ import numpy as np
 from bcfe_tools.errors import FitError
 
 _OK = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
-_STALLED = {"Search_Direction_Becomes_Too_Small"}
+_STALLED = {"Search_Direction_Becomes_Too_Small", "Maximum_Iterations_Exceeded"}
 IPOPT_OPTS = {"ipopt.print_level": 0, "ipopt.sb": "yes", "print_time": False,
               "ipopt.max_iter": 300, "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-6,
               "ipopt.acceptable_iter": 5}
@@ -72,12 +72,16 @@ def solve_least_squares(u: ca.SX, residual: ca.SX, u0, lb, ub, *, joint: str, mo
     stats = solver.stats()
     status = str(stats.get("return_status", "unknown"))
     x = np.asarray(sol["x"], float).ravel()
-    if status in _STALLED and np.all(np.isfinite(x)):
-        # IPOPT stalls at a flat optimum on a bound (e.g. the static model's Fv2 at its
-        # upper bound when the viscous part is linear); accept it if it improved on the start
-        cost = ca.Function("cost", [u], [nlp["f"]])
-        if float(cost(x)) <= float(cost(np.clip(np.asarray(u0, float), lb, ub))) * (1 + 1e-9):
-            status = f"{status} (accepted: flat optimum)"
+    if status in _STALLED and np.all(np.isfinite(x)) and g is None:
+        # IPOPT stalls at a flat optimum, e.g. on a bound (the static model's Fv2 at its upper
+        # bound when the viscous part is linear) or in a long shallow valley (σ1 barely
+        # identifiable); accept it when the projected gradient is tiny relative to the cost
+        cost = ca.Function("cost", [u], [nlp["f"], ca.gradient(nlp["f"], u)])
+        c_x, grad = cost(x)
+        grad = np.asarray(grad, float).ravel()
+        free = ~(((x <= np.asarray(lb) + 1e-9) & (grad > 0)) | ((x >= np.asarray(ub) - 1e-9) & (grad < 0)))
+        if np.max(np.abs(grad[free]), initial=0.0) <= 1e-3 * (1 + float(c_x)):
+            status = f"{status} (accepted: flat optimum, projected gradient ≤ 1e-3 (1 + cost))"
             return x, status, int(stats.get("iter_count", -1))
     if status not in _OK or not np.all(np.isfinite(x)):
         raise FitError(f"joint '{joint}', model {model}: IPOPT did not converge (status {status})")

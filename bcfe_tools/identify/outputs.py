@@ -41,6 +41,8 @@ def identification_dict(ident: Identification, seed: int | None, source: str, ex
             "n_plateaus": len(ji.plateaus),
             "n_presliding_segments": len(ji.presliding_segments),
             "n_presliding_samples": ji.presliding.n,
+            "sigma1_source": ("critical-damping rule 2*sqrt(sigma0*J) - sigma2 (not resolved by the presliding data)"
+                              if ji.presliding.extra.get("sigma1_rule") else "presliding fit"),
             "velocity_range": [float(np.min(np.abs(v))), float(np.max(np.abs(v)))],
             "solver_status": {"static": ji.static.status, "lugre_steady": ji.lugre_steady.status,
                               "lugre_presliding": ji.presliding.status},

@@ -15,7 +15,7 @@ from bcfe_tools.identify.fit_presliding import fit_presliding
 from bcfe_tools.identify.fit_steady import fit_lugre_steady, fit_static, lugre_curve, static_curve
 from bcfe_tools.identify.log import Log
 from bcfe_tools.identify.nlp import FitResult
-from bcfe_tools.identify.samples import FrictionSamples, PlateauPoint, friction_samples, plateau_point
+from bcfe_tools.identify.samples import FrictionSamples, PlateauPoint, friction_samples, full_state, plateau_point
 from bcfe_tools.identify.segments import Plateau, Presliding, find_plateaus, find_presliding
 
 
@@ -95,6 +95,17 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
     samples = friction_samples(log, robot, pose)
     t1 = time.perf_counter()
     names = [n for n in robot.joint_names if n in log.joints]
+    try:
+        results = _identify_all(names, samples, workers)
+    except FitError as exc:
+        raise FitError(f"{log.source}: {exc}" if log.source else str(exc)) from None
+    results = [_sigma1_rule(r, robot, log, pose) for r in results]
+    t2 = time.perf_counter()
+    return Identification(robot=robot.name, joints={r.joint: r for r in results},
+                          timings={"friction_samples": t1 - t0, "fits": t2 - t1})
+
+
+def _identify_all(names: list[str], samples: dict, workers: int) -> list[JointIdentification]:
     if workers > 1 and len(names) > 1:
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
@@ -103,9 +114,31 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
             results = list(pool.map(identify_joint, names, [samples[n] for n in names]))
     else:
         results = [identify_joint(n, samples[n]) for n in names]
-    t2 = time.perf_counter()
-    return Identification(robot=robot.name, joints={r.joint: r for r in results},
-                          timings={"friction_samples": t1 - t0, "fits": t2 - t1})
+    return results
+
+
+def _sigma1_rule(ji: JointIdentification, robot, log: Log, pose) -> JointIdentification:
+    """Where the presliding data cannot resolve σ1 (estimate below twice its standard error,
+    typical for slow ramps: σ1 ż is tiny), use the critical-damping rule of Åström and
+    Canudas de Wit (2008), σ1 = 2 √(σ0 J) − σ2 (≥ 0), with J = M_jj from the model at the
+    presliding pose; the result records which was used (``extra['sigma1_rule']``)."""
+    import dataclasses
+
+    from bcfe_tools.dynamics import RigidBody
+
+    pre = ji.presliding
+    s1, se = pre.params["sigma1"], pre.stderr["sigma1"]
+    if s1 > 2 * se and s1 > 0:
+        return ji
+    seg = ji.presliding_segments[0]
+    q_full, _, _ = full_state(log, robot, pose)
+    k = robot.joint_index(ji.joint)
+    J = float(RigidBody(robot).mass_matrix(q_full[(seg.start + seg.stop) // 2]).diagonal()[k])
+    rule = max(2.0 * np.sqrt(pre.params["sigma0"] * J) - ji.lugre_steady.params["sigma2"], 0.0)
+    params = dict(pre.params, sigma1=float(rule))
+    stderr = dict(pre.stderr, sigma1=float("nan"))
+    extra = dict(pre.extra, sigma1_rule=1.0, sigma1_fitted=float(s1), inertia=J)
+    return dataclasses.replace(ji, presliding=dataclasses.replace(pre, params=params, stderr=stderr, extra=extra))
 
 
 def residual_table(ident: Identification):

@@ -100,7 +100,9 @@ def find_plateaus(t: np.ndarray, q: np.ndarray, dq: np.ndarray) -> list[Plateau]
                 continue
             med = np.median(v[a0:b0])
             inside = np.abs(v[a0:b0] - med) <= max(2 * REL_TOL * abs(med), 2 * floor)
-            if inside.mean() >= 0.98:
+            k = np.arange(b0 - a0)
+            drift = abs(np.polyfit(k, v[a0:b0], 1)[0]) * (b0 - a0)  # velocity change across the run
+            if inside.mean() >= 0.98 and drift <= max(REL_TOL * abs(med), 2 * floor):
                 found.append((a0, b0))
             else:
                 mid = (a0 + b0) // 2

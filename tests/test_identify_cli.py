@@ -1,0 +1,80 @@
+"""`bcfe identify` on the simulated robot: outputs as docs/architecture.md says, seeded runs repeat."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from bcfe_cli._common import run_guarded
+from bcfe_cli.main import app
+
+SHORT = ["--joints", "joint3", "--speeds", "6", "--plateau-s", "0.6", "--centres", "1", "--workers", "1"]
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cli") / "identify"
+    code = run_guarded(app, ["identify", *SHORT, "--seed", "3", "--out", str(out)])
+    assert code == 0
+    return out
+
+
+def test_outputs_are_written(short_run):
+    """The run folder holds the raw log, identification.json, residuals and the figure."""
+    for name in ("log.parquet", "identification.json", "residuals.parquet", "friction.png"):
+        assert (short_run / name).is_file(), name
+    assert not list(short_run.parent.glob(".identify.tmp-*"))
+
+
+def test_identification_json_shape(short_run):
+    """identification.json has the documented keys per joint and model, in SI units."""
+    doc = json.loads((short_run / "identification.json").read_text())
+    assert doc["source"] == "sim" and doc["seed"] == 3 and doc["robot"] == "indy7"
+    j = doc["joints"]["joint3"]
+    assert set(j["static"]) == {"Fc", "Fv1", "Fv2"}
+    assert set(j["lugre"]) == {"Fc", "Fs", "vs", "sigma0", "sigma1", "sigma2"}
+    assert set(j["static_stderr"]) == set(j["static"]) and set(j["lugre_stderr"]) == set(j["lugre"])
+    assert j["static_rms"] > 0 and j["lugre_rms"] > 0
+    assert list(doc["joints"]) == ["joint3"]
+
+
+def test_residuals_match_the_models(short_run):
+    """residuals.parquet has the documented columns and model_* are the fitted curves at dq."""
+    df = pd.read_parquet(short_run / "residuals.parquet")
+    assert list(df.columns) == ["joint", "t", "dq", "friction", "model_static", "model_lugre", "plateau", "settling"]
+    doc = json.loads((short_run / "identification.json").read_text())
+    s = doc["joints"]["joint3"]["static"]
+    want = np.sign(df.dq) * (s["Fc"] + s["Fv1"] * (1 - np.exp(-np.abs(df.dq) / s["Fv2"])))
+    assert np.allclose(df.model_static, want)
+    assert df.settling.any() and (~df.settling).any()
+    assert df.plateau.nunique() == doc["joints"]["joint3"]["n_plateaus"]
+
+
+def test_log_follows_the_format(short_run):
+    """The raw log has t and q_/dq_/tau_/temp_ columns for every model joint."""
+    df = pd.read_parquet(short_run / "log.parquet")
+    assert df.columns[0] == "t"
+    for j in ("joint0", "joint3", "joint5"):
+        for p in ("q", "dq", "tau", "temp"):
+            assert f"{p}_{j}" in df.columns
+
+
+def test_json_flag_prints_the_result_and_runs_repeat(short_run, tmp_path, capsys):
+    """--json prints identification.json to stdout; the same seed gives the same parameters."""
+    out = tmp_path / "again"
+    capsys.readouterr()
+    code = run_guarded(app, ["identify", *SHORT, "--seed", "3", "--out", str(out), "--json"])
+    assert code == 0
+    printed = json.loads(capsys.readouterr().out)
+    first = json.loads((short_run / "identification.json").read_text())
+    assert printed["joints"]["joint3"]["lugre"] == first["joints"]["joint3"]["lugre"]
+    assert printed["joints"]["joint3"]["static"] == first["joints"]["joint3"]["static"]
+
+
+def test_unknown_joint_option(tmp_path, capsys):
+    """--joints with a name the model lacks exits 2 naming the known joints."""
+    code = run_guarded(app, ["identify", "--joints", "elbow", "--out", str(tmp_path / "x")])
+    err = capsys.readouterr().err
+    assert code == 2 and "elbow" in err and "joint0" in err and not (tmp_path / "x").exists()

@@ -1,0 +1,92 @@
+"""The casadi/IPOPT fits recover known parameters from synthetic data."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bcfe_tools.errors import FitError
+from bcfe_tools.friction import lugre_steady_state, lugre_z_step, static_friction
+from bcfe_tools.identify.fit_presliding import fit_presliding
+from bcfe_tools.identify.fit_steady import fit_lugre_steady, fit_static
+
+V = np.geomspace(0.005, 2.0, 12)
+V = np.concatenate([V, -V])
+
+
+def test_static_fit_recovers_parameters():
+    """Noisy samples of the paper's static model give back Fc, Fv1, Fv2 within 2 %."""
+    rng = np.random.default_rng(1)
+    f = static_friction(V, 12.0, 70.0, 0.48) + rng.normal(0, 0.05, V.size)
+    r = fit_static(V, f, "j")
+    for k, true in (("Fc", 12.0), ("Fv1", 70.0), ("Fv2", 0.48)):
+        assert abs(r.params[k] - true) / true < 0.02, (k, r.params)
+
+
+def test_static_fit_escapes_a_poor_start():
+    """A very small Fv2 (a start at Fv2 ~ 1 would lead IPOPT astray) is still found."""
+    f = static_friction(V, 3.0, 10.0, 0.01)
+    r = fit_static(V, f, "j")
+    assert abs(r.params["Fv2"] - 0.01) / 0.01 < 0.01 and r.rms < 1e-6
+
+
+def test_lugre_steady_fit_recovers_parameters():
+    """Noisy samples of LuGre's steady state give back Fc, Fs, σ2 within 2 % and vs within 10 %."""
+    rng = np.random.default_rng(2)
+    f = lugre_steady_state(V, 5.0, 6.5, 0.03, 25.0) + rng.normal(0, 0.02, V.size)
+    r = fit_lugre_steady(V, f, "j")
+    for k, true, tol in (("Fc", 5.0, 0.02), ("Fs", 6.5, 0.02), ("sigma2", 25.0, 0.02), ("vs", 0.03, 0.1)):
+        assert abs(r.params[k] - true) / true < tol, (k, r.params)
+
+
+def test_stderr_covers_the_error():
+    """The reported standard errors are consistent with the actual error (|error| < 4 σ)."""
+    rng = np.random.default_rng(3)
+    f = lugre_steady_state(V, 5.0, 6.5, 0.03, 25.0) + rng.normal(0, 0.05, V.size)
+    r = fit_lugre_steady(V, f, "j")
+    for k, true in (("Fc", 5.0), ("Fs", 6.5), ("sigma2", 25.0)):
+        assert abs(r.params[k] - true) < 4 * r.stderr[k] + 1e-9, (k, r.params[k], r.stderr[k])
+
+
+def test_too_few_plateaus_raise_fit_error():
+    """Fewer plateaus than parameters need raise FitError naming joint and model."""
+    with pytest.raises(FitError, match="joint 'wrist'.*static"):
+        fit_static(V[:3], np.ones(3), "wrist")
+
+
+def test_one_direction_raises_fit_error():
+    """Plateaus in one direction only raise FitError."""
+    with pytest.raises(FitError, match="both directions"):
+        fit_lugre_steady(V[:12], lugre_steady_state(V[:12], 5, 6, 0.03, 2), "j")
+
+
+def _presliding(seed=0, s0=5e4, s1=300.0, J=3.0):
+    """Torque ramp ±0.85 Fs on a LuGre joint of inertia J, simulated with 50 sub-steps per 1 ms."""
+    rng = np.random.default_rng(seed)
+    Fc, Fs, vs, s2, dt, sub = 20.0, 26.0, 0.02, 40.0, 1e-3, 50
+    r = np.interp(np.arange(4000) * dt, [0, 1, 2, 3, 4], [0, 0.85 * Fs, 0, -0.85 * Fs, 0])
+    q = v = z = 0.0
+    qs = []
+    for k in range(r.size):
+        for _ in range(sub):
+            zn, zd = lugre_z_step(z, v, dt / sub, Fc, Fs, vs, s0)
+            v += (r[k] - (s0 * zn + s1 * zd + s2 * v)) / J * dt / sub
+            q += v * dt / sub
+            z = zn
+        qs.append(q)
+    res = 2 * np.pi / (65536 * 121)
+    t = np.arange(r.size) * dt
+    return t, np.round(np.array(qs) / res) * res, r + rng.normal(0, 0.05, r.size), dict(Fc=Fc, Fs=Fs, vs=vs, sigma2=s2)
+
+
+def test_presliding_fit_recovers_sigma0():
+    """σ0 of a finely simulated, quantised presliding ramp is recovered within 3 %."""
+    t, q, f, steady = _presliding()
+    r = fit_presliding([(t, q, f)], steady, "j")
+    assert abs(r.params["sigma0"] - 5e4) / 5e4 < 0.03, r.params
+    assert r.params["sigma1"] >= 0
+
+
+def test_presliding_without_segments_raises():
+    """No presliding segment raises FitError naming the joint."""
+    with pytest.raises(FitError, match="joint 'j1'.*presliding"):
+        fit_presliding([], dict(Fc=1, Fs=1.2, vs=0.01, sigma2=1), "j1")
