@@ -1,10 +1,15 @@
-"""Compensation bounds f_i(q̇) from identification residuals, and the controller config.
+"""Compensation bounds f_i(|q̇|) from identification residuals, and the controller config.
 
-- :mod:`.config` — ``bcfe.toml``: :class:`~.config.ControllerConfig`, :class:`~.config.BoundTable`,
-  gains, ``load_config`` / ``save_config`` / ``default_config`` (validates every key).
-- :mod:`.quantile` — distribution-free upper confidence bounds on a coverage quantile.
-- :mod:`.fit` — per-joint velocity-dependent bound from a residual table (issue 4 §2).
-- :mod:`.report` — per-bin coverage tables and the per-joint plots.
+- :mod:`.config` / :mod:`.schema` — ``bcfe.toml``: :class:`~.schema.ControllerConfig`,
+  :class:`~.schema.BoundTable`, gains, ``load_config`` / ``save_config`` / ``default_config``
+  (validates every key; messages in :mod:`._check`).
+- :mod:`.quantile` — distribution-free confidence bounds on a coverage quantile, with an
+  effective sample size for autocorrelated samples.
+- :mod:`.fit` — per-joint velocity-dependent bound from a residual table (issue 4 §2), and
+  the comparison with constant bounds.
+- :mod:`.residuals` — reading an identify folder; :mod:`.holdout` — coverage on another run;
+  :mod:`.report` — per-bin coverage rows and plots; :mod:`.pipeline` — `bcfe fit-bound`.
+- :mod:`.synthetic` — seeded synthetic residual tables for tests and examples.
 
 Import the submodules directly; this package imports nothing heavy on its own.
 """
