@@ -84,7 +84,7 @@ def plot_joint(path: Path, joint: str, abs_dq: np.ndarray, abs_r: np.ndarray, ta
     ax.set_ylabel("|friction − model| [N m]")
     ax.set_title(f"{joint}: residual friction and compensation bound")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=8, loc="best", framealpha=0.85)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
