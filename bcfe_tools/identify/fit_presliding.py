@@ -21,14 +21,18 @@ from bcfe_tools.identify.nlp import FitResult, jacobian_stderr, solve_least_squa
 from bcfe_tools.identify.segments import moving_average
 
 Q_SMOOTH_S = 0.01  # [s] moving average on q before differencing
+STEP_S = 0.004  # [s] simulation step: samples are decimated to it (the step is exact at any length)
 SIGMA0_RANGE = (1e1, 1e8)  # [N m/rad]
 SIGMA1_SCALE = 1e2  # [N m s/rad]
 
 
-def _segment_inputs(t, q, f, dt):
-    qs = moving_average(np.asarray(q, float), max(int(round(Q_SMOOTH_S / dt)), 1))
-    v = np.diff(qs) / dt  # [rad/s], piecewise constant over each step
-    return v, np.asarray(f, float)[1:]
+def _segment_inputs(t, q, f, dt, every: int):
+    """(velocities [rad/s] over each step, measured friction [N m] at each step's end), with
+    q smoothed, then both decimated to every ``every``-th sample (friction averaged)."""
+    qs = moving_average(np.asarray(q, float), max(int(round(Q_SMOOTH_S / dt)), 1))[::every]
+    fa = moving_average(np.asarray(f, float), every)[::every]
+    v = np.diff(qs) / (dt * every)  # piecewise constant over each step
+    return v, fa[1:]
 
 
 def simulate(v: np.ndarray, dt: float, w0: float, sigma0: float, sigma1: float, steady: dict) -> np.ndarray:
@@ -80,8 +84,10 @@ def fit_presliding(segments: list[tuple[np.ndarray, np.ndarray, np.ndarray]], st
     if not segments:
         raise FitError(f"joint '{joint}', model lugre: no presliding segment found (a slow torque ramp "
                        f"below breakaway with the joint still is needed for σ0 and σ1)")
-    dt = float(np.median(np.diff(segments[0][0])))
-    data = [_segment_inputs(t, q, f, dt) for t, q, f in segments]
+    dt0 = float(np.median(np.diff(segments[0][0])))
+    every = max(int(round(STEP_S / dt0)), 1)
+    dt = dt0 * every
+    data = [_segment_inputs(t, q, f, dt0, every) for t, q, f in segments]
     fs = max(float(steady["Fs"]), 1e-9)
     # start: σ0 from the slope of friction against displacement near the middle of the range
     slopes = []

@@ -15,7 +15,7 @@ from bcfe_tools.identify.fit_presliding import fit_presliding
 from bcfe_tools.identify.fit_steady import fit_lugre_steady, fit_static, lugre_curve, static_curve
 from bcfe_tools.identify.log import Log
 from bcfe_tools.identify.nlp import FitResult
-from bcfe_tools.identify.samples import FrictionSamples, PlateauPoint, friction_samples, full_state, plateau_point
+from bcfe_tools.identify.samples import FrictionSamples, PlateauPoint, friction_samples, plateau_point
 from bcfe_tools.identify.segments import Plateau, Presliding, find_plateaus, find_presliding
 
 
@@ -131,9 +131,12 @@ def _sigma1_rule(ji: JointIdentification, robot, log: Log, pose) -> JointIdentif
     if s1 > 2 * se and s1 > 0:
         return ji
     seg = ji.presliding_segments[0]
-    q_full, _, _ = full_state(log, robot, pose)
+    row = (seg.start + seg.stop) // 2
+    q = np.zeros(robot.n) if pose is None else np.asarray(pose, float).copy()
+    for name, j in log.joints.items():
+        q[robot.joint_index(name)] = j.q[row]
     k = robot.joint_index(ji.joint)
-    J = float(RigidBody(robot).mass_matrix(q_full[(seg.start + seg.stop) // 2]).diagonal()[k])
+    J = float(RigidBody(robot).mass_matrix(q).diagonal()[k])
     rule = max(2.0 * np.sqrt(pre.params["sigma0"] * J) - ji.lugre_steady.params["sigma2"], 0.0)
     params = dict(pre.params, sigma1=float(rule))
     stderr = dict(pre.stderr, sigma1=float("nan"))
