@@ -57,7 +57,7 @@ def main() -> None:
     steps = int(round(args.seconds / dt))
     plant = Plant(robot, prof, seed=0, scene=make_scene(sc, ideal=False))
     ctrl = BoundedNric(robot, cfg, mode="bounded", alpha=15.0, space="task", dt=dt, ff_velocity=FF_VELOCITY)
-    target = make_target(sc)
+    target = make_target(sc, dt, steps + 1)
     closed_loop(plant, ctrl, target, sc.q0, 200)  # warm-up (JIT caches, allocations)
 
     best = None
@@ -104,8 +104,8 @@ def main() -> None:
     print("baselines in the same run:")
     print(f"  bare mj_step            {mj_us:8.1f} us  (closed loop = {loop_us / mj_us:.1f} x)")
     print(f"  Plant.step alone        {plant_us:8.1f} us")
-    print(f"  BoundedNric.step alone  {ctrl_us:8.1f} us  (includes computing nothing else)")
-    print(f"  rest (target, glue)     {loop_us - plant_us - ctrl_us:8.1f} us")
+    print(f"  BoundedNric.step alone  {ctrl_us:8.1f} us  (replayed measurements and targets)")
+    print(f"  rest (target look-up, loop) {loop_us - plant_us - ctrl_us:4.1f} us")
 
 
 if __name__ == "__main__":

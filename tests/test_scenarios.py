@@ -47,6 +47,16 @@ def test_path_velocity_is_the_derivative_of_position():
         np.testing.assert_allclose(s.a, (path.sample(t + h).v - path.sample(t - h).v) / (2 * h), atol=1e-4)
 
 
+def test_grid_sampling_matches_pointwise_sampling():
+    """The vectorised sample_grid gives the same p, v, a as sample at every time."""
+    path = rectangle(np.array([0.5, -0.12, 0.5]))
+    t = np.concatenate([np.linspace(-0.1, path.t_end + 0.3, 997), path.edge_times()])
+    g = path.sample_grid(t)
+    for k, tk in enumerate(t):
+        s = path.sample(tk)
+        np.testing.assert_allclose(np.r_[g.p[k], g.v[k], g.a[k]], np.r_[s.p, s.v, s.a], atol=1e-12)
+
+
 def test_path_is_at_rest_at_every_corner():
     """The minimum-jerk timing stops the TCP (zero velocity and acceleration) at each corner."""
     path = rectangle(np.array([0.5, -0.12, 0.5]))

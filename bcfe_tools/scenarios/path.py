@@ -71,7 +71,24 @@ class RectanglePath:
 
     def sample_many(self, t: np.ndarray) -> np.ndarray:
         """Desired positions [m] at times t [s], shape (len(t), 3)."""
-        return np.array([self.sample(float(x)).p for x in np.asarray(t, dtype=float)])
+        return self.sample_grid(t).p
+
+    def sample_grid(self, t: np.ndarray) -> PathSample:
+        """:meth:`sample` at every time of t [s] at once: p, v, a each (len(t), 3)."""
+        t = np.asarray(t, dtype=float)
+        times = self.edge_times()
+        i = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(self.edge_durations) - 1)
+        T = self.edge_durations[i]
+        tau = np.clip((t - times[i]) / T, 0.0, 1.0)
+        moving = (t > times[0]) & (t < times[-1])
+        t2 = tau * tau
+        s = t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2)
+        ds = np.where(moving, 30.0 * t2 * (1.0 - 2.0 * tau + t2) / T, 0.0)
+        dds = np.where(moving, 60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2) / (T * T), 0.0)
+        d = np.diff(self.corners, axis=0)[i]
+        p = np.where(t[:, None] <= times[0], self.corners[0], self.corners[i] + s[:, None] * d)
+        p = np.where(t[:, None] >= times[-1], self.corners[-1], p)
+        return PathSample(p, ds[:, None] * d, dds[:, None] * d)
 
 
 def rectangle(start: np.ndarray, width: float = 0.24, height: float = 0.18,

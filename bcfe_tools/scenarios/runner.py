@@ -9,6 +9,7 @@ import multiprocessing
 import os
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -113,7 +114,11 @@ def execute(runs: list[RunSpec], ctx: RunContext, workers: int = 1,
                     on_progress(key, k, n)
             for f in done:
                 spec = futures[f]
-                out[spec.key] = f.result()  # re-raises the worker's BcfeError
+                try:
+                    out[spec.key] = f.result()  # re-raises the worker's BcfeError
+                except BrokenProcessPool:
+                    raise RunError(f"{spec.key}: a worker process died (out of memory or killed); "
+                                   "rerun with --workers 1 to see the cause") from None
                 if on_progress:
                     n = len(out[spec.key].t)
                     on_progress(spec.key, n, n)

@@ -48,18 +48,38 @@ def make_scene(scenario: Scenario, ideal: bool):
     return Scene(plate=plate, push=push)
 
 
-def make_target(scenario: Scenario):
-    """A function t [s] → the controller's task-space target at t (constant orientation)."""
+def make_target(scenario: Scenario, dt: float | None = None, steps: int = 0):
+    """A function t [s] → the controller's task-space target at t (constant orientation).
+
+    With ``dt`` [s] and ``steps``, the reference is sampled once on the grid k·dt and the
+    function looks the tick up (the 1 kHz loop then only indexes arrays); other times fall
+    back to :meth:`RectanglePath.sample`.
+    """
     from bcfe_tools.control import TaskTarget
 
-    R = np.array(scenario.R)
+    R = np.ascontiguousarray(scenario.R, dtype=float)
     zero = np.zeros(3)
 
-    def target(t: float):
+    def exact(t: float):
         s = scenario.path.sample(t)
         return TaskTarget(p=s.p, R=R, v=np.concatenate([s.v, zero]), a=np.concatenate([s.a, zero]))
 
-    return target
+    if dt is None or steps <= 0:
+        return exact
+    g = scenario.path.sample_grid(np.arange(steps) * dt)
+    P = np.ascontiguousarray(g.p)
+    V = np.zeros((steps, 6))
+    A = np.zeros((steps, 6))
+    V[:, :3], A[:, :3] = g.v, g.a
+    inv = 1.0 / dt
+
+    def grid(t: float):
+        k = int(t * inv + 0.5)
+        if 0 <= k < steps and abs(k * dt - t) < 1e-9:
+            return TaskTarget(P[k], R, V[k], A[k])
+        return exact(t)
+
+    return grid
 
 
 def simulate(spec: RunSpec, scenario: Scenario, robot: Robot, cfg, profile, seed: int,
@@ -87,8 +107,8 @@ def simulate(spec: RunSpec, scenario: Scenario, robot: Robot, cfg, profile, seed
         ctrl = BoundedNric(robot, cfg, mode=mode, alpha=alpha, space="task", dt=dt, ff_velocity=ff_velocity)
         m = plant.reset(scenario.q0)
         ctrl.reset(m.q, m.dq)
-    target = make_target(scenario)
     steps = int(round(scenario.duration / dt)) + 1
+    target = make_target(scenario, dt, steps)
     n = robot.n
     rec = {k: np.empty((steps, n)) for k in ("q", "dq", "tau", "tau_a", "to_real", "bound")}
     t = np.empty(steps)
