@@ -44,6 +44,38 @@ def accuracy(doc: dict, profile) -> list[dict]:
     return rows
 
 
+def time_fits(log_path: Path, doc: dict) -> dict[str, float]:
+    """Median wall time [s] of each fit on joint0's data of the run (the same calls as the pipeline)."""
+    from bcfe_tools.identify.fit_presliding import fit_presliding
+    from bcfe_tools.identify.fit_steady import fit_lugre_steady
+    from bcfe_tools.identify.log import Log, read_log
+    from bcfe_tools.identify.pipeline import identify_joint
+    from bcfe_tools.identify.samples import friction_samples
+    from bcfe_tools.robot import load_robot
+
+    robot = load_robot(doc["robot"])
+    log = read_log(log_path, robot)
+    name = next(iter(doc["joints"]))
+    s = friction_samples(Log(t=log.t, joints={name: log.joints[name]}), robot)[name]
+    ji = identify_joint(name, s)
+    v = np.array([p.velocity for p in ji.points])
+    f = np.array([p.friction for p in ji.points])
+    segs = [(s.t[a.start:a.stop], s.q[a.start:a.stop], s.friction[a.start:a.stop]) for a in ji.presliding_segments]
+    calls = {f"static ({len(v)} plateaus)": lambda: fit_static(v, f, name),
+             "LuGre steady state": lambda: fit_lugre_steady(v, f, name),
+             f"LuGre presliding ({sum(len(x[0]) for x in segs)} samples)":
+                 lambda: fit_presliding(segs, ji.lugre_steady.params, name)}
+    out = {}
+    for label, call in calls.items():
+        ts = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            call()
+            ts.append(time.perf_counter() - t0)
+        out[f"{name} {label}"] = float(np.median(ts))
+    return out
+
+
 def print_table(rows: list[dict], title: str) -> bool:
     print(f"\n{title}")
     head = "joint    " + " ".join(f"{k:>8s}" for k in TARGETS) + "  static_rms  true_fit_rms  ratio"
@@ -78,10 +110,13 @@ def main() -> None:
         if code != 0:
             raise SystemExit(f"bcfe identify failed with exit code {code}")
         doc = json.loads((out / "identification.json").read_text())
+        fit_times = time_fits(out / "log.parquet", doc)
     t = doc["timings_s"]
     print(f"bcfe identify --plant {args.plant} --workers {args.workers}: wall {wall:.1f} s "
           f"(simulation {t['simulation']:.1f} s, fitting {t['fitting']:.1f} s of which friction samples "
           f"{t['friction_samples']:.1f} s; targets: total ≤ 60 s, fitting ≤ 10 s)")
+    print("per-joint fit times (median of 3 calls, this machine): " + "; ".join(
+        f"{k} {1e3 * v:.0f} ms" for k, v in fit_times.items()))
     ok = print_table(accuracy(doc, load_profile(args.plant)), f"accuracy against {args.plant}")
     print("all targets met" if ok else "some targets missed")
 

@@ -112,17 +112,25 @@ def identify(
 
 
 def _summary(show, doc: dict, out_dir: Path) -> None:
-    table = Table(title=f"friction identified ({doc['source']}, robot {doc['robot']})")
-    for col in ("joint", "Fc", "Fv1", "Fv2", "static rms", "LuGre Fc", "Fs", "vs", "σ0", "σ1", "σ2", "LuGre rms",
-                "plateaus"):
-        table.add_column(col, justify="right")
+    from rich.console import Console
+
+    show = Console(file=show.file, width=max(show.width, 120), force_terminal=show.is_terminal,
+                   no_color=show.no_color, highlight=False)
+    table = Table(title=f"friction identified ({doc['source']}, robot {doc['robot']})", title_justify="left")
+    cols = ("joint", "Fc", "Fv1", "Fv2", "rms", "Fc", "Fs", "vs", "σ0", "σ1", "σ2", "rms", "plateaus")
+    for i, col in enumerate(cols):
+        style = "cyan" if 1 <= i <= 4 else ("green" if 5 <= i <= 11 else None)
+        table.add_column(col, justify="right" if i else "left", style=style, no_wrap=True)
     for name, j in doc["joints"].items():
         s, lg = j["static"], j["lugre"]
-        table.add_row(name, f"{s['Fc']:.3g}", f"{s['Fv1']:.3g}", f"{s['Fv2']:.3g}", f"{j['static_rms']:.3g}",
-                      f"{lg['Fc']:.3g}", f"{lg['Fs']:.3g}", f"{lg['vs']:.3g}", f"{lg['sigma0']:.3g}",
-                      f"{lg['sigma1']:.3g}", f"{lg['sigma2']:.3g}", f"{j['lugre_rms']:.3g}", str(j["n_plateaus"]))
+        rule = "*" if j.get("sigma1_source", "").startswith("critical") else ""
+        table.add_row(name, f"{s['Fc']:.4g}", f"{s['Fv1']:.4g}", f"{s['Fv2']:.3g}", f"{j['static_rms']:.3g}",
+                      f"{lg['Fc']:.4g}", f"{lg['Fs']:.4g}", f"{lg['vs']:.3g}", f"{lg['sigma0']:.3g}",
+                      f"{lg['sigma1']:.3g}{rule}", f"{lg['sigma2']:.4g}", f"{j['lugre_rms']:.3g}", str(j["n_plateaus"]))
     show.print(table)
-    show.print("units: N m, rad/s (Fv2, vs), N m/rad (σ0), N m s/rad (σ1, σ2); rms over plateau means [N m]")
+    show.print("[cyan]static (paper)[/]: Fc [N m], Fv1 [N m], Fv2 \\[rad/s]; [green]LuGre[/]: Fc, Fs [N m], vs \\[rad/s], "
+               "σ0 [N m/rad], σ1, σ2 [N m s/rad]; rms over plateau means [N m]; * σ1 from the critical-damping "
+               "rule (not resolved by the presliding data)")
     t = doc["timings_s"]
     parts = ", ".join(f"{k} {v:.1f} s" for k, v in t.items() if k in ("simulation", "fitting", "total"))
     show.print(f"wrote {out_dir} ({parts})")

@@ -29,9 +29,9 @@ TOL = {"Fc": 0.05, "Fs": 0.05, "sigma2": 0.05, "vs": 0.20, "sigma0": 0.30}
 DATA = Path(__file__).parent / "data"
 JOINTS = [f"joint{i}" for i in range(6)]
 KNOWN = {  # measured misses (benchmarks/bench_identify.py), not hidden: strict xfail
-    ("indy7_alt", "joint4"): "low-speed plateaus (< 0.17 rad/s) limit-cycle under the sweep PID "
-                             "(Fs/Fc = 1.4, vs = 0.01 rad/s, J = 0.16 kg m²), so Fs and vs are not resolved",
-    ("indy7_alt", "joint0"): "Fs 5.6 % low (ripple/thermal effects on the slowest plateaus)",
+    ("indy7_alt", "joint4"): "plateaus below 0.17 rad/s limit-cycle under every sweep PID tuning tried "
+                             "(ω 40-120 rad/s, Kd ×0.1-6); the oscillation vanishes with sigma1 = 0 in the "
+                             "profile, so it comes from the plant's bristle damping step; Fs and vs unresolved",
 }
 
 

@@ -78,3 +78,19 @@ def test_unknown_joint_option(tmp_path, capsys):
     code = run_guarded(app, ["identify", "--joints", "elbow", "--out", str(tmp_path / "x")])
     err = capsys.readouterr().err
     assert code == 2 and "elbow" in err and "joint0" in err and not (tmp_path / "x").exists()
+
+
+def test_log_subset_with_pose_matches_the_full_log(short_run, tmp_path, capsys):
+    """A log holding only the swept joint (others held at --pose) gives the fit of the full log."""
+    df = pd.read_parquet(short_run / "log.parquet")
+    sub = tmp_path / "joint3.csv"
+    df[["t", "q_joint3", "dq_joint3", "tau_joint3"]].to_csv(sub, index=False, float_format="%.12g")
+    capsys.readouterr()
+    code = run_guarded(app, ["identify", "--log", str(sub), "--robot", "indy7", "--pose", "0,0,0,0,0,0",
+                             "--out", str(tmp_path / "o"), "--json", "--workers", "1"])
+    assert code == 0
+    got = json.loads(capsys.readouterr().out)["joints"]["joint3"]
+    want = json.loads((short_run / "identification.json").read_text())["joints"]["joint3"]
+    for k in ("Fc", "Fs", "vs", "sigma2"):
+        assert abs(got["lugre"][k] - want["lugre"][k]) <= 1e-3 * abs(want["lugre"][k]), k
+    assert got["n_plateaus"] == want["n_plateaus"]
