@@ -163,6 +163,13 @@ def test_alpha_option_selects_constant_bounds():
     assert [r.label for r in runs] == ["ideal", "bounded-a7", "bounded-a12"]
 
 
+def test_mode_filter_drops_scenarios_without_that_mode():
+    """--mode ff keeps Exp1's ff run and leaves Exp2 (which has none) out entirely."""
+    assert [r.key for r in plan_runs("all", "ff")] == ["exp1/ideal", "exp1/ff"]
+    with pytest.raises(RunError, match="no such runs"):
+        plan_runs("exp2", "none")
+
+
 @pytest.mark.parametrize("args,match", [(("exp9", None, None), "--scenario"), (("all", "pid", None), "--mode"),
                                         (("all", "nric", [5.0]), "--alpha"), (("all", None, [-1.0]), "--alpha")])
 def test_bad_plan_options_name_the_option(args, match):

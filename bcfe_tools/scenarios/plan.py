@@ -46,9 +46,13 @@ def plan_runs(scenario: str = "all", mode: str | None = None,
     names = SCENARIOS if scenario == "all" else (scenario,)
     runs: list[RunSpec] = []
     for name in names:
-        runs.append(RunSpec(name, "none", ideal=True))
         if alphas:
-            runs += [RunSpec(name, "bounded", float(a)) for a in alphas]
-            continue
-        runs += [r for r in _default(name) if mode is None or r.mode == mode]
+            chosen = [RunSpec(name, "bounded", float(a)) for a in alphas]
+        else:
+            chosen = [r for r in _default(name) if mode is None or r.mode == mode]
+        if chosen:  # a scenario without runs of the mode is left out, ideal motion included
+            runs += [RunSpec(name, "none", ideal=True)] + chosen
+    if not runs:
+        have = sorted({r.mode for n in names for r in _default(n)})
+        raise RunError(f"--mode {mode}: scenario {scenario} has no such runs (its modes: {', '.join(have)})")
     return runs
