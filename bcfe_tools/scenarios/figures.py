@@ -1,7 +1,8 @@
 """Fig-6 and Fig-7 equivalents (the paper's Section IV) as PNG files.
 
-Fig-6: Exp1 paths of every run in the rectangle's plane, and the TCP position error
-against the ideal motion over time. Fig-7 (one per Exp2 run): (a) 3-D path with the plate,
+Fig-6: Exp1 paths of every run in the rectangle's plane (as they are, and with the
+deviation from the ideal path magnified), and the TCP position error against the ideal
+motion over time. Fig-7 (one per Exp2 run): (a) 3-D path with the plate,
 (b) TCP position over time with the interaction windows shaded, (c)/(d) τ_a and ±f(q̇) of
 the first two joints (model order; on the Indy7 ``joint0`` base yaw and ``joint1`` shoulder).
 """
@@ -28,29 +29,41 @@ def _style(label: str, k: int) -> tuple[str, str]:
     return _STYLE.get(label, (_ALPHA_COLOURS[k % len(_ALPHA_COLOURS)], "-"))
 
 
-def fig6(scenario: Scenario, traces: list[Trace], ideal: Trace, out: Path) -> Path:
-    """Exp1 paths (top) and position error against the ideal motion (bottom) → ``out``."""
+def fig6(scenario: Scenario, traces: list[Trace], ideal: Trace, out: Path, magnify: float = 20.0) -> Path:
+    """Exp1 paths (top left), the same with the deviation from the ideal path magnified
+    ``magnify`` times (top right), and the position error against the ideal motion (bottom)."""
     u = np.asarray(WIDTH_AXIS, dtype=float)
-    fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(8, 9), gridspec_kw={"height_ratios": [1.2, 1]})
+    fig = plt.figure(figsize=(12, 9))
+    gs = fig.add_gridspec(2, 2, height_ratios=[1.1, 1])
+    ax0, axm, ax1 = fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[0, 1]), fig.add_subplot(gs[1, :])
     des = scenario.path.sample_many(ideal.t)
-    ax0.plot(des @ u, des[:, 2], color="orange", ls="--", lw=1.5, label="desired")
-    ax0.plot(ideal.p @ u, ideal.p[:, 2], color="tab:gray", lw=3, alpha=0.4, label="ideal")
+    for ax in (ax0, axm):
+        ax.plot(des @ u, des[:, 2], color="orange", ls="--", lw=1.5, label="desired")
+        ax.plot(ideal.p @ u, ideal.p[:, 2], color="tab:gray", lw=3, alpha=0.4, label="ideal")
     for k, tr in enumerate(traces):
         c, ls = _style(tr.spec.label, k)
+        n = min(len(tr.p), len(ideal.p))
+        mag = ideal.p[:n] + magnify * (tr.p[:n] - ideal.p[:n])
         ax0.plot(tr.p @ u, tr.p[:, 2], color=c, ls=ls, lw=1.1, label=tr.spec.label)
-        e = position_error(tr.p, ideal.p[: len(tr.p)]) * 1e3
-        ax1.plot(tr.t, np.maximum(e, 1e-3), color=c, ls=ls, lw=1.0, label=tr.spec.label)
-    ax0.set_xlabel("y [m]")
-    ax0.set_ylabel("z [m]")
-    ax0.set_aspect("equal", adjustable="datalim")
-    ax0.set_title(f"{scenario.name}: TCP path in the rectangle's plane")
-    ax0.legend(fontsize=8, ncol=2)
+        axm.plot(mag @ u, mag[:, 2], color=c, ls=ls, lw=1.0, label=tr.spec.label)
+        e = position_error(tr.p[:n], ideal.p[:n]) * 1e3
+        ax1.plot(tr.t[:n], np.maximum(e, 1e-3), color=c, ls=ls, lw=1.0, label=tr.spec.label)
+    for ax, title in ((ax0, "TCP path in the rectangle's plane"),
+                      (axm, f"deviation from the ideal path x{magnify:g}")):
+        ax.set_xlabel("y [m]")
+        ax.set_ylabel("z [m]")
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_title(f"{scenario.name}: {title}")
+    ax0.legend(fontsize=7, ncol=2, loc="center")
+    (ylo, yhi), (zlo, zhi) = (float(np.min(des @ u)), float(np.max(des @ u))), (float(des[:, 2].min()), float(des[:, 2].max()))
+    axm.set_xlim(ylo - 0.04, yhi + 0.04)  # large deviations (none) leave the frame
+    axm.set_ylim(zlo - 0.04, zhi + 0.04)
     ax1.set_yscale("log")
     ax1.set_ylim(bottom=1e-2)
     ax1.set_xlabel("t [s]")
     ax1.set_ylabel("position error to ideal [mm]")
     ax1.grid(True, which="both", alpha=0.3)
-    ax1.legend(fontsize=8, ncol=3)
+    ax1.legend(fontsize=8, ncol=4)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
