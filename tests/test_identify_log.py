@@ -5,7 +5,6 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pytest
 
 from bcfe_cli._common import run_guarded
 from bcfe_cli.main import app
