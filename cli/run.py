@@ -34,6 +34,7 @@ def run(
     push_force: Annotated[tuple[float, float, float] | None, typer.Option(
         help="Exp2: peak push force at the TCP, world x y z in N (default 0 40 -40).")] = None,
     push_duration: Annotated[float | None, typer.Option(help="Exp2: push length incl. ramps in s (default 2).")] = None,
+    traces: Annotated[bool, typer.Option(help="Write every run's signals to traces/*.parquet (~4.5 MB a run).")] = True,
 ) -> None:
     """Run Exp1 and/or Exp2 and print the metrics table."""
     from bcfe_tools.errors import RunError
@@ -44,8 +45,8 @@ def run(
     runs = plan_runs(scenario, mode, alpha or None)
     if workers < 1:
         raise RunError(f"--workers must be >= 1, got {workers}")
-    prep = prepare(runs, config=config, out=out, profile=profile, seed=seed, duration=duration, speed=speed,
-                   plate_intrusion=plate_intrusion, push_force=push_force, push_duration=push_duration)
+    prep = prepare(runs, config=config, out=out, profile=profile, seed=seed, duration=duration, save_traces=traces,
+                   speed=speed, plate_intrusion=plate_intrusion, push_force=push_force, push_duration=push_duration)
     with Progress(TextColumn("{task.description:<22}"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
                   TimeElapsedColumn(), console=console, transient=False) as bar:
         tasks = {r.key: bar.add_task(r.key, total=1.0) for r in runs}
@@ -70,4 +71,5 @@ def run(
         console.print(f"  {mark}  {c.expected}: {c.measured}", highlight=False)
     for w in outcome.warnings:
         console.print(f"[yellow]controller warning:[/] {escape(w)}", highlight=False)
-    console.print(f"wrote {outcome.out}/metrics.json, metrics.md, {len(outcome.figures)} figures, traces/")
+    console.print(f"wrote {outcome.out}/metrics.json, metrics.md, {len(outcome.figures)} figures"
+                  + (", traces/" if traces else ""))

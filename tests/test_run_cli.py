@@ -43,12 +43,13 @@ def test_exp2_run_writes_interaction_metrics_and_fig7(tmp_path, runs_root):
     """A short Exp2 run has the plate and push keys and one Fig-7 per run."""
     out = tmp_path / "out"
     assert run_guarded(app, ["run", "--scenario", "exp2", "--mode", "nric", "--duration", "0.3",
-                             "--out", str(out), "--seed", "4"]) == 0
+                             "--out", str(out), "--seed", "4", "--no-traces"]) == 0
     doc = _metrics(out)
     (entry,) = doc["runs"]
     assert EXP2 <= set(entry) and entry["push_displacement_m"] is None  # 0.3 s: before the push
     assert doc["seed"] == 4
     assert (out / "fig7_exp2_nric.png").is_file()
+    assert not (out / "traces").exists()
 
 
 def test_latest_fit_bound_config_is_used_and_output_lands_beside_it(runs_root):

@@ -137,8 +137,8 @@ class RunOutcome:
 
 
 def write_outputs(out_dir: Path, ctx: RunContext, scenarios: dict[str, Scenario],
-                  traces: dict[str, Trace], config_label: str) -> tuple[list, list, list]:
-    """Metrics, table, figures and traces into ``out_dir`` (an already-staged folder)."""
+                  traces: dict[str, Trace], config_label: str, save_traces: bool = True) -> tuple[list, list, list]:
+    """Metrics, table, figures and (``save_traces``) traces into ``out_dir`` (an already-staged folder)."""
     from bcfe_tools.scenarios import figures
 
     entries, figs = [], []
@@ -154,9 +154,10 @@ def write_outputs(out_dir: Path, ctx: RunContext, scenarios: dict[str, Scenario]
     bounds = {j: {"velocity_rad_s": cfg.bound[j].velocity.tolist(), "value_n_m": cfg.bound[j].value.tolist()}
               for j in cfg.joint_names}
     checks = expectations(entries, fitted_is_constant=all(len(b["value_n_m"]) == 1 for b in bounds.values()))
-    (out_dir / "traces").mkdir()
-    for tr in traces.values():
-        tr.to_frame().to_parquet(out_dir / "traces" / f"{tr.spec.scenario}_{tr.spec.label}.parquet")
+    if save_traces:  # about 4.5 MB per run
+        (out_dir / "traces").mkdir()
+        for tr in traces.values():
+            tr.to_frame().to_parquet(out_dir / "traces" / f"{tr.spec.scenario}_{tr.spec.label}.parquet")
     doc = {"robot": ctx.robot, "config": config_label, "plant_profile": ctx.profile, "seed": ctx.seed,
            "scenario_options": dict(ctx.scenario_options), "config_bound": bounds,
            "scenarios": {n: {"duration_s": sc.duration, "q0_rad": sc.q0.tolist(),
@@ -196,10 +197,11 @@ class Prepared:
     scenarios: dict
     out: Path
     config_label: str
+    save_traces: bool = True
 
 
 def prepare(runs: list[RunSpec], config=None, out=None, profile: str = "indy7_default", seed: int = 0,
-            duration: float | None = None, root=None, **scenario_options) -> Prepared:
+            duration: float | None = None, root=None, save_traces: bool = True, **scenario_options) -> Prepared:
     """Resolve the config and output folder and build the scenarios, raising any BcfeError
     (bad config, profile, option) before anything is simulated. ``scenario_options`` go to
     :func:`build_scenario` (None values are dropped)."""
@@ -214,14 +216,15 @@ def prepare(runs: list[RunSpec], config=None, out=None, profile: str = "indy7_de
     _load(ctx)  # fail fast on a bad profile before spawning workers
     out_path = Path(out) if out is not None else default_out("run", None if cfg_path is None else cfg_path.parent, root)
     label = "bundled defaults" if cfg_path is None else str(cfg_path)
-    return Prepared(list(runs), ctx, scenarios, out_path, label)
+    return Prepared(list(runs), ctx, scenarios, out_path, label, save_traces)
 
 
 def run_prepared(prep: Prepared, workers: int = 1, on_progress: Progress | None = None) -> RunOutcome:
     """Simulate a :class:`Prepared` set and write its outputs (staged) → the outcome."""
     traces = execute(prep.runs, prep.ctx, workers, on_progress)
     with staged_output(prep.out) as tmp:
-        entries, checks, figs = write_outputs(tmp, prep.ctx, prep.scenarios, traces, prep.config_label)
+        entries, checks, figs = write_outputs(tmp, prep.ctx, prep.scenarios, traces, prep.config_label,
+                                             prep.save_traces)
     return RunOutcome(prep.out, entries, checks, [prep.out / f.name for f in figs], tuple(collect_warnings(traces)))
 
 
