@@ -193,3 +193,11 @@ def test_contact_intervals_bridge_short_gaps():
     assert len(mt.intervals(mask, t)) == 3
     merged = mt.intervals(mask, t, merge_gap=0.05)
     assert len(merged) == 2 and merged[0][0] == pytest.approx(0.101) and merged[0][1] == pytest.approx(0.299)
+
+
+def test_expectations_survive_a_zero_reference():
+    """A zero nric error (e.g. a run too short to move) gives 'n/a' ratios, not a crash."""
+    entries = [{"scenario": "exp1", "run": r, "mode": m, "alpha": a, "rms_position_error_m": 0.0}
+               for r, m, a in (("bounded-a15", "bounded", 15.0), ("nric", "nric", None), ("none", "none", None))]
+    checks = {c.name: c for c in expectations(entries)}
+    assert "n/a" in checks["exp1_a15_vs_nric"].measured and checks["exp1_a15_vs_nric"].holds

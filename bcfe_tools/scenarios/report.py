@@ -62,6 +62,10 @@ class Check(NamedTuple):
     holds: bool
 
 
+def _ratio(a: float, b: float, fmt: str = ".2f") -> str:
+    return f"{a / b:{fmt}}" if b else "n/a (zero reference)"
+
+
 def _get(entries, scenario, run, key):
     for e in entries:
         if e["scenario"] == scenario and e["run"] == run:
@@ -86,10 +90,10 @@ def expectations(entries: list[dict], fitted_is_constant: bool = False) -> list[
     a15, nric, none = rms.get("bounded-a15"), rms.get("nric"), rms.get("none")
     if a15 is not None and nric is not None:
         out.append(Check("exp1_a15_vs_nric", "RMS(alpha=15) <= 1.5 x RMS(nric)",
-                         f"ratio {a15 / nric:.2f}", a15 <= 1.5 * nric))
+                         f"ratio {_ratio(a15, nric)}", a15 <= 1.5 * nric))
     if a15 is not None and none is not None:
         out.append(Check("exp1_a15_vs_none", "RMS(alpha=15) <= 0.25 x RMS(none)",
-                         f"ratio {a15 / none:.3f}", a15 <= 0.25 * none))
+                         f"ratio {_ratio(a15, none, '.3f')}", a15 <= 0.25 * none))
     pk15, pkn = _get(entries, "exp2", "bounded-a15", "peak_plate_force_n"), _get(entries, "exp2", "nric", "peak_plate_force_n")
     if pk15 is not None and pkn:
         out.append(Check("exp2_plate_force", "peak plate force(alpha=15) <= 0.3 x nric's",

@@ -164,7 +164,7 @@ def build_scenario(name: str, robot: Robot, duration: float | None = None, speed
         push = PushSpec(t_start=path.t_end + 1.0, duration=push_duration, force=tuple(map(float, push_force)))
         sc = Scenario("exp2", path, R, start, duration=push.t_release + 3.0, plate=plate, push=push)
     if duration is not None:
-        if duration <= 0:
-            raise RunError(f"--duration must be > 0 s, got {duration}")
+        if not duration >= 0.01:
+            raise RunError(f"--duration must be at least 0.01 s (ten control ticks), got {duration}")
         sc = replace(sc, duration=float(duration))
     return sc
