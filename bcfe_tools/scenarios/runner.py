@@ -106,22 +106,26 @@ def execute(runs: list[RunSpec], ctx: RunContext, workers: int = 1,
         queue = mgr.Queue()
         futures = {pool.submit(_one, ctx, spec, queue): spec for spec in runs}
         pending = set(futures)
-        while pending:
-            done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
-            while not queue.empty():
-                key, k, n = queue.get()
-                if on_progress:
-                    on_progress(key, k, n)
-            for f in done:
-                spec = futures[f]
-                try:
-                    out[spec.key] = f.result()  # re-raises the worker's BcfeError
-                except BrokenProcessPool:
-                    raise RunError(f"{spec.key}: a worker process died (out of memory or killed); "
-                                   "rerun with --workers 1 to see the cause") from None
-                if on_progress:
-                    n = len(out[spec.key].t)
-                    on_progress(spec.key, n, n)
+        try:
+            while pending:
+                done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
+                while not queue.empty():
+                    key, k, n = queue.get()
+                    if on_progress:
+                        on_progress(key, k, n)
+                for f in done:
+                    spec = futures[f]
+                    try:
+                        out[spec.key] = f.result()  # re-raises the worker's BcfeError
+                    except BrokenProcessPool:
+                        raise RunError(f"{spec.key}: a worker process died (out of memory or killed); "
+                                       "rerun with --workers 1 to see the cause") from None
+                    if on_progress:
+                        n = len(out[spec.key].t)
+                        on_progress(spec.key, n, n)
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)  # do not finish the other runs first
+            raise
     return {spec.key: out[spec.key] for spec in runs}
 
 
