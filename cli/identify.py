@@ -122,7 +122,7 @@ def _summary(show, doc: dict, out_dir: Path) -> None:
         style = "cyan" if 1 <= i <= 4 else ("green" if 5 <= i <= 11 else None)
         table.add_column(col, justify="right" if i else "left", style=style, no_wrap=True)
     for name, j in doc["joints"].items():
-        s, lg = j["static"], j["lugre"]
+        s, lg = j["static"], j["lugre"] or dict(j["lugre_steady"], sigma0=float("nan"), sigma1=float("nan"))
         rule = "*" if j.get("sigma1_source", "").startswith("critical") else ""
         table.add_row(name, f"{s['Fc']:.4g}", f"{s['Fv1']:.4g}", f"{s['Fv2']:.3g}", f"{j['static_rms']:.3g}",
                       f"{lg['Fc']:.4g}", f"{lg['Fs']:.4g}", f"{lg['vs']:.3g}", f"{lg['sigma0']:.3g}",
@@ -131,6 +131,9 @@ def _summary(show, doc: dict, out_dir: Path) -> None:
     show.print("[cyan]static (paper)[/]: Fc [N m], Fv1 [N m], Fv2 \\[rad/s]; [green]LuGre[/]: Fc, Fs [N m], vs \\[rad/s], "
                "σ0 [N m/rad], σ1, σ2 [N m s/rad]; rms over plateau means [N m]; * σ1 from the critical-damping "
                "rule (not resolved by the presliding data)")
+    for name, j in doc["joints"].items():
+        for w in j.get("warnings", []):
+            show.print(f"[yellow]warning:[/] {name}: {w}")
     t = doc["timings_s"]
     parts = ", ".join(f"{k} {v:.1f} s" for k, v in t.items() if k in ("simulation", "fitting", "total"))
     show.print(f"wrote {out_dir} ({parts})")

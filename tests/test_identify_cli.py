@@ -94,3 +94,28 @@ def test_log_subset_with_pose_matches_the_full_log(short_run, tmp_path, capsys):
     for k in ("Fc", "Fs", "vs", "sigma2"):
         assert abs(got["lugre"][k] - want["lugre"][k]) <= 1e-3 * abs(want["lugre"][k]), k
     assert got["n_plateaus"] == want["n_plateaus"]
+
+
+def test_log_without_presliding_still_gives_the_static_model(tmp_path, capsys):
+    """A log with plateaus but no still period yields the static model, LuGre's steady state and a warning."""
+    from pathlib import Path
+
+    from bcfe_tools.friction import lugre_steady_state
+
+    rng = np.random.default_rng(0)
+    dt, v = 1e-3, []
+    for speed in np.geomspace(0.01, 1.0, 8):  # direct reversals: the joint is never still
+        v += [speed] * 800 + [-speed] * 800
+    v = np.array(v)
+    q = np.cumsum(v) * dt
+    tau = 2.0 * 9.81 * 0.3 * np.sin(q) + lugre_steady_state(v, 1.5, 2.0, 0.03, 1.2) + rng.normal(0, 0.01, v.size)
+    log = tmp_path / "plateaus_only.csv"
+    pd.DataFrame({"t": (np.arange(v.size) + 1) * dt, "q_hinge": q, "dq_hinge": v, "tau_hinge": tau}).to_csv(log, index=False)
+    capsys.readouterr()
+    code = run_guarded(app, ["identify", "--log", str(log), "--robot", str(Path(__file__).parent / "data" / "pendulum.xml"),
+                             "--out", str(tmp_path / "o"), "--json"])
+    cap = capsys.readouterr()
+    assert code == 0
+    j = json.loads(cap.out)["joints"]["hinge"]
+    assert j["lugre"] is None and set(j["lugre_steady"]) == {"Fc", "Fs", "vs", "sigma2"}
+    assert abs(j["lugre_steady"]["Fc"] - 1.5) < 0.05 and j["warnings"] and "presliding" in cap.err

@@ -30,22 +30,28 @@ def identification_dict(ident: Identification, seed: int | None, source: str, ex
     joints = {}
     for name, ji in ident.joints.items():
         v = np.array([p.velocity for p in ji.points])
+        pre = ji.presliding
         joints[name] = {
             "static": ji.static.params,
             "lugre": ji.lugre,
+            "lugre_steady": ji.lugre_steady.params,
             "static_stderr": ji.static.stderr,
             "lugre_stderr": ji.lugre_stderr,
             "static_rms": ji.static.rms,
             "lugre_rms": ji.lugre_steady.rms,
-            "presliding_rms": ji.presliding.rms,
+            "presliding_rms": pre.rms if pre is not None else None,
             "n_plateaus": len(ji.plateaus),
             "n_presliding_segments": len(ji.presliding_segments),
-            "n_presliding_samples": ji.presliding.n,
-            "sigma1_source": ("critical-damping rule 2*sqrt(sigma0*J) - sigma2 (not resolved by the presliding data)"
-                              if ji.presliding.extra.get("sigma1_rule") else "presliding fit"),
+            "n_presliding_samples": pre.n if pre is not None else 0,
+            "sigma1_source": ("no presliding data" if pre is None else
+                              "critical-damping rule 2*sqrt(sigma0*J) - sigma2 (not resolved by the presliding data)"
+                              if pre.extra.get("sigma1_rule") else "presliding fit"),
             "velocity_range": [float(np.min(np.abs(v))), float(np.max(np.abs(v)))],
             "solver_status": {"static": ji.static.status, "lugre_steady": ji.lugre_steady.status,
-                              "lugre_presliding": ji.presliding.status},
+                              "lugre_presliding": pre.status if pre is not None else None},
+            "warnings": [] if pre is not None else [
+                "no presliding segment found: LuGre sigma0, sigma1 unknown ('lugre' is null, "
+                "'lugre_steady' holds Fc, Fs, vs, sigma2); log a slow torque ramp below breakaway to get them"],
             "plateaus": [{"velocity": p.velocity, "friction": p.friction, "stderr": p.stderr, "n": p.n}
                          for p in ji.points],
         }

@@ -25,8 +25,10 @@ class JointIdentification:
 
     Attributes:
         joint: name; samples: the joint's friction samples; plateaus / points: the detected
-        plateaus and their mean friction; static, lugre_steady, presliding: fit results;
-        presliding_segments: the segments used for σ0, σ1.
+        plateaus and their mean friction; static, lugre_steady, presliding: fit results
+        (presliding is None when the log has no presliding segment: then LuGre's σ0, σ1
+        are unknown and only its steady state is reported); presliding_segments: the
+        segments used for σ0, σ1.
     """
 
     joint: str
@@ -35,18 +37,22 @@ class JointIdentification:
     points: list[PlateauPoint]
     static: FitResult
     lugre_steady: FitResult
-    presliding: FitResult
+    presliding: FitResult | None
     presliding_segments: list[Presliding]
 
     @property
-    def lugre(self) -> dict[str, float]:
-        """LuGre parameters Fc, Fs, vs, sigma0, sigma1, sigma2 (SI)."""
+    def lugre(self) -> dict[str, float] | None:
+        """LuGre parameters Fc, Fs, vs, sigma0, sigma1, sigma2 (SI); None without presliding data."""
+        if self.presliding is None:
+            return None
         p = dict(self.lugre_steady.params)
         p.update(self.presliding.params)
         return {k: p[k] for k in ("Fc", "Fs", "vs", "sigma0", "sigma1", "sigma2")}
 
     @property
-    def lugre_stderr(self) -> dict[str, float]:
+    def lugre_stderr(self) -> dict[str, float] | None:
+        if self.presliding is None:
+            return None
         s = dict(self.lugre_steady.stderr)
         s.update(self.presliding.stderr)
         return {k: s[k] for k in ("Fc", "Fs", "vs", "sigma0", "sigma1", "sigma2")}
@@ -78,7 +84,7 @@ def identify_joint(joint: str, s: FrictionSamples) -> JointIdentification:
     breakaway = float(np.mean(slow))
     segs = find_presliding(s.t, s.dq, s.friction, breakaway, exclude=plateaus)
     pre = fit_presliding([(s.t[a.start:a.stop], s.q[a.start:a.stop], s.friction[a.start:a.stop]) for a in segs],
-                         steady.params, joint)
+                         steady.params, joint) if segs else None
     return JointIdentification(joint, s, plateaus, points, static, steady, pre, segs)
 
 
@@ -127,6 +133,8 @@ def _sigma1_rule(ji: JointIdentification, robot, log: Log, pose) -> JointIdentif
     from bcfe_tools.dynamics import RigidBody
 
     pre = ji.presliding
+    if pre is None:
+        return ji
     s1, se = pre.params["sigma1"], pre.stderr["sigma1"]
     if s1 > 2 * se and s1 > 0:
         return ji
