@@ -108,6 +108,9 @@ def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np
     low_friction: list[float] = []
     n_low = max(np.argmax(ref.level >= 2), 1)  # ticks of the two slowest levels
     label = ""
+    # which centre each tick belongs to: a new centre starts where the speed level drops back
+    centre_of = np.cumsum(np.concatenate([[0], (np.diff(np.maximum.accumulate(ref.level)) == 0)
+                                          & (np.diff(ref.level) < -1)]))
 
     def record(i, m):
         T[i], Q[i], DQ[i], TAU[i], TEMP[i] = m.t, m.q, m.dq, m.tau, m.temp
@@ -128,7 +131,8 @@ def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np
             if i < n_low and abs(ref.dq[i]) > 0 and ref.level[i] >= 0:
                 low_friction.append(abs(tau[k] - grav(m.q)[k]))
             if i % _REPORT_EVERY == 0 and ref.level[i] >= 0:
-                label = f"speed {ref.level[i] + 1}/{design.n_speeds} ({abs(ref.dq[i]):.3g} rad/s)"
+                where = f"centre {centre_of[i] + 1}/{len(centres)}, " if len(centres) > 1 else ""
+                label = f"{where}plateau {ref.level[i] + 1}/{design.n_speeds} ({abs(ref.dq[i]):.3g} rad/s)"
         elif i < n_plateau + n_back:  # back to the pose
             if i == n_plateau:
                 back = return_move(m.q[k], pose[k], n_back * dt, dt)
