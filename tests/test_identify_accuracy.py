@@ -30,8 +30,9 @@ DATA = Path(__file__).parent / "data"
 JOINTS = [f"joint{i}" for i in range(6)]
 KNOWN = {  # measured misses (benchmarks/bench_identify.py), not hidden: strict xfail
     ("indy7_alt", "joint4"): "plateaus below 0.17 rad/s limit-cycle under every sweep PID tuning tried "
-                             "(ω 40-120 rad/s, Kd ×0.1-6); the oscillation vanishes with sigma1 = 0 in the "
-                             "profile, so it comes from the plant's bristle damping step; Fs and vs unresolved",
+                             "(ω 40-120 rad/s, Kd ×0.1-6); the same closed loop is steady (velocity σ ≤ 0.2 %) "
+                             "with the plant's velocity predictor v̂ = q̇ + h q̈ removed from friction_pre, so the "
+                             "oscillation comes from the plant's friction step; Fs and vs unresolved",
 }
 
 
