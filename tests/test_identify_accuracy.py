@@ -29,10 +29,11 @@ TOL = {"Fc": 0.05, "Fs": 0.05, "sigma2": 0.05, "vs": 0.20, "sigma0": 0.30}
 DATA = Path(__file__).parent / "data"
 JOINTS = [f"joint{i}" for i in range(6)]
 KNOWN = {  # measured misses (benchmarks/bench_identify.py), not hidden: strict xfail
-    ("indy7_alt", "joint4"): "plateaus below 0.17 rad/s limit-cycle under every sweep PID tuning tried "
-                             "(ω 40-120 rad/s, Kd ×0.1-6); the same closed loop is steady (velocity σ ≤ 0.2 %) "
-                             "with the plant's velocity predictor v̂ = q̇ + h q̈ removed from friction_pre, so the "
-                             "oscillation comes from the plant's friction step; Fs and vs unresolved",
+    ("indy7_alt", "joint4"): "vs = 0.01 rad/s, Fs/Fc = 1.4 on a 0.165 kg m² joint: the Stribeck slope (up to "
+                             "~170 N m s/rad) exceeds the sweep loop's damping: the 0.0088 rad/s plateau stick-slips "
+                             "(velocity ripple 31-47 % with 1 or 8 physics substeps), the 0.005 rad/s one at "
+                             "the 1 ms step only (36 % vs 3 % with 8 substeps); both are rejected, so Fs and vs "
+                             "are unresolved from plateaus",
 }
 
 

@@ -31,7 +31,7 @@ S_Z, S_T, S_LOAD, S_QMPREV, S_DQF = 0, 1, 2, 3, 4
 S_E, S_PHI, S_TAU0, S_D, S_TAUSAT, S_TAUF = 5, 6, 7, 8, 9, 10
 S_OUT = 11     # rows 11..14: current measurement q, dq, tau, temp
 S_DELAY = 15   # rows 15..18: measurement delayed by one tick
-S_ACC = 19     # joint acceleration of the last step [rad/s²] (velocity predictor)
+S_ACC = 19     # joint acceleration of the last step [rad/s²] (diagnostic)
 S_FSMAX = 20   # this step's largest Stribeck level Fs' [N m] (bound of σ0|z|)
 NS = 21
 
@@ -44,8 +44,10 @@ NF = 10
 def friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping):
     """Saturate τ_cmd [N m]; linearise LuGre over the step; write qfrc_applied, dof_damping.
 
-    LuGre with the step's bristle rate a = σ0|v̂|/g(v̂) frozen (exact exponential update),
-    v̂ = q̇_k + h q̈_{k−1} the predicted velocity of the step:
+    LuGre with the step's bristle rate a = σ0|q̇_k|/g(q̇_k) frozen at the step's starting
+    velocity (exact exponential update). A predicted velocity q̇_k + h q̈_{k−1} here is more
+    accurate in open-loop transients but drives a numerical limit cycle in slow closed-loop
+    motion (velocity ripple ~40 % at 0.02 rad/s that vanishes with 8 substeps), so it is not used:
         z_{k+1} = z e^{−ah} + q̇_{k+1} h φ,  φ = (1 − e^{−ah})/(ah)
         τ_f = σ0 z_{k+1} + σ1 (z_{k+1} − z)/h + σ2 q̇_{k+1} = τ0 + D q̇_{k+1}
     with the Stribeck level g = Fc' + (Fs' − Fc') exp(−(q̇/vs)²) where
@@ -91,12 +93,11 @@ def friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping):
             extra = P[P_KLOAD, i] * abs(S[S_LOAD, i])
         fc = P[P_FC, i] * scale + extra
         fs = P[P_FS, i] * scale + extra
-        vhat = v + h * S[S_ACC, i]
-        r = vhat / P[P_VS, i]
+        r = v / P[P_VS, i]
         g = fc + (fs - fc) * np.exp(-r * r)
         s0 = P[P_S0, i]
         s1 = P[P_S1, i]
-        ah = s0 * abs(vhat) / g * h
+        ah = s0 * abs(v) / g * h
         S[S_FSMAX, i] = fs if fs > fc else fc
         e = np.exp(-ah)
         if ah > 1e-8:
