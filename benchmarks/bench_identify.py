@@ -117,6 +117,9 @@ def main() -> None:
           f"{t['friction_samples']:.1f} s; targets: total ≤ 60 s, fitting ≤ 10 s)")
     print("per-joint fit times (median of 3 calls, this machine): " + "; ".join(
         f"{k} {1e3 * v:.0f} ms" for k, v in fit_times.items()))
+    print("sweep damping check (gain on the swept joint's PID, Kd [N m s/rad], probe trials): " + "; ".join(
+        f"{j} x{sw['gain']:.3g} Kd {sw['kd']:.3g} ({len(sw['damping_trials'])}"
+        f"{'' if sw['damping_accepted'] else ', not accepted'})" for j, sw in doc.get("sweep", {}).items()))
     ok = print_table(accuracy(doc, load_profile(args.plant)), f"accuracy against {args.plant}")
     print("all targets met" if ok else "some targets missed")
 

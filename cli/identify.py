@@ -99,6 +99,8 @@ def identify(
     timings["fitting"] = time.perf_counter() - t0
     extra = {"robot_model": str(rob.path), "plant_profile": plant if source == "sim" else None,
              "log_file": str(log) if log is not None else None}
+    if source == "sim":
+        extra["sweep"] = {j: data.sweep[j] for j in fit_log.joint_names if j in data.sweep}
     doc = identification_dict(ident, run_seed, source, extra)
     out_dir = Path(out) if out is not None else default_out("identify")
     with staged_output(out_dir) as tmp:
@@ -131,6 +133,13 @@ def _summary(show, doc: dict, out_dir: Path) -> None:
     show.print("[cyan]static (paper)[/]: Fc [N m], Fv1 [N m], Fv2 \\[rad/s]; [green]LuGre[/]: Fc, Fs [N m], vs \\[rad/s], "
                "σ0 [N m/rad], σ1, σ2 [N m s/rad]; rms over plateau means [N m]; * σ1 from the critical-damping "
                "rule (not resolved by the presliding data)")
+    for name, sw in (doc.get("sweep") or {}).items():
+        if sw["gain"] > 1.0:
+            show.print(f"{name}: slow probe plateaus stick-slipped, the damping check raised the sweep loop's gains "
+                       f"x{sw['gain']:.3g} (Kd {sw['kd_base']:.3g} -> {sw['kd']:.3g} N m s/rad)")
+        if not sw["damping_accepted"]:
+            show.print(f"[yellow]warning:[/] {name}: the slow probe plateaus still stick-slip at the largest sweep "
+                       f"gain (Kd {sw['kd']:.3g} N m s/rad); the Stribeck region may be unresolved")
     for name, j in doc["joints"].items():
         for w in j.get("warnings", []):
             show.print(f"[yellow]warning:[/] {name}: {w}")

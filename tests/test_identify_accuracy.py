@@ -28,13 +28,8 @@ from bcfe_tools.robot import load_robot
 TOL = {"Fc": 0.05, "Fs": 0.05, "sigma2": 0.05, "vs": 0.20, "sigma0": 0.30}
 DATA = Path(__file__).parent / "data"
 JOINTS = [f"joint{i}" for i in range(6)]
-KNOWN = {  # measured misses (benchmarks/bench_identify.py), not hidden: strict xfail
-    ("indy7_alt", "joint4"): "vs = 0.01 rad/s, Fs/Fc = 1.4 on a 0.165 kg m² joint: the Stribeck slope (up to "
-                             "~170 N m s/rad) exceeds the sweep loop's damping: the 0.0088 rad/s plateau stick-slips "
-                             "(velocity ripple 31-47 % with 1 or 8 physics substeps), the 0.005 rad/s one at "
-                             "the 1 ms step only (36 % vs 3 % with 8 substeps); both are rejected, so Fs and vs "
-                             "are unresolved from plateaus",
-}
+KNOWN: dict[tuple[str, str], str] = {}  # measured misses as (profile, joint) -> reason: strict xfail
+# (none at present: alt joint4's stick-slip at low speed is handled by the sweep's damping check)
 
 
 @pytest.fixture(scope="module")

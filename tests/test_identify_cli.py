@@ -38,6 +38,9 @@ def test_identification_json_shape(short_run):
     assert set(j["static_stderr"]) == set(j["static"]) and set(j["lugre_stderr"]) == set(j["lugre"])
     assert j["static_rms"] > 0 and j["lugre_rms"] > 0
     assert list(doc["joints"]) == ["joint3"]
+    sweep = doc["sweep"]["joint3"]
+    assert sweep["damping_accepted"] and sweep["gain"] >= 1.0
+    assert sweep["kd"] == pytest.approx(sweep["gain"] * sweep["kd_base"])
 
 
 def test_residuals_match_the_models(short_run):

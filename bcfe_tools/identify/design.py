@@ -7,6 +7,7 @@ that the joint stays within ``span`` of the pose; transitions at ``accel`` [rad/
 presliding test: the joint is released from its position loop, gravity-compensated, and a
 slow torque ramp 0 → +A → 0 → −A → 0 is applied, A = ``presliding_level`` × the friction
 measured on the slowest plateaus (a breakaway estimate from the run's own data).
+Before the plateaus, a damping check (:mod:`.tuning`) sets the joint's velocity gain.
 """
 from __future__ import annotations
 
@@ -32,6 +33,8 @@ class SweepDesign:
             output revolution) — only for joints whose gravity torque stays below
             ``gravity_free`` × their effort limit over that range (load-dependent friction
             would otherwise bias the fit more than ripple); other joints use the pose only.
+        probe_levels: slowest speeds run in the damping check before the sweep (0: none);
+            probe_s: duration of a full probe leg [s] (:mod:`.tuning`).
     """
 
     n_speeds: int = 12
@@ -45,6 +48,8 @@ class SweepDesign:
     bandwidth: float = 80.0
     centres: int = 3
     gravity_free: float = 0.05
+    probe_levels: int = 4
+    probe_s: float = 2.0
 
     def speeds(self, v_limit: float) -> np.ndarray:
         """The plateau speeds [rad/s] (n_speeds,), ascending."""

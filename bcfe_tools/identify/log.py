@@ -13,7 +13,7 @@ increasing time, enough samples, units that look like degrees) and raises
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -48,11 +48,14 @@ class Log:
         t: sample times [s], strictly increasing, shape (T,).
         joints: joint name → :class:`JointLog`, in the order of the file's columns.
         source: the file it was read from ("" for a log made in memory).
+        sweep: for a log made by our sweep, swept joint → facts about its experiment (the
+            velocity gain chosen by the damping check); not part of the file format.
     """
 
     t: np.ndarray
     joints: dict[str, JointLog]
     source: str = ""
+    sweep: dict = field(default_factory=dict)
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -93,7 +96,8 @@ def concat_logs(logs: list[Log]) -> Log:
         opt = {k: (np.concatenate([getattr(p, k) for p in parts]) if all(getattr(p, k) is not None for p in parts)
                    else None) for k in OPTIONAL}
         joints[n] = JointLog(*(np.concatenate([getattr(p, k) for p in parts]) for k in REQUIRED), **opt)
-    return Log(t=np.concatenate(ts), joints=joints)
+    sweep = {k: v for lg in logs for k, v in lg.sweep.items()}
+    return Log(t=np.concatenate(ts), joints=joints, sweep=sweep)
 
 
 def write_log(log: Log, path: str | os.PathLike) -> Path:

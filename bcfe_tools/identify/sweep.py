@@ -2,10 +2,13 @@
 
 The controller sees only the plant's measurements (q, q̇) and the rigid-body model:
     τ = g(q) + J_jj q̈_ref + Kp (q_ref − q) + Kd (q̇_ref − q̇) + Ki ∫(q_ref − q) dt
-for the swept joint (PID with bandwidth ω: Kp = 3Jω², Kd = 3Jω, Ki = Jω³, where J is the
-model's M_jj at the pose) and a PD plus gravity for the joints held at the pose. The
-integral, which ends up carrying the friction, is mirrored (I → −I) whenever the
-reference reverses, so plateaus after a reversal settle quickly.
+for the swept joint (PID with bandwidth ω: Kp = 3Jω², Kd = 3ω max(J, 0.2 kg m²), Ki = Jω³,
+where J is the model's M_jj at the pose; :class:`.tuning.PlateauLoop`) and a PD plus
+gravity for the joints held at the pose. The integral, which ends up carrying the friction,
+is mirrored (I → −I) whenever the reference reverses, so plateaus after a reversal settle
+quickly. A damping check (:func:`.tuning.check_damping`) first raises the swept joint's
+gains where its slowest plateaus stick-slip; it is not logged, the sweep's facts
+(``Log.sweep``) record the gains used.
 Joints are independent experiments, each from a reset at the pose with its own seed, so
 they run in parallel processes (pinocchio holds the GIL); their logs are joined in order.
 """
@@ -21,6 +24,7 @@ from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.identify.design import (Reference, SweepDesign, centre_offsets, plateau_reference, return_move,
                                         torque_ramp)
 from bcfe_tools.identify.log import JointLog, Log, concat_logs
+from bcfe_tools.identify.tuning import PlateauLoop, check_damping, probe_reference
 
 Progress = Callable[[str, str, int, int], None]  # (joint, label, ticks done, ticks total)
 _REPORT_EVERY = 500  # ticks
@@ -90,6 +94,7 @@ def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np
     # velocity gain on at least KD_INERTIA_FLOOR: light joints (wrist, J ~ 0.1 kg m²) limit-cycle
     # at low speed with Kd = 3Jω (measured on the plant: velocity ripple 60 % → 8 % at 5 mrad/s)
     kd = 3 * np.maximum(J, KD_INERTIA_FLOOR) * w
+    kd_base = kd[k]
     ki = J[k] * w ** 3
     ref, centres = joint_reference(robot, rb, k, pose, design, dt)
     q_ref = pose.copy()
@@ -97,14 +102,20 @@ def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np
     n_plateau = ref.q.shape[0]
     n_back = int(round(max(1.0, 1.5 * abs(ref.q[-1] - pose[k])) / dt))
     n_settle = int(round(0.5 / dt))
-    ramp_len = torque_ramp(1.0, design.ramp_s, dt).shape[0]
-    total = n_plateau + n_back + n_settle + ramp_len
+    total = n_plateau + n_back + n_settle + torque_ramp(1.0, design.ramp_s, dt).shape[0]
     T = np.empty(total)
     Q, DQ, TAU, TEMP = (np.empty((total, n)) for _ in range(4))
     m = plant.reset(q_ref)
-    integ, prev_dir = 0.0, 0.0
-    tau = np.zeros(n)
     grav = rb.gravity
+    loop = PlateauLoop(k, kp, kd, ki, J[k], grav)
+    n_probe = probe_reference(design, robot.velocity_limit[k], dt).q.shape[0] if design.probe_levels > 0 else 0
+
+    def probe_progress(label, done):  # the time left assumes one more probe, then the sweep
+        if progress is not None:
+            progress(name, label, done, (done // max(n_probe, 1) + 1) * n_probe + total)
+
+    check, m = check_damping(plant, m, loop, design, robot.velocity_limit[k], q_ref.copy(), probe_progress)
+    kd, kp = loop.kd, loop.kp  # the damping check may have raised joint k's gains
     low_friction: list[float] = []
     n_low = max(np.argmax(ref.level >= 2), 1)  # ticks of the two slowest levels
     label = ""
@@ -118,16 +129,7 @@ def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np
     for i in range(total):
         if i < n_plateau:  # constant-velocity plateaus
             q_ref[k] = ref.q[i]
-            e = q_ref - m.q
-            de = -m.dq
-            de[k] += ref.dq[i]
-            d = np.sign(ref.dq[i])
-            if d != 0 and prev_dir != 0 and d != prev_dir:
-                integ = -integ
-            prev_dir = d if d != 0 else prev_dir
-            integ += ki * e[k] * dt
-            tau = grav(m.q) + kp * e + kd * de
-            tau[k] += integ + J[k] * ref.ddq[i]
+            tau = loop.torque(m, q_ref, ref.dq[i], ref.ddq[i], dt)
             if i < n_low and abs(ref.dq[i]) > 0 and ref.level[i] >= 0:
                 low_friction.append(abs(tau[k] - grav(m.q)[k]))
             if i % _REPORT_EVERY == 0 and ref.level[i] >= 0:
@@ -150,10 +152,13 @@ def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np
         m = plant.step(tau)
         record(i, m)
         if progress is not None and (i % _REPORT_EVERY == 0 or i == total - 1):
-            progress(name, label, i + 1, total)
+            progress(name, label, check.ticks + i + 1, check.ticks + total)
     joints = {nm: JointLog(q=Q[:, j], dq=DQ[:, j], tau=TAU[:, j], temp=TEMP[:, j])
               for j, nm in enumerate(robot.joint_names)}
-    return Log(t=T, joints=joints)
+    facts = {"gain": float(check.gain), "kd": float(check.kd), "kd_base": float(kd_base),
+             "damping_trials": [[float(a), float(b)] for a, b in check.trials],
+             "damping_accepted": bool(check.accepted)}
+    return Log(t=T, joints=joints, sweep={name: facts})
 
 
 def _init_worker(queue) -> None:

@@ -1,0 +1,143 @@
+"""The sweep's velocity loop and its damping check, from measured signals only.
+
+Stribeck friction falls with speed below a few vs: its slope −dτ_f/dq̇ (up to
+2(Fs − Fc)/(vs √(2e)) − σ2) acts on the joint as negative damping. When it exceeds the
+loop's velocity gain Kd, a constant-velocity reference ends in stick-slip, the plateau
+detector rejects those plateaus and the Stribeck region goes unmeasured. Before its sweep,
+each joint therefore runs a short probe at the design's slowest speeds (forward half, back
+full, forward half, like a plateau) and the probe is checked with the same plateau detector
+the identification uses (:func:`~bcfe_tools.identify.segments.find_plateaus`); while a speed
+is not accepted, that joint's PID gains Kp, Kd, Ki are raised together ×``KD_STEP`` (raising
+Kd alone leaves a slow, lightly damped integral mode that outlasts a plateau), until Kd
+reaches ``KD_DT_LIMIT`` J/dt (the
+sampled velocity loop's pole 1 − Kd dt/J leaves the unit circle at Kd = 2 J/dt; above
+about that the plant's measured-velocity noise, amplified by Kd, starts to grow the
+velocity ripple again). Only measured q, q̇ and the model's J are used; the probe is a
+tuning step and is not part of the identification log.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from bcfe_tools.identify.design import SweepDesign, velocity_profile
+from bcfe_tools.identify.segments import find_plateaus
+
+KD_STEP = 1.5  # [-] factor per failed probe
+KD_DT_LIMIT = 2.0  # [-] largest Kd = KD_DT_LIMIT J/dt
+MIN_COVERAGE = 0.4  # [-] share of a probe speed's ticks that detected plateaus must cover
+
+
+class PlateauLoop:
+    """PID of the swept joint k, PD of the others, gravity and feed-forward from the model:
+        τ = g(q) + Kp e + Kd ė;   τ_k += Ki ∫e_k dt + J_kk q̈_ref
+    with the integral mirrored (I → −I) at every reversal of the reference velocity.
+
+    Args: kp, kd [N m/rad, N m s/rad] (n,); ki [N m/(rad s)] and jk [kg m²] of joint k;
+    gravity: q [rad] (n,) -> g(q) [N m] (n,).
+    """
+
+    def __init__(self, k: int, kp: np.ndarray, kd: np.ndarray, ki: float, jk: float, gravity) -> None:
+        self.k, self.kp, self.kd, self.ki, self.jk, self.gravity = k, kp, kd, ki, jk, gravity
+        self.base = (float(kp[k]), float(kd[k]), float(ki))
+        self.gain = 1.0
+        self.integ, self.prev_dir = 0.0, 0.0
+
+    def set_gain(self, r: float) -> None:
+        """Scale joint k's Kp, Kd and Ki together by ``r`` [-] from their initial values (the
+        PID tuned as for an r times heavier joint: the same well-damped pole pattern, ×r damping)."""
+        k = self.k
+        self.gain = float(r)
+        self.kp[k], self.kd[k], self.ki = (r * g for g in self.base)
+        self.integ, self.prev_dir = 0.0, 0.0
+
+    def torque(self, m, q_ref: np.ndarray, dq_ref: float, ddq_ref: float, dt: float) -> np.ndarray:
+        """Command [N m] (n,) for measurement ``m`` and joint k's reference (q_ref holds all joints)."""
+        k = self.k
+        e = q_ref - m.q
+        de = -m.dq
+        de[k] += dq_ref
+        d = np.sign(dq_ref)
+        if d != 0 and self.prev_dir != 0 and d != self.prev_dir:
+            self.integ = -self.integ
+        self.prev_dir = d if d != 0 else self.prev_dir
+        self.integ += self.ki * e[k] * dt
+        tau = self.gravity(m.q) + self.kp * e + self.kd * de
+        tau[k] += self.integ + self.jk * ddq_ref
+        return tau
+
+
+@dataclass(frozen=True)
+class DampingCheck:
+    """Result of the damping check of one joint.
+
+    Attributes: gain: factor on joint k's PID gains chosen [-]; kd: the velocity gain that
+    gives [N m s/rad]; trials: (Kd [N m s/rad], smallest plateau coverage over the probe
+    speeds [-]) per probe run; accepted: the last probe's
+    slow speeds were all accepted as plateaus; ticks: control ticks spent.
+    """
+
+    gain: float
+    kd: float
+    trials: tuple[tuple[float, float], ...]
+    accepted: bool
+    ticks: int
+
+
+def probe_reference(design: SweepDesign, v_limit: float, dt: float):
+    """Probe velocity reference (:class:`~bcfe_tools.identify.design.Reference`, q relative
+    to the start) at the ``design.probe_levels`` slowest speeds; level = speed index."""
+    speeds = design.speeds(v_limit)[: design.probe_levels]
+    leg = design.probe_s
+    targets: list[tuple[float, float, int]] = [(0.0, 0.1, -1)]
+    for i, v in enumerate(speeds):
+        targets += [(v, leg / 2, i), (-v, leg, i), (v, leg / 2, i)]
+    targets.append((0.0, 0.2, -1))
+    return velocity_profile(targets, design.accel, dt)
+
+
+def coverage(t: np.ndarray, q: np.ndarray, dq: np.ndarray, level: np.ndarray) -> np.ndarray:
+    """Per probe speed level, the share [-] of its ticks inside detected plateaus' steady parts."""
+    inside = np.zeros(t.shape[0], dtype=bool)
+    for p in find_plateaus(t, q, dq):
+        inside[p.steady:p.stop] = True
+    levels = np.unique(level[level >= 0])
+    return np.array([inside[level == lv].mean() for lv in levels])
+
+
+def check_damping(plant, m, loop: PlateauLoop, design: SweepDesign, v_limit: float, q_hold: np.ndarray,
+                  progress=None):
+    """Run the probe on ``plant`` from measurement ``m`` (joint k at rest at ``q_hold[k]``),
+    raising ``loop.kd[k]`` until every probe speed is accepted. Sets ``loop.kd[k]`` to the
+    chosen gain and returns (DampingCheck, last measurement). ``progress(label, ticks)`` is
+    called now and then."""
+    k, dt = loop.k, plant.dt
+    if design.probe_levels <= 0:
+        return DampingCheck(loop.gain, float(loop.kd[k]), (), True, 0), m
+    ref = probe_reference(design, v_limit, dt)
+    r_cap = max(KD_DT_LIMIT * loop.jk / dt / loop.base[1], 1.0)
+    trials: list[tuple[float, float, float]] = []
+    ticks = 0
+    r = 1.0
+    while True:
+        loop.set_gain(r)
+        q_ref = q_hold.copy()
+        T = ref.q.shape[0]
+        t, q, dq = np.empty(T), np.empty(T), np.empty(T)
+        for i in range(T):
+            q_ref[k] = q_hold[k] + ref.q[i]
+            m = plant.step(loop.torque(m, q_ref, ref.dq[i], ref.ddq[i], dt))
+            t[i], q[i], dq[i] = m.t, m.q[k], m.dq[k]
+            if progress is not None and i % 500 == 0:
+                progress(f"damping check (Kd {loop.kd[k]:.3g} N m s/rad)", ticks + i)
+        ticks += T
+        worst = float(np.min(coverage(t, q, dq, ref.level)))
+        trials.append((r, float(loop.kd[k]), worst))
+        if worst >= MIN_COVERAGE or r >= r_cap * (1 - 1e-9):
+            break
+        r = min(r * KD_STEP, r_cap)
+    accepted = trials[-1][2] >= MIN_COVERAGE
+    best = trials[-1] if accepted else max(trials, key=lambda x: x[2])
+    loop.set_gain(best[0])
+    return DampingCheck(best[0], best[1], tuple((kd, c) for _, kd, c in trials), accepted, ticks), m
