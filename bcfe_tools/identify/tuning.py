@@ -4,16 +4,16 @@ Stribeck friction falls with speed below a few vs: its slope −dτ_f/dq̇ (up t
 2(Fs − Fc)/(vs √(2e)) − σ2) acts on the joint as negative damping. When it exceeds the
 loop's velocity gain Kd, a constant-velocity reference ends in stick-slip, the plateau
 detector rejects those plateaus and the Stribeck region goes unmeasured. Before its sweep,
-each joint therefore runs a short probe at the design's slowest speeds (forward half, back
-full, forward half, like a plateau) and the probe is checked with the same plateau detector
-the identification uses (:func:`~bcfe_tools.identify.segments.find_plateaus`); while a speed
-is not accepted, that joint's PID gains Kp, Kd, Ki are raised together ×``KD_STEP`` (raising
-Kd alone leaves a slow, lightly damped integral mode that outlasts a plateau), until Kd
-reaches ``KD_DT_LIMIT`` J/dt (the
-sampled velocity loop's pole 1 − Kd dt/J leaves the unit circle at Kd = 2 J/dt; above
-about that the plant's measured-velocity noise, amplified by Kd, starts to grow the
-velocity ripple again). Only measured q, q̇ and the model's J are used; the probe is a
-tuning step and is not part of the identification log.
+each joint therefore runs a probe at the design's slowest speeds (forward half, back full,
+forward half, like a plateau), checked with the same plateau detector the identification
+uses (:func:`~bcfe_tools.identify.segments.find_plateaus`). While at some probe speed less
+than ``MIN_COVERAGE`` of the ticks lie in detected plateaus, the joint's Kp, Kd and Ki are
+raised together ×``KD_STEP`` (raising Kd alone leaves a lightly damped integral mode that
+outlasts a plateau) and the probe is repeated, up to Kd = ``KD_DT_LIMIT`` J/dt (the sampled
+velocity loop's pole 1 − Kd dt/J leaves the unit circle at 2 J/dt; measured on the plant,
+the velocity ripple from amplified sensor noise already grows above ~2 J/dt). Only
+measured q, q̇ and the model's J are used; the probe is a tuning step, not part of the
+identification log.
 """
 from __future__ import annotations
 
