@@ -6,23 +6,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.plant import Plant, load_profile
-from bcfe_tools.robot import load_robot
 
 Q0 = np.array([0.0, -0.5, -1.5, 0.0, -1.1416, 0.0])  # [rad]
 KP = np.array([1500, 1500, 800, 200, 200, 100.0])    # [N m/rad] hold the other joints
 KV = np.array([150, 150, 80, 20, 20, 10.0])          # [N m s/rad]
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot("indy7")
-
-
-@pytest.fixture(scope="module")
-def rb(robot):
-    return RigidBody(robot)
 
 
 def _only(**on):

@@ -6,27 +6,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.friction import lugre_steady_state
 from bcfe_tools.plant import Plant, load_profile
-from bcfe_tools.robot import load_robot
 
 Q0 = np.array([0.0, -0.5, -1.5, 0.0, -1.1416, 0.0])  # [rad] arm bent, tool pointing down
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot("indy7")
-
-
-@pytest.fixture(scope="module")
-def rb(robot):
-    return RigidBody(robot)
-
-
-@pytest.fixture(scope="module")
-def profile():
-    return load_profile("indy7_default")
 
 
 @pytest.fixture(scope="module")

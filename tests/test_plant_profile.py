@@ -10,14 +10,8 @@ import pytest
 from bcfe_tools.errors import ProfileError
 from bcfe_tools.paths import plant_profile_file
 from bcfe_tools.plant import Plant, bundled_profiles, load_profile
-from bcfe_tools.robot import load_robot
 
 DEFAULT_TEXT = plant_profile_file("indy7_default").read_text()
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot("indy7")
 
 
 def _write(tmp_path: Path, text: str) -> Path:

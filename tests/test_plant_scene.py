@@ -4,22 +4,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.plant import Plant, Plate, Push, Scene, load_profile
-from bcfe_tools.robot import load_robot
 
 Q0 = np.array([0.0, -0.5, -1.5, 0.0, -1.1416, 0.0])  # [rad] tool pointing straight down
 TOOL_REACH = 0.045  # [m] lowest robot geom below the TCP: the flange capsule's end cap
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot("indy7")
-
-
-@pytest.fixture(scope="module")
-def rb(robot):
-    return RigidBody(robot)
 
 
 @pytest.fixture(scope="module")

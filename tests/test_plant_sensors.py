@@ -5,26 +5,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from bcfe_tools.dynamics import RigidBody
-from bcfe_tools.plant import Plant, load_profile
-from bcfe_tools.robot import load_robot
+from bcfe_tools.plant import Plant
 
 Q0 = np.array([0.0, -0.5, -1.5, 0.0, -1.1416, 0.0])  # [rad]
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot("indy7")
-
-
-@pytest.fixture(scope="module")
-def rb(robot):
-    return RigidBody(robot)
-
-
-@pytest.fixture(scope="module")
-def profile():
-    return load_profile("indy7_default")
 
 
 def _wave(k, rb, q):
