@@ -53,6 +53,27 @@ def gravity_free(robot, rb: RigidBody, k: int, pose: np.ndarray, lo: float, hi: 
     return worst <= limit
 
 
+def _plateaus_within_range(design: SweepDesign, v_lim: float, dt: float, span: float, centre: float,
+                           lo: float, hi: float, margin: float = 0.05) -> Reference:
+    """The speed series about ``centre`` [rad], as relative positions, inside
+    [lo + margin, hi − margin]. The speed changes add travel beyond ``span`` (the series
+    drifts toward the first direction), so the excursion is measured on the built reference;
+    if it leaves the range, the series is centred on ``centre`` and ``span`` shrunk until it
+    fits: a sweep that ran into the joint's end stop would log the stop's impact as friction."""
+    def fits(q):
+        return centre + q.min() >= lo + margin and centre + q.max() <= hi - margin
+
+    r = plateau_reference(design, v_lim, dt, span)
+    if fits(r.q):
+        return r
+    while True:
+        r = plateau_reference(design, v_lim, dt, span)
+        q = r.q - (r.q.max() + r.q.min()) / 2
+        if fits(q) or span < 0.05:
+            return Reference(q=q, dq=r.dq, ddq=r.ddq, level=r.level)
+        span *= 0.85
+
+
 def joint_reference(robot, rb: RigidBody, k: int, pose: np.ndarray, design: SweepDesign, dt: float):
     """The plateau part of joint k's sweep: the speed series about each centre, joined by
     minimum-jerk transits. Returns (Reference with absolute q [rad], centres [rad])."""
@@ -67,12 +88,13 @@ def joint_reference(robot, rb: RigidBody, k: int, pose: np.ndarray, design: Swee
             offs, span = centre_offsets(design, lo_f, hi_f, pose[k], multi=False)
     parts, pos = [], pose[k]
     for c in pose[k] + offs:
-        if abs(c - pos) > 1e-9:
-            dur = max(1.0, 1.5 * abs(c - pos))
-            mv = return_move(pos, c, dur, dt)
+        r = _plateaus_within_range(design, v_lim, dt, span, c, lo_f, hi_f)
+        start = c + r.q[0]
+        if abs(start - pos) > 1e-9:
+            dur = max(1.0, 1.5 * abs(start - pos))
+            mv = return_move(pos, start, dur, dt)
             parts.append(Reference(q=mv, dq=np.gradient(mv, dt), ddq=np.gradient(np.gradient(mv, dt), dt),
                                    level=np.full(mv.shape[0], -1)))
-        r = plateau_reference(design, v_lim, dt, span)
         parts.append(Reference(q=c + r.q, dq=r.dq, ddq=r.ddq, level=r.level))
         pos = c + r.q[-1]
     ref = Reference(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("q", "dq", "ddq", "level")))
