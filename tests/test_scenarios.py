@@ -6,9 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.errors import RunError
-from bcfe_tools.robot import load_robot
 from bcfe_tools.scenarios import metrics as mt
 from bcfe_tools.scenarios.ik import solve_ik
 from bcfe_tools.scenarios.path import rectangle
@@ -18,13 +16,8 @@ from bcfe_tools.scenarios.spec import build_scenario, tool_lowest_point
 
 
 @pytest.fixture(scope="module")
-def robot():
-    return load_robot("indy7")
-
-
-@pytest.fixture(scope="module")
-def body(robot):
-    return RigidBody(robot)
+def body(rb):
+    return rb
 
 
 def test_rectangle_has_the_papers_size():
