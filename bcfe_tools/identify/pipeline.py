@@ -19,6 +19,12 @@ from bcfe_tools.identify.samples import FrictionSamples, PlateauPoint, friction_
 from bcfe_tools.identify.segments import Plateau, Presliding, find_plateaus, find_presliding
 
 
+
+def _lugre_keys(steady: dict[str, float], presliding: dict[str, float]) -> dict[str, float]:
+    """The six LuGre values in order, steady-state fit first, presliding fit on top."""
+    merged = {**steady, **presliding}
+    return {k: merged[k] for k in ("Fc", "Fs", "vs", "sigma0", "sigma1", "sigma2")}
+
 @dataclass(frozen=True)
 class JointIdentification:
     """Everything identified for one joint.
@@ -43,19 +49,11 @@ class JointIdentification:
     @property
     def lugre(self) -> dict[str, float] | None:
         """LuGre parameters Fc, Fs, vs, sigma0, sigma1, sigma2 (SI); None without presliding data."""
-        if self.presliding is None:
-            return None
-        p = dict(self.lugre_steady.params)
-        p.update(self.presliding.params)
-        return {k: p[k] for k in ("Fc", "Fs", "vs", "sigma0", "sigma1", "sigma2")}
+        return None if self.presliding is None else _lugre_keys(self.lugre_steady.params, self.presliding.params)
 
     @property
     def lugre_stderr(self) -> dict[str, float] | None:
-        if self.presliding is None:
-            return None
-        s = dict(self.lugre_steady.stderr)
-        s.update(self.presliding.stderr)
-        return {k: s[k] for k in ("Fc", "Fs", "vs", "sigma0", "sigma1", "sigma2")}
+        return None if self.presliding is None else _lugre_keys(self.lugre_steady.stderr, self.presliding.stderr)
 
 
 @dataclass(frozen=True)
