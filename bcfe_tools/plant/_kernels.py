@@ -31,9 +31,8 @@ S_Z, S_T, S_LOAD, S_QMPREV, S_DQF = 0, 1, 2, 3, 4
 S_E, S_PHI, S_TAU0, S_D, S_TAUSAT, S_TAUF = 5, 6, 7, 8, 9, 10
 S_OUT = 11     # rows 11..14: current measurement q, dq, tau, temp
 S_DELAY = 15   # rows 15..18: measurement delayed by one tick
-S_ACC = 19     # joint acceleration of the last step [rad/s²] (diagnostic)
-S_FSMAX = 20   # this step's largest Stribeck level Fs' [N m] (bound of σ0|z|)
-NS = 21
+S_FSMAX = 19   # this step's largest Stribeck level Fs' [N m] (bound of σ0|z|)
+NS = 20
 
 # --- F: scalars ---
 F_H, F_BETA, F_LOAD, F_RIPPLE, F_THERMAL, F_FRICTION, F_SENSORS, F_LATENCY, F_TRES, F_DTC = range(10)
@@ -129,7 +128,6 @@ def friction_post(P, F, S, qpos, qvel, qacc, noise, sense, out):
         v1 = qvel[i]
         tauf = S[S_TAU0, i] + S[S_D, i] * v1
         S[S_TAUF, i] = tauf
-        S[S_ACC, i] = qacc[i]
         if F[F_FRICTION] != 0.0:
             z = S[S_Z, i] * S[S_E, i] + v1 * h * S[S_PHI, i]
             zmax = S[S_FSMAX, i] / P[P_S0, i]   # LuGre keeps σ0|z| ≤ max g = Fs'
