@@ -22,7 +22,7 @@ from bcfe_tools.control import BoundedNric
 from bcfe_tools.plant import Plant, load_profile
 from bcfe_tools.robot import load_robot
 from bcfe_tools.scenarios.simulate import FF_VELOCITY, make_scene, make_target, simulate
-from bcfe_tools.scenarios.spec import build_scenario
+from bcfe_tools.scenarios import build_scenario
 from bcfe_tools.scenarios.trace import RunSpec
 
 

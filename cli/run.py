@@ -17,7 +17,7 @@ from bcfe_cli._common import console
 def run(
     config: Annotated[Path | None, typer.Option(help="bcfe.toml (or a folder holding one); default: the newest "
                                                  "runs/*/fit-bound/bcfe.toml, else the bundled defaults.")] = None,
-    scenario: Annotated[str, typer.Option(help="exp1 (tracking), exp2 (plate + push) or all.")] = "all",
+    scenario: Annotated[str, typer.Option(help="A registered scenario (exp1: tracking, exp2: plate + push) or all.")] = "all",
     mode: Annotated[str | None, typer.Option(help="Only this mode: none, ff, bounded or nric.")] = None,
     alpha: Annotated[list[float] | None, typer.Option(help="Constant bound alpha*w in N m (repeatable); "
                                                        "runs mode bounded with these instead of the default set.")] = None,

@@ -12,7 +12,8 @@ from bcfe_tools.scenarios.ik import solve_ik
 from bcfe_tools.scenarios.path import rectangle
 from bcfe_tools.scenarios.plan import plan_runs
 from bcfe_tools.scenarios.report import expectations
-from bcfe_tools.scenarios.spec import build_scenario, tool_lowest_point
+from bcfe_tools.scenarios import build_scenario
+from bcfe_tools.scenarios.rectangle import tool_lowest_point
 
 
 @pytest.fixture(scope="module")
@@ -84,8 +85,8 @@ def test_exp2_plate_top_is_the_intrusion_above_the_tools_lowest_point(robot, bod
     """At the lower corner the tool's lowest point lies the plate intrusion below the plate's top."""
     sc = build_scenario("exp2", robot, plate_intrusion=0.012)
     q = solve_ik(body, sc.path.corners[1], sc.R, sc.q0).q
-    assert sc.plate.top - tool_lowest_point(robot, q) == pytest.approx(0.012, abs=1e-6)
-    assert sc.plate.top < sc.path.corners[1, 2] < sc.path.corners[0, 2]
+    assert sc.plate.top()[2] - tool_lowest_point(robot, q) == pytest.approx(0.012, abs=1e-6)
+    assert sc.plate.top()[2] < sc.path.corners[1, 2] < sc.path.corners[0, 2]
     assert sc.push.t_start > sc.path.t_end and sc.duration > sc.push.t_release
 
 

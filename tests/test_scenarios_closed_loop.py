@@ -12,7 +12,7 @@ from bcfe_tools.robot import load_robot
 from bcfe_tools.scenarios.metrics import position_error, rms
 from bcfe_tools.scenarios.report import run_metrics
 from bcfe_tools.scenarios.simulate import simulate
-from bcfe_tools.scenarios.spec import build_scenario
+from bcfe_tools.scenarios import build_scenario
 from bcfe_tools.scenarios.trace import RunSpec
 
 

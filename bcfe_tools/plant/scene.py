@@ -95,6 +95,11 @@ class Push:
         """Force [N] at time ``t`` [s], shape (3,)."""
         return self.scale(t) * self.force
 
+    @property
+    def t_release(self) -> float:
+        """Time [s] at which the force is back to zero."""
+        return self.t_start + self.duration
+
 
 @dataclass(frozen=True)
 class Scene:

@@ -1,18 +1,28 @@
-"""The paper's experiments on the simulated robot: Exp1 (rectangle tracking in free space)
-and Exp2 (the same against an acrylic-like plate, then a push), their metrics and figures.
+"""Scenarios on the simulated robot, as a registry: ``SCENARIOS`` maps a name to a
+:class:`~.base.Scenario`, one object carrying its geometry (:meth:`~.base.Scenario.setup`),
+its runs, its metrics, its figures and its expectations. Bundled: the paper's Exp1
+(rectangle tracking in free space) and Exp2 (the same against a plate, then a push).
 
-    from bcfe_tools.scenarios import build_scenario, plan_runs, run_experiments
+    from bcfe_tools.scenarios import SCENARIOS, plan_runs, run_experiments
+    setup = SCENARIOS["exp1"].build(robot, duration=5.0)
     outcome = run_experiments(plan_runs("all"))      # what `bcfe run` does
 
-Modules: :mod:`.path` (rectangle reference), :mod:`.ik` (start configuration),
-:mod:`.spec` (Exp1/Exp2 as data), :mod:`.simulate` (one closed-loop run), :mod:`.plan`
-(which runs), :mod:`.metrics` and :mod:`.report` (numbers, checks, table), :mod:`.figures`
-(Fig-6/Fig-7), :mod:`.runner` (orchestration, workers, output folder). See docs/scenarios.md.
+Modules: :mod:`.base` (Scenario, Setup, Check), :mod:`.registry` (SCENARIOS, register),
+one module per scenario (:mod:`.exp1`, :mod:`.exp2`, sharing :mod:`.rectangle`, :mod:`.path`
+and :mod:`.ik`), :mod:`.simulate` (one closed-loop run), :mod:`.plan` (which runs),
+:mod:`.metrics` and :mod:`.report` (numbers, checks, table), :mod:`.figures` (Fig-6/Fig-7),
+:mod:`.runner` (orchestration, workers, output folder). Adding a scenario: one module
+registering it plus its import line below (docs/architecture.md). See docs/scenarios.md.
 """
-from bcfe_tools.scenarios.plan import plan_runs
-from bcfe_tools.scenarios.runner import RunOutcome, run_experiments
-from bcfe_tools.scenarios.spec import SCENARIOS, Scenario, build_scenario
-from bcfe_tools.scenarios.trace import RunSpec, Trace
+from bcfe_tools.scenarios.base import Check, Scenario, Setup
+from bcfe_tools.scenarios.registry import SCENARIOS, build_scenario, get_scenario, register
 
-__all__ = ["SCENARIOS", "RunOutcome", "RunSpec", "Scenario", "Trace", "build_scenario", "plan_runs",
-           "run_experiments"]
+# The bundled scenarios register themselves on import; a new scenario adds its line here.
+from bcfe_tools.scenarios import exp1, exp2  # noqa: E402,F401  isort: skip
+
+from bcfe_tools.scenarios.plan import plan_runs  # noqa: E402
+from bcfe_tools.scenarios.runner import RunOutcome, run_experiments  # noqa: E402
+from bcfe_tools.scenarios.trace import RunSpec, Trace  # noqa: E402
+
+__all__ = ["SCENARIOS", "Check", "RunOutcome", "RunSpec", "Scenario", "Setup", "Trace", "build_scenario",
+           "get_scenario", "plan_runs", "register", "run_experiments"]

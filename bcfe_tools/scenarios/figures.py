@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from bcfe_tools.scenarios.metrics import position_error  # noqa: E402
-from bcfe_tools.scenarios.spec import WIDTH_AXIS, Scenario  # noqa: E402
+from bcfe_tools.scenarios.base import Setup  # noqa: E402
 from bcfe_tools.scenarios.trace import Trace  # noqa: E402
 
 _STYLE = {"none": ("tab:green", ":"), "ff": ("tab:olive", "--"), "nric": ("black", "-"),
@@ -29,10 +29,12 @@ def _style(label: str, k: int) -> tuple[str, str]:
     return _STYLE.get(label, (_ALPHA_COLOURS[k % len(_ALPHA_COLOURS)], "-"))
 
 
-def fig6(scenario: Scenario, traces: list[Trace], ideal: Trace, out: Path, magnify: float = 20.0) -> Path:
+def fig6(scenario: Setup, traces: list[Trace], ideal: Trace, out: Path, magnify: float = 20.0,
+         width_axis=(0.0, 1.0, 0.0)) -> Path:
     """Exp1 paths (top left), the same with the deviation from the ideal path magnified
-    ``magnify`` times (top right), and the position error against the ideal motion (bottom)."""
-    u = np.asarray(WIDTH_AXIS, dtype=float)
+    ``magnify`` times (top right), and the position error against the ideal motion (bottom);
+    paths are drawn in the plane of ``width_axis`` (3,) (horizontal) and world z."""
+    u = np.asarray(width_axis, dtype=float)
     fig = plt.figure(figsize=(12, 9))
     gs = fig.add_gridspec(2, 2, height_ratios=[1.1, 1])
     ax0, axm, ax1 = fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[0, 1]), fig.add_subplot(gs[1, :])
@@ -70,12 +72,12 @@ def fig6(scenario: Scenario, traces: list[Trace], ideal: Trace, out: Path, magni
     return out
 
 
-def _plate_box(ax, scenario: Scenario) -> None:
+def _plate_box(ax, scenario: Setup) -> None:
     if scenario.plate is None:
         return
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    c, h = np.asarray(scenario.plate.center), np.asarray(scenario.plate.half_size)
+    c, h = scenario.plate.pos, scenario.plate.half_size
     x0, x1, y0, y1, z = c[0] - h[0], c[0] + h[0], c[1] - h[1], c[1] + h[1], c[2] + h[2]
     ax.add_collection3d(Poly3DCollection([[(x0, y0, z), (x1, y0, z), (x1, y1, z), (x0, y1, z)]],
                                          facecolor="tab:cyan", alpha=0.3, edgecolor="tab:blue"))
@@ -86,7 +88,7 @@ def _shade(ax, windows) -> None:
         ax.axvspan(t0, t1, color="gold", alpha=0.3, lw=0)
 
 
-def fig7(scenario: Scenario, tr: Trace, out: Path) -> Path:
+def fig7(scenario: Setup, tr: Trace, out: Path) -> Path:
     """Exp2 figure for one run → ``out``."""
     windows = scenario.interaction_windows(tr.t, tr.plate_force)
     fig = plt.figure(figsize=(12, 9))

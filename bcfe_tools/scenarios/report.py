@@ -1,15 +1,16 @@
-"""Per-run metrics, the issue's expected outcomes (§7) as measured checks, and the
-``metrics.json`` / ``metrics.md`` contents."""
+"""Per-run metrics (the tracking errors every run gets plus its scenario's own), the
+expected outcomes as measured checks (each scenario's :meth:`~.base.Scenario.expectations`),
+and the ``metrics.json`` / ``metrics.md`` contents."""
 from __future__ import annotations
-
-import math
-from typing import NamedTuple
 
 import numpy as np
 
 from bcfe_tools.scenarios import metrics as mt
-from bcfe_tools.scenarios.spec import Scenario
+from bcfe_tools.scenarios.base import Check, Setup
 from bcfe_tools.scenarios.trace import Trace
+
+__all__ = ["Check", "INTERACTION", "SETTLE_MARGIN_S", "TRACKING", "by_scenario", "expectations",
+           "free_motion_mask", "interaction_metrics", "markdown", "run_metrics", "table_rows"]
 
 #: Samples within this long after an interaction window still count as interaction [s].
 SETTLE_MARGIN_S = 0.5
@@ -21,31 +22,41 @@ def _bound_kind(tr: Trace) -> str:
         s.mode, "config f(dq)" if s.alpha is None else "constant alpha*w")
 
 
-def free_motion_mask(scenario: Scenario, t: np.ndarray, plate_force: np.ndarray) -> np.ndarray:
+def free_motion_mask(setup: Setup, t: np.ndarray, plate_force: np.ndarray) -> np.ndarray:
     """True where no interaction (plate contact, push) acts, nor did within SETTLE_MARGIN_S."""
     mask = np.ones(len(t), dtype=bool)
-    for t0, t1, _ in scenario.interaction_windows(t, plate_force):
+    for t0, t1, _ in setup.interaction_windows(t, plate_force):
         mask &= ~((t >= t0) & (t <= t1 + SETTLE_MARGIN_S))
     return mask
 
 
-def run_metrics(scenario: Scenario, tr: Trace, ideal: Trace) -> dict:
-    """One ``metrics.json`` entry: identification of the run plus its metrics (SI units)."""
+def interaction_metrics(setup: Setup, tr: Trace, ideal: Trace) -> dict:
+    """Free-motion RMS error [m] (outside plate contact and push), plate-force metrics and
+    push metrics (None when the run ends before the push or the setup has none)."""
+    T = min(len(tr.t), len(ideal.t))
+    free = free_motion_mask(setup, tr.t[:T], tr.plate_force[:T])
+    e = {"rms_position_error_free_m": mt.tracking_metrics(
+        tr.p[:T], tr.R[:T], ideal.p[:T], ideal.R[:T], free).rms_position_error_m}
+    e.update(mt.plate_metrics(tr.plate_force, tr.dt)._asdict())
+    ps = setup.push
+    if ps is not None and ps.t_start < tr.t[-1]:
+        e.update(mt.push_metrics(tr.t[:T], tr.p[:T], ideal.p[:T], ps.t_start, ps.t_release)._asdict())
+    else:
+        e.update(push_displacement_m=None, return_time_s=None, final_offset_m=None)
+    return e
+
+
+def run_metrics(setup: Setup, tr: Trace, ideal: Trace) -> dict:
+    """One ``metrics.json`` entry: identification of the run, its tracking errors against
+    the ideal motion, the scenario's own metrics, faults and timing (SI units)."""
+    from bcfe_tools.scenarios.registry import get_scenario
+
     T = min(len(tr.t), len(ideal.t))
     tm = mt.tracking_metrics(tr.p[:T], tr.R[:T], ideal.p[:T], ideal.R[:T])
-    e = {"scenario": scenario.name, "run": tr.spec.label, "mode": tr.spec.mode,
+    e = {"scenario": setup.name, "run": tr.spec.label, "mode": tr.spec.mode,
          "alpha": tr.spec.alpha if tr.spec.mode in ("ff", "bounded") else None,
          "bound": _bound_kind(tr), **tm._asdict()}
-    if scenario.name == "exp2":
-        free = free_motion_mask(scenario, tr.t[:T], tr.plate_force[:T])
-        e["rms_position_error_free_m"] = mt.tracking_metrics(
-            tr.p[:T], tr.R[:T], ideal.p[:T], ideal.R[:T], free).rms_position_error_m
-        e.update(mt.plate_metrics(tr.plate_force, tr.dt)._asdict())
-        ps = scenario.push
-        if ps is not None and ps.t_start < tr.t[-1]:
-            e.update(mt.push_metrics(tr.t[:T], tr.p[:T], ideal.p[:T], ps.t_start, ps.t_release)._asdict())
-        else:
-            e.update(push_displacement_m=None, return_time_s=None, final_offset_m=None)
+    e.update(get_scenario(setup.name).metrics(setup, tr, ideal))
     e["fault_ticks"] = int(np.count_nonzero(tr.fault))
     e["duration_s"] = float(tr.t[-1])
     e["wall_time_s"] = tr.wall_time_s
@@ -53,69 +64,14 @@ def run_metrics(scenario: Scenario, tr: Trace, ideal: Trace) -> dict:
     return e
 
 
-class Check(NamedTuple):
-    """One expected outcome: what the issue asks, what was measured, and whether it holds."""
-
-    name: str
-    expected: str
-    measured: str
-    holds: bool
-
-
-def _ratio(a: float, b: float, fmt: str = ".2f") -> str:
-    return f"{a / b:{fmt}}" if b else "n/a (zero reference)"
-
-
-def _get(entries, scenario, run, key):
-    for e in entries:
-        if e["scenario"] == scenario and e["run"] == run:
-            v = e.get(key)
-            return None if v is None or (isinstance(v, float) and math.isnan(v)) else v
-    return None
-
-
 def expectations(entries: list[dict], fitted_is_constant: bool = False) -> list[Check]:
-    """The issue's §7 outcomes, for those whose runs are present. ``fitted_is_constant``:
-    the config's f(q̇) is a constant (bundled defaults), said in the fitted checks."""
-    note = " (the config's f is constant)" if fitted_is_constant else ""
-    out: list[Check] = []
-    rms = {e["run"]: e["rms_position_error_m"] for e in entries if e["scenario"] == "exp1"}
-    alphas = sorted((e["alpha"], e["run"]) for e in entries
-                    if e["scenario"] == "exp1" and e["mode"] == "bounded" and e["alpha"] is not None)
-    if len(alphas) >= 2:
-        vals = [rms[r] for _, r in alphas]
-        out.append(Check("exp1_rms_falls_with_alpha", "RMS error falls as alpha grows",
-                         ", ".join(f"a={a:g}: {rms[r] * 1e3:.3f} mm" for a, r in alphas),
-                         all(b < a for a, b in zip(vals, vals[1:]))))
-    a15, nric, none = rms.get("bounded-a15"), rms.get("nric"), rms.get("none")
-    if a15 is not None and nric is not None:
-        out.append(Check("exp1_a15_vs_nric", "RMS(alpha=15) <= 1.5 x RMS(nric)",
-                         f"ratio {_ratio(a15, nric)}", a15 <= 1.5 * nric))
-    if a15 is not None and none is not None:
-        out.append(Check("exp1_a15_vs_none", "RMS(alpha=15) <= 0.25 x RMS(none)",
-                         f"ratio {_ratio(a15, none, '.3f')}", a15 <= 0.25 * none))
-    pk15, pkn = _get(entries, "exp2", "bounded-a15", "peak_plate_force_n"), _get(entries, "exp2", "nric", "peak_plate_force_n")
-    if pk15 is not None and pkn:
-        out.append(Check("exp2_plate_force", "peak plate force(alpha=15) <= 0.3 x nric's",
-                         f"{pk15:.1f} N vs {pkn:.1f} N, ratio {pk15 / pkn:.2f}", pk15 <= 0.3 * pkn))
-    d15, dn = _get(entries, "exp2", "bounded-a15", "push_displacement_m"), _get(entries, "exp2", "nric", "push_displacement_m")
-    if d15 is not None and dn:
-        out.append(Check("exp2_push_yield", "push displacement(alpha=15) >= 3 x nric's",
-                         f"{d15 * 1e3:.2f} mm vs {dn * 1e3:.2f} mm, ratio {d15 / dn:.1f}", d15 >= 3.0 * dn))
-    if d15 is not None:
-        rt = _get(entries, "exp2", "bounded-a15", "return_time_s")
-        out.append(Check("exp2_a15_returns", "alpha=15 returns within 2 mm after release",
-                         "never" if rt is None else f"after {rt:.2f} s", rt is not None))
-    fit = rms.get("bounded-fitted")
-    if fit is not None and alphas:
-        best_a, best_r = min(alphas, key=lambda ar: rms[ar[1]])
-        out.append(Check("fitted_tracking", "fitted f(dq) RMS <= best constant alpha's (exp1)",
-                         f"{fit * 1e3:.3f} mm vs a={best_a:g}: {rms[best_r] * 1e3:.3f} mm{note}", fit <= rms[best_r]))
-    pkf = _get(entries, "exp2", "bounded-fitted", "peak_plate_force_n")
-    if pkf is not None and pk15 is not None:
-        out.append(Check("fitted_compliance", "fitted f(dq) peak plate force <= alpha=15's (exp2)",
-                         f"{pkf:.1f} N vs {pk15:.1f} N{note}", pkf <= pk15))
-    return out
+    """Every scenario's expected outcomes over its own entries, scenarios in order of
+    appearance. ``fitted_is_constant``: the config's f(q̇) is a constant (bundled defaults),
+    said in the fitted checks."""
+    from bcfe_tools.scenarios.registry import get_scenario
+
+    return [c for name, group in by_scenario(entries).items()
+            for c in get_scenario(name).expectations(group, fitted_is_constant)]
 
 
 _COLUMNS = [("rms_position_error_m", "RMS pos [mm]", "pos rms\n[mm]", 1e3),

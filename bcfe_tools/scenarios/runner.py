@@ -15,8 +15,9 @@ from pathlib import Path
 
 from bcfe_tools.errors import ConfigError, RunError
 from bcfe_tools.runs import default_out, latest_stage, staged_output
+from bcfe_tools.scenarios.base import Setup
+from bcfe_tools.scenarios.registry import build_scenario, get_scenario
 from bcfe_tools.scenarios.report import expectations, markdown, run_metrics
-from bcfe_tools.scenarios.spec import Scenario, build_scenario
 from bcfe_tools.scenarios.trace import RunSpec, Trace
 
 Progress = Callable[[str, int, int], None]  # (run key, ticks done, ticks total)
@@ -39,8 +40,8 @@ class RunContext:
     duration: float | None = None
     scenario_options: tuple = ()
 
-    def scenario(self, name: str, robot) -> Scenario:
-        """The scenario ``name`` with this context's duration and options."""
+    def scenario(self, name: str, robot) -> Setup:
+        """The scenario ``name`` built for ``robot`` with this context's duration and options."""
         return build_scenario(name, robot, self.duration, **dict(self.scenario_options))
 
 
@@ -140,20 +141,15 @@ class RunOutcome:
     warnings: tuple = ()
 
 
-def write_outputs(out_dir: Path, ctx: RunContext, scenarios: dict[str, Scenario],
+def write_outputs(out_dir: Path, ctx: RunContext, scenarios: dict[str, Setup],
                   traces: dict[str, Trace], config_label: str, save_traces: bool = True) -> tuple[list, list, list]:
     """Metrics, table, figures and (``save_traces``) traces into ``out_dir`` (an already-staged folder)."""
-    from bcfe_tools.scenarios import figures
-
     entries, figs = [], []
     for name, sc in scenarios.items():
         ideal = traces[f"{name}/ideal"]
         runs = [tr for k, tr in traces.items() if k.startswith(f"{name}/") and not tr.spec.ideal]
         entries += [run_metrics(sc, tr, ideal) for tr in runs]
-        if name == "exp1" and runs:
-            figs.append(figures.fig6(sc, runs, ideal, out_dir / "fig6_exp1.png"))
-        if name == "exp2":
-            figs += [figures.fig7(sc, tr, out_dir / f"fig7_exp2_{tr.spec.label}.png") for tr in runs]
+        figs += get_scenario(name).figures(sc, runs, ideal, out_dir)
     _, cfg, _ = _load(ctx)
     bounds = {j: {"velocity_rad_s": cfg.bound[j].velocity.tolist(), "value_n_m": cfg.bound[j].value.tolist()}
               for j in cfg.joint_names}
@@ -164,12 +160,7 @@ def write_outputs(out_dir: Path, ctx: RunContext, scenarios: dict[str, Scenario]
             tr.to_frame().to_parquet(out_dir / "traces" / f"{tr.spec.scenario}_{tr.spec.label}.parquet")
     doc = {"robot": ctx.robot, "config": config_label, "plant_profile": ctx.profile, "seed": ctx.seed,
            "scenario_options": dict(ctx.scenario_options), "config_bound": bounds,
-           "scenarios": {n: {"duration_s": sc.duration, "q0_rad": sc.q0.tolist(),
-                             "corners_m": sc.path.corners.tolist(),
-                             "plate": None if sc.plate is None else {"center_m": sc.plate.center,
-                                                                      "half_size_m": sc.plate.half_size},
-                             "push": None if sc.push is None else sc.push.__dict__}
-                         for n, sc in scenarios.items()},
+           "scenarios": {n: sc.describe() for n, sc in scenarios.items()},
            "runs": entries, "expectations": [c._asdict() for c in checks],
            "warnings": collect_warnings(traces)}
     (out_dir / "metrics.json").write_text(json.dumps(doc, indent=2, default=_json_default) + "\n")

@@ -18,10 +18,9 @@ import numpy as np
 
 from bcfe_tools.errors import RunError
 from bcfe_tools.robot import Robot
-from bcfe_tools.scenarios.spec import Scenario
+from bcfe_tools.scenarios.base import Setup
 from bcfe_tools.scenarios.trace import RunSpec, Trace
 
-MODES = ("none", "ff", "bounded", "nric")
 #: Mode the ideal motion is run in: with no friction and perfect sensors there is no
 #: disturbance, so every mode reduces to the nominal closed loop (checked by a test).
 IDEAL_MODE = "none"
@@ -32,23 +31,14 @@ IDEAL_MODE = "none"
 FF_VELOCITY = "nominal"
 
 
-def make_scene(scenario: Scenario, ideal: bool):
+def make_scene(scenario: Setup, ideal: bool):
     """The plant scene of a scenario (free space for the ideal motion)."""
-    from bcfe_tools.plant import Plate, Push, Scene
+    from bcfe_tools.plant import Scene
 
-    if ideal:
-        return Scene(plate=None, push=None)
-    plate = push = None
-    if scenario.plate is not None:
-        plate = Plate(pos=np.array(scenario.plate.center), quat=np.array([1.0, 0.0, 0.0, 0.0]),
-                      half_size=np.array(scenario.plate.half_size))
-    if scenario.push is not None:
-        ps = scenario.push
-        push = Push(t_start=ps.t_start, duration=ps.duration, force=np.array(ps.force), ramp=ps.ramp)
-    return Scene(plate=plate, push=push)
+    return Scene(plate=None, push=None) if ideal else Scene(plate=scenario.plate, push=scenario.push)
 
 
-def make_target(scenario: Scenario, dt: float | None = None, steps: int = 0):
+def make_target(scenario: Setup, dt: float | None = None, steps: int = 0):
     """A function t [s] → the controller's task-space target at t (constant orientation).
 
     With ``dt`` [s] and ``steps``, the reference is sampled once on the grid k·dt and the
@@ -82,7 +72,7 @@ def make_target(scenario: Scenario, dt: float | None = None, steps: int = 0):
     return grid
 
 
-def simulate(spec: RunSpec, scenario: Scenario, robot: Robot, cfg, profile, seed: int,
+def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: int,
              on_tick: Callable[[int, int], None] | None = None, ff_velocity: str = FF_VELOCITY) -> Trace:
     """Run ``spec`` on ``scenario`` for ``scenario.duration`` seconds at the config's rate.
 
@@ -93,7 +83,7 @@ def simulate(spec: RunSpec, scenario: Scenario, robot: Robot, cfg, profile, seed
         on_tick: called as on_tick(k, n_steps) every 500 ticks (progress).
         ff_velocity: ``nominal`` or ``measured``, passed to the controller.
     """
-    from bcfe_tools.control import BoundedNric
+    from bcfe_tools.control import MODES, BoundedNric
     from bcfe_tools.plant import Plant
 
     if spec.mode not in MODES:

@@ -1,0 +1,111 @@
+"""What a scenario is: one object carrying its geometry, its runs, its metrics, its figures
+and its expectations (:class:`Scenario`), and what it builds for one robot (:class:`Setup`).
+
+A concrete scenario is one module that subclasses :class:`Scenario` and registers it with
+:func:`bcfe_tools.scenarios.registry.register` (see ``exp1.py``, ``exp2.py`` and
+docs/architecture.md, "How to add a scenario").
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import ClassVar, NamedTuple
+
+import numpy as np
+
+from bcfe_tools.errors import RunError
+from bcfe_tools.plant.scene import Plate, Push
+from bcfe_tools.scenarios.ik import StartPose
+from bcfe_tools.scenarios.trace import RunSpec, Trace
+
+
+@dataclass(frozen=True)
+class Setup:
+    """A scenario built for one robot: reference path, held TCP rotation R (3, 3), start
+    configuration, duration [s] and the scene (the plant's :class:`Plate` and :class:`Push`,
+    None when absent)."""
+
+    name: str
+    path: object  # RectanglePath or any path with sample / sample_grid / sample_many / t_end
+    R: np.ndarray = field(repr=False)
+    start: StartPose = field(repr=False)
+    duration: float
+    plate: Plate | None = None
+    push: Push | None = None
+
+    @property
+    def q0(self) -> np.ndarray:
+        """Start configuration [rad] (n,)."""
+        return self.start.q0
+
+    def interaction_windows(self, t: np.ndarray, plate_force: np.ndarray | None = None,
+                            threshold: float = 1.0, merge_gap: float = 0.05) -> list[tuple[float, float, str]]:
+        """(t0, t1, kind) windows of plate contact (force above ``threshold`` [N], gaps shorter
+        than ``merge_gap`` [s] bridged) and of the push."""
+        from bcfe_tools.scenarios.metrics import intervals
+
+        out = []
+        if plate_force is not None:
+            out += [(a, b, "plate") for a, b in intervals(np.asarray(plate_force) > threshold, t, merge_gap)]
+        if self.push is not None:
+            out.append((self.push.t_start, self.push.t_release, "push"))
+        return out
+
+    def describe(self) -> dict:
+        """The setup as JSON-ready data (SI units), as written into ``metrics.json``."""
+        push = None if self.push is None else {"t_start": self.push.t_start, "duration": self.push.duration,
+                                               "force": self.push.force.tolist(), "ramp": self.push.ramp}
+        return {"duration_s": self.duration, "q0_rad": self.q0.tolist(), "corners_m": self.path.corners.tolist(),
+                "plate": None if self.plate is None else {"center_m": self.plate.pos.tolist(),
+                                                          "half_size_m": self.plate.half_size.tolist()},
+                "push": push}
+
+
+class Check(NamedTuple):
+    """One expected outcome: what is expected, what was measured, and whether it holds."""
+
+    name: str
+    expected: str
+    measured: str
+    holds: bool
+
+
+class Scenario:
+    """One experiment. Subclasses set ``name`` and ``summary`` and implement :meth:`setup`
+    and :meth:`runs`; :meth:`metrics`, :meth:`figures` and :meth:`expectations` default to
+    nothing beyond the tracking metrics every run gets (``report.run_metrics``).
+    """
+
+    name: ClassVar[str] = ""
+    summary: ClassVar[str] = ""
+
+    def build(self, robot, duration: float | None = None, **options) -> Setup:
+        """The :class:`Setup` for ``robot``; ``duration`` [s] overrides the default length;
+        ``options`` are the scenario's parameters (RunError names a bad one)."""
+        sc = self.setup(robot, **options)
+        if duration is not None:
+            if not duration >= 0.01:
+                raise RunError(f"--duration must be at least 0.01 s (ten control ticks), got {duration}")
+            sc = replace(sc, duration=float(duration))
+        return sc
+
+    def setup(self, robot, **options) -> Setup:
+        """Geometry, start configuration, scene and full duration for ``robot``."""
+        raise NotImplementedError
+
+    def runs(self) -> list[RunSpec]:
+        """The runs ``bcfe run`` makes by default, ideal motion not included."""
+        raise NotImplementedError
+
+    def metrics(self, setup: Setup, trace: Trace, ideal: Trace) -> dict:
+        """Metrics of one run beyond the tracking errors (keys with SI-unit suffixes)."""
+        return {}
+
+    def figures(self, setup: Setup, traces: list[Trace], ideal: Trace, out_dir: Path) -> list[Path]:
+        """Figures of the non-ideal ``traces`` written into ``out_dir`` → their paths."""
+        return []
+
+    def expectations(self, entries: list[dict], fitted_is_constant: bool = False) -> list[Check]:
+        """Checks of the expected outcomes over this scenario's metric entries (those whose
+        runs are present); ``fitted_is_constant``: the config's f(q̇) is a constant."""
+        return []

@@ -1,0 +1,93 @@
+"""Exp2 of the paper (Section IV, Fig. 7): the rectangle against a plate, then a push.
+
+A 10 mm acrylic-like plate under the first part of the lower edge makes the desired path go
+``plate_intrusion`` (20 mm) into it (−z); after the rectangle, at the final pose, a
+human-like push (57 N sideways and down, 2 s) acts on the TCP and is released.
+Runs: bounded α = 15, bounded with the config's fitted f(q̇), nric. Figures: one Fig-7 per
+run. Expectations: α = 15 presses the plate with ≤ 0.3× nric's peak force, yields ≥ 3× as
+far to the push and returns within 2 mm; the fitted bound is as compliant as α = 15.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from bcfe_tools.dynamics import RigidBody
+from bcfe_tools.plant.scene import Plate, Push
+from bcfe_tools.scenarios import rectangle as rect
+from bcfe_tools.scenarios.base import Check, Scenario, Setup
+from bcfe_tools.scenarios.ik import solve_ik
+from bcfe_tools.scenarios.registry import register
+from bcfe_tools.scenarios.trace import RunSpec, Trace
+
+ALPHAS = (15.0,)
+
+
+def _get(entries, run, key):
+    for e in entries:
+        if e["run"] == run:
+            v = e.get(key)
+            return None if v is None or (isinstance(v, float) and math.isnan(v)) else v
+    return None
+
+
+@register
+class Exp2(Scenario):
+    """The rectangle with a plate under its lower edge, then a push at the final pose.
+
+    The plate spans y ∈ [−0.20, −0.02] m under the lower edge (corner included) with its top
+    ``plate_intrusion`` [m] above the lowest point of the tool (:func:`rect.tool_lowest_point`)
+    at the lower corner; the push starts 1 s after the rectangle closes and is followed by
+    3 s of recovery.
+    """
+
+    name = "exp2"
+    summary = "compliance: plate contact along the lower edge, then a push"
+
+    def setup(self, robot, **options) -> Setup:
+        o = rect.options(robot, **options)
+        path, start = rect.start_pose(robot, o.speed)
+        R = np.array(rect.TCP_ROTATION)
+        corner = path.corners[int(np.argmin(path.corners[:, 2]))]
+        q_low = solve_ik(RigidBody(robot), corner, R, start.q0).q
+        top = rect.tool_lowest_point(robot, q_low) + o.plate_intrusion
+        plate = Plate(pos=np.array([rect.START_CORNER[0], -0.11, top - 0.005]), half_size=np.array([0.10, 0.09, 0.005]))
+        push = Push(t_start=path.t_end + 1.0, duration=o.push_duration, force=np.array(o.push_force), ramp=0.2)
+        return Setup(self.name, path, R, start, duration=push.t_release + 3.0, plate=plate, push=push)
+
+    def runs(self) -> list[RunSpec]:
+        return ([RunSpec(self.name, "bounded", a) for a in ALPHAS]
+                + [RunSpec(self.name, "bounded", None), RunSpec(self.name, "nric")])
+
+    def metrics(self, setup: Setup, trace: Trace, ideal: Trace) -> dict:
+        from bcfe_tools.scenarios.report import interaction_metrics
+
+        return interaction_metrics(setup, trace, ideal)
+
+    def figures(self, setup: Setup, traces: list[Trace], ideal: Trace, out_dir: Path) -> list[Path]:
+        from bcfe_tools.scenarios import figures
+
+        return [figures.fig7(setup, tr, out_dir / f"fig7_exp2_{tr.spec.label}.png") for tr in traces]
+
+    def expectations(self, entries: list[dict], fitted_is_constant: bool = False) -> list[Check]:
+        note = " (the config's f is constant)" if fitted_is_constant else ""
+        out: list[Check] = []
+        pk15, pkn = _get(entries, "bounded-a15", "peak_plate_force_n"), _get(entries, "nric", "peak_plate_force_n")
+        if pk15 is not None and pkn:
+            out.append(Check("exp2_plate_force", "peak plate force(alpha=15) <= 0.3 x nric's",
+                             f"{pk15:.1f} N vs {pkn:.1f} N, ratio {pk15 / pkn:.2f}", pk15 <= 0.3 * pkn))
+        d15, dn = _get(entries, "bounded-a15", "push_displacement_m"), _get(entries, "nric", "push_displacement_m")
+        if d15 is not None and dn:
+            out.append(Check("exp2_push_yield", "push displacement(alpha=15) >= 3 x nric's",
+                             f"{d15 * 1e3:.2f} mm vs {dn * 1e3:.2f} mm, ratio {d15 / dn:.1f}", d15 >= 3.0 * dn))
+        if d15 is not None:
+            rt = _get(entries, "bounded-a15", "return_time_s")
+            out.append(Check("exp2_a15_returns", "alpha=15 returns within 2 mm after release",
+                             "never" if rt is None else f"after {rt:.2f} s", rt is not None))
+        pkf = _get(entries, "bounded-fitted", "peak_plate_force_n")
+        if pkf is not None and pk15 is not None:
+            out.append(Check("fitted_compliance", "fitted f(dq) peak plate force <= alpha=15's (exp2)",
+                             f"{pkf:.1f} N vs {pk15:.1f} N{note}", pkf <= pk15))
+        return out
