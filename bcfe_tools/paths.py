@@ -14,14 +14,23 @@ def data_dir() -> Path:
 
 
 def robot_file(name: str) -> Path:
-    """Path of a bundled robot's MJCF, e.g. ``robot_file("indy7")``."""
-    return data_dir() / "robots" / name / f"{name}.xml"
+    """Path of a bundled robot's model: ``data/robots/<name>/<name>.xml`` (e.g. ``indy7``),
+    else the example-robot-data URDF of that name (``ur5``, ``panda``)."""
+    from bcfe_tools.robots.catalog import external_robot_file
+
+    local = data_dir() / "robots" / name / f"{name}.xml"
+    if local.is_file():
+        return local
+    return external_robot_file(name) or local
 
 
 def bundled_robots() -> list[str]:
-    """Names of the bundled robots."""
+    """Names of the bundled robots (MJCF under data/robots, URDFs of example-robot-data)."""
+    from bcfe_tools.robots.catalog import EXAMPLE_ROBOT_DATA, external_robot_file
+
     root = data_dir() / "robots"
-    return sorted(p.name for p in root.iterdir() if (p / f"{p.name}.xml").is_file())
+    local = {p.name for p in root.iterdir() if (p / f"{p.name}.xml").is_file()}
+    return sorted(local | {n for n in EXAMPLE_ROBOT_DATA if external_robot_file(n) is not None})
 
 
 def plant_profile_file(name: str) -> Path:

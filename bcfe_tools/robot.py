@@ -2,17 +2,21 @@
 
 The same file (MJCF, or URDF) feeds the simulated plant (MuJoCo) and every model-based
 computation of identification and control (pinocchio), so the two can never disagree about
-kinematics or inertia. Only hinge (revolute) joints are supported.
+kinematics or inertia. bcfe drives hinge (revolute) joints; a URDF's other joints (e.g. a
+gripper's finger slides) are locked (:mod:`bcfe_tools.robots.urdf`), an MJCF's are refused.
 
 MJCF has no field for gear ratio or velocity limit; bcfe reads them from
 ``<custom><numeric name="bcfe_gear_ratio" .../><numeric name="bcfe_velocity_limit" .../>``
-(one value per joint), falling back to a motor actuator's ``gear`` and to +inf.
+(one value per joint), falling back to a motor actuator's ``gear`` and to +inf. A URDF gives
+them in ``<transmission>…<mechanicalReduction>`` and ``<limit velocity effort>``; its
+``package://`` and relative mesh paths are resolved (:mod:`bcfe_tools.robots.packages`).
+The TCP frame: :mod:`bcfe_tools.robots.tcp`. docs/robots.md is the user's view.
 """
 from __future__ import annotations
 
 import contextlib
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -33,7 +37,11 @@ class Robot:
         velocity_limit: [rad/s], shape (n,) (+inf where the file gives none).
         effort_limit: [N m], shape (n,) (+inf where the file gives none).
         gear_ratio: reducer ratio motor:joint, shape (n,) (1 where the file gives none).
-        tcp_frame: name of the tool-centre-point site/frame (``tcp`` when present).
+        tcp_frame: name of the tool-centre-point frame (a pinocchio frame, and a MuJoCo
+            site of the same name in :meth:`mujoco_model`).
+        locked: non-revolute joints locked by the loader → position [m or rad].
+        notes: what the loader changed or assumed, one line each (locks, conversions).
+        gear_declared: per joint, True where the file states the gear ratio.
     """
 
     name: str
@@ -45,6 +53,9 @@ class Robot:
     effort_limit: np.ndarray
     gear_ratio: np.ndarray
     tcp_frame: str
+    locked: dict = field(default_factory=dict)
+    notes: tuple = ()
+    gear_declared: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -60,9 +71,13 @@ class Robot:
                 f"{self.path}: no joint named '{name}' (joints: {', '.join(self.joint_names)})"
             ) from None
 
+    def mujoco_spec(self):
+        """A fresh ``mujoco.MjSpec`` of the robot, with a site named :attr:`tcp_frame`."""
+        return _mujoco_spec(self.path, self.tcp_frame)
+
     def mujoco_model(self):
-        """A fresh ``mujoco.MjModel`` loaded from :attr:`path`."""
-        return _load_mujoco(self.path)
+        """A fresh ``mujoco.MjModel`` (from :meth:`mujoco_spec`)."""
+        return _compile(self.mujoco_spec(), self.path)
 
     def pinocchio_model(self):
         """A fresh ``pinocchio.Model`` loaded from :attr:`path`."""
@@ -86,14 +101,54 @@ def _quiet_stderr():
             os.close(fd)
 
 
-def _load_mujoco(path: Path):
+def _is_urdf(path: Path) -> bool:
+    return path.suffix.lower() == ".urdf"
+
+
+def _raw_spec(path: Path):
     import mujoco
 
     try:
-        return mujoco.MjModel.from_xml_path(str(path))
+        if _is_urdf(path):
+            from bcfe_tools.robots.urdf import prepare_urdf
+
+            spec = mujoco.MjSpec.from_string(prepare_urdf(path).mujoco_xml)
+            # as the bundled MJCF: implicit joint damping (the plant's friction), robot geoms
+            # touch the scene (plate) but not each other
+            spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+            for g in spec.geoms:
+                g.contype, g.conaffinity = 1, 0
+            return spec
+        return mujoco.MjSpec.from_file(str(path))
     except Exception as exc:  # mujoco raises ValueError with the parser's message
+        if isinstance(exc, ModelError):
+            raise
         msg = str(exc).strip().splitlines()
         raise ModelError(f"{path}: MuJoCo cannot load the model: {' '.join(msg)[:300]}") from None
+
+
+def _compile(spec, path: Path):
+    try:
+        return spec.compile()
+    except Exception as exc:
+        msg = str(exc).strip().splitlines()
+        raise ModelError(f"{path}: MuJoCo cannot load the model: {' '.join(msg)[:300]}") from None
+
+
+def _mujoco_spec(path: Path, tcp: str | None):
+    """The robot's MjSpec; a site named ``tcp`` is added on the body of that name when the
+    model has no such site (a URDF link, an MJCF body)."""
+    spec = _raw_spec(path)
+    if tcp is not None and tcp not in {s.name for s in spec.sites}:
+        body = spec.body(tcp)
+        if body is None:
+            raise ModelError(f"{path}: the TCP frame '{tcp}' is no site or body of the MuJoCo model")
+        body.add_site(name=tcp, pos=[0.0, 0.0, 0.0], size=[0.01, 0.01, 0.01])
+    return spec
+
+
+def _load_mujoco(path: Path):
+    return _compile(_raw_spec(path), path)
 
 
 def _load_pinocchio(path: Path):
@@ -101,9 +156,14 @@ def _load_pinocchio(path: Path):
 
     try:
         with _quiet_stderr():
-            if path.suffix.lower() == ".urdf":
-                return pin.buildModelFromUrdf(str(path))
+            if _is_urdf(path):
+                from bcfe_tools.robots.urdf import prepare_urdf
+
+                xml = prepare_urdf(path).pinocchio_xml
+                return pin.buildModelFromXML(xml)
             return pin.buildModelFromMJCF(str(path))
+    except ModelError:
+        raise
     except Exception as exc:
         raise ModelError(f"{path}: pinocchio cannot load the model: {str(exc)[:300]}") from None
 
@@ -120,14 +180,18 @@ def _custom_numeric(model, name: str, n: int, path: Path) -> np.ndarray | None:
     return np.array(model.numeric_data[adr : adr + size], dtype=float)
 
 
-def load_robot(name_or_path: str | os.PathLike) -> Robot:
-    """Load a bundled robot by name (``"indy7"``) or any MJCF/URDF file with hinge joints.
+def load_robot(name_or_path: str | os.PathLike, tcp: str | None = None) -> Robot:
+    """Load a bundled robot by name (``"indy7"``, ``"ur5"``, ``"panda"``) or any MJCF/URDF
+    file with hinge joints; ``tcp`` names the TCP frame (default: :mod:`bcfe_tools.robots.tcp`).
 
     Raises:
-        ModelError: the file is missing, unparsable, has no joints, or has a non-hinge
-            joint (free, ball, slide); the message names the file.
+        ModelError: the file is missing, unparsable, has no joints, has a non-hinge joint in
+            an MJCF (free, ball, slide), a mesh that cannot be found, or no usable TCP frame;
+            the message names the file.
     """
     import mujoco
+
+    from bcfe_tools.robots.tcp import choose_tcp
 
     text = str(name_or_path)
     if text in bundled_robots():
@@ -136,9 +200,12 @@ def load_robot(name_or_path: str | os.PathLike) -> Robot:
         path = Path(text).expanduser()
         name = path.stem
         if not path.is_file():
+            hint = ""
+            if text in ("ur5", "panda"):
+                hint = " ('ur5' and 'panda' come from the pip package example-robot-data: pip install example-robot-data)"
             raise ModelError(
                 f"{path}: robot model not found (give a bundled name: "
-                f"{', '.join(bundled_robots())}, or a path to an MJCF .xml or URDF .urdf file)"
+                f"{', '.join(bundled_robots())}, or a path to an MJCF .xml or URDF .urdf file){hint}"
             )
         if path.suffix.lower() not in (".xml", ".mjcf", ".urdf"):
             raise ModelError(f"{path}: unsupported model file type '{path.suffix}' (expected .xml/.mjcf or .urdf)")
@@ -152,7 +219,8 @@ def load_robot(name_or_path: str | os.PathLike) -> Robot:
         if t != int(mujoco.mjtJoint.mjJNT_HINGE):
             jname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"#{j}"
             raise ModelError(
-                f"{path}: joint '{jname}' is a {kinds.get(t, 'non-hinge')} joint; bcfe supports hinge (revolute) joints only"
+                f"{path}: joint '{jname}' is a {kinds.get(t, 'non-hinge')} joint; bcfe supports hinge (revolute) "
+                "joints only (a URDF's non-revolute joints are locked; an MJCF must fix them itself)"
             )
     n = model.njnt
     names = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}" for j in range(n))
@@ -165,22 +233,34 @@ def load_robot(name_or_path: str | os.PathLike) -> Robot:
     limited = model.jnt_limited.astype(bool)
     lower = np.where(limited, model.jnt_range[:, 0], -np.inf)
     upper = np.where(limited, model.jnt_range[:, 1], np.inf)
-    if path.suffix.lower() == ".urdf":  # MuJoCo drops URDF effort/velocity limits; pinocchio keeps them
+    locked, notes = {}, ()
+    if _is_urdf(path):  # MuJoCo drops URDF effort/velocity limits; pinocchio keeps them
+        from bcfe_tools.robots.urdf import prepare_urdf
+
+        prep = prepare_urdf(path)
         effort = np.where(pmodel.effortLimit > 0, pmodel.effortLimit, np.inf)
         velocity = np.where(pmodel.velocityLimit > 0, pmodel.velocityLimit, np.inf)
+        gear = np.array([prep.gear[nm] for nm in names], dtype=float)
+        declared = np.array([nm in prep.gear_declared for nm in names])
+        locked, notes = dict(prep.locked), prep.notes
     else:
         frc_limited = model.jnt_actfrclimited.astype(bool)
         effort = np.where(frc_limited, model.jnt_actfrcrange[:, 1], np.inf)
         velocity = _custom_numeric(model, "bcfe_velocity_limit", n, path)
         velocity = np.full(n, np.inf) if velocity is None else velocity
-    gear = _custom_numeric(model, "bcfe_gear_ratio", n, path)
-    if gear is None:
-        gear = np.ones(n)
-        for a in range(model.nu):
-            if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT:
-                gear[model.actuator_trnid[a, 0]] = abs(model.actuator_gear[a, 0])
-    tcp = "tcp" if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "tcp") >= 0 else pmodel.frames[-1].name
-    for arr in (lower, upper, velocity, effort, gear):
+        gear = _custom_numeric(model, "bcfe_gear_ratio", n, path)
+        declared = np.full(n, gear is not None)
+        if gear is None:
+            gear = np.ones(n)
+            for a in range(model.nu):
+                if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT:
+                    gear[model.actuator_trnid[a, 0]] = abs(model.actuator_gear[a, 0])
+                    declared[model.actuator_trnid[a, 0]] = True
+    sites = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, i) or "" for i in range(model.nsite))
+    tcp_frame = choose_tcp(pmodel, sites, path, tcp)
+    _mujoco_spec(path, tcp_frame)  # the TCP must exist for MuJoCo too (one clear error here)
+    for arr in (lower, upper, velocity, effort, gear, declared):
         arr.setflags(write=False)
     return Robot(name=name, path=path.resolve(), joint_names=names, lower=lower, upper=upper,
-                 velocity_limit=velocity, effort_limit=effort, gear_ratio=gear, tcp_frame=tcp)
+                 velocity_limit=velocity, effort_limit=effort, gear_ratio=gear, tcp_frame=tcp_frame,
+                 locked=locked, notes=tuple(notes), gear_declared=declared)

@@ -119,10 +119,7 @@ def build_model(robot, scene: Scene, material, timestep: float):
     if scene.plate is None:
         model = robot.mujoco_model()
     else:
-        try:
-            spec = mujoco.MjSpec.from_file(str(robot.path))
-        except Exception as exc:  # noqa: BLE001 - MuJoCo raises ValueError with its message
-            raise ModelError(f"{robot.path}: MjSpec cannot load the model: {exc}") from None
+        spec = robot.mujoco_spec()  # ModelError naming the file
         p = scene.plate
         spec.worldbody.add_geom(
             name=PLATE_NAME, type=mujoco.mjtGeom.mjGEOM_BOX, size=p.half_size.tolist(),
@@ -130,6 +127,9 @@ def build_model(robot, scene: Scene, material, timestep: float):
             solref=[material.timeconst, material.dampratio], solimp=[*material.solimp, 0.5, 2.0],
             friction=[material.friction, 0.005, 0.0001], rgba=[0.6, 0.8, 1.0, 0.4],
         )
-        model = spec.compile()
+        try:
+            model = spec.compile()
+        except Exception as exc:  # noqa: BLE001 - MuJoCo raises ValueError with its message
+            raise ModelError(f"{robot.path}: MuJoCo cannot compile the model with the plate: {exc}") from None
     model.opt.timestep = timestep
     return model
