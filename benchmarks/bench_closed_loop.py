@@ -18,12 +18,12 @@ import mujoco
 import numpy as np
 
 from bcfe_tools.bounds.config import default_config
-from bcfe_tools.control import BoundedNric
+from bcfe_tools.control import BoundedNric, ConstantBound
 from bcfe_tools.plant import Plant, load_profile
 from bcfe_tools.robot import load_robot
 from bcfe_tools.scenarios.simulate import FF_VELOCITY, make_scene, make_target, simulate
 from bcfe_tools.scenarios import build_scenario
-from bcfe_tools.scenarios.trace import RunSpec
+from bcfe_tools.scenarios.trace import bounded_run
 
 
 def closed_loop(plant, ctrl, target, q0, steps):
@@ -56,7 +56,7 @@ def main() -> None:
     dt = 1.0 / cfg.control_rate_hz
     steps = int(round(args.seconds / dt))
     plant = Plant(robot, prof, seed=0, scene=make_scene(sc, ideal=False))
-    ctrl = BoundedNric(robot, cfg, mode="bounded", alpha=15.0, space="task", dt=dt, ff_velocity=FF_VELOCITY)
+    ctrl = BoundedNric(robot, cfg, bound=ConstantBound(15.0), space="task", dt=dt, ff_velocity=FF_VELOCITY)
     target = make_target(sc, dt, steps + 1)
     closed_loop(plant, ctrl, target, sc.q0, 200)  # warm-up (JIT caches, allocations)
 
@@ -92,7 +92,7 @@ def main() -> None:
     ctrl_us = (time.perf_counter_ns() - t0) / steps / 1e3
 
     # the scenario runner itself (closed loop + target + recording every signal)
-    tr = simulate(RunSpec("exp2", "bounded", 15.0), sc, robot, cfg, prof, seed=0)
+    tr = simulate(bounded_run("exp2", 15.0), sc, robot, cfg, prof, seed=0)
 
     print(f"closed loop, Exp2 first {args.seconds:g} s, bounded alpha=15, 1 kHz, best of {args.repeats}:")
     print(f"  ticks: {steps} ({contact.sum()} with contacts)")

@@ -4,7 +4,7 @@ Prints the median tick [µs], the median of the same pinocchio calls the tick ma
 alone in the same run on the same states, and their ratio (target: ≤ 2.5). Blocks of the two
 are interleaved so load from other processes hits both alike.
 
-    python benchmarks/bench_controller.py [--blocks 30] [--ticks 2000] [--space task|joint] [--mode bounded]
+    python benchmarks/bench_controller.py [--blocks 30] [--ticks 2000] [--space task|joint] [--run bounded-fitted]
 """
 from __future__ import annotations
 
@@ -15,11 +15,13 @@ import numpy as np
 import pinocchio as pin
 
 from bcfe_tools.bounds.config import default_config
-from bcfe_tools.control import BoundedNric, JointTarget, TaskTarget
+from bcfe_tools.control import BoundedNric, ConstantBound, FittedBound, JointTarget, NoBound, TaskTarget, ZeroBound
 from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.robot import load_robot
 
 LWA = pin.LOCAL_WORLD_ALIGNED
+RUNS = {"none": {"compensate": False}, "ff": {"bound": ZeroBound()}, "bounded-a15": {"bound": ConstantBound(15.0)},
+        "bounded-fitted": {"bound": FittedBound()}, "nric": {"bound": NoBound()}}
 
 
 def main() -> None:
@@ -27,11 +29,12 @@ def main() -> None:
     ap.add_argument("--blocks", type=int, default=30)
     ap.add_argument("--ticks", type=int, default=2000)
     ap.add_argument("--space", default="task", choices=("task", "joint"))
-    ap.add_argument("--mode", default="bounded")
+    ap.add_argument("--run", default="bounded-fitted", choices=tuple(RUNS),
+                    help="controller bound and compensate flag (default: the config's fitted f)")
     args = ap.parse_args()
 
     robot, cfg = load_robot("indy7"), default_config("indy7")
-    ctrl = BoundedNric(robot, cfg, mode=args.mode, space=args.space, dt=1e-3)
+    ctrl = BoundedNric(robot, cfg, **RUNS[args.run], space=args.space, dt=1e-3)
     body = RigidBody(robot)
     q0 = np.array([0.0, -0.5, 1.5, 0.0, 1.0, 0.0])
     p0, R0 = body.tcp_pose(q0)
@@ -76,7 +79,7 @@ def main() -> None:
         pin_us.append((time.perf_counter() - t0) / T * 1e6)
     assert not ctrl.fault
     tk, pc = float(np.median(tick_us)), float(np.median(pin_us))
-    print(f"space={args.space} mode={args.mode} blocks={args.blocks} x {T} ticks")
+    print(f"space={args.space} run={args.run} blocks={args.blocks} x {T} ticks")
     print(f"median tick          : {tk:7.2f} us  (IQR {np.percentile(tick_us, 25):.2f}-{np.percentile(tick_us, 75):.2f})")
     print(f"median pinocchio only: {pc:7.2f} us  (IQR {np.percentile(pin_us, 25):.2f}-{np.percentile(pin_us, 75):.2f})")
     print(f"ratio tick / pinocchio: {tk / pc:5.2f}  (issue 5 target for the task-space tick: <= 2.5)")

@@ -9,7 +9,7 @@ import pytest
 from scipy import signal
 
 from bcfe_tools.bounds.config import BoundTable, ControllerConfig, JointGains, NricGains, TaskGains, default_config
-from bcfe_tools.control import BoundedNric, JointTarget, TaskTarget
+from bcfe_tools.control import BoundedNric, ConstantBound, JointTarget, NoBound, TaskTarget
 from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.errors import ConfigError
 from bcfe_tools.robot import load_robot
@@ -46,7 +46,7 @@ def one_dof(tmp_path_factory):
 
 def _run_one_dof(robot, cfg, dt, t_end=1.5):
     """nric on m q̈ + c q̇ = τ + τ_d (semi-implicit Euler); returns t, τ_c, τ_d, q_r, τ_a."""
-    ctrl = BoundedNric(robot, cfg, mode="nric", space="joint", dt=dt)
+    ctrl = BoundedNric(robot, cfg, bound=NoBound(), space="joint", dt=dt)
     n = int(round(t_end / dt))
     t = np.arange(n) * dt
     q = np.zeros(1)
@@ -113,7 +113,7 @@ def test_ric_and_dob_with_eq5_filter_are_the_same_transfer_functions():
 def test_auxiliary_input_settles_to_minus_the_disturbance(one_dof):
     """Eq. (6): at steady state τ_a equals the estimated disturbance (minus it, in this sign convention)."""
     robot, cfg = one_dof
-    ctrl = BoundedNric(robot, cfg, mode="nric", space="joint", dt=1e-4)
+    ctrl = BoundedNric(robot, cfg, bound=NoBound(), space="joint", dt=1e-4)
     q, dq = np.zeros(1), np.zeros(1)
     ctrl.reset(q, dq)
     tgt = JointTarget(np.array([0.1]))
@@ -129,10 +129,10 @@ def test_reset_refuses_a_sampled_loop_that_cannot_be_stable(one_dof):
     """dt·(K + 1/γ²)/m ≥ 2 raises ConfigError naming the gain; between 1 and 2 it warns."""
     robot, cfg = one_dof
     with pytest.raises(ConfigError, match=r"nric.K: joint 'j'.*unstable"):
-        BoundedNric(robot, cfg, mode="nric", space="joint", dt=2.2 * M1 / KCI).reset(np.zeros(1))
+        BoundedNric(robot, cfg, bound=NoBound(), space="joint", dt=2.2 * M1 / KCI).reset(np.zeros(1))
     with pytest.warns(RuntimeWarning, match="rings at the Nyquist"):
-        BoundedNric(robot, cfg, mode="nric", space="joint", dt=1.5 * M1 / KCI).reset(np.zeros(1))
-    ratio = BoundedNric(robot, cfg, mode="nric", space="joint", dt=1e-4).sampling_ratio(np.zeros(1))
+        BoundedNric(robot, cfg, bound=NoBound(), space="joint", dt=1.5 * M1 / KCI).reset(np.zeros(1))
+    ratio = BoundedNric(robot, cfg, bound=NoBound(), space="joint", dt=1e-4).sampling_ratio(np.zeros(1))
     assert ratio[0] == pytest.approx(1e-4 * KCI / M1, rel=1e-12)
 
 
@@ -166,6 +166,10 @@ class _TestPlant:
         self.q = self.q + self.dt * self.dq
 
 
+#: The runs these tests compare, as controller arguments.
+RUNS = {"none": {"compensate": False}, "nric": {"bound": NoBound()}, "bounded-a15": {"bound": ConstantBound(15.0)}}
+
+
 @pytest.fixture(scope="module")
 def indy():
     robot = load_robot("indy7")
@@ -173,8 +177,8 @@ def indy():
     return robot, cfg.replace(friction={j: None for j in cfg.joint_names}), RigidBody(robot)
 
 
-def _joint_run(robot, cfg, mode, alpha=None, ext=None, t_end=2.0):
-    ctrl = BoundedNric(robot, cfg, mode=mode, alpha=alpha, space="joint", dt=DT4)
+def _joint_run(robot, cfg, run, ext=None, t_end=2.0):
+    ctrl = BoundedNric(robot, cfg, **RUNS[run], space="joint", dt=DT4)
     plant = _TestPlant(robot, Q0)
     ctrl.reset(plant.q, plant.dq)
     n = int(round(t_end / DT4))
@@ -191,7 +195,7 @@ def _joint_run(robot, cfg, mode, alpha=None, ext=None, t_end=2.0):
 
 
 def test_nric_rejects_unmodelled_friction_in_joint_tracking(indy):
-    """With no feed-forward, NRIC tracks a 0.2 rad sinusoid at least 10× better (RMS, every joint) than mode none."""
+    """With no feed-forward, NRIC tracks a 0.2 rad sinusoid at least 10× better (RMS, every joint) than no compensation."""
     robot, cfg, _ = indy
     e_none, _, _ = _joint_run(robot, cfg, "none")
     e_nric, _, _ = _joint_run(robot, cfg, "nric")
@@ -209,7 +213,7 @@ def _push(t):
 def test_bounded_compensation_yields_to_a_push_that_nric_rejects(indy):
     """Under a push beyond the bound, bounded α = 15 moves joint1 at least 3× farther than NRIC."""
     robot, cfg, _ = indy
-    _, q_b, _ = _joint_run(robot, cfg, "bounded", alpha=15.0, ext=_push, t_end=1.5)
+    _, q_b, _ = _joint_run(robot, cfg, "bounded-a15", ext=_push, t_end=1.5)
     _, q_n, _ = _joint_run(robot, cfg, "nric", ext=_push, t_end=1.5)
     d_b = np.abs(q_b[-1, 1] - Q0[1])
     d_n = np.abs(q_n[-1, 1] - Q0[1])
@@ -223,7 +227,7 @@ def test_bounded_compensation_returns_after_the_push(indy):
     the check is over 6.1-6.5 s, 4.6 s after the release.
     """
     robot, cfg, _ = indy
-    _, q_b, _ = _joint_run(robot, cfg, "bounded", alpha=15.0, ext=_push, t_end=6.5)
+    _, q_b, _ = _joint_run(robot, cfg, "bounded-a15", ext=_push, t_end=6.5)
     assert np.abs(q_b[int(1.4 / DT4), 1] - Q0[1]) > 0.01  # it did yield
     assert np.all(np.abs(q_b[int(6.1 / DT4):] - Q0) < 2e-3), np.abs(q_b[int(6.1 / DT4):] - Q0).max(axis=0)
 
@@ -232,19 +236,19 @@ def test_a_disturbance_within_the_bound_is_rejected_like_nric(indy):
     """A 5 N m push (below every α = 15 bound) is compensated fully: to_nominal → 0 and the error → 0."""
     robot, cfg, _ = indy
     small = lambda t: np.array([5.0, 5.0, 5.0, 0.0, 0.0, 0.0]) if t >= 0.5 else 0.0  # noqa: E731
-    _, q_b, ctrl = _joint_run(robot, cfg, "bounded", alpha=15.0, ext=small, t_end=3.0)
+    _, q_b, ctrl = _joint_run(robot, cfg, "bounded-a15", ext=small, t_end=3.0)
     assert np.all(np.abs(ctrl.last.to_nominal) < 1e-6)
     assert np.all(np.abs(q_b[-1] - Q0) < 1e-3), q_b[-1] - Q0
 
 
 def test_task_space_nric_regulates_the_tcp_pose_through_friction(indy):
-    """Task space: NRIC brings the TCP within 0.5 mm / 1 mrad of a pose 2 cm away; mode none stays 5× farther."""
+    """Task space: NRIC brings the TCP within 0.5 mm / 1 mrad of a pose 2 cm away; without compensation it stays 5× farther."""
     robot, cfg, body = indy
     p0, R0 = body.tcp_pose(Q0)
     tgt = TaskTarget(p0 + np.array([0.02, 0.0, -0.01]), pin.exp3(np.array([0.0, 0.05, 0.0])) @ R0)
     final = {}
     for mode in ("none", "nric"):
-        ctrl = BoundedNric(robot, cfg, mode=mode, space="task", dt=DT4)
+        ctrl = BoundedNric(robot, cfg, **RUNS[mode], space="task", dt=DT4)
         plant = _TestPlant(robot, Q0)
         ctrl.reset(plant.q, plant.dq)
         for k in range(int(1.5 / DT4)):

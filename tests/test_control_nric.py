@@ -1,4 +1,4 @@
-"""BoundedNric on the Indy7, one tick at a time: eqs. (7), (8), (3), (10), modes, limits, faults."""
+"""BoundedNric on the Indy7, one tick at a time: eqs. (7), (8), (3), (10), bounds, limits, faults."""
 from __future__ import annotations
 
 import numpy as np
@@ -6,8 +6,8 @@ import pinocchio as pin
 import pytest
 
 from bcfe_tools.bounds.config import BoundTable, default_config
-from bcfe_tools.control import (BoundedNric, ControlError, JointTarget, TaskTarget, alpha_bound,
-                                friction_feedforward, split_compensation)
+from bcfe_tools.control import (BoundedNric, ConstantBound, ControlError, FittedBound, JointTarget, NoBound,
+                                TaskTarget, ZeroBound, alpha_bound, friction_feedforward, split_compensation)
 from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.errors import ConfigError
 from bcfe_tools.robot import load_robot
@@ -35,7 +35,7 @@ def _task_target(body, q):
 def test_task_space_acceleration_is_eq8(setup):
     """One tick's nominal acceleration satisfies J q̈ + J̇ q̇ = a_d + M_d⁻¹(K_d e + B_d(v_d − J q̇))."""
     robot, cfg, body = setup
-    ctrl = BoundedNric(robot, cfg, mode="ff", space="task", dt=DT)
+    ctrl = BoundedNric(robot, cfg, bound=ZeroBound(), space="task", dt=DT)
     ctrl.reset(Q0, DQ0)
     tg = _task_target(body, Q0)
     ctrl.step(0.0, Q0, DQ0, tg)
@@ -54,7 +54,7 @@ def test_task_space_acceleration_is_eq8(setup):
 def test_joint_space_acceleration_is_eq7(setup):
     """One tick's nominal acceleration is q̈_d + k_v(q̇_d − q̇_n) + k_p(q_d − q_n) and τ_c = M q̈ + C q̇ + g."""
     robot, cfg, body = setup
-    ctrl = BoundedNric(robot, cfg, mode="nric", space="joint", dt=DT)
+    ctrl = BoundedNric(robot, cfg, bound=NoBound(), space="joint", dt=DT)
     ctrl.reset(Q0, DQ0)
     tg = JointTarget(Q0 + 0.05, DQ0 * 0.5, np.full(6, 0.3))
     ctrl.step(0.0, Q0, DQ0, tg)
@@ -67,7 +67,7 @@ def test_joint_space_acceleration_is_eq7(setup):
 def test_nominal_plant_is_the_rigid_body_driven_by_tau_c_minus_excess(setup):
     """The nominal step is semi-implicit Euler of pinocchio's ABA with input τ_c − Λτ_a (eq. 10)."""
     robot, cfg, body = setup
-    ctrl = BoundedNric(robot, cfg, mode="ff", space="joint", dt=DT)  # Λ = I: everything to the nominal
+    ctrl = BoundedNric(robot, cfg, bound=ZeroBound(), space="joint", dt=DT)  # Λ = I: everything to the nominal
     ctrl.reset(Q0, DQ0)
     q_r, dq_r = Q0 - 0.01, DQ0 + 0.05
     ctrl.step(0.0, q_r, dq_r, JointTarget(Q0 + 0.1))
@@ -81,7 +81,7 @@ def test_nominal_plant_is_the_rigid_body_driven_by_tau_c_minus_excess(setup):
 def test_auxiliary_input_is_eq3_with_the_sign_that_pulls_the_real_plant_to_the_nominal(setup):
     """τ_a = (K + 1/γ²)(ė + Kp e + KI e dt) with e = q_n − q_r, so a lagging real plant gets a push forward."""
     robot, cfg, _ = setup
-    ctrl = BoundedNric(robot, cfg, mode="nric", space="joint", dt=DT)
+    ctrl = BoundedNric(robot, cfg, bound=NoBound(), space="joint", dt=DT)
     ctrl.reset(Q0, DQ0)
     q_r, dq_r = Q0 - 0.002, DQ0 - 0.01  # real behind the nominal
     ctrl.step(0.0, q_r, dq_r, JointTarget(Q0))
@@ -93,10 +93,10 @@ def test_auxiliary_input_is_eq3_with_the_sign_that_pulls_the_real_plant_to_the_n
     np.testing.assert_allclose(ctrl.last.tau - ctrl.last.tau_c - ctrl.last.tau_ff, ctrl.last.tau_a, rtol=1e-9)
 
 
-def test_mode_none_is_the_nominal_controller_on_the_measured_state(setup):
-    """Mode none: τ = M(q) q̈ + C q̇ + g at the measured state, no feed-forward, no τ_a."""
+def test_no_compensation_is_the_nominal_controller_on_the_measured_state(setup):
+    """compensate=False: τ = M(q) q̈ + C q̇ + g at the measured state, no feed-forward, no τ_a."""
     robot, cfg, body = setup
-    ctrl = BoundedNric(robot, cfg, mode="none", space="joint", dt=DT)
+    ctrl = BoundedNric(robot, cfg, compensate=False, space="joint", dt=DT)
     ctrl.reset(Q0 + 0.3, DQ0)  # the nominal state is not used
     tg = JointTarget(Q0 + 0.05, DQ0 * 0.5, None)
     tau = ctrl.step(0.0, Q0, DQ0, tg)
@@ -109,9 +109,9 @@ def test_mode_none_is_the_nominal_controller_on_the_measured_state(setup):
 
 
 def test_feedforward_is_added_to_the_real_command_only(setup):
-    """In mode ff the command is τ_c + τ̂_f(q̇_r) and nothing of τ_a reaches the real plant."""
+    """With a zero bound the command is τ_c + τ̂_f(q̇_r) and nothing of τ_a reaches the real plant."""
     robot, cfg, _ = setup
-    ctrl = BoundedNric(robot, cfg, mode="ff", space="joint", dt=DT)
+    ctrl = BoundedNric(robot, cfg, bound=ZeroBound(), space="joint", dt=DT)
     ctrl.reset(Q0, DQ0)
     for k in range(5):
         q_r, dq_r = Q0 - 0.001 * k, DQ0 * (1 - 0.1 * k)
@@ -123,15 +123,16 @@ def test_feedforward_is_added_to_the_real_command_only(setup):
         assert np.all(last.to_real == 0) and np.all(last.bound == 0)
 
 
-@pytest.mark.parametrize("mode, alpha", [("bounded", 15.0), ("bounded", None), ("nric", None), ("ff", None)])
-def test_tick_split_is_split_compensation(setup, mode, alpha):
-    """Every tick's (to_real, to_nominal) equals split_compensation(τ_a, bound) with the mode's bound."""
+@pytest.mark.parametrize("bound", [ConstantBound(15.0), ConstantBound(3.0, (1.0, 2.0, 0.0, 4.0, 0.5, 1.0)),
+                                   FittedBound(), NoBound(), ZeroBound()], ids=repr)
+def test_tick_split_is_split_compensation(setup, bound):
+    """Every tick's (to_real, to_nominal) equals split_compensation(τ_a, f) with the given bound's f."""
     robot, cfg, _ = setup
     rows = [(0.0, 4.0), (0.1, 9.0), (0.5, 20.0), (0.8, 22.0), (1.0, 25.0), (1.5, 30.0)]
     tables = [BoundTable(np.array([r[0] for r in rows[: i + 1]]), np.array([r[1] for r in rows[: i + 1]]))
               for i in range(6)]  # joint i has a table of i + 1 rows
     cfg = cfg.replace(bound=dict(zip(cfg.joint_names, tables)))
-    ctrl = BoundedNric(robot, cfg, mode=mode, alpha=alpha, space="joint", dt=DT)
+    ctrl = BoundedNric(robot, cfg, bound=bound, space="joint", dt=DT)
     ctrl.reset(Q0, DQ0)
     rng = np.random.default_rng(11)
     inside = outside = 0
@@ -142,19 +143,23 @@ def test_tick_split_is_split_compensation(setup, mode, alpha):
         last = ctrl.last
         inside += np.sum(np.abs(last.tau_a) <= last.bound)
         outside += np.sum(np.abs(last.tau_a) > last.bound)
-        expected_bound = {"ff": np.zeros(6), "nric": np.full(6, np.inf)}.get(
-            mode, alpha_bound(alpha, 6) if alpha is not None else cfg.bound_values(np.abs(dq_r)))
+        if isinstance(bound, ConstantBound):
+            w = np.array(bound.weights) if bound.weights else alpha_bound(1.0, 6)
+            expected_bound = bound.alpha * w
+        else:
+            expected_bound = {ZeroBound: np.zeros(6), NoBound: np.full(6, np.inf)}.get(
+                type(bound), cfg.bound_values(np.abs(dq_r)))
         np.testing.assert_allclose(last.bound, expected_bound, rtol=1e-12)
         split = split_compensation(last.tau_a, last.bound)
         np.testing.assert_array_equal(last.to_real, split.to_real)
         np.testing.assert_allclose(last.to_nominal, split.to_nominal, rtol=1e-12, atol=1e-12)
-    assert (inside > 0 or mode == "ff") and (outside > 0 or mode == "nric")  # both branches were exercised
+    assert (inside > 0 or isinstance(bound, ZeroBound)) and (outside > 0 or isinstance(bound, NoBound))  # both branches were exercised
 
 
 def test_commands_saturate_at_the_effort_limits(setup):
     """A target far away gives commands clipped to the torque limit, flagged as saturated."""
     robot, cfg, body = setup
-    ctrl = BoundedNric(robot, cfg, mode="nric", space="task", dt=DT)
+    ctrl = BoundedNric(robot, cfg, bound=NoBound(), space="task", dt=DT)
     ctrl.reset(Q0, DQ0)
     p, R = body.tcp_pose(Q0)
     tau = ctrl.step(0.0, Q0 - 0.5, DQ0, TaskTarget(p + 3.0, R))
@@ -169,7 +174,7 @@ def test_commands_saturate_at_the_effort_limits(setup):
 def test_nonfinite_measurement_gives_a_latched_gravity_hold(setup, where, bad):
     """A NaN/inf in q, q̇ or t gives the finite hold g(q_last_good) and a fault that lasts until reset."""
     robot, cfg, body = setup
-    ctrl = BoundedNric(robot, cfg, mode="bounded", space="task", dt=DT)
+    ctrl = BoundedNric(robot, cfg, bound=FittedBound(), space="task", dt=DT)
     ctrl.reset(Q0, DQ0)
     tg = _task_target(body, Q0)
     q1 = Q0 + 0.001
@@ -194,7 +199,7 @@ def test_singular_pose_gives_a_finite_damped_command(setup):
     robot, cfg, body = setup
     q = np.zeros(6)
     assert np.linalg.svd(body.tcp_jacobian(q), compute_uv=False).min() < 1e-9
-    ctrl = BoundedNric(robot, cfg, mode="nric", space="task", dt=DT)
+    ctrl = BoundedNric(robot, cfg, bound=NoBound(), space="task", dt=DT)
     ctrl.reset(q)
     p, R = body.tcp_pose(q)
     for k in range(50):
@@ -207,7 +212,7 @@ def test_near_singular_pose_uses_damped_least_squares(setup):
     """Below the manipulability threshold q̈ = Jᵀ(J Jᵀ + μ² I)⁻¹ p̈_cmd with μ² = μ²_max (1 − w/w0)²."""
     robot, cfg, body = setup
     q = np.array([0.0, 0.2, 0.01, 0.0, 0.5, 0.0])  # elbow almost straight: w ≈ 1.2e-4 < w0 = 1e-3
-    ctrl = BoundedNric(robot, cfg, mode="ff", space="task", dt=DT, singular_threshold=1e-3, singular_damping=1e-2)
+    ctrl = BoundedNric(robot, cfg, bound=ZeroBound(), space="task", dt=DT, singular_threshold=1e-3, singular_damping=1e-2)
     ctrl.reset(q)
     p, R = body.tcp_pose(q)
     tg = TaskTarget(p + np.array([0.0, 0.01, -0.01]), R)
@@ -224,7 +229,7 @@ def test_near_singular_pose_uses_damped_least_squares(setup):
 def test_diagnostics_are_copies(setup):
     """Changing an array of ctrl.last changes neither the controller nor the next snapshot."""
     robot, cfg, _ = setup
-    ctrl = BoundedNric(robot, cfg, mode="nric", space="joint", dt=DT)
+    ctrl = BoundedNric(robot, cfg, bound=NoBound(), space="joint", dt=DT)
     ctrl.reset(Q0, DQ0)
     ctrl.step(0.0, Q0 - 0.01, DQ0, JointTarget(Q0))
     a = ctrl.last
@@ -252,15 +257,14 @@ def test_reset_rejects_a_bad_state(setup, q, match):
 
 
 @pytest.mark.parametrize("kwargs, match", [
-    ({"mode": "pid"}, "mode 'pid' unknown"),
+    ({"bound": "bounded"}, "bound must be FittedBound, ConstantBound"),
     ({"space": "cartesian"}, "space 'cartesian' unknown"),
-    ({"mode": "nric", "alpha": 15.0}, "alpha applies to mode 'bounded' only"),
-    ({"mode": "bounded", "alpha": -1.0}, "alpha must be ≥ 0"),
+    ({"bound": ConstantBound(1.0, (1.0, 1.0))}, "2 values for 6 joints"),
     ({"dt": 0.0}, "dt must be a positive"),
     ({"ff_velocity": "desired"}, "ff_velocity 'desired' unknown"),
 ])
 def test_bad_construction_is_a_config_error(setup, kwargs, match):
-    """Unknown mode/space, misplaced or negative alpha and a bad dt raise ConfigError saying what is expected."""
+    """Not a bound, an unknown space, weights for the wrong joint count and a bad dt raise ConfigError saying what is expected."""
     robot, cfg, _ = setup
     with pytest.raises(ConfigError, match=match):
         BoundedNric(robot, cfg, **kwargs)
@@ -280,8 +284,8 @@ def test_feedforward_never_reaches_the_nominal_plant(setup):
     """Fed the same measurements, controllers with and without τ̂_f keep identical nominal states and τ_a."""
     robot, cfg, _ = setup
     bare = cfg.replace(friction={j: None for j in cfg.joint_names})
-    with_ff = BoundedNric(robot, cfg, mode="bounded", alpha=10.0, space="joint", dt=DT)
-    without = BoundedNric(robot, bare, mode="bounded", alpha=10.0, space="joint", dt=DT)
+    with_ff = BoundedNric(robot, cfg, bound=ConstantBound(10.0), space="joint", dt=DT)
+    without = BoundedNric(robot, bare, bound=ConstantBound(10.0), space="joint", dt=DT)
     for c in (with_ff, without):
         c.reset(Q0, DQ0)
     rng = np.random.default_rng(3)
@@ -313,7 +317,7 @@ def test_the_controller_package_never_imports_the_plant():
 def test_feedforward_at_the_nominal_velocity_when_asked(setup):
     """With ff_velocity='nominal', τ̂_f is evaluated at the nominal q̇_n of the tick, not the measured q̇."""
     robot, cfg, _ = setup
-    ctrl = BoundedNric(robot, cfg, mode="bounded", alpha=15.0, space="joint", dt=DT, ff_velocity="nominal")
+    ctrl = BoundedNric(robot, cfg, bound=ConstantBound(15.0), space="joint", dt=DT, ff_velocity="nominal")
     ctrl.reset(Q0, DQ0)
     for k in range(5):
         dq_n = ctrl.last.dq_n
@@ -331,7 +335,7 @@ def test_feedforward_at_the_nominal_velocity_when_asked(setup):
 def test_first_step_checks_the_target(setup, space, bad, match):
     """The first tick after reset names a target of the wrong kind, shape or dtype (ControlError)."""
     robot, cfg, body = setup
-    ctrl = BoundedNric(robot, cfg, mode="nric", space=space, dt=DT)
+    ctrl = BoundedNric(robot, cfg, bound=NoBound(), space=space, dt=DT)
     ctrl.reset(Q0, DQ0)
     with pytest.raises(ControlError, match=match):
         ctrl.step(0.0, Q0, DQ0, bad(_task_target(body, Q0)))

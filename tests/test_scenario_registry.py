@@ -9,7 +9,7 @@ from bcfe_tools.errors import RunError
 from bcfe_tools.scenarios import SCENARIOS, Check, Scenario, Setup, build_scenario, plan_runs, register
 from bcfe_tools.scenarios.exp1 import Exp1
 from bcfe_tools.scenarios.runner import run_experiments
-from bcfe_tools.scenarios.trace import RunSpec
+from bcfe_tools.scenarios.trace import nric_run
 
 
 def test_bundled_scenarios_are_registered():
@@ -36,7 +36,7 @@ class _Short(Exp1):
     name = "short"
 
     def runs(self):
-        return [RunSpec(self.name, "nric")]
+        return [nric_run(self.name)]
 
     def metrics(self, setup, trace, ideal):
         return {"final_time_s": float(trace.t[-1])}

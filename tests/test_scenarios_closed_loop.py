@@ -13,7 +13,8 @@ from bcfe_tools.scenarios.metrics import position_error, rms
 from bcfe_tools.scenarios.report import run_metrics
 from bcfe_tools.scenarios.simulate import simulate
 from bcfe_tools.scenarios import build_scenario
-from bcfe_tools.scenarios.trace import RunSpec
+from bcfe_tools.control import ConstantBound, NoBound, ZeroBound
+from bcfe_tools.scenarios.trace import RunSpec, bounded_run, ff_run, ideal_run, none_run, nric_run
 
 
 @pytest.fixture(scope="module")
@@ -26,8 +27,7 @@ def exp1_4s(env):
     """Exp1's first 4 s (hold, the first edge down, start of the lower edge) for four modes."""
     robot, cfg, prof = env
     sc = build_scenario("exp1", robot, duration=4.0)
-    specs = [RunSpec("exp1", "none", ideal=True), RunSpec("exp1", "none"), RunSpec("exp1", "ff", 0.0),
-             RunSpec("exp1", "bounded", 15.0), RunSpec("exp1", "nric")]
+    specs = [ideal_run("exp1"), none_run("exp1"), ff_run("exp1"), bounded_run("exp1", 15.0), nric_run("exp1")]
     return sc, {s.label: simulate(s, sc, robot, cfg, prof, seed=1) for s in specs}
 
 
@@ -36,17 +36,23 @@ def exp2_full(env):
     """The whole of Exp2 for bounded alpha = 15 and nric, and its ideal motion."""
     robot, cfg, prof = env
     sc = build_scenario("exp2", robot)
-    specs = [RunSpec("exp2", "none", ideal=True), RunSpec("exp2", "bounded", 15.0), RunSpec("exp2", "nric")]
+    specs = [ideal_run("exp2"), bounded_run("exp2", 15.0), nric_run("exp2")]
     traces = {s.label: simulate(s, sc, robot, cfg, prof, seed=0) for s in specs}
     return sc, traces, {k: run_metrics(sc, tr, traces["ideal"]) for k, tr in traces.items() if k != "ideal"}
 
 
-def test_ideal_motion_is_the_same_for_every_mode(env, exp1_4s):
-    """On the friction-free plant nric follows the ideal (mode none) motion within 0.1 mm."""
+@pytest.mark.parametrize("bound", [NoBound(), ZeroBound(), ConstantBound(15.0)], ids=repr)
+def test_ideal_motion_is_the_same_for_every_run(env, exp1_4s, bound):
+    """On the friction-free plant with perfect sensors a compensated run without feed-forward
+    follows the ideal (uncompensated) motion to 1e-9 m: there is no disturbance to correct.
+
+    (With the config's feed-forward it does not: τ̂_f then acts on a plant that has no friction.)
+    """
     robot, cfg, prof = env
     sc, traces = exp1_4s
-    nric_ideal = simulate(RunSpec("exp1", "nric", ideal=True), sc, robot, cfg, prof, seed=1)
-    assert position_error(nric_ideal.p, traces["ideal"].p).max() < 1e-4
+    bare = cfg.replace(friction={j: None for j in cfg.joint_names})
+    tr = simulate(RunSpec("exp1", "x", bound, ideal=True), sc, robot, bare, prof, seed=1)
+    assert position_error(tr.p, traces["ideal"].p).max() < 1e-9
 
 
 def test_ideal_motion_tracks_the_desired_path(exp1_4s):
@@ -76,7 +82,7 @@ def test_same_seed_gives_the_same_run(env, exp1_4s):
     """Re-running a run with the same seed reproduces its trace exactly."""
     robot, cfg, prof = env
     sc, traces = exp1_4s
-    again = simulate(RunSpec("exp1", "bounded", 15.0), replace(sc, duration=1.0), robot, cfg, prof, seed=1)
+    again = simulate(bounded_run("exp1", 15.0), replace(sc, duration=1.0), robot, cfg, prof, seed=1)
     n = len(again.t)
     np.testing.assert_array_equal(again.tau, traces["bounded-a15"].tau[:n])
 

@@ -11,7 +11,8 @@ Packed arrays (row indices below):
              model code (0 none, 1 static, 2 LuGre steady state), bound table length m_i.
   B  (2n, m) bound tables f_i(|q̇|): rows 0..n−1 breakpoints [rad/s], rows n..2n−1 values [N m].
   G  (4, 6)  task gains M_d, K_d, B_d (eq. 8) and scalars: dt [s], sign width [rad/s],
-             manipulability threshold w0, μ²_max, mode code, feed-forward-at-nominal flag.
+             manipulability threshold w0, μ²_max, compensate flag (1: nominal plant, eq. (3)
+             and feed-forward; 0: nominal controller on the measured state), feed-forward-at-nominal flag.
   X  (16, n) state: q_n [rad], q̇_n [rad/s], ∫e_rn [rad s], last good measured q [rad];
              diagnostics of the last tick: τ, τ_c, τ_a, to_real, to_nominal, bound, τ̂_f [N m];
              then scratch rows.
@@ -30,9 +31,7 @@ N_P = 12
 QN, DQN, INTEG, QGOOD, TAU, TAU_C, TAU_A, TO_REAL, TO_NOM, BOUND, TAU_FF, W0_, W1_, W2_, W3_, W4_ = range(16)
 N_X = 16
 # entries of G[3]
-DT, SIGN_W, W0, MU2, MODE, FF_NOM = range(6)
-# modes
-MODE_NONE, MODE_FF, MODE_BOUNDED, MODE_NRIC = range(4)
+DT, SIGN_W, W0, MU2, COMPENSATE, FF_NOM = range(6)
 # return codes
 OK, BAD_MEASUREMENT, NONFINITE_RESULT = range(3)
 
@@ -225,14 +224,14 @@ def finish(M, b, qdd, q, dq, P, B, G, X):
     τ_c = M q̈ + b (eq. 7/8); e_rn = q_n − q_r; τ_a = Kc (ė_rn + Kp e_rn + KI ∫e_rn);
     to_real = clip(τ_a, ±f(|q̇_r|)), to_nominal = τ_a − to_real; τ = sat(τ_c + τ̂_f + to_real);
     nominal plant M q̈_n + b = τ_c − to_nominal integrated by semi-implicit Euler.
-    In mode none τ = sat(τ_c) with τ_c from the measured state. Returns a code (OK, ...).
+    Without compensation (G[3, COMPENSATE] = 0) τ = sat(τ_c) with τ_c from the measured state. Returns a code (OK, ...).
     The state rows of X change only when the code is OK.
     """
     n = q.shape[0]
     for i in range(n):
         if not (math.isfinite(q[i]) and math.isfinite(dq[i])):
             return BAD_MEASUREMENT
-    mode = int(G[3, MODE])
+    compensate = G[3, COMPENSATE] != 0.0
     ff_nominal = G[3, FF_NOM] != 0.0
     dt = G[3, DT]
     width = G[3, SIGN_W]
@@ -243,7 +242,7 @@ def finish(M, b, qdd, q, dq, P, B, G, X):
         for j in range(n):
             tc += M[i, j] * qdd[j]
         X[TAU_C, i] = tc
-        if mode == MODE_NONE:
+        if not compensate:
             tau[i] = tc
             tn[i] = 0.0
             continue
@@ -268,7 +267,7 @@ def finish(M, b, qdd, q, dq, P, B, G, X):
         if not math.isfinite(t):
             return NONFINITE_RESULT
         tau[i] = t
-    if mode == MODE_NONE:
+    if not compensate:
         for i in range(n):
             X[TAU, i] = tau[i]
             X[QN, i] = q[i]
@@ -300,10 +299,10 @@ def finish(M, b, qdd, q, dq, P, B, G, X):
 def tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, q, dq, P, B, G, X):
     """One task-space tick (eq. 8 then :func:`finish`); pinocchio terms at the controlled state.
 
-    The controlled state is (q_n, q̇_n) = X[QN], X[DQN], or the measured (q, q̇) in mode none.
+    The controlled state is (q_n, q̇_n) = X[QN], X[DQN], or the measured (q, q̇) without compensation.
     """
     qdd = X[W4_]
-    dq_c = dq if int(G[3, MODE]) == MODE_NONE else X[DQN]
+    dq_c = X[DQN] if G[3, COMPENSATE] != 0.0 else dq
     task_qdd(J, Jdq, p, R, dq_c, pd, Rd, vd, ad, G, G[3, W0], G[3, MU2], qdd)
     return finish(M, b, qdd, q, dq, P, B, G, X)
 
@@ -312,8 +311,8 @@ def tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, q, dq, P, B, G, X):
 def tick_joint(M, b, qd, dqd, ddqd, q, dq, P, B, G, X):
     """One joint-space tick (eq. 7 then :func:`finish`)."""
     qdd = X[W4_]
-    if int(G[3, MODE]) == MODE_NONE:
-        joint_qdd(q, dq, qd, dqd, ddqd, P, qdd)
-    else:
+    if G[3, COMPENSATE] != 0.0:
         joint_qdd(X[QN], X[DQN], qd, dqd, ddqd, P, qdd)
+    else:
+        joint_qdd(q, dq, qd, dqd, ddqd, P, qdd)
     return finish(M, b, qdd, q, dq, P, B, G, X)

@@ -23,35 +23,26 @@ import numpy as np
 import pinocchio as pin
 
 from bcfe_tools.control import _kernels as K
+from bcfe_tools.control.bound import Bound, FittedBound
 from bcfe_tools.control.checks import ControlError, check_inputs, check_sampling
 from bcfe_tools.control.feedforward import DEFAULT_SIGN_WIDTH, pack_friction
-from bcfe_tools.control.split import alpha_bound
 from bcfe_tools.control.targets import Diagnostics, JointTarget, TaskTarget
 from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.errors import ConfigError
 
-MODES = ("none", "ff", "bounded", "nric")
 SPACES = ("task", "joint")
 _LWA = pin.LOCAL_WORLD_ALIGNED
 
 
 def _pack_bounds(tables) -> tuple[np.ndarray, np.ndarray]:
-    """Bound tables → B (2n, m): breakpoints [rad/s] then values [N m], and counts (n,)."""
-    n, m = len(tables), max(len(t.velocity) for t in tables)
+    """(velocity, value) tables → B (2n, m): breakpoints [rad/s] then values [N m], and counts (n,)."""
+    n, m = len(tables), max(len(v) for v, _ in tables)
     B = np.zeros((2 * n, m))
     counts = np.zeros(n)
-    for i, t in enumerate(tables):
-        k = len(t.velocity)
-        B[i, :k], B[n + i, :k], counts[i] = t.velocity, t.value, k
+    for i, (v, f) in enumerate(tables):
+        k = len(v)
+        B[i, :k], B[n + i, :k], counts[i] = v, f, k
     return B, counts
-
-
-class _Const:
-    """A one-row bound table (constant f_i)."""
-
-    def __init__(self, c: float) -> None:
-        self.velocity = np.array([0.0])
-        self.value = np.array([c])
 
 
 class BoundedNric:
@@ -60,10 +51,12 @@ class BoundedNric:
     Args:
         robot: :class:`~bcfe_tools.robot.Robot` (its pinocchio model is the nominal plant).
         cfg: :class:`~bcfe_tools.bounds.config.ControllerConfig` for the same joints.
-        mode: ``none`` (nominal controller on the measured state; no feed-forward, no
-            compensation), ``ff`` (feed-forward, bound 0: Λ = I), ``bounded`` (bound α·w
-            if ``alpha`` is given, else the config's f_i(|q̇|)), ``nric`` (Λ = 0).
-        alpha: constant bound scale [N m] for mode ``bounded`` (w = 1, 1, 1, .5, .5, .5).
+        bound: the compensation bound f_i(|q̇|) of the λ law (:mod:`~bcfe_tools.control.bound`):
+            ``FittedBound()`` (the config's tables), ``ConstantBound(alpha, weights)`` (α·w),
+            ``ZeroBound()`` (Λ = I) or ``NoBound()`` (Λ = 0, plain NRIC).
+        compensate: True: nominal plant, eq. (3) and the friction feed-forward; False: the
+            nominal controller alone on the measured state (no feed-forward, no
+            compensation; ``bound`` unused).
         space: ``task`` (eq. 8, needs 6 joints) or ``joint`` (eq. 7).
         dt: control period [s]; None: 1 / cfg.control_rate_hz.
         sign_width: feed-forward sign smoothing tanh(q̇/width) [rad/s].
@@ -72,15 +65,16 @@ class BoundedNric:
         singular_damping: μ²_max of the damping at zero manipulability [m² | 1].
 
     Raises:
-        ConfigError: unknown mode/space, joints of ``cfg`` and ``robot`` differ, bad alpha/dt.
+        ConfigError: not a bound, unknown space, joints of ``cfg`` and ``robot`` differ, bad dt.
     """
 
-    def __init__(self, robot, cfg, mode: str = "bounded", alpha: float | None = None,
+    def __init__(self, robot, cfg, bound: Bound = FittedBound(), compensate: bool = True,
                  space: str = "task", dt: float | None = None, *,
                  sign_width: float = DEFAULT_SIGN_WIDTH, ff_velocity: str = "measured",
                  singular_threshold: float = 1e-3, singular_damping: float = 1e-2) -> None:
-        if mode not in MODES:
-            raise ConfigError(f"controller mode '{mode}' unknown (expected one of: {', '.join(MODES)})")
+        if not isinstance(bound, Bound):
+            raise ConfigError(f"controller bound must be FittedBound, ConstantBound, ZeroBound or NoBound "
+                              f"(bcfe_tools.control.bound), got {bound!r}")
         if space not in SPACES:
             raise ConfigError(f"controller space '{space}' unknown (expected one of: {', '.join(SPACES)})")
         if tuple(cfg.joint_names) != tuple(robot.joint_names):
@@ -90,11 +84,6 @@ class BoundedNric:
         if space == "task" and n != 6:
             raise ConfigError(f"task-space control (eq. 8) needs a 6-joint arm; robot '{robot.name}' has {n} "
                               "(use space='joint')")
-        if alpha is not None:
-            if mode != "bounded":
-                raise ConfigError(f"alpha applies to mode 'bounded' only (mode is '{mode}'; leave alpha=None)")
-            if not (float(alpha) >= 0):
-                raise ConfigError(f"alpha must be ≥ 0 [N m] (∞ allowed), got {alpha}")
         dt = 1.0 / float(cfg.control_rate_hz) if dt is None else float(dt)
         if not (math.isfinite(dt) and dt > 0):
             raise ConfigError(f"control period dt must be a positive number of seconds, got {dt}")
@@ -105,12 +94,12 @@ class BoundedNric:
         if not (singular_threshold > 0 and singular_damping >= 0):
             raise ConfigError("singular_threshold must be > 0 and singular_damping ≥ 0")
 
-        self.robot, self.cfg, self.mode, self.alpha, self.space, self.dt = robot, cfg, mode, alpha, space, dt
+        self.robot, self.cfg, self.bound, self.compensate, self.space, self.dt = (
+            robot, cfg, bound, bool(compensate), space, dt)
         self.n = n
         self._body = RigidBody(robot)
         self._model, self._data, self._fid = self._body.model, self._body.data, self._body.tcp_id
-        self._mode = MODES.index(mode)
-        self._none = mode == "none"
+        self._none = not compensate
         self._task = space == "task"
         self._ffn = ff_velocity == "nominal"
 
@@ -120,24 +109,18 @@ class BoundedNric:
         P[K.KP], P[K.KI] = nr.Kp, nr.KI
         P[K.LIM] = np.minimum(np.asarray(cfg.torque_limit, float), robot.effort_limit)
         codes, fpar = pack_friction(cfg.friction, robot.joint_names)
-        if mode == "none":
+        if not compensate:
             codes[:] = 0
         P[K.F0:K.F3 + 1] = fpar
         P[K.FMODEL] = codes
         P[K.JKP], P[K.JKV] = cfg.joint_gains.kp, cfg.joint_gains.kv
-        if mode == "bounded" and alpha is None:
-            tables = [cfg.bound[j] for j in robot.joint_names]
-        else:
-            c = {"none": np.zeros(n), "ff": np.zeros(n), "nric": np.full(n, np.inf)}.get(mode)
-            c = alpha_bound(alpha, n) if c is None else c
-            tables = [_Const(x) for x in c]
-        self._B, P[K.BCOUNT] = _pack_bounds(tables)
+        self._B, P[K.BCOUNT] = _pack_bounds(bound.tables(cfg, robot.joint_names))
         self._P = P
         tg = cfg.task_gains
         G = np.zeros((4, 6))
         G[0], G[1], G[2] = tg.M_d, tg.K_d, tg.B_d
-        G[3, [K.DT, K.SIGN_W, K.W0, K.MU2, K.MODE, K.FF_NOM]] = (
-            dt, sign_width, singular_threshold, singular_damping, self._mode, float(self._ffn))
+        G[3, [K.DT, K.SIGN_W, K.W0, K.MU2, K.COMPENSATE, K.FF_NOM]] = (
+            dt, sign_width, singular_threshold, singular_damping, float(self.compensate), float(self._ffn))
         self._G = G
         self._X = np.zeros((K.N_X, n))
         self._qn, self._dqn = self._X[K.QN], self._X[K.DQN]

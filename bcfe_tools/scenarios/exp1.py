@@ -14,7 +14,7 @@ import numpy as np
 from bcfe_tools.scenarios import rectangle as rect
 from bcfe_tools.scenarios.base import Check, Scenario, Setup
 from bcfe_tools.scenarios.registry import register
-from bcfe_tools.scenarios.trace import RunSpec, Trace
+from bcfe_tools.scenarios.trace import RunSpec, Trace, bounded_run, ff_run, fitted_run, none_run, nric_run
 
 ALPHAS = (5.0, 10.0, 15.0, 30.0)
 
@@ -36,9 +36,8 @@ class Exp1(Scenario):
         return Setup(self.name, path, np.array(rect.TCP_ROTATION), start, duration=path.t_end + 1.5)
 
     def runs(self) -> list[RunSpec]:
-        return ([RunSpec(self.name, "none"), RunSpec(self.name, "ff", 0.0)]
-                + [RunSpec(self.name, "bounded", a) for a in ALPHAS]
-                + [RunSpec(self.name, "bounded", None), RunSpec(self.name, "nric")])
+        n = self.name
+        return [none_run(n), ff_run(n), *(bounded_run(n, a) for a in ALPHAS), fitted_run(n), nric_run(n)]
 
     def figures(self, setup: Setup, traces: list[Trace], ideal: Trace, out_dir: Path) -> list[Path]:
         from bcfe_tools.scenarios import figures

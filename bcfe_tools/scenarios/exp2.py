@@ -20,7 +20,7 @@ from bcfe_tools.scenarios import rectangle as rect
 from bcfe_tools.scenarios.base import Check, Scenario, Setup
 from bcfe_tools.scenarios.ik import solve_ik
 from bcfe_tools.scenarios.registry import register
-from bcfe_tools.scenarios.trace import RunSpec, Trace
+from bcfe_tools.scenarios.trace import RunSpec, Trace, bounded_run, fitted_run, nric_run
 
 ALPHAS = (15.0,)
 
@@ -58,8 +58,8 @@ class Exp2(Scenario):
         return Setup(self.name, path, R, start, duration=push.t_release + 3.0, plate=plate, push=push)
 
     def runs(self) -> list[RunSpec]:
-        return ([RunSpec(self.name, "bounded", a) for a in ALPHAS]
-                + [RunSpec(self.name, "bounded", None), RunSpec(self.name, "nric")])
+        n = self.name
+        return [*(bounded_run(n, a) for a in ALPHAS), fitted_run(n), nric_run(n)]
 
     def metrics(self, setup: Setup, trace: Trace, ideal: Trace) -> dict:
         from bcfe_tools.scenarios.report import interaction_metrics

@@ -7,10 +7,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from bcfe_tools.control import MODES
 from bcfe_tools.errors import RunError
 from bcfe_tools.scenarios.registry import SCENARIOS
-from bcfe_tools.scenarios.trace import RunSpec
+from bcfe_tools.scenarios.trace import MODES, RunSpec, bounded_run, ideal_run
 
 
 def plan_runs(scenario: str = "all", mode: str | None = None,
@@ -35,11 +34,11 @@ def plan_runs(scenario: str = "all", mode: str | None = None,
     runs: list[RunSpec] = []
     for name in names:
         if alphas:
-            chosen = [RunSpec(name, "bounded", float(a)) for a in alphas]
+            chosen = [bounded_run(name, a) for a in alphas]
         else:
             chosen = [r for r in SCENARIOS[name].runs() if mode is None or r.mode == mode]
         if chosen:  # a scenario without runs of the mode is left out, ideal motion included
-            runs += [RunSpec(name, "none", ideal=True)] + chosen
+            runs += [ideal_run(name)] + chosen
     if not runs:
         have = sorted({r.mode for n in names for r in SCENARIOS[n].runs()})
         raise RunError(f"--mode {mode}: scenario {scenario} has no such runs (its modes: {', '.join(have)})")

@@ -16,12 +16,6 @@ __all__ = ["Check", "INTERACTION", "SETTLE_MARGIN_S", "TRACKING", "by_scenario",
 SETTLE_MARGIN_S = 0.5
 
 
-def _bound_kind(tr: Trace) -> str:
-    s = tr.spec
-    return {"none": "none", "ff": "zero", "nric": "unbounded"}.get(
-        s.mode, "config f(dq)" if s.alpha is None else "constant alpha*w")
-
-
 def free_motion_mask(setup: Setup, t: np.ndarray, plate_force: np.ndarray) -> np.ndarray:
     """True where no interaction (plate contact, push) acts, nor did within SETTLE_MARGIN_S."""
     mask = np.ones(len(t), dtype=bool)
@@ -53,9 +47,8 @@ def run_metrics(setup: Setup, tr: Trace, ideal: Trace) -> dict:
 
     T = min(len(tr.t), len(ideal.t))
     tm = mt.tracking_metrics(tr.p[:T], tr.R[:T], ideal.p[:T], ideal.R[:T])
-    e = {"scenario": setup.name, "run": tr.spec.label, "mode": tr.spec.mode,
-         "alpha": tr.spec.alpha if tr.spec.mode in ("ff", "bounded") else None,
-         "bound": _bound_kind(tr), **tm._asdict()}
+    e = {"scenario": setup.name, "run": tr.spec.label, "mode": tr.spec.mode, "alpha": tr.spec.alpha,
+         "bound": tr.spec.bound_kind, **tm._asdict()}
     e.update(get_scenario(setup.name).metrics(setup, tr, ideal))
     e["fault_ticks"] = int(np.count_nonzero(tr.fault))
     e["duration_s"] = float(tr.t[-1])

@@ -4,7 +4,7 @@ control rate, recording a :class:`~bcfe_tools.scenarios.trace.Trace`.
 The controller sees only the plant's measurements (q, q̇, t). The recorder reads the
 plant's ground-truth TCP pose and plate force, which is what the scenario metrics compare.
 Every run of a set uses the same seed, so any sensor-noise realisation is common to all
-modes and differences come from the controller alone. (With the bundled plant the seeded
+runs and differences come from the controller alone. (With the bundled plant the seeded
 noise is only in the reported joint torque, which the controller does not read, so the
 closed loop is deterministic whatever the seed.)
 """
@@ -16,14 +16,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from bcfe_tools.errors import RunError
 from bcfe_tools.robot import Robot
 from bcfe_tools.scenarios.base import Setup
 from bcfe_tools.scenarios.trace import RunSpec, Trace
 
-#: Mode the ideal motion is run in: with no friction and perfect sensors there is no
-#: disturbance, so every mode reduces to the nominal closed loop (checked by a test).
-IDEAL_MODE = "none"
 #: Velocity the friction feed-forward is evaluated at. "nominal" (q̇_n of the nominal plant)
 #: rather than the controller's default "measured": with the differenced, filtered encoder
 #: velocity the smoothed Coulomb term flips sign on velocity noise at rest and drives a
@@ -83,18 +79,15 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
         on_tick: called as on_tick(k, n_steps) every 500 ticks (progress).
         ff_velocity: ``nominal`` or ``measured``, passed to the controller.
     """
-    from bcfe_tools.control import MODES, BoundedNric
+    from bcfe_tools.control import BoundedNric
     from bcfe_tools.plant import Plant
 
-    if spec.mode not in MODES:
-        raise RunError(f"unknown mode '{spec.mode}' (expected one of: {', '.join(MODES)})")
     dt = 1.0 / float(cfg.control_rate_hz)
     plant = Plant(robot, profile, seed=seed, scene=make_scene(scenario, spec.ideal), ideal=spec.ideal)
-    mode = IDEAL_MODE if spec.ideal else spec.mode
-    alpha = spec.alpha if mode == "bounded" else None
     with warnings.catch_warnings(record=True) as caught:  # kept in the trace, reported once by the runner
         warnings.simplefilter("always")
-        ctrl = BoundedNric(robot, cfg, mode=mode, alpha=alpha, space="task", dt=dt, ff_velocity=ff_velocity)
+        ctrl = BoundedNric(robot, cfg, bound=spec.bound, compensate=spec.compensate, space="task", dt=dt,
+                           ff_velocity=ff_velocity)
         m = plant.reset(scenario.q0)
         ctrl.reset(m.q, m.dq)
     steps = int(round(scenario.duration / dt)) + 1

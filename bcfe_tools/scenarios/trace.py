@@ -5,30 +5,99 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from bcfe_tools.control.bound import Bound, ConstantBound, FittedBound, NoBound, ZeroBound
+from bcfe_tools.errors import RunError
+
+#: The run families of ``bcfe run --mode``: the nominal controller alone, feed-forward with
+#: the estimator (bound 0), a bounded run (α·w or the config's f(q̇)), plain NRIC (no bound).
+MODES = ("none", "ff", "bounded", "nric")
+
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One run: scenario name, controller mode, constant α (None: the config's f(q̇) for
-    ``bounded``; unused otherwise) and whether the plant is the ideal (friction-free) one."""
+    """One run: scenario name, run name (unique within the scenario), the controller's bound
+    and compensate flag (``BoundedNric(bound=..., compensate=...)``), and whether the plant is
+    the ideal (friction-free, perfect sensors) one. Build the usual ones with
+    :func:`none_run`, :func:`ff_run`, :func:`bounded_run`, :func:`fitted_run`,
+    :func:`nric_run` and :func:`ideal_run`."""
 
     scenario: str
-    mode: str
-    alpha: float | None = None
+    name: str
+    bound: Bound
+    compensate: bool = True
     ideal: bool = False
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.bound, Bound):
+            raise RunError(f"run {self.scenario}/{self.name}: bound must be a bcfe_tools.control bound, "
+                           f"got {self.bound!r}")
 
     @property
     def label(self) -> str:
         """Short name used in tables, legends and file names, e.g. ``bounded-a15``."""
-        if self.ideal:
-            return "ideal"
-        if self.mode == "bounded":
-            return "bounded-fitted" if self.alpha is None else f"bounded-a{self.alpha:g}"
-        return self.mode
+        return "ideal" if self.ideal else self.name
 
     @property
     def key(self) -> str:
         """``<scenario>/<label>``: unique within a set of runs."""
         return f"{self.scenario}/{self.label}"
+
+    @property
+    def mode(self) -> str:
+        """The run's family in :data:`MODES`, from its bound and compensate flag."""
+        if not self.compensate:
+            return "none"
+        if isinstance(self.bound, ZeroBound):
+            return "ff"
+        if isinstance(self.bound, NoBound):
+            return "nric"
+        return "bounded"
+
+    @property
+    def alpha(self) -> float | None:
+        """The constant bound scale α [N m] (0 for a zero bound), None for the others."""
+        if not self.compensate:
+            return None
+        if isinstance(self.bound, ConstantBound):
+            return float(self.bound.alpha)
+        return 0.0 if isinstance(self.bound, ZeroBound) else None
+
+    @property
+    def bound_kind(self) -> str:
+        """What bounds the compensation: none (no compensation), zero, constant alpha*w,
+        config f(dq) or unbounded."""
+        return self.bound.kind if self.compensate else "none"
+
+
+def none_run(scenario: str) -> RunSpec:
+    """The nominal controller alone on the measured state (no feed-forward, no compensation)."""
+    return RunSpec(scenario, "none", ZeroBound(), compensate=False)
+
+
+def ff_run(scenario: str) -> RunSpec:
+    """Feed-forward with the estimator only: bound 0, Λ = I."""
+    return RunSpec(scenario, "ff", ZeroBound())
+
+
+def bounded_run(scenario: str, alpha: float) -> RunSpec:
+    """The paper's constant bound α·w [N m], named ``bounded-a<α>``."""
+    return RunSpec(scenario, f"bounded-a{float(alpha):g}", ConstantBound(float(alpha)))
+
+
+def fitted_run(scenario: str) -> RunSpec:
+    """The config's fitted bound f_i(|q̇|), named ``bounded-fitted``."""
+    return RunSpec(scenario, "bounded-fitted", FittedBound())
+
+
+def nric_run(scenario: str) -> RunSpec:
+    """Plain NRIC: no bound, Λ = 0."""
+    return RunSpec(scenario, "nric", NoBound())
+
+
+def ideal_run(scenario: str) -> RunSpec:
+    """The ideal motion: the nominal controller on the friction-free plant with perfect
+    sensors; with no disturbance every run family reduces to it."""
+    return RunSpec(scenario, "ideal", ZeroBound(), compensate=False, ideal=True)
 
 
 @dataclass(frozen=True)
