@@ -12,7 +12,7 @@ import timeit
 
 import numpy as np
 
-from bcfe_tools.bounds.config import BoundTable, default_config, evaluate_bounds
+from bcfe_tools.config import BoundTable, default_config, evaluate_bounds
 
 
 def per_call(fn, number: int = 20000) -> float:

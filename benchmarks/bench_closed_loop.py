@@ -17,7 +17,7 @@ import time
 import mujoco
 import numpy as np
 
-from bcfe_tools.bounds.config import default_config
+from bcfe_tools.config import default_config
 from bcfe_tools.control import BoundedNric, ConstantBound
 from bcfe_tools.plant import Plant, load_profile
 from bcfe_tools.robot import load_robot

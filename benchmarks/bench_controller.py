@@ -14,7 +14,7 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from bcfe_tools.bounds.config import default_config
+from bcfe_tools.config import default_config
 from bcfe_tools.control import BoundedNric, ConstantBound, FittedBound, JointTarget, NoBound, TaskTarget, ZeroBound
 from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.robot import load_robot

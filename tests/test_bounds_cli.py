@@ -9,7 +9,7 @@ import pytest
 
 from bcfe_cli._common import run_guarded
 from bcfe_cli.main import app
-from bcfe_tools.bounds.config import default_config, load_config
+from bcfe_tools.config import default_config, load_config
 from bcfe_tools.bounds.synthetic import write_identify_folder
 
 

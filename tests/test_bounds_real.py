@@ -7,7 +7,7 @@ import pytest
 
 from bcfe_cli._common import run_guarded
 from bcfe_cli.main import app
-from bcfe_tools.bounds.config import load_config
+from bcfe_tools.config import load_config
 
 pytestmark = pytest.mark.slow
 

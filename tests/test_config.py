@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import tomli_w
 
-from bcfe_tools.bounds.config import (
+from bcfe_tools.config import (
     BoundTable,
     ControllerConfig,
     NricGains,
@@ -83,7 +83,8 @@ MALFORMED = [
     ("nric.Kd", [1.0] * 6, ["key 'nric.Kd'", "unknown key"]),
     ("friction.joint0.Fx", 1.0, ["key 'friction.joint0.Fx'", "unknown key"]),
     ("control_rate_hz", "fast", ["key 'control_rate_hz'", "expected a number", "string"]),
-    ("control_rate_hz", 0.0, ["key 'control_rate_hz'", "expected > 0"]),
+    ("control_rate_hz", 0.0, ["key 'control_rate_hz'", "expected ≥ 100"]),
+    ("control_rate_hz", 1e12, ["key 'control_rate_hz'", "out of range value 1e+12", "expected ≤ 20000"]),
     ("schema_version", 2, ["key 'schema_version'", "unsupported version 2"]),
     ("schema_version", 1.0, ["key 'schema_version'", "expected an integer"]),
     ("robot", 7, ["key 'robot'", "expected a string"]),
@@ -109,7 +110,7 @@ MALFORMED = [
     ("bound.joint0.value", [-15.0], ["key 'bound.joint0.value[0]'", "negative"]),
     ("friction.joint0.model", "coulomb", ["key 'friction.joint0.model'", "expected one of: static, lugre, none"]),
     ("friction.joint0.Fv2", _DEL, ["key 'friction.joint0.Fv2'", "missing"]),
-    ("friction.joint0.Fv2", 0.0, ["key 'friction.joint0'", "invalid static parameters"]),
+    ("friction.joint0.Fv2", 0.0, ["key 'friction.joint0.Fv2'", "expected > 0"]),
     ("friction.joint0.Fc", -2.0, ["key 'friction.joint0.Fc'", "negative"]),
     ("nominal", {"joint_space": {"kp": [1.0] * 6, "kv": [1.0] * 6}}, ["key 'nominal.task_space'", "missing"]),
 ]
@@ -161,3 +162,38 @@ def test_relative_robot_path_resolves_beside_the_config(tmp_path, raw):
     doc["robot"] = "arm.xml"
     cfg = load_config(_write(tmp_path, doc))
     assert cfg.robot == str((tmp_path / "arm.xml").resolve()) and cfg.n == 6
+
+
+def test_loading_reads_joint_names_without_building_models(tmp_path, raw, monkeypatch):
+    """Loading a config parses the model's joint names from its XML: no MuJoCo or pinocchio model
+    is built (both loaders are made to fail), and the names equal the full loader's."""
+    import shutil
+
+    import bcfe_tools.robot as robot_mod
+    from bcfe_tools.config._joints import joint_names
+    from bcfe_tools.paths import robot_file
+
+    shutil.copy(robot_file("indy7"), tmp_path / "arm2.xml")
+    want = robot_mod.load_robot(tmp_path / "arm2.xml").joint_names
+    pendulum = robot_mod.load_robot(robot_file("indy7").parents[3] / "tests" / "data" / "pendulum.xml") \
+        if (robot_file("indy7").parents[3] / "tests" / "data" / "pendulum.xml").is_file() else None
+
+    def refuse(path):
+        raise AssertionError(f"a simulator model was built for {path}")
+
+    monkeypatch.setattr(robot_mod, "_load_mujoco", refuse)
+    monkeypatch.setattr(robot_mod, "_load_pinocchio", refuse)
+    doc = copy.deepcopy(raw)
+    doc["robot"] = "arm2.xml"
+    cfg = load_config(_write(tmp_path, doc))
+    assert cfg.joint_names == want
+    if pendulum is not None:
+        assert joint_names(str(pendulum.path)) == pendulum.joint_names
+
+
+def test_unknown_key_lists_the_known_ones(tmp_path, raw):
+    """An unknown key's message lists the keys the table accepts."""
+    doc = copy.deepcopy(raw)
+    doc["nric"]["Kd"] = [1.0] * 6
+    with pytest.raises(ConfigError, match=r"key 'nric.Kd': unknown key \(expected one of: K, gamma, Kp, KI\)"):
+        load_config(_write(tmp_path, doc))

@@ -8,7 +8,7 @@ import pinocchio as pin
 import pytest
 from scipy import signal
 
-from bcfe_tools.bounds.config import BoundTable, ControllerConfig, JointGains, NricGains, TaskGains, default_config
+from bcfe_tools.config import BoundTable, ControllerConfig, JointGains, NricGains, TaskGains, default_config
 from bcfe_tools.control import BoundedNric, ConstantBound, JointTarget, NoBound, TaskTarget
 from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.errors import ConfigError

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bcfe_tools.bounds.config import BoundTable
+from bcfe_tools.config import BoundTable
 from bcfe_tools.control import _kernels as K
 from bcfe_tools.control.feedforward import friction_feedforward, pack_friction
 from bcfe_tools.friction import LugreParams, StaticParams

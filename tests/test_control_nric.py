@@ -5,7 +5,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from bcfe_tools.bounds.config import BoundTable, default_config
+from bcfe_tools.config import BoundTable, default_config
 from bcfe_tools.control import (BoundedNric, ConstantBound, ControlError, FittedBound, JointTarget, NoBound,
                                 TaskTarget, ZeroBound, alpha_bound, friction_feedforward, split_compensation)
 from bcfe_tools.dynamics import RigidBody
@@ -306,7 +306,7 @@ def test_the_controller_package_never_imports_the_plant():
     import sys
 
     code = ("import sys, warnings; warnings.simplefilter('ignore');"
-            "from bcfe_tools.robot import load_robot; from bcfe_tools.bounds.config import default_config;"
+            "from bcfe_tools.robot import load_robot; from bcfe_tools.config import default_config;"
             "from bcfe_tools.control import BoundedNric;"
             "BoundedNric(load_robot('indy7'), default_config('indy7'), space='joint').reset([0, -0.5, 1.5, 0, 1, 0]);"
             "print(sorted(m for m in sys.modules if m.startswith('bcfe_tools.plant')))")

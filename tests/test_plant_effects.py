@@ -1,7 +1,6 @@
 """The ground-truth effects the fitted models do not capture, each switchable (issue 2, §3)."""
 from __future__ import annotations
 
-import dataclasses
 
 import numpy as np
 import pytest
@@ -91,7 +90,7 @@ def test_motor_heats_to_the_thermal_steady_state(robot, rb):
 def test_hot_motor_has_less_friction(robot, rb):
     """At 45 °C sliding friction is Fc (1 − α_c ΔT) sign v + σ2 (1 − α_v ΔT) v, below the cold value."""
     base = _only(thermal=True)
-    hot = dataclasses.replace(base, thermal=dataclasses.replace(base.thermal, initial=45.0, ambient=45.0))
+    hot = base.replace(thermal={**base.thermal.model_dump(), "initial": 45.0, "ambient": 45.0})
     jt = base.joints["joint0"]
     result = {}
     for name, prof in (("cold", base), ("hot", hot)):

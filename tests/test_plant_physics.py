@@ -1,7 +1,6 @@
 """Physics of the simulated plant against independent truth (issue 2, section 3)."""
 from __future__ import annotations
 
-import dataclasses
 
 import numpy as np
 import pytest
@@ -144,7 +143,7 @@ def test_one_ms_step_converges_to_fine_integration(robot, rb, name, j):
     jt = base.joints[robot.joint_names[j]]
     runs = []
     for sub in (1, 16):
-        plant = Plant(robot, dataclasses.replace(base, substeps=sub), seed=0)
+        plant = Plant(robot, base.replace(substeps=sub), seed=0)
         plant.reset(Q0)
         q, f = np.empty(1500), np.empty(1500)
         extra = np.zeros(6)
@@ -165,7 +164,7 @@ def test_slow_velocity_loop_has_no_numerical_limit_cycle(robot, rb, name, j):
     v, ticks = 0.02, 3000
     ripple = []
     for sub in (1, 8):
-        plant = Plant(robot, dataclasses.replace(load_profile(name), substeps=sub), seed=0)
+        plant = Plant(robot, load_profile(name).replace(substeps=sub), seed=0)
         m = plant.reset(Q0)
         J = rb.mass_matrix(Q0).diagonal()
         kp, kd, ki = 3 * J * 80.0 ** 2, 3 * np.maximum(J, 0.5) * 80.0, J[j] * 80.0 ** 3

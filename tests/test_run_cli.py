@@ -7,7 +7,7 @@ import pytest
 
 from bcfe_cli._common import run_guarded
 from bcfe_cli.main import app
-from bcfe_tools.bounds.config import default_config, save_config
+from bcfe_tools.config import default_config, save_config
 
 REQUIRED = {"mode", "alpha", "rms_position_error_m", "max_position_error_m", "rms_orientation_error_rad"}
 EXP2 = {"peak_plate_force_n", "mean_plate_force_n", "push_displacement_m", "return_time_s"}

@@ -1,8 +1,6 @@
-"""Compensation bounds f_i(|q̇|) from identification residuals, and the controller config.
+"""Compensation bounds f_i(|q̇|) from identification residuals (the tables go into the
+controller config, :mod:`bcfe_tools.config`).
 
-- :mod:`.config` / :mod:`.schema` — ``bcfe.toml``: :class:`~.schema.ControllerConfig`,
-  :class:`~.schema.BoundTable`, gains, ``load_config`` / ``save_config`` / ``default_config``
-  (validates every key; messages in :mod:`._check`).
 - :mod:`.quantile` — distribution-free confidence bounds on a coverage quantile, with an
   effective sample size for autocorrelated samples.
 - :mod:`.fit` — per-joint velocity-dependent bound from a residual table (issue 4 §2), and

@@ -26,7 +26,7 @@ import numpy as np
 
 from bcfe_tools.bounds.quantile import QuantileBound, min_samples, quantile_bounds, samples_for_level
 from bcfe_tools.bounds.residuals import JointResiduals
-from bcfe_tools.bounds.schema import BoundTable
+from bcfe_tools.config import BoundTable
 from bcfe_tools.errors import FitError
 
 PAPER_WEIGHTS = (1.0, 1.0, 1.0, 0.5, 0.5, 0.5)  # the paper's f = α (1, 1, 1, .5, .5, .5), Sec. V

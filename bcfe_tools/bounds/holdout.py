@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numpy as np
 
 from bcfe_tools.bounds.residuals import read_residuals
-from bcfe_tools.bounds.schema import ControllerConfig
+from bcfe_tools.config import ControllerConfig
 from bcfe_tools.errors import RunError
 from bcfe_tools.friction import LugreParams, StaticParams
 

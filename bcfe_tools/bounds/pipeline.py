@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from bcfe_tools.bounds.config import default_config_path, load_config, save_config
+from bcfe_tools.config import default_config_path, load_config, save_config
 from bcfe_tools.bounds.fit import (
     PAPER_WEIGHTS,
     BoundComparison,
@@ -27,7 +27,7 @@ from bcfe_tools.bounds.fit import (
 from bcfe_tools.bounds.holdout import HeldOut, held_out_coverage
 from bcfe_tools.bounds.report import BinCoverage, bin_coverage, plot_joint
 from bcfe_tools.bounds.residuals import read_identification, read_residuals
-from bcfe_tools.bounds.schema import BoundTable, ControllerConfig
+from bcfe_tools.config import BoundTable, ControllerConfig
 from bcfe_tools.errors import ConfigError, RunError
 from bcfe_tools.runs import default_out, latest_stage, staged_output
 

@@ -8,7 +8,7 @@ from typing import NamedTuple
 import numpy as np
 
 from bcfe_tools.bounds.fit import VelocityBound
-from bcfe_tools.bounds.schema import BoundTable
+from bcfe_tools.config import BoundTable
 
 
 class BinCoverage(NamedTuple):

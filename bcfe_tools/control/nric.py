@@ -50,7 +50,7 @@ class BoundedNric:
 
     Args:
         robot: :class:`~bcfe_tools.robot.Robot` (its pinocchio model is the nominal plant).
-        cfg: :class:`~bcfe_tools.bounds.config.ControllerConfig` for the same joints.
+        cfg: :class:`~bcfe_tools.config.ControllerConfig` for the same joints.
         bound: the compensation bound f_i(|q̇|) of the λ law (:mod:`~bcfe_tools.control.bound`):
             ``FittedBound()`` (the config's tables), ``ConstantBound(alpha, weights)`` (α·w),
             ``ZeroBound()`` (Λ = I) or ``NoBound()`` (Λ = 0, plain NRIC).

@@ -7,7 +7,7 @@
 See docs/plant.md for the physics, the sensors and every profile key.
 """
 from bcfe_tools.plant.plant import Measurement, Plant
-from bcfe_tools.plant.profile import (
+from bcfe_tools.config.profile import (
     Effects,
     JointTruth,
     PlateMaterial,

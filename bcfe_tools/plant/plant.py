@@ -14,7 +14,7 @@ import numpy as np
 
 from bcfe_tools.errors import ProfileError
 from bcfe_tools.plant import _kernels as K
-from bcfe_tools.plant.profile import Profile
+from bcfe_tools.config.profile import Profile
 from bcfe_tools.plant.scene import PLATE_NAME, Scene, build_model
 
 _NOISE_BLOCK = 4096  # control ticks of torque noise drawn at once
@@ -44,7 +44,7 @@ class Plant:
 
     Args:
         robot: a :class:`~bcfe_tools.robot.Robot`.
-        profile: a validated :class:`~bcfe_tools.plant.profile.Profile` whose joints match
+        profile: a validated :class:`~bcfe_tools.config.profile.Profile` whose joints match
             the robot's joint names (ProfileError otherwise).
         seed: seed of the sensor noise.
         scene: plate and push (:class:`~bcfe_tools.plant.scene.Scene`).

@@ -112,7 +112,7 @@ class Scene:
 def build_model(robot, scene: Scene, material, timestep: float):
     """The robot's MuJoCo model with the scene's plate added; timestep [s].
 
-    ``material`` is the profile's :class:`~bcfe_tools.plant.profile.PlateMaterial`.
+    ``material`` is the profile's :class:`~bcfe_tools.config.profile.PlateMaterial`.
     """
     import mujoco
 

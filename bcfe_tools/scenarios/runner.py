@@ -48,7 +48,7 @@ class RunContext:
 def resolve_config(config: str | os.PathLike | None, root=None) -> tuple[object, Path | None]:
     """(config, path) from ``--config`` (file or folder holding bcfe.toml), else the newest
     ``runs/*/fit-bound/bcfe.toml``, else the bundled defaults (path None)."""
-    from bcfe_tools.bounds.config import default_config, load_config
+    from bcfe_tools.config import default_config, load_config
 
     if config is not None:
         p = Path(config).expanduser()
@@ -65,7 +65,7 @@ def resolve_config(config: str | os.PathLike | None, root=None) -> tuple[object,
 
 
 def _load(ctx: RunContext):
-    from bcfe_tools.bounds.config import default_config, load_config
+    from bcfe_tools.config import default_config, load_config
     from bcfe_tools.plant import load_profile
     from bcfe_tools.robot import load_robot
 

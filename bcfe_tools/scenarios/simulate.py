@@ -73,7 +73,7 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
     """Run ``spec`` on ``scenario`` for ``scenario.duration`` seconds at the config's rate.
 
     Args:
-        cfg: the controller config (``bcfe_tools.bounds.config.ControllerConfig``).
+        cfg: the controller config (``bcfe_tools.config.ControllerConfig``).
         profile: the plant profile (``bcfe_tools.plant.load_profile``).
         seed: plant noise seed (recorded in the trace).
         on_tick: called as on_tick(k, n_steps) every 500 ticks (progress).

@@ -46,7 +46,7 @@ def identify(out: Path) -> dict:
 
 def fit_bound(ident: Path, out: Path) -> dict:
     """The fitted config's feed-forward and bound tables, plus bounds.json."""
-    from bcfe_tools.bounds.config import load_config
+    from bcfe_tools.config import load_config
 
     _cli(["fit-bound", str(ident), *FIT_BOUND, "--out", str(out)])
     cfg = load_config(out / "bcfe.toml")
