@@ -166,17 +166,13 @@ def test_relative_robot_path_resolves_beside_the_config(tmp_path, raw):
 
 def test_loading_reads_joint_names_without_building_models(tmp_path, raw, monkeypatch):
     """Loading a config parses the model's joint names from its XML: no MuJoCo or pinocchio model
-    is built (both loaders are made to fail), and the names equal the full loader's."""
+    is built (both loaders are made to fail)."""
     import shutil
 
     import bcfe_tools.robot as robot_mod
-    from bcfe_tools.config._joints import joint_names
     from bcfe_tools.paths import robot_file
 
     shutil.copy(robot_file("indy7"), tmp_path / "arm2.xml")
-    want = robot_mod.load_robot(tmp_path / "arm2.xml").joint_names
-    pendulum = robot_mod.load_robot(robot_file("indy7").parents[3] / "tests" / "data" / "pendulum.xml") \
-        if (robot_file("indy7").parents[3] / "tests" / "data" / "pendulum.xml").is_file() else None
 
     def refuse(path):
         raise AssertionError(f"a simulator model was built for {path}")
@@ -185,10 +181,22 @@ def test_loading_reads_joint_names_without_building_models(tmp_path, raw, monkey
     monkeypatch.setattr(robot_mod, "_load_pinocchio", refuse)
     doc = copy.deepcopy(raw)
     doc["robot"] = "arm2.xml"
-    cfg = load_config(_write(tmp_path, doc))
-    assert cfg.joint_names == want
-    if pendulum is not None:
-        assert joint_names(str(pendulum.path)) == pendulum.joint_names
+    assert load_config(_write(tmp_path, doc)).joint_names == tuple(f"joint{i}" for i in range(6))
+
+
+def test_xml_joint_names_equal_the_full_loader():
+    """The XML reader gives the full loader's joint names, in model order, for every bundled robot
+    (MJCF and URDF, locked joints left out) and the test pendulum (a comment with '--' in it)."""
+    from pathlib import Path
+
+    from bcfe_tools.config._joints import _mjcf_names, _urdf_names
+    from bcfe_tools.paths import bundled_robots, robot_file
+    from bcfe_tools.robot import load_robot
+
+    files = [robot_file(n) for n in bundled_robots()] + [Path(__file__).parent / "data" / "pendulum.xml"]
+    for p in files:
+        parse = _urdf_names if p.suffix == ".urdf" else _mjcf_names
+        assert parse(p) == load_robot(p).joint_names, p
 
 
 def test_unknown_key_lists_the_known_ones(tmp_path, raw):

@@ -49,10 +49,11 @@ def _mjcf_names(path: Path) -> tuple[str, ...]:
 
 
 def _urdf_names(path: Path) -> tuple[str, ...]:
-    """Movable joints in pinocchio's order: depth-first from the root link, children in file order."""
+    """The joints bcfe drives (revolute or continuous, no ``<mimic>``; the others are locked by
+    :mod:`bcfe_tools.robots.urdf`), depth-first from the root link, children in file order."""
     root = _parse(path)
-    joints = [j for j in root.iter("joint") if j.get("type") not in ("fixed", None)]
-    every = list(root.iter("joint"))
+    joints = [j for j in root.findall("joint") if j.get("type") in ("revolute", "continuous") and j.find("mimic") is None]
+    every = root.findall("joint")
     children: dict[str, list[ET.Element]] = {}
     child_links = set()
     for j in every:
@@ -61,7 +62,7 @@ def _urdf_names(path: Path) -> tuple[str, ...]:
             raise _Unsupported
         children.setdefault(p.get("link"), []).append(j)
         child_links.add(c.get("link"))
-    roots = [ln.get("name") for ln in root.iter("link") if ln.get("name") not in child_links]
+    roots = [ln.get("name") for ln in root.findall("link") if ln.get("name") not in child_links]
     if len(roots) != 1:
         raise _Unsupported
     movable = {id(j) for j in joints}
