@@ -7,7 +7,7 @@ named as in the robot model:
     optional: ddq_<joint> [rad/s²], temp_<joint> [°C]
 
 :func:`read_log` validates everything once (columns, joint names, finite values, strictly
-increasing time, enough samples, units that look like degrees) and raises
+increasing time, enough samples, units: :mod:`.units`) and raises
 :class:`~bcfe_tools.errors.LogError` naming the file, column and row.
 """
 from __future__ import annotations
@@ -19,11 +19,11 @@ from pathlib import Path
 import numpy as np
 
 from bcfe_tools.errors import LogError
+from bcfe_tools.identify import units
 
 REQUIRED = ("q", "dq", "tau")
 OPTIONAL = ("ddq", "temp")
 MIN_SAMPLES = 100
-_DEG_LIMIT = 2 * np.pi + 0.5  # [rad] |q| beyond this (without joint limits) looks like degrees
 
 
 @dataclass(frozen=True)
@@ -50,12 +50,16 @@ class Log:
         source: the file it was read from ("" for a log made in memory).
         sweep: for a log made by our sweep, swept joint → facts about its experiment (the
             velocity gain chosen by the damping check); not part of the file format.
+        notes: conversions made on reading (time unit, datetimes, unwrapped 2π jumps).
+        warnings: what could not be checked on reading (e.g. units of an unlimited joint).
     """
 
     t: np.ndarray
     joints: dict[str, JointLog]
     source: str = ""
     sweep: dict = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -159,25 +163,35 @@ def _numeric(frame, col: str, path: Path) -> np.ndarray:
     return values
 
 
-def read_log(path: str | os.PathLike, robot=None) -> Log:
+def read_log(path: str | os.PathLike, robot=None, rate: float | None = None) -> Log:
     """Read and validate a log file (CSV or Parquet).
 
     Args:
         path: the file.
         robot: a :class:`~bcfe_tools.robot.Robot`; when given, every logged joint must be one
             of its joints and positions are checked against its limits.
+        rate: sample rate [Hz] of a log without a ``t`` column (``--rate``): t = i / rate.
 
     Raises:
-        LogError: missing or unknown columns, unknown joints, NaN/inf, non-increasing or
-            duplicate timestamps, fewer than ``MIN_SAMPLES`` rows, values that look like
-            degrees, an empty or unreadable file. The message names file, column and row.
+        LogError: missing or unknown columns, unknown joints, NaN/inf, bool or date columns,
+            non-increasing or duplicate timestamps, fewer than ``MIN_SAMPLES`` rows, units that
+            are not rad, rad/s and s (:mod:`.units`), an empty or unreadable file. The message
+            names file, column and row. Conversions made (datetime or ms time, 2π wraps) are
+            listed in ``Log.notes``.
     """
     path = Path(path)
     frame = _read_table(path)
     columns = [str(c) for c in frame.columns]
     frame.columns = columns
-    if "t" not in columns:
-        raise LogError(f"{path}: missing time column 't' [s] (columns found: {', '.join(columns[:12])})")
+    notes: list[str] = []
+    if "t" not in columns and rate is None:
+        raise LogError(f"{path}: missing time column 't' [s] (columns found: {', '.join(columns[:12])}); "
+                       f"for a log sampled at a constant rate give it with --rate HZ")
+    if "t" in columns and rate is not None:
+        raise LogError(f"{path}: the log has a time column 't'; --rate is only for logs without one")
+    if len(set(columns)) != len(columns):
+        dup = next(c for c in columns if columns.count(c) > 1)
+        raise LogError(f"{path}: column '{dup}' appears more than once")
     names: list[str] = []
     for c in columns:
         if c == "t":
@@ -202,41 +216,55 @@ def read_log(path: str | os.PathLike, robot=None) -> Log:
                                f"(each joint needs q_, dq_ and tau_ columns)")
     if len(frame) < MIN_SAMPLES:
         raise LogError(f"{path}: only {len(frame)} rows; at least {MIN_SAMPLES} samples are needed")
-    t = _numeric(frame, "t", path)
+    if rate is not None:
+        if not (np.isfinite(rate) and rate > 0):
+            raise LogError(f"--rate must be a positive sample rate in Hz, got {rate}")
+        t = np.arange(len(frame)) / float(rate)
+        notes.append(f"no time column: t = row / {rate:g} Hz (--rate)")
+    else:
+        t, note = units.datetime_seconds(frame, path)
+        if t is None:
+            units.check_dtype(frame, "t", path)
+            t = _numeric(frame, "t", path)
+        else:
+            notes.append(note)
+    for c in columns:
+        if c != "t":
+            units.check_dtype(frame, c, path)
     dt = np.diff(t)
     if (dt <= 0).any():
         i = int(np.flatnonzero(dt <= 0)[0]) + 1
         kind = "duplicate" if dt[i - 1] == 0 else "decreasing"
         raise LogError(f"{path}: column 't', {_row_text(path, i)}: {kind} timestamp {t[i]:.6g} s after "
                        f"{t[i - 1]:.6g} s (time must be strictly increasing)")
+    sig = {n: {p: _numeric(frame, f"{p}_{n}", path) for p in REQUIRED} for n in names}
+    # the time unit first (a few wrap jumps do not move the median ratio), then the wraps
+    ratios = {n: r for n in names if (r := units.derivative_ratio(t, sig[n]["q"], sig[n]["dq"])) is not None}
+    scale, unit = units.time_scale(path, ratios)
+    if unit is not None:
+        t = t / scale
+        notes.append(f"column 't' is in {unit} (every joint's dq is ~{scale:.0e}× the derivative of q over t): "
+                     f"converted to s")
+    for n in names:
+        w = units.unwrap(sig[n]["q"], sig[n]["dq"], t)
+        if w.jumps:
+            sig[n]["q"] = w.q
+            notes.append(f"q_{n}: {w.jumps} jump(s) of a multiple of 2π that dq_{n} does not explain were "
+                         f"unwrapped (a continuous joint read in [0, 2π)?)")
+    ratios = {n: r for n in names if (r := units.derivative_ratio(t, sig[n]["q"], sig[n]["dq"])) is not None}
+    if unit is None and not ratios and float(np.median(np.diff(t))) >= 0.5:
+        raise LogError(f"{path}: column 't': the median sample interval is {np.median(np.diff(t)):.6g} s and no "
+                       f"joint moves enough to check the unit — is t in ms? (t must be in s)")
+    warnings = []
+    for n in names:
+        units.check_ratio(path, n, ratios.get(n))
+        w = units.check_ranges(path, n, sig[n]["q"], sig[n]["dq"], robot, lambda i: _row_text(path, i))
+        if w:
+            warnings.append(w)
     joints = {}
     for n in names:
-        sig = {p: _numeric(frame, f"{p}_{n}", path) for p in REQUIRED}
         opt = {p: (_numeric(frame, f"{p}_{n}", path) if f"{p}_{n}" in columns else None) for p in OPTIONAL}
-        _check_units(path, n, sig["q"], sig["dq"], t, robot)
-        joints[n] = JointLog(**sig, **opt)
+        joints[n] = JointLog(**sig[n], **opt)
     for arr in [t] + [a for j in joints.values() for a in (j.q, j.dq, j.tau, j.ddq, j.temp) if a is not None]:
         arr.setflags(write=False)
-    return Log(t=t, joints=joints, source=str(path))
-
-
-def _check_units(path: Path, joint: str, q: np.ndarray, dq: np.ndarray, t: np.ndarray, robot) -> None:
-    """Reject positions/velocities that look like degrees (LogError naming column and row)."""
-    limit = _DEG_LIMIT
-    if robot is not None:
-        k = robot.joint_index(joint)
-        lim = max(abs(robot.lower[k]), abs(robot.upper[k]))
-        if np.isfinite(lim):
-            limit = lim + 0.2
-    i = int(np.argmax(np.abs(q)))
-    if abs(q[i]) > limit:
-        raise LogError(f"{path}: column 'q_{joint}', {_row_text(path, i)}: {q[i]:.6g} rad is beyond the joint's "
-                       f"range (±{limit:.3g} rad) — the log looks like it is in degrees; convert to rad")
-    # a velocity column in deg/s while q is in rad: dq ≈ 57.3 × the derivative of q
-    dq_num = np.gradient(q, t)
-    moving = np.abs(dq_num) > 1e-3
-    if moving.sum() > 50:
-        ratio = np.median(np.abs(dq[moving]) / np.abs(dq_num[moving]))
-        if 20.0 < ratio < 200.0:
-            raise LogError(f"{path}: column 'dq_{joint}' is about {ratio:.0f}× the time derivative of "
-                           f"'q_{joint}' — it looks like deg/s; convert to rad/s")
+    return Log(t=t, joints=joints, source=str(path), notes=tuple(notes), warnings=tuple(warnings))

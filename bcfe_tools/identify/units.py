@@ -1,0 +1,172 @@
+"""Units and types of a log's columns, judged from the signals themselves (docs/log-format.md).
+
+The checks, in the order :func:`bcfe_tools.identify.log.read_log` applies them:
+
+- types: every column numeric (a bool or text column is refused); a ``t`` column of
+  datetimes (datetime64, or ISO text) becomes seconds from the first sample, with a note.
+- wraps: a position jump of a multiple of 2π that the logged velocity does not explain
+  (|Δq − q̇ Δt| > π) is a wrap of a continuous joint's [0, 2π) reading: unwrapped, with a note.
+- the derivative ratio r = median |q̇_logged| / |Δq/Δt| over moving samples (common to all
+  joints for the time unit): r ≈ 1 is consistent; r ≈ 10³, 10⁶, 10⁹ on every moving joint
+  means ``t`` is in ms, µs or ns (converted, with a note); r ≈ 57 means q̇ in deg/s, r ≈ 1/57
+  q in degrees (refused); anything else outside [0.5, 2] is refused naming the ratio.
+- ranges: |q| beyond the joint's range only where the joint has limits (degrees, refused);
+  |q̇| beyond 1.5 × the joint's velocity limit (deg/s, refused). Where neither a position nor
+  a velocity limit is known the unit cannot be verified: a warning says so.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from bcfe_tools.errors import LogError
+
+RATIO_OK = (0.5, 2.0)  # accepted range of the derivative ratio r
+TIME_SCALES = {1e3: "ms", 1e6: "µs", 1e9: "ns"}
+DEG = 180.0 / np.pi
+V_LIMIT_FACTOR = 1.5  # |q̇| beyond this × the velocity limit is refused as deg/s
+DIFF_SPAN_S = 0.01  # [s] half-span of the central difference of q (averages encoder steps)
+
+
+@dataclass(frozen=True)
+class Unwrapped:
+    """Positions with their 2π wraps removed [rad] (T,) and how many jumps were removed."""
+
+    q: np.ndarray
+    jumps: int
+
+
+def unwrap(q: np.ndarray, dq: np.ndarray, t: np.ndarray) -> Unwrapped:
+    """Remove jumps of a multiple of 2π that the velocity does not explain: where
+    |Δq − q̇ Δt| > π, Δq is replaced by Δq − 2π k, k = round((Δq − q̇ Δt)/2π)."""
+    dqs = np.diff(q)
+    pred = 0.5 * (dq[1:] + dq[:-1]) * np.diff(t)
+    k = np.round((dqs - pred) / (2 * np.pi))
+    jump = (np.abs(dqs - pred) > np.pi) & (k != 0)
+    if not jump.any():
+        return Unwrapped(q, 0)
+    corr = np.concatenate([[0.0], np.cumsum(np.where(jump, -2 * np.pi * k, 0.0))])
+    return Unwrapped(q + corr, int(jump.sum()))
+
+
+def derivative_ratio(t: np.ndarray, q: np.ndarray, dq: np.ndarray) -> float | None:
+    """Median of |q̇_logged| / |Δq/Δt| [-] over samples where the joint moves (a central
+    difference over ±``DIFF_SPAN_S`` in samples of the median interval); None without motion.
+
+    Moving: |q̇| above 5 % of its 99th percentile and the position change over the span
+    beyond 10 × the smallest position step (so encoder quantisation does not count)."""
+    n = t.shape[0]
+    step = np.median(np.diff(t))
+    # the span in samples is chosen for seconds and for ms alike: at least 2, at most n/20
+    k = int(np.clip(round(DIFF_SPAN_S / step) if step < 1.0 else 10, 2, max(n // 20, 2)))
+    if n <= 2 * k + 10:
+        return None
+    dqn = (q[2 * k:] - q[:-2 * k]) / (t[2 * k:] - t[:-2 * k])
+    v = dq[k:-k]
+    dpos = np.abs(q[2 * k:] - q[:-2 * k])
+    steps = np.abs(np.diff(q))
+    quantum = float(np.min(steps[steps > 0])) if np.any(steps > 0) else 0.0
+    top = float(np.percentile(np.abs(v), 99))
+    moving = (np.abs(v) > 0.05 * top) & (dpos > 10 * quantum) & (np.abs(dqn) > 0) & (np.sign(v) == np.sign(dqn))
+    if top <= 0 or moving.sum() < 50:
+        return None
+    return float(np.median(np.abs(v[moving]) / np.abs(dqn[moving])))
+
+
+def time_scale(path, ratios: dict[str, float]) -> tuple[float, str | None]:
+    """(divisor for ``t``, its unit name or None) from the joints' derivative ratios: every
+    moving joint at ~10³ (10⁶, 10⁹) means ``t`` is in ms (µs, ns)."""
+    if not ratios:
+        return 1.0, None
+    for scale, unit in TIME_SCALES.items():
+        if all(0.5 * scale < r < 2.0 * scale for r in ratios.values()):
+            return scale, unit
+    return 1.0, None
+
+
+def check_ratio(path, joint: str, r: float | None) -> None:
+    """Refuse a joint whose velocity is not the time derivative of its position."""
+    if r is None or RATIO_OK[0] <= r <= RATIO_OK[1]:
+        return
+    if 0.5 * DEG < r < 2.0 * DEG:
+        what = f"column 'dq_{joint}' is about {r:.0f}× the time derivative of 'q_{joint}' — it looks like deg/s " \
+               f"while q is in rad; convert dq to rad/s"
+    elif 0.5 / DEG < r < 2.0 / DEG:
+        what = f"the time derivative of 'q_{joint}' is about {1 / r:.0f}× 'dq_{joint}' — q looks like degrees " \
+               f"while dq is in rad/s; convert q to rad"
+    else:
+        what = f"column 'dq_{joint}' is {r:.3g}× the time derivative of 'q_{joint}' (expected 1: q in rad, " \
+               f"dq in rad/s, t in s; a motor-side velocity or a time column in other units?)"
+    raise LogError(f"{path}: {what}")
+
+
+def check_ranges(path, joint: str, q: np.ndarray, dq: np.ndarray, robot, row_text) -> str | None:
+    """Refuse positions beyond a limited joint's range and velocities beyond 1.5 × its velocity
+    limit (both look like degrees); returns a warning when neither limit is known."""
+    lim_q, lim_v = np.inf, np.inf
+    if robot is not None:
+        k = robot.joint_index(joint)
+        lim_q = max(abs(robot.lower[k]), abs(robot.upper[k]))
+        lim_v = float(robot.velocity_limit[k])
+    else:
+        lim_q = 2 * np.pi + 0.5  # no model: a revolute joint's reading beyond one turn
+    if np.isfinite(lim_q):
+        i = int(np.argmax(np.abs(q)))
+        if abs(q[i]) > lim_q + 0.2:
+            raise LogError(f"{path}: column 'q_{joint}', {row_text(i)}: {q[i]:.6g} rad is beyond the joint's "
+                           f"range (±{lim_q + 0.2:.3g} rad) — the log looks like it is in degrees; convert to rad")
+    if np.isfinite(lim_v):
+        i = int(np.argmax(np.abs(dq)))
+        if abs(dq[i]) > V_LIMIT_FACTOR * lim_v:
+            raise LogError(f"{path}: column 'dq_{joint}', {row_text(i)}: {dq[i]:.6g} rad/s is beyond "
+                           f"{V_LIMIT_FACTOR:g}× the joint's velocity limit ({lim_v:.3g} rad/s) — the log looks "
+                           f"like it is in deg/s; convert to rad/s")
+    if not np.isfinite(lim_q) and not np.isfinite(lim_v):
+        return (f"joint '{joint}' has neither a position nor a velocity limit in the model: the units of "
+                f"q_{joint}/dq_{joint} could not be verified (the same numbers in degrees would pass; make sure "
+                f"they are rad and rad/s)")
+    return None
+
+
+def check_dtype(frame, col: str, path) -> None:
+    """LogError for a column whose dtype is bool or a date/time (numbers or text are read on)."""
+    import pandas as pd
+
+    s = frame[col]
+    if pd.api.types.is_bool_dtype(s):
+        raise LogError(f"{path}: column '{col}' holds true/false values (dtype bool); expected numbers "
+                       f"({'s' if col == 't' else 'rad, rad/s, N m'})")
+    if pd.api.types.is_datetime64_any_dtype(s) or pd.api.types.is_timedelta64_dtype(s):
+        raise LogError(f"{path}: column '{col}' holds dates/times (dtype {s.dtype}); expected numbers")
+
+
+def datetime_seconds(frame, path) -> tuple[np.ndarray | None, str | None]:
+    """``t`` as seconds from the first sample when it holds datetimes or durations (dtype
+    datetime64/timedelta64, or ISO-8601 text), with a note; (None, None) otherwise."""
+    import pandas as pd
+
+    s = frame["t"]
+    if pd.api.types.is_datetime64_any_dtype(s) or pd.api.types.is_timedelta64_dtype(s):
+        kind = str(s.dtype)
+    elif s.dtype == object and len(s) and isinstance(s.iloc[0], str) and not _is_number(s.iloc[0]):
+        try:
+            s = pd.to_datetime(s, format="ISO8601")
+        except (ValueError, TypeError):
+            return None, None
+        kind = "ISO-8601 date-time text"
+    else:
+        return None, None
+    if s.isna().any():
+        i = int(np.flatnonzero(s.isna().to_numpy())[0])
+        raise LogError(f"{path}: column 't', row {i + 1}: empty time value")
+    ns = (s - s.iloc[0]).to_numpy().astype("timedelta64[ns]").astype(np.int64)
+    return ns.astype(float) * 1e-9, f"column 't' holds {kind}: converted to seconds from the first sample"
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False

@@ -1,0 +1,98 @@
+"""Units and types of a log's columns (issue 9 D1–D3, degrees): converted with a note, or
+refused with one line naming file and column, exit code 2, nothing written."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import synthlogs as S
+from bcfe_cli._common import run_guarded
+from bcfe_cli.main import app
+
+
+def _run(frame, tmp_path, capsys, suffix=".csv", robot=S.WHEEL):
+    path = tmp_path / f"log{suffix}"
+    frame.to_csv(path, index=False) if suffix == ".csv" else frame.to_parquet(path, index=False)
+    capsys.readouterr()
+    out = tmp_path / "out"
+    code = run_guarded(app, ["identify", "--log", str(path), "--robot", str(robot), "--out", str(out), "--json"])
+    cap = capsys.readouterr()
+    err = " ".join(cap.err.split())  # rich wraps long lines
+    return code, (json.loads(cap.out) if code == 0 else None), err, out, path
+
+
+def _refused(frame, tmp_path, capsys, *words, suffix=".csv", robot=S.WHEEL):
+    code, _, err, out, path = _run(frame, tmp_path, capsys, suffix, robot)
+    assert code == 2 and "error:" in err and err.count("error:") == 1 and "Traceback" not in err
+    assert str(path) in err and not out.exists()
+    for w in words:
+        assert w in err, (w, err)
+    return err
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+@pytest.mark.parametrize("as_int", [False, True])
+def test_time_in_milliseconds_is_converted_with_a_note(tmp_path, capsys, suffix, as_int):
+    """t in ms (float or integer, CSV or Parquet) is converted to s with a note; the fit is unchanged."""
+    f = S.sweep()
+    ref = _run(f, tmp_path, capsys)[1]["joints"]["spin"]["static"]
+    g = f.copy()
+    g["t"] = np.round(g["t"] * 1000).astype("int64") if as_int else g["t"] * 1000
+    code, doc, err, _, _ = _run(g, tmp_path, capsys, suffix)
+    assert code == 0 and "in ms" in err and any("ms" in n for n in doc["log"]["notes"])
+    got = doc["joints"]["spin"]["static"]
+    for k in ref:
+        assert abs(got[k] - ref[k]) <= 1e-3 * abs(ref[k]), k
+    assert len(doc["joints"]["spin"]["plateaus"]) == 16
+
+
+def test_bool_torque_column_is_refused(tmp_path, capsys):
+    """A Parquet torque column of dtype bool is refused naming the column."""
+    f = S.sweep()
+    f["tau_spin"] = f["tau_spin"] > 0
+    _refused(f, tmp_path, capsys, "tau_spin", "bool", suffix=".parquet")
+
+
+def test_datetime_time_is_converted_to_seconds(tmp_path, capsys):
+    """A datetime64 time column becomes seconds from the first sample, with a note."""
+    f = S.sweep()
+    g = f.copy()
+    g["t"] = pd.Timestamp("2026-01-01 12:00:00") + pd.to_timedelta(g["t"], unit="s")
+    code, doc, err, _, _ = _run(g, tmp_path, capsys, ".parquet")
+    assert code == 0 and "seconds from the first sample" in err
+    assert abs(doc["log"]["dt_median"] - 1e-3) < 1e-6
+    assert abs(doc["joints"]["spin"]["static"]["Fc"] - S.TRUTH["Fc"]) < 0.03
+
+
+def test_positions_in_degrees_with_velocity_in_rad_are_refused(tmp_path, capsys):
+    """Small motions (|q| < 3.4°) logged in degrees while dq is in rad/s: the derivative ratio refuses them."""
+    t = np.arange(4000) * 1e-3
+    v = 0.05 * np.sin(2 * np.pi * 0.5 * t)
+    q = np.cumsum(v) * 1e-3
+    f = pd.DataFrame({"t": t, "q_hinge": np.degrees(q), "dq_hinge": v, "tau_hinge": np.sin(t)})
+    assert np.max(np.abs(f["q_hinge"])) < 3.4
+    _refused(f, tmp_path, capsys, "q_hinge", "degrees", robot=S.PENDULUM)
+
+
+def test_sweep_in_degrees_is_refused_by_the_velocity_limit(tmp_path, capsys):
+    """q and dq both in degrees (consistent, |q| within the range): speeds beyond the velocity limit refuse it."""
+    from bcfe_tools.robot import load_robot
+
+    rob = load_robot("indy7")
+    t = np.arange(6000) * 1e-3
+    q = 0.04 * np.sin(2 * np.pi * 0.5 * t)  # [rad] a 2.3° motion at up to 0.126 rad/s = 7.2 °/s
+    cols = {"t": t}
+    for n in rob.joint_names:
+        cols.update({f"q_{n}": np.degrees(q), f"dq_{n}": np.degrees(np.gradient(q, t)), f"tau_{n}": np.zeros_like(t)})
+    f = pd.DataFrame(cols)
+    assert np.max(np.abs(f["q_joint0"])) < 3.05
+    _refused(f, tmp_path, capsys, "velocity limit", "deg/s", robot="indy7")
+
+
+def test_units_that_cannot_be_verified_are_warned(tmp_path, capsys):
+    """A joint with neither position nor velocity limits: identification runs and warns about units."""
+    code, _, err, _, _ = _run(S.sweep(), tmp_path, capsys)
+    assert code == 0 and "could not be verified" in err
