@@ -15,6 +15,8 @@ from rich.table import Table
 from bcfe_cli._common import console, err_console
 from bcfe_tools.errors import LogError
 
+METHODS = ("auto", "plateaus", "trajectory")
+
 
 def _parse_floats(text: str, what: str) -> np.ndarray:
     try:
@@ -39,6 +41,12 @@ def identify(
     out: Optional[Path] = typer.Option(None, help="Output folder (default runs/<stamp>/identify)."),
     workers: int = typer.Option(2, min=1, help="Processes for the sweeps and fits (joints are independent)."),
     as_json: bool = typer.Option(False, "--json", help="Print identification.json to stdout."),
+    method: str = typer.Option("auto", "--method", help="auto | plateaus | trajectory: constant-velocity plateaus, "
+                                                         "or τ − RNEA along any motion with the base inertial "
+                                                         "parameters identified too (auto: plateaus where enough)."),
+    rate: Optional[float] = typer.Option(None, "--rate", min=1e-6, help="Sample rate [Hz] of a --log without a 't' column."),
+    explain: bool = typer.Option(False, "--explain", help="Also draw explain.png: the log with every candidate "
+                                                          "segment coloured (used, rejected and why)."),
 ) -> None:
     """Identify joint friction: constant-velocity and presliding sweeps, then casadi/IPOPT fits
     of the paper's static model and LuGre. Writes log.parquet, identification.json,
@@ -51,6 +59,8 @@ def identify(
     from bcfe_tools.runs import default_out, staged_output
 
     t_start = time.perf_counter()
+    if method not in METHODS:
+        raise typer.BadParameter(f"--method must be one of {', '.join(METHODS)}; got '{method}'")
     rob = load_robot(robot)
     pose_arr = None
     if pose is not None:
@@ -66,7 +76,7 @@ def identify(
     show = err_console if as_json else console
     timings: dict[str, float] = {}
     if log is not None:
-        data = read_log(log, rob)
+        data = read_log(log, rob, rate=rate)
         if wanted is not None:
             missing = [j for j in wanted if j not in data.joints]
             if missing:
@@ -74,6 +84,8 @@ def identify(
                                f"(it holds {', '.join(data.joint_names)})")
         source, run_seed = "log", None
     else:
+        if rate is not None:
+            raise typer.BadParameter("--rate is for a --log without a 't' column")
         from bcfe_tools.identify.sweep import run_sweeps
         from bcfe_tools.plant import load_profile
 
@@ -95,22 +107,30 @@ def identify(
     fit_log = data if wanted is None else Log(t=data.t, joints={j: data.joints[j] for j in wanted}, source=data.source)
     t0 = time.perf_counter()
     with show.status("fitting friction models (casadi/IPOPT)…"):
-        ident = identify_log(fit_log, rob, pose_arr, workers=workers)
+        ident = identify_log(fit_log, rob, pose_arr, workers=workers, method=method)
     timings["fitting"] = time.perf_counter() - t0
     extra = {"robot_model": str(rob.path), "plant_profile": plant if source == "sim" else None,
              "log_file": str(log) if log is not None else None}
     if source == "sim":
         extra["sweep"] = {j: data.sweep[j] for j in fit_log.joint_names if j in data.sweep}
-    doc = identification_dict(ident, run_seed, source, extra)
+    doc = identification_dict(ident, run_seed, source, extra, log=data)
     out_dir = Path(out) if out is not None else default_out("identify")
     with staged_output(out_dir) as tmp:
         write_outputs(tmp, ident, data, doc)
+        if explain:
+            from bcfe_tools.identify.explain import explain_figure
+
+            explain_figure(ident, tmp / "explain.png")
         timings["total"] = time.perf_counter() - t_start
         doc["timings_s"].update(timings)
         (tmp / "identification.json").write_text(json.dumps(doc, indent=2) + "\n")
     _summary(show, doc, out_dir)
     if as_json:
         typer.echo(json.dumps(doc, indent=2))
+
+
+def _num(x) -> str:
+    return "nan" if x is None else f"{x:.4g}"
 
 
 def _summary(show, doc: dict, out_dir: Path) -> None:
@@ -140,9 +160,22 @@ def _summary(show, doc: dict, out_dir: Path) -> None:
         if not sw["damping_accepted"]:
             show.print(f"[yellow]warning:[/] {name}: the slow probe plateaus still stick-slip at the largest sweep "
                        f"gain (Kd {sw['kd']:.3g} N m s/rad); the Stribeck region may be unresolved")
+    for note in (doc.get("log") or {}).get("notes", []):
+        show.print(f"note: {note}")
+    for w in (doc.get("log") or {}).get("warnings", []):
+        show.print(f"[yellow]warning:[/] {w}")
     for name, j in doc["joints"].items():
         for w in j.get("warnings", []):
             show.print(f"[yellow]warning:[/] {name}: {w}")
+        off = j.get("offset")
+        if off:
+            show.print(f"{name}: torque offset {off['value']:.4g} ± {off['stderr']:.2g} N m (fitted; removed from "
+                       f"the friction)")
+        for m, reps in (j.get("parameters") or {}).items():
+            for k, r in reps.items():
+                if not r["identified"] and not (k in ("sigma0", "sigma1") and j["lugre"] is None):
+                    show.print(f"[yellow]not identified:[/] {name} {m}.{k} = {_num(r['value'])}: {r['reason']}"
+                               + (f"; fallback: {r['fallback']}" if r["fallback"] else ""))
     t = doc["timings_s"]
     parts = ", ".join(f"{k} {v:.1f} s" for k, v in t.items() if k in ("simulation", "fitting", "total"))
     show.print(f"wrote {out_dir} ({parts})")

@@ -53,10 +53,29 @@ def test_too_few_plateaus_raise_fit_error():
         fit_static(V[:3], np.ones(3), "wrist")
 
 
-def test_one_direction_raises_fit_error():
-    """Plateaus in one direction only raise FitError."""
-    with pytest.raises(FitError, match="both directions"):
-        fit_lugre_steady(V[:12], lugre_steady_state(V[:12], 5, 6, 0.03, 2), "j")
+def test_one_direction_fits_the_symmetric_model():
+    """Plateaus in one direction only (negative here) give the symmetric model, without an offset."""
+    v = -np.abs(V[:12])
+    r = fit_lugre_steady(v, lugre_steady_state(v, 5, 6, 0.03, 2), "j")
+    assert abs(r.params["Fc"] - 5) < 0.05 and abs(r.params["sigma2"] - 2) < 0.05
+    s = fit_static(v, lugre_steady_state(v, 5, 6, 0.03, 2), "j")
+    assert "offset" not in s.extra and s.extra["both_directions"] == 0.0 and s.params["Fc"] > 4
+
+
+def test_solver_noise_is_clipped_into_the_bounds():
+    """Data that pull Fc below zero give Fc = 0 exactly (IPOPT's bound relaxation gave -2e-8)."""
+    f = np.sign(V) * (-0.05 + 3 * (1 - np.exp(-np.abs(V) / 0.5)))
+    r = fit_static(V, f, "j", offset=False)
+    assert r.params["Fc"] == 0.0 and all(val >= 0 for val in fit_lugre_steady(V, f, "j").params.values())
+
+
+def test_offset_is_recovered_with_its_stderr():
+    """A 0.2 N m torque offset on both directions is found within 3 standard errors, Fc unchanged."""
+    rng = np.random.default_rng(3)
+    f = static_friction(V, 1.0, 2.0, 0.3) + 0.2 + rng.normal(0, 0.01, V.size)
+    r = fit_static(V, f, "j")
+    assert abs(r.extra["offset"] - 0.2) < 3 * r.extra["offset_stderr"] + 1e-3
+    assert 0 < r.extra["offset_stderr"] < 0.02 and abs(r.params["Fc"] - 1.0) < 0.03
 
 
 def _presliding(seed=0, s0=5e4, s1=300.0, J=3.0):

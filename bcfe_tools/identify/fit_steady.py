@@ -8,6 +8,12 @@ solving the non-negative linear least squares on a log grid of that scale (so IP
 starts in a wrong valley), then IPOPT refines all parameters together in scaled form.
 Every plateau point has equal weight: plateau errors are dominated by systematic effects
 (ripple, load, temperature), not by the sample noise their standard errors measure.
+
+Where plateaus exist in both directions the static fit carries a torque offset b [N m]
+(a sensor bias: τ_f,measured = τ_f + b), reported with its standard error; with one
+direction only the symmetric model is fitted without it (the offset and the Coulomb level
+cannot be told apart). IPOPT may return a value a hair outside a bound (its bound
+relaxation, e.g. Fc = −3e-8): every solution is clipped into its bounds before use.
 """
 from __future__ import annotations
 
@@ -22,68 +28,105 @@ from bcfe_tools.identify.nlp import FitResult, casadi_jacobian, jacobian_stderr,
 MIN_POINTS = 6
 
 
-def _check(v: np.ndarray, f: np.ndarray, joint: str, model: str) -> None:
+def _check(v: np.ndarray, f: np.ndarray, joint: str, model: str) -> bool:
+    """Enough points; returns True when both directions are present."""
     if v.shape[0] < MIN_POINTS:
         raise FitError(f"joint '{joint}', model {model}: only {v.shape[0]} plateaus found, "
                        f"at least {MIN_POINTS} are needed (constant-velocity sweeps at several speeds)")
-    if not (np.any(v > 0) and np.any(v < 0)):
-        raise FitError(f"joint '{joint}', model {model}: plateaus in one direction only; "
-                       f"both directions are needed")
+    return bool(np.any(v > 0) and np.any(v < 0))
 
 
-def _grid_start(v: np.ndarray, f: np.ndarray, scales: np.ndarray, basis) -> tuple[float, np.ndarray]:
-    """Best (scale, linear coefficients ≥ 0) over a grid by non-negative least squares."""
+def both_directions(v: np.ndarray) -> bool:
+    """True when the plateau velocities [rad/s] include both signs."""
+    v = np.asarray(v, float)
+    return bool(np.any(v > 0) and np.any(v < 0))
+
+
+def _grid_start(v: np.ndarray, f: np.ndarray, scales: np.ndarray, basis, sw=None) -> tuple[float, np.ndarray]:
+    """Best (scale, linear coefficients ≥ 0) over a grid by non-negative least squares
+    (rows scaled by ``sw`` = √weights when given)."""
     best = (np.inf, scales[0], None)
     for s in scales:
         A = basis(v, s)
-        coef, rnorm = nnls(A, f)
+        coef, rnorm = nnls(A, f) if sw is None else nnls(A * sw[:, None], f * sw)
         if rnorm < best[0]:
             best = (rnorm, s, coef)
     return best[1], best[2]
 
 
-def fit_static(v: np.ndarray, f: np.ndarray, joint: str = "?") -> FitResult:
-    """Fit Fc [N m], Fv1 [N m], Fv2 [rad/s] of the paper's static model to plateau points.
+def fit_static(v: np.ndarray, f: np.ndarray, joint: str = "?", offset: bool | None = None,
+               weights: np.ndarray | None = None) -> FitResult:
+    """Fit Fc [N m], Fv1 [N m], Fv2 [rad/s] of the paper's static model to plateau points,
+    plus a torque offset b [N m] (``offset``; default: when both directions are present):
 
-    Args: v: plateau velocities [rad/s] (m,); f: plateau mean friction [N m] (m,).
+        f = sign(v)[Fc + Fv1(1 − exp(−|v|/Fv2))] + b
+
+    Args: v: plateau velocities [rad/s] (m,); f: plateau mean friction [N m] (m,);
+    weights: per-point weights ≥ 0 (m,) (trajectory mode's samples), default equal.
+    The offset and its standard error are in ``extra["offset"]``, ``extra["offset_stderr"]``;
+    ``extra["Fv2_at_bound"]`` is 1 when Fv2 ended on a bound of its search range.
     """
     v, f = np.asarray(v, float), np.asarray(f, float)
-    _check(v, f, joint, "static")
+    both = _check(v, f, joint, "static")
+    with_b = both if offset is None else bool(offset and both)
     av = np.abs(v)
     fmax = max(float(np.max(np.abs(f))), 1e-9)
     s_lo, s_hi = 0.2 * av.min(), 20.0 * av.max()
+    sg = np.sign(v)
+    f_fit = f if both else np.abs(f) * sg  # one direction: the symmetric model on |f|
 
     def basis(vv, s):
-        sg = np.sign(vv)
-        return np.column_stack([sg, sg * -np.expm1(-np.abs(vv) / s)])
+        cols = [np.sign(vv), np.sign(vv) * -np.expm1(-np.abs(vv) / s)]
+        return np.column_stack(cols)
 
-    s0, (c0, c1) = _grid_start(v, f, np.geomspace(s_lo, s_hi, 60), basis)
-    scale = np.array([fmax, fmax])
-    u = ca.SX.sym("u", 3)  # Fc/fmax, Fv1/fmax, log10(Fv2)
+    b0 = 0.0  # start of the offset; IPOPT refines it with the rest
+    sw = None if weights is None else np.sqrt(np.asarray(weights, float))
+    s0, (c0, c1) = _grid_start(v, f_fit, np.geomspace(s_lo, s_hi, 60), basis, sw)
+    n_u = 4 if with_b else 3
+    u = ca.SX.sym("u", n_u)  # Fc/fmax, Fv1/fmax, log10(Fv2)[, b/fmax]
     Fc, Fv1, Fv2 = u[0] * fmax, u[1] * fmax, 10 ** u[2]
-    r = static_friction(ca.DM(v), Fc, Fv1, Fv2, sign=ca.DM(np.sign(v))) - ca.DM(f)
+    r = static_friction(ca.DM(v), Fc, Fv1, Fv2, sign=ca.DM(sg)) - ca.DM(f_fit)
     u0 = [c0 / fmax, c1 / fmax, np.log10(s0)]
     lb = [0.0, 0.0, np.log10(s_lo)]
     ub = [10.0, 50.0, np.log10(s_hi)]
+    if with_b:
+        r = r + u[3] * fmax
+        u0, lb, ub = u0 + [b0 / fmax], lb + [-1.0], ub + [1.0]
+    if sw is not None:
+        r = r * ca.DM(sw)
     x, status, it = solve_least_squares(u, r, u0, lb, ub, joint=joint, model="static")
-    p = np.array([x[0] * scale[0], x[1] * scale[1], 10 ** x[2]])
+    x = np.clip(x, lb, ub)  # IPOPT's bound relaxation (e.g. Fc = -3e-8)
+    p = np.array([x[0] * fmax, x[1] * fmax, 10 ** x[2]])
     J, res = casadi_jacobian(u, r, x)
     se_u = jacobian_stderr(J, res)
-    se = np.array([se_u[0] * scale[0], se_u[1] * scale[1], se_u[2] * np.log(10) * p[2]])
-    rms = float(np.sqrt(np.mean(res ** 2)))
+    se = np.array([se_u[0] * fmax, se_u[1] * fmax, se_u[2] * np.log(10) * p[2]])
+    rms = float(np.sqrt(np.mean(res ** 2) if sw is None else np.sum(res ** 2) / max(np.sum(sw ** 2), 1e-300)))
     names = ("Fc", "Fv1", "Fv2")
+    at_bound = float(x[2] <= lb[2] + 1e-6 or x[2] >= ub[2] - 1e-6)
+    extra = {"Fv2_at_bound": at_bound, "both_directions": float(both)}
+    if with_b:
+        extra.update(offset=float(x[3] * fmax), offset_stderr=float(se_u[3] * fmax))
     return FitResult("static", dict(zip(names, map(float, p))), dict(zip(names, map(float, se))),
-                     rms, int(v.shape[0]), status, it)
+                     rms, int(v.shape[0]), status, it, extra=extra)
 
 
-def fit_lugre_steady(v: np.ndarray, f: np.ndarray, joint: str = "?") -> FitResult:
-    """Fit Fc, Fs [N m], vs [rad/s], σ2 [N m s/rad] of LuGre's steady state to plateau points."""
+def fit_lugre_steady(v: np.ndarray, f: np.ndarray, joint: str = "?", no_hump: bool = False) -> FitResult:
+    """Fit Fc, Fs [N m], vs [rad/s], σ2 [N m s/rad] of LuGre's steady state to plateau points
+    (``f`` with any torque offset already removed; one direction: the symmetric model).
+
+    ``no_hump=True`` fits Fc and σ2 only, with Fs = Fc (no Stribeck effect) and vs fixed at
+    the slowest plateau speed: the fallback when the data have no plateau slow enough to
+    see a hump (:mod:`.identifiability`)."""
     v, f = np.asarray(v, float), np.asarray(f, float)
-    _check(v, f, joint, "lugre")
+    both = _check(v, f, joint, "lugre")
+    if not both:
+        f = np.abs(f) * np.sign(v)
     av = np.abs(v)
     fmax = max(float(np.max(np.abs(f))), 1e-9)
     s2_scale = fmax / av.max()
     vs_lo, vs_hi = 0.3 * av.min(), 0.5 * av.max()
+    if no_hump:
+        return _fit_lugre_flat(v, f, joint, fmax, s2_scale, float(av.min()))
 
     def basis(vv, s):
         sg = np.sign(vv)
@@ -97,6 +140,7 @@ def fit_lugre_steady(v: np.ndarray, f: np.ndarray, joint: str = "?") -> FitResul
     lb = [0.0, 0.0, np.log10(vs_lo), 0.0]
     ub = [10.0, 10.0, np.log10(vs_hi), 10.0]
     x, status, it = solve_least_squares(u, r, u0, lb, ub, joint=joint, model="lugre")
+    x = np.clip(x, lb, ub)  # IPOPT's bound relaxation
     J, res = casadi_jacobian(u, r, x)
     n, p_ = J.shape
     s2r = float(res @ res) / max(n - p_, 1)
@@ -108,8 +152,28 @@ def fit_lugre_steady(v: np.ndarray, f: np.ndarray, joint: str = "?") -> FitResul
     vals = np.array([x[0] * fmax, (x[0] + x[1]) * fmax, vs_v, x[3] * s2_scale])
     rms = float(np.sqrt(np.mean(res ** 2)))
     names = ("Fc", "Fs", "vs", "sigma2")
+    extra = {"hump_se": float(np.sqrt(max(cov_u[1, 1], 0.0)) * fmax),
+             "vs_at_bound": float(x[2] <= lb[2] + 1e-6 or x[2] >= ub[2] - 1e-6)}
     return FitResult("lugre_steady", dict(zip(names, map(float, vals))), dict(zip(names, map(float, se))),
-                     rms, int(v.shape[0]), status, it)
+                     rms, int(v.shape[0]), status, it, extra=extra)
+
+
+def _fit_lugre_flat(v, f, joint, fmax, s2_scale, vs_fixed) -> FitResult:
+    """LuGre's steady state with Fs = Fc: f = sign(v) Fc + σ2 v, bounded linear least squares."""
+    u = ca.SX.sym("u", 2)
+    r = ca.DM(np.sign(v)) * u[0] * fmax + ca.DM(v) * u[1] * s2_scale - ca.DM(f)
+    A = np.column_stack([np.sign(v), v])
+    c0, _ = nnls(A, f)
+    lb, ub = [0.0, 0.0], [10.0, 10.0]
+    x, status, it = solve_least_squares(u, r, [c0[0] / fmax, c0[1] / s2_scale], lb, ub, joint=joint, model="lugre")
+    x = np.clip(x, lb, ub)
+    J, res = casadi_jacobian(u, r, x)
+    se_u = jacobian_stderr(J, res)
+    Fc, s2 = float(x[0] * fmax), float(x[1] * s2_scale)
+    params = {"Fc": Fc, "Fs": Fc, "vs": vs_fixed, "sigma2": s2}
+    stderr = {"Fc": float(se_u[0] * fmax), "Fs": float("nan"), "vs": float("nan"), "sigma2": float(se_u[1] * s2_scale)}
+    return FitResult("lugre_steady", params, stderr, float(np.sqrt(np.mean(res ** 2))), int(v.shape[0]),
+                     status, it, extra={"no_hump": 1.0})
 
 
 def static_curve(params: dict, v: np.ndarray) -> np.ndarray:

@@ -25,7 +25,8 @@ def _clean(x):
     return x
 
 
-def identification_dict(ident: Identification, seed: int | None, source: str, extra: dict | None = None) -> dict:
+def identification_dict(ident: Identification, seed: int | None, source: str, extra: dict | None = None,
+                        log: Log | None = None) -> dict:
     """The content of ``identification.json`` (SI units; non-finite numbers become null)."""
     joints = {}
     for name, ji in ident.joints.items():
@@ -49,14 +50,32 @@ def identification_dict(ident: Identification, seed: int | None, source: str, ex
             "velocity_range": [float(np.min(np.abs(v))), float(np.max(np.abs(v)))],
             "solver_status": {"static": ji.static.status, "lugre_steady": ji.lugre_steady.status,
                               "lugre_presliding": pre.status if pre is not None else None},
-            "warnings": [] if pre is not None else [
+            "warnings": list(ji.warnings) + ([] if pre is not None else [
                 "no presliding segment found: LuGre sigma0, sigma1 unknown ('lugre' is null, "
-                "'lugre_steady' holds Fc, Fs, vs, sigma2); log a slow torque ramp below breakaway to get them"],
+                "'lugre_steady' holds Fc, Fs, vs, sigma2); log a slow torque ramp below breakaway to get them"]),
+            "method": ji.method,
+            "offset": ({"value": ji.offset, "stderr": ji.static.extra.get("offset_stderr")}
+                       if "offset" in ji.static.extra else None),
+            "parameters": {m: {k: r.as_dict() for k, r in reps.items()} for m, reps in ji.parameters.items()},
+            "not_identified": [f"{m}.{k}" for m, reps in ji.parameters.items() for k, r in reps.items()
+                               if not r.identified],
             "plateaus": [{"velocity": p.velocity, "friction": p.friction, "stderr": p.stderr, "n": p.n}
                          for p in ji.points],
+            "segments": ([{"t0": c.t0, "t1": c.t1, "start": c.start, "stop": c.stop, "velocity": c.velocity,
+                           "accepted": c.accepted, "reason": c.reason} for c in ji.scan.candidates]
+                         if ji.scan is not None else []),
+            "velocity_noise": ji.scan.noise if ji.scan is not None else None,
+            "plateau_coverage": ji.scan.coverage if ji.scan is not None else None,
         }
     doc = {"robot": ident.robot, "seed": seed, "source": source, "units": "SI (N m, rad, rad/s, N m s/rad, N m/rad)",
-           "joints": joints, "timings_s": ident.timings}
+           "joints": joints, "timings_s": ident.timings, "method": ident.method}
+    if ident.inertial is not None:
+        doc["trajectory"] = ident.inertial.as_dict()
+    if log is not None:
+        dt = np.diff(log.t)
+        doc["log"] = {"notes": list(log.notes), "warnings": list(log.warnings), "samples": len(log),
+                      "dt_median": float(np.median(dt)), "dt_min": float(dt.min()), "dt_max": float(dt.max()),
+                      "irregular": bool(dt.max() > 1.5 * dt.min())}
     if extra:
         doc.update(extra)
     return _clean(doc)

@@ -12,11 +12,13 @@ import numpy as np
 
 from bcfe_tools.errors import FitError, LogError
 from bcfe_tools.identify.fit_presliding import fit_presliding
-from bcfe_tools.identify.fit_steady import fit_lugre_steady, fit_static, lugre_curve, static_curve
+from bcfe_tools.identify.fit_steady import both_directions, fit_lugre_steady, fit_static, lugre_curve, static_curve
+from bcfe_tools.identify.identifiability import ParameterReport, assess_lugre, assess_static, stribeck_resolved
 from bcfe_tools.identify.log import Log
 from bcfe_tools.identify.nlp import FitResult
 from bcfe_tools.identify.samples import FrictionSamples, PlateauPoint, friction_samples, plateau_point
-from bcfe_tools.identify.segments import Plateau, Presliding, find_plateaus, find_presliding
+from bcfe_tools.identify.segments import Plateau, PlateauScan, Presliding, find_presliding, scan_plateaus
+
 
 
 
@@ -34,7 +36,9 @@ class JointIdentification:
         plateaus and their mean friction; static, lugre_steady, presliding: fit results
         (presliding is None when the log has no presliding segment: then LuGre's σ0, σ1
         are unknown and only its steady state is reported); presliding_segments: the
-        segments used for σ0, σ1.
+        segments used for σ0, σ1; scan: every candidate plateau with its verdict;
+        offset: the torque offset b [N m] removed before the LuGre fits (0 with one direction);
+        parameters: model → parameter → :class:`ParameterReport`; warnings: for the user.
     """
 
     joint: str
@@ -45,6 +49,11 @@ class JointIdentification:
     lugre_steady: FitResult
     presliding: FitResult | None
     presliding_segments: list[Presliding]
+    scan: PlateauScan | None = None
+    offset: float = 0.0
+    parameters: dict[str, dict[str, ParameterReport]] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
+    method: str = "plateaus"
 
     @property
     def lugre(self) -> dict[str, float] | None:
@@ -63,31 +72,54 @@ class Identification:
     robot: str
     joints: dict[str, JointIdentification]
     timings: dict[str, float] = field(default_factory=dict)
+    method: str = "plateaus"
+    inertial: object | None = None  # trajectory mode's InertialReport
 
 
 def identify_joint(joint: str, s: FrictionSamples) -> JointIdentification:
-    """Detect segments and fit both models for one joint's friction samples."""
-    plateaus = find_plateaus(s.t, s.q, s.dq)
+    """Detect segments and fit both models for one joint's friction samples (plateau method)."""
+    scan = scan_plateaus(s.t, s.q, s.dq)
+    plateaus = scan.plateaus
+    rejected = sum(not c.accepted for c in scan.candidates)
     if not plateaus:
-        raise FitError(f"joint '{joint}': no constant-velocity plateau found in the log "
-                       f"(hold the joint at several constant speeds in both directions)")
+        raise FitError(f"joint '{joint}': no constant-velocity plateau found in the log ({rejected} candidate(s) "
+                       f"rejected, see --explain; hold the joint at several constant speeds, or use --method "
+                       f"trajectory for continuous motion)")
     points = [plateau_point(s.friction[p.steady:p.stop], p.velocity) for p in plateaus]
     v = np.array([p.velocity for p in points])
     f = np.array([p.friction for p in points])
+    warnings = []
     static = fit_static(v, f, joint)
-    steady = fit_lugre_steady(v, f, joint)
+    offset = float(static.extra.get("offset", 0.0))
+    if not both_directions(v):
+        side = "positive" if v[0] > 0 else "negative"
+        warnings.append(f"plateaus in the {side} direction only: the symmetric model is assumed "
+                        f"(friction the same both ways) and no torque offset can be fitted")
+    f_c = f - offset
+    steady = fit_lugre_steady(v, f_c, joint)
+    ok, hump_reason = stribeck_resolved(steady, v)
+    if not ok:
+        steady = fit_lugre_steady(v, f_c, joint, no_hump=True)
     # breakaway estimate: mean |friction| of the slowest plateaus, one per direction
     order = np.argsort(np.abs(v))
-    slow = [np.abs(f[i]) for i in order[: max(2, len(order) // 6)]]
+    slow = [np.abs(f_c[i]) for i in order[: max(2, len(order) // 6)]]
     breakaway = float(np.mean(slow))
-    segs = find_presliding(s.t, s.dq, s.friction, breakaway, exclude=plateaus)
-    pre = fit_presliding([(s.t[a.start:a.stop], s.q[a.start:a.stop], s.friction[a.start:a.stop]) for a in segs],
+    friction = s.friction - offset
+    segs = find_presliding(s.t, s.dq, friction, breakaway, exclude=plateaus)
+    pre = fit_presliding([(s.t[a.start:a.stop], s.q[a.start:a.stop], friction[a.start:a.stop]) for a in segs],
                          steady.params, joint) if segs else None
-    return JointIdentification(joint, s, plateaus, points, static, steady, pre, segs)
+    params = {"static": assess_static(static, v, f), "lugre": assess_lugre(steady, pre, v, f_c, hump_reason if not ok else "")}
+    return JointIdentification(joint, s, plateaus, points, static, steady, pre, segs, scan=scan, offset=offset,
+                               parameters=params, warnings=tuple(warnings))
 
 
-def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int = 1) -> Identification:
+def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int = 1,
+                 method: str = "auto") -> Identification:
     """Identify every joint held in ``log`` against ``robot``'s rigid-body model.
+
+    ``method``: "plateaus" (constant-velocity plateaus), "trajectory" (:mod:`.trajectory`:
+    any motion, base inertial parameters identified with friction) or "auto" (plateaus for
+    every joint that has enough of them over a wide enough speed range, else trajectory).
 
     Raises LogError for a log that does not fit the model and FitError (naming joint and
     model) for a fit that fails or lacks data.
@@ -95,7 +127,21 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
     for name in log.joint_names:
         if name not in robot.joint_names:
             raise LogError(f"{log.source or 'log'}: joint '{name}' is not in the model {robot.path.name}")
+    if method not in ("auto", "plateaus", "trajectory"):
+        raise FitError(f"unknown method '{method}' (expected auto, plateaus or trajectory)")
     t0 = time.perf_counter()
+    if method == "auto":
+        method = "plateaus" if all(_enough_plateaus(log, n) for n in log.joint_names) else "trajectory"
+    if method == "trajectory":
+        from bcfe_tools.identify.trajectory import identify_trajectory
+
+        try:
+            joints, report = identify_trajectory(log, robot, pose)
+        except FitError as exc:
+            raise FitError(f"{log.source}: {exc}" if log.source else str(exc)) from None
+        t1 = time.perf_counter()
+        return Identification(robot=robot.name, joints=joints, timings={"fits": t1 - t0}, method="trajectory",
+                              inertial=report)
     samples = friction_samples(log, robot, pose)
     t1 = time.perf_counter()
     names = [n for n in robot.joint_names if n in log.joints]
@@ -107,6 +153,19 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
     t2 = time.perf_counter()
     return Identification(robot=robot.name, joints={r.joint: r for r in results},
                           timings={"friction_samples": t1 - t0, "fits": t2 - t1})
+
+
+def _enough_plateaus(log: Log, name: str) -> bool:
+    """Auto mode's rule: at least MIN_POINTS accepted plateaus whose speeds span a factor 3."""
+    from bcfe_tools.identify.fit_steady import MIN_POINTS
+    from bcfe_tools.identify.identifiability import MIN_SPEED_SPAN
+
+    j = log.joints[name]
+    plateaus = scan_plateaus(log.t, j.q, j.dq).plateaus
+    if len(plateaus) < MIN_POINTS:
+        return False
+    av = np.abs([p.velocity for p in plateaus])
+    return bool(av.max() >= MIN_SPEED_SPAN * av.min())
 
 
 def _identify_all(names: list[str], samples: dict, workers: int) -> list[JointIdentification]:
@@ -147,7 +206,15 @@ def _sigma1_rule(ji: JointIdentification, robot, log: Log, pose) -> JointIdentif
     params = dict(pre.params, sigma1=float(rule))
     stderr = dict(pre.stderr, sigma1=float("nan"))
     extra = dict(pre.extra, sigma1_rule=1.0, sigma1_fitted=float(s1), inertia=J)
-    return dataclasses.replace(ji, presliding=dataclasses.replace(pre, params=params, stderr=stderr, extra=extra))
+    pre = dataclasses.replace(pre, params=params, stderr=stderr, extra=extra)
+    reports = dict(ji.parameters)
+    if "lugre" in reports:
+        lug = dict(reports["lugre"])
+        lug["sigma1"] = ParameterReport(pre.params["sigma1"], float("nan"), False,
+                                        "not resolved by the presliding data (estimate below 2 standard errors)",
+                                        "critical-damping rule sigma1 = 2 sqrt(sigma0 J) - sigma2")
+        reports["lugre"] = lug
+    return dataclasses.replace(ji, presliding=pre, parameters=reports)
 
 
 def residual_table(ident: Identification):
@@ -162,8 +229,8 @@ def residual_table(ident: Identification):
             dq = s.dq[sl]
             settling = np.zeros(p.stop - p.start, dtype=bool)
             settling[: p.steady - p.start] = True
-            parts.append(pd.DataFrame({
-                "joint": name, "t": s.t[sl], "dq": dq, "friction": s.friction[sl],
+            parts.append(pd.DataFrame({  # friction with the fitted torque offset removed
+                "joint": name, "t": s.t[sl], "dq": dq, "friction": s.friction[sl] - ji.offset,
                 "model_static": static_curve(ji.static.params, dq),
                 "model_lugre": lugre_curve(ji.lugre_steady.params, dq),
                 "plateau": pid, "settling": settling}))

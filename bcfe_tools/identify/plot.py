@@ -1,5 +1,8 @@
 """The Fig-4-style figure: friction samples against velocity with both fitted curves, one
-panel per joint, and a log-velocity inset of the low-speed (Stribeck) region."""
+panel per joint, and a log-velocity inset of the low-speed (Stribeck) region.
+
+Curves are solid only over the velocity range the plateaus cover; beyond it (towards 0
+and past the fastest plateau) they are drawn dashed, thin and labelled "extrapolated"."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -16,6 +19,7 @@ def friction_figure(ident: Identification, path: Path) -> Path:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     names = list(ident.joints)
     cols = min(3, len(names))
@@ -31,25 +35,42 @@ def friction_figure(ident: Identification, path: Path) -> Path:
         f = np.array([p.friction for p in ji.points])
         ax.plot(v, f, "o", ms=3, color="tab:blue", mec="k", mew=0.4, label="plateau means")
         vmax = 1.05 * np.max(np.abs(v))
+        lo, hi = float(np.min(np.abs(v))), float(np.max(np.abs(v)))
         grid = np.concatenate([-np.geomspace(vmax, 1e-4, 300), np.geomspace(1e-4, vmax, 300)])
-        ax.plot(grid, static_curve(ji.static.params, grid), color="tab:orange", lw=1.4, label="static (paper)")
-        ax.plot(grid, lugre_curve(ji.lugre_steady.params, grid), color="tab:green", lw=1.2, ls="--",
-                label="LuGre steady state")
+        inside = (np.abs(grid) >= lo) & (np.abs(grid) <= hi)
+        both = np.any(v > 0) and np.any(v < 0)
+        if not both:  # one direction: the other side is the symmetric model's extrapolation
+            inside &= np.sign(grid) == np.sign(v[0])
+        for fun, params, color, label in ((static_curve, ji.static.params, "tab:orange", "static (paper)"),
+                                          (lugre_curve, ji.lugre_steady.params, "tab:green", "LuGre steady state")):
+            y = fun(params, grid)
+            ax.plot(grid, np.where(inside, y, np.nan), color=color, lw=1.4, label=label)
+            ax.plot(grid, np.where(inside, np.nan, y), color=color, lw=0.8, ls=(0, (3, 3)), alpha=0.8)
+        ax.plot([], [], color="0.4", lw=0.8, ls=(0, (3, 3)), label="extrapolated (no data)")
         ax.set_title(name)
         ax.set_xlabel("joint velocity [rad/s]")
         ax.set_ylabel("friction torque [N m]")
         ax.grid(alpha=0.3)
         ins = ax.inset_axes([0.58, 0.08, 0.38, 0.36])
-        pos = v > 0
-        ins.semilogx(v[pos], f[pos], "o", ms=2.5, color="tab:blue")
-        gp = grid[grid > 0]
-        ins.semilogx(gp, static_curve(ji.static.params, gp), color="tab:orange", lw=1)
-        ins.semilogx(gp, lugre_curve(ji.lugre_steady.params, gp), color="tab:green", lw=1, ls="--")
-        ins.set_xlim(max(1e-3, 0.5 * np.min(np.abs(v))), vmax)
+        pos = v > 0 if np.any(v > 0) else v < 0
+        va = np.abs(v[pos])
+        ins.semilogx(va, np.abs(f[pos]), "o", ms=2.5, color="tab:blue")
+        gp = np.geomspace(1e-4, vmax, 300)
+        for fun, params, color in ((static_curve, ji.static.params, "tab:orange"),
+                                   (lugre_curve, ji.lugre_steady.params, "tab:green")):
+            y = fun(params, gp)
+            ok = (gp >= lo) & (gp <= hi)
+            ins.semilogx(gp, np.where(ok, y, np.nan), color=color, lw=1)
+            ins.semilogx(gp, np.where(ok, np.nan, y), color=color, lw=0.7, ls=(0, (3, 3)))
+        ins.set_xlim(max(1e-3, 0.5 * lo), vmax)
         top = np.max(np.abs(f[np.abs(v) < 0.3 * vmax])) if np.any(np.abs(v) < 0.3 * vmax) else np.max(np.abs(f))
         ins.set_ylim(0, 1.3 * top)
+        # a few decade ticks only (the default minor labels overlapped)
+        ins.xaxis.set_major_locator(matplotlib.ticker.LogLocator(base=10, numticks=4))
+        ins.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ins.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(3))
         ins.tick_params(labelsize=6)
-        ins.set_title("q̇ > 0, log axis", fontsize=6)
+        ins.set_title(f"{'q̇ > 0' if np.any(v > 0) else '|q̇|, q̇ < 0'}, log axis", fontsize=6)
     for ax in list(axes.flat)[len(names):]:
         ax.axis("off")
     axes.flat[0].legend(fontsize=7, loc="upper left")

@@ -33,9 +33,18 @@ class FrictionSamples:
 
 
 def filtered_ddq(t: np.ndarray, dq: np.ndarray) -> np.ndarray:
-    """q̈ [rad/s²]: derivative of the local quadratic (Savitzky–Golay) fit to the measured
-    q̇ [rad/s] over ``DDQ_WINDOW_S``; np.gradient within half a window of the ends."""
-    dt = float(np.median(np.diff(t)))
+    """q̈ [rad/s²]: Savitzky–Golay derivative of the measured q̇ [rad/s] — the slope at each
+    sample of the least-squares quadratic over ±``DDQ_WINDOW_S``/2 around it (zero phase).
+
+    Uniform sampling: one convolution (np.gradient within half a window of the ends).
+    Irregular sampling: the quadratic is fitted with every sample's own time, centred on
+    the sample (so the slope is the derivative there, not at the window's mean time)."""
+    t = np.asarray(t, float)
+    dq = np.asarray(dq, float)
+    steps = np.diff(t)
+    dt = float(np.median(steps))
+    if steps.max() - steps.min() > 1e-3 * dt:
+        return _irregular_derivative(t, dq, DDQ_WINDOW_S / 2)
     m = max(int(round(DDQ_WINDOW_S / dt)) // 2, 2)
     out = np.gradient(dq, t)
     if dq.shape[0] <= 2 * m + 1:
@@ -43,6 +52,38 @@ def filtered_ddq(t: np.ndarray, dq: np.ndarray) -> np.ndarray:
     i = np.arange(-m, m + 1, dtype=float)
     kernel = i / (i @ i) / dt  # least-squares slope; the quadratic term does not change it
     out[m:-m] = np.convolve(dq, kernel[::-1], mode="valid")
+    return out
+
+
+def _irregular_derivative(t: np.ndarray, x: np.ndarray, half: float, chunk: int = 20000) -> np.ndarray:
+    """Slope at each t_i of the least-squares quadratic in (t − t_i) over |t − t_i| ≤ ``half``
+    (at least 2 neighbours each side where they exist); [x]/s."""
+    n = t.shape[0]
+    lo = np.searchsorted(t, t - half, side="left")
+    hi = np.searchsorted(t, t + half, side="right")
+    idx = np.arange(n)
+    lo = np.minimum(lo, np.maximum(idx - 2, 0))
+    hi = np.maximum(hi, np.minimum(idx + 3, n))
+    width = int(np.max(hi - lo))
+    out = np.empty(n)
+    for a in range(0, n, chunk):
+        b = min(a + chunk, n)
+        cols = lo[a:b, None] + np.arange(width)[None, :]
+        valid = cols < hi[a:b, None]
+        cols = np.minimum(cols, n - 1)
+        u = np.where(valid, t[cols] - t[a:b, None], 0.0)
+        y = np.where(valid, x[cols], 0.0)
+        w = valid.astype(float)
+        # normal equations of y ≈ c0 + c1 u + c2 u², per row
+        S = [np.sum(w * u ** k, axis=1) for k in range(5)]
+        Y = [np.sum(w * y * u ** k, axis=1) for k in range(3)]
+        M = np.stack([np.stack([S[0], S[1], S[2]], -1), np.stack([S[1], S[2], S[3]], -1),
+                      np.stack([S[2], S[3], S[4]], -1)], -2)
+        rhs = np.stack(Y, -1)
+        det_ok = np.abs(np.linalg.det(M)) > 1e-300
+        c = np.zeros((b - a, 3))
+        c[det_ok] = np.linalg.solve(M[det_ok], rhs[det_ok][..., None])[..., 0]
+        out[a:b] = c[:, 1]
     return out
 
 

@@ -1,9 +1,25 @@
 """Find constant-velocity plateaus and presliding segments in logged signals alone.
 
-No labels from the experiment are used: a plateau is a stretch where the smoothed measured
-velocity stays within a relative band of its own median; a presliding segment is a stretch
-where the joint is (nearly) still while its friction torque swings over a large part of the
-breakaway level. Thresholds are scaled by the noise measured in the log itself.
+No labels from the experiment are used. Every window is a duration in seconds applied with
+each sample's own time (irregular sampling is fine), and a time gap (an interval longer
+than ``GAP_FACTOR`` × the median interval and ``GAP_MIN_S``) ends every segment.
+
+A plateau (docs/your-robot-log.md states the rule and its false-accept rate):
+
+1. candidates: runs of one velocity sign where the velocity, smoothed over a window long
+   enough for the log's own noise (median/MAD of q̇ about its running mean), stays within
+   a band of ±``REL_TOL`` of itself over ±``SLOPE_S``; start transients and overshoot fall
+   outside that band and are trimmed;
+2. a candidate is split in halves until each part lies in one band around its median
+   (a part failing a test below first loses 10 % at its worse end, up to three times);
+3. each part is accepted only if a quadratic fit to its raw q̇ over time shows neither a
+   slope (ramp) beyond ``REL_TOL`` nor a curvature (velocity peak) beyond ``CURV_TOL`` of
+   its speed, each plus twice the fit's standard error, is at least ``MIN_STEADY_S`` long
+   and faster than creep.
+
+Every candidate is reported (:class:`Candidate`), accepted or rejected with the reason.
+A presliding segment is a stretch where the joint is (nearly) still while its friction
+torque swings over a large part of the breakaway level.
 """
 from __future__ import annotations
 
@@ -18,6 +34,11 @@ MIN_STEADY_S = 0.15  # [s] shortest steady part accepted as a plateau
 STILL_SPEED = 2e-3  # [rad/s] a joint slower than this (smoothed) is "still"
 MIN_STILL_S = 0.5  # [s] shortest presliding segment
 MIN_PLATEAU_SPEED = 2.5e-3  # [rad/s] slower steady motion is creep, not a plateau
+MAX_SMOOTH_S = 0.25  # [s] longest smoothing window for noisy slow plateaus
+GAP_FACTOR, GAP_MIN_S = 10.0, 0.02  # a sample interval beyond both ends every segment
+CURV_TOL = 0.01  # relative curvature (centre to ends) a plateau may show: a peak's is larger
+MAX_TRIMS = 3  # 10 % trims of a failing part's worse end before it is split in halves
+SIGNIFICANCE = 2.0  # standard errors a slope/curvature may exceed the tolerance by (noise)
 
 
 @dataclass(frozen=True)
@@ -35,6 +56,44 @@ class Plateau:
     steady: int
     stop: int
     velocity: float
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A candidate plateau and the verdict on it; sample indices [start, stop).
+
+    Attributes: start, stop; t0, t1: its times [s]; velocity: mean q̇ [rad/s]; accepted;
+    reason: why it was rejected ("" when accepted).
+    """
+
+    start: int
+    stop: int
+    t0: float
+    t1: float
+    velocity: float
+    accepted: bool
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class PlateauScan:
+    """The result of :func:`scan_plateaus`: accepted plateaus, every candidate, the noise.
+
+    Attributes: plateaus; candidates (time order); noise: q̇ noise std [rad/s] (MAD);
+    moving_s: time the joint moved faster than creep [s]; gaps: number of time gaps.
+    """
+
+    plateaus: list[Plateau]
+    candidates: list[Candidate]
+    noise: float
+    moving_s: float
+    gaps: int
+
+    @property
+    def coverage(self) -> float:
+        """Fraction of the moving time spent in accepted plateaus' steady parts [-]."""
+        steady = sum(c.t1 - c.t0 for c in self.candidates if c.accepted)
+        return steady / self.moving_s if self.moving_s > 0 else 0.0
 
 
 @dataclass(frozen=True)
@@ -57,6 +116,50 @@ def moving_average(x: np.ndarray, n: int) -> np.ndarray:
     return (c[hi] - c[lo]) / (hi - lo)
 
 
+def time_average(t: np.ndarray, x: np.ndarray, width: float) -> np.ndarray:
+    """Centred running mean of ``x`` over ``width`` [s] of time, with each sample's own
+    interval (trapezoidal integral; the window shrinks at the ends). Shape of ``x``."""
+    x = np.asarray(x, dtype=float)
+    if width <= 0 or x.shape[0] < 2:
+        return x.copy()
+    integral = np.concatenate([[0.0], np.cumsum(0.5 * (x[1:] + x[:-1]) * np.diff(t))])
+    lo = np.maximum(t - width / 2, t[0])
+    hi = np.minimum(t + width / 2, t[-1])
+    span = hi - lo
+    out = (np.interp(hi, t, integral) - np.interp(lo, t, integral)) / np.where(span > 0, span, 1.0)
+    return np.where(span > 0, out, x)
+
+
+def local_slope(t: np.ndarray, x: np.ndarray, half: float) -> np.ndarray:
+    """Least-squares slope of ``x`` against ``t`` over ±``half`` [s] around each sample
+    (per-sample times, irregular sampling fine); [x]/s, shape of ``x``."""
+    t = np.asarray(t, float)
+    x = np.asarray(x, float)
+    tc = t - t[0]
+    lo = np.searchsorted(t, t - half, side="left")
+    hi = np.searchsorted(t, t + half, side="right")
+    hi = np.maximum(hi, np.minimum(lo + 3, t.shape[0]))
+    lo = np.minimum(lo, np.maximum(hi - 3, 0))
+
+    def csum(a):
+        return np.concatenate([[0.0], np.cumsum(a)])
+
+    n = hi - lo
+    st, sx, stt, stx = (c[hi] - c[lo] for c in (csum(tc), csum(x), csum(tc * tc), csum(tc * x)))
+    den = n * stt - st * st
+    return np.where(den > 0, (n * stx - st * sx) / np.where(den > 0, den, 1.0), 0.0)
+
+
+def gap_pieces(t: np.ndarray) -> list[tuple[int, int]]:
+    """[start, stop) of the parts of the log between time gaps (intervals longer than
+    ``GAP_FACTOR`` × the median interval and longer than ``GAP_MIN_S``)."""
+    dt = np.diff(t)
+    limit = max(GAP_FACTOR * float(np.median(dt)), GAP_MIN_S)
+    cuts = np.flatnonzero(dt > limit) + 1
+    edges = np.concatenate([[0], cuts, [t.shape[0]]])
+    return [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+
+
 def velocity_noise(dq: np.ndarray) -> float:
     """Robust estimate of the sample-to-sample velocity noise [rad/s]: the median absolute
     deviation of q̇ from its 11-sample moving average (quantised q̇ included)."""
@@ -73,40 +176,127 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
 
 
 def find_plateaus(t: np.ndarray, q: np.ndarray, dq: np.ndarray) -> list[Plateau]:
-    """Constant-velocity plateaus of one joint, in time order.
+    """Accepted constant-velocity plateaus of one joint, in time order (see :func:`scan_plateaus`).
 
     Args:
         t: times [s] (T,); q: positions [rad] (T,); dq: measured velocities [rad/s] (T,).
     """
+    return scan_plateaus(t, q, dq).plateaus
+
+
+def steadiness(t: np.ndarray, dq: np.ndarray, speed: float, noise: float) -> str:
+    """"" when the raw velocity ``dq`` [rad/s] over times ``t`` [s] is constant within
+    ``REL_TOL`` × ``speed`` (linear change) and ``CURV_TOL`` × ``speed`` (curvature) plus
+    ``SIGNIFICANCE`` standard errors (``noise`` [rad/s] per sample), else the reason: a
+    slope (ramp) or a curvature (peak, overshoot).
+
+    A quadratic in Legendre form over the window, q̇ ≈ c0 + c1 x + c2 (3x² − 1)/2 with
+    x ∈ [−1, 1]: the velocity changes by 2|c1| across the window (linear part) and by
+    1.5|c2| between its centre and its ends (curvature)."""
+    n = t.shape[0]
+    x = 2 * (t - t[0]) / (t[-1] - t[0]) - 1
+    A = np.column_stack([np.ones(n), x, 0.5 * (3 * x * x - 1)])
+    c, *_ = np.linalg.lstsq(A, dq, rcond=None)
+    cov = np.linalg.pinv(A.T @ A) * noise ** 2
+    se1, se2 = np.sqrt(cov[1, 1]), np.sqrt(cov[2, 2])
+    tol = REL_TOL * abs(speed)
+    if 2 * abs(c[1]) > tol + SIGNIFICANCE * 2 * se1:
+        return f"ramp: velocity changes by {200 * abs(c[1]) / abs(speed):.0f} % across it"
+    if 1.5 * abs(c[2]) > CURV_TOL * abs(speed) + SIGNIFICANCE * 1.5 * se2:
+        return f"peak/curvature: velocity bends by {150 * abs(c[2]) / abs(speed):.0f} % within it"
+    return ""
+
+
+def scan_plateaus(t: np.ndarray, q: np.ndarray, dq: np.ndarray) -> PlateauScan:
+    """Candidate plateaus of one joint and the verdict on each (module docstring).
+
+    Args:
+        t: times [s] (T,); q: positions [rad] (T,); dq: measured velocities [rad/s] (T,).
+    """
+    t, q, dq = (np.asarray(a, dtype=float) for a in (t, q, dq))
+    noise = velocity_noise(dq)
+    pieces = gap_pieces(t)
+    plateaus: list[Plateau] = []
+    cands: list[Candidate] = []
+    moving_s = 0.0
+    for a, b in pieces:
+        if b - a < 10:
+            continue
+        p, c, m = _scan_piece(t[a:b], q[a:b], dq[a:b], noise)
+        plateaus += [Plateau(x.start + a, x.steady + a, x.stop + a, x.velocity) for x in p]
+        cands += [Candidate(x.start + a, x.stop + a, x.t0, x.t1, x.velocity, x.accepted, x.reason) for x in c]
+        moving_s += m
+    return PlateauScan(plateaus, cands, noise, moving_s, len(pieces) - 1)
+
+
+def _scan_piece(t, q, dq, noise):
     dt = float(np.median(np.diff(t)))
-    w = max(int(round(SMOOTH_S / dt)), 1)
-    h = max(int(round(SLOPE_S / dt)), 1)
-    v = moving_average(dq, w)
-    floor = 4.0 * velocity_noise(dq) / np.sqrt(w) + 1e-6
-    v_min = max(5.0 * floor, MIN_PLATEAU_SPEED)
+    rate_n = lambda seconds: max(int(round(seconds / dt)), 1)  # noqa: E731  samples in a duration
+    v0 = time_average(t, dq, SMOOTH_S)
+    floor0 = 4.0 * noise / np.sqrt(rate_n(SMOOTH_S)) + 1e-6
+    # slow runs get a longer window: long enough that the smoothed noise is ≤ REL_TOL/4 of the
+    # speed, within [SMOOTH_S, MAX_SMOOTH_S]; the speed is judged on the longest window
+    v_long = time_average(t, dq, MAX_SMOOTH_S)
+    need = (4.0 * noise / (REL_TOL * np.maximum(np.abs(v_long), 1e-9))) ** 2 * dt
+    width = np.clip(need, SMOOTH_S, MAX_SMOOTH_S)
+    v_slow = time_average(t, dq, MAX_SMOOTH_S / 2)
+    v = np.where(width > SMOOTH_S * 1.5, np.where(width > MAX_SMOOTH_S * 0.75, v_long, v_slow), v0)
+    n_w = np.maximum(np.round(width / dt), 1)
+    floor = 4.0 * noise / np.sqrt(n_w) + 1e-6
+    v_min = max(5.0 * 4.0 * noise / np.sqrt(rate_n(MAX_SMOOTH_S)), MIN_PLATEAU_SPEED, 5.0 * floor0 * 0)
+    h = rate_n(SLOPE_S)
     tol = np.maximum(REL_TOL * np.abs(v), floor)
     ahead = np.concatenate([v[h:], np.full(h, np.nan)])
     behind = np.concatenate([np.full(h, np.nan), v[:-h]])
+    moving = np.abs(v_long) >= v_min
+    moving_s = float(np.sum(np.diff(t)[moving[1:]]))
     with np.errstate(invalid="ignore"):
         steady = (np.abs(ahead - v) <= tol) & (np.abs(v - behind) <= tol) & (np.abs(v) >= v_min)
-    n_min = max(int(round(MIN_STEADY_S / dt)), 10)
+    n_min = max(rate_n(MIN_STEADY_S), 10)
     found: list[tuple[int, int]] = []
+    cands = []
     for a, b in _runs(steady):
         # the slope test lets a slow drift through; split until each part sits in one band
-        stack = [(a, b)]
+        stack = [(a, b, 0)]
+        accepted_here = []
+        first_reason = ""
         while stack:
-            a0, b0 = stack.pop()
-            if b0 - a0 < n_min or np.any(np.sign(v[a0:b0]) != np.sign(v[a0])):
+            a0, b0, trims = stack.pop()
+            if b0 - a0 < n_min or t[b0 - 1] - t[a0] < MIN_STEADY_S:
+                first_reason = first_reason or f"too short (< {MIN_STEADY_S:g} s steady)"
+                continue
+            if np.any(np.sign(v[a0:b0]) != np.sign(v[a0])):
+                first_reason = first_reason or "velocity changes sign"
                 continue
             med = np.median(v[a0:b0])
-            inside = np.abs(v[a0:b0] - med) <= max(2 * REL_TOL * abs(med), 2 * floor)
-            k = np.arange(b0 - a0)
-            drift = abs(np.polyfit(k, v[a0:b0], 1)[0]) * (b0 - a0)  # velocity change across the run
-            if inside.mean() >= 0.98 and drift <= max(REL_TOL * abs(med), 2 * floor):
-                found.append((a0, b0))
+            fl = float(np.median(floor[a0:b0]))
+            inside = np.abs(v[a0:b0] - med) <= max(2 * REL_TOL * abs(med), 2 * fl)
+            reason = "" if inside.mean() >= 0.98 else "velocity leaves the band"
+            # on the short window too, within the band or the white noise's 3 sigma: an
+            # oscillation (stick-slip) that the long window averages away is not a plateau
+            inside0 = np.abs(v0[a0:b0] - med) <= max(2 * REL_TOL * abs(med), 0.75 * floor0)
+            if not reason and inside0.mean() < 0.95:
+                reason = "velocity oscillates beyond its noise (stick-slip?)"
+            if not reason:
+                reason = steadiness(t[a0:b0], dq[a0:b0], med, noise)
+            if not reason:
+                accepted_here.append((a0, b0))
+                continue
+            first_reason = first_reason or reason
+            if trims < MAX_TRIMS:
+                # a transition at one end (start transient, onset of the next ramp): trim 10 %
+                # from the end that deviates more from the median, before splitting
+                k = max((b0 - a0) // 10, 1)
+                head = abs(np.mean(v[a0:a0 + k]) - med)
+                tail = abs(np.mean(v[b0 - k:b0]) - med)
+                stack.append((a0 + k, b0, trims + 1) if head > tail else (a0, b0 - k, trims + 1))
             else:
                 mid = (a0 + b0) // 2
-                stack.extend([(mid, b0), (a0, mid)])
+                stack.extend([(mid, b0, 0), (a0, mid, 0)])
+        found += accepted_here
+        if not accepted_here:
+            vel = float((q[b - 1] - q[a]) / (t[b - 1] - t[a])) if b - a > 1 else float(v[a])
+            cands.append(Candidate(int(a), int(b), float(t[a]), float(t[b - 1]), vel, False, first_reason))
     found.sort()
     plateaus: list[Plateau] = []
     prev_stop = 0
@@ -117,8 +307,10 @@ def find_plateaus(t: np.ndarray, q: np.ndarray, dq: np.ndarray) -> list[Plateau]
             s -= 1
         vel = float((q[b - 1] - q[a]) / (t[b - 1] - t[a]))
         plateaus.append(Plateau(start=int(s), steady=int(a), stop=int(b), velocity=vel))
+        cands.append(Candidate(int(a), int(b), float(t[a]), float(t[b - 1]), vel, True))
         prev_stop = b
-    return plateaus
+    cands.sort(key=lambda c: c.start)
+    return plateaus, cands, moving_s
 
 
 def find_presliding(t: np.ndarray, dq: np.ndarray, friction: np.ndarray, breakaway: float,
@@ -135,13 +327,13 @@ def find_presliding(t: np.ndarray, dq: np.ndarray, friction: np.ndarray, breakaw
     """
     dt = float(np.median(np.diff(t)))
     w = max(int(round(SMOOTH_S / dt)), 1)
-    v = moving_average(dq, w)
+    v = time_average(t, dq, SMOOTH_S)
     floor = 4.0 * velocity_noise(dq) / np.sqrt(w)
     still = np.abs(v) < max(STILL_SPEED, 2 * floor)
     for p in exclude:
         still[p.start:p.stop] = False
     # "changing": the 0.1 s-smoothed friction moves by > 5 % of breakaway within ±0.25 s
-    fs = moving_average(friction, max(int(round(0.1 / dt)), 1))
+    fs = time_average(t, friction, 0.1)
     h = max(int(round(0.25 / dt)), 1)
     pad = np.pad(fs, h, mode="edge")
     change = np.abs(pad[2 * h:] - pad[:-2 * h])

@@ -1,0 +1,302 @@
+"""Trajectory mode: friction from any motion, the base inertial parameters identified with it.
+
+For logs without plateaus (excitation trajectories, continuous motion). Every logged joint's
+torque row of eq. (1) with friction, τ = Y(q, q̇, q̈) φ + τ_f(q̇) + b, is stacked over the log:
+
+1. signals: resampled to a uniform grid if irregular; q̇ low-passed with a zero-phase
+   Butterworth filter (``FILTER_HZ``, forward-backward: no lag); q̈ the Savitzky–Golay
+   derivative of the filtered q̇ (or the log's ``ddq_`` column); τ left unfiltered (a
+   filter would smear friction's step at reversals into the samples used; its noise is
+   zero-mean and averages out in the least squares); decimated to ``RATE_HZ``;
+2. weights: samples slower than ``REVERSAL_SPEED`` get none (reversals: sign(q̇) undefined,
+   presliding hysteresis); the others 1 / (1 + (M_jj δq̈ / σ_τ)²), δq̈ the disagreement of
+   two q̈ estimates (windows 31 and 62 ms), σ_τ the residual scale: samples whose q̈ is
+   uncertain count less (as Gaz et al. 2019 and FIGAROH filter them);
+3. linear least squares on [Y_B, friction columns]: the base parameters β (:mod:`.regressor`,
+   QR with a rank tolerance) jointly with Coulomb, viscous and offset per joint; its
+   condition number (columns scaled to unit norm) is reported;
+4. the nonlinear static model (Fc, Fv1, Fv2, offset b per joint) refitted with casadi/IPOPT
+   on τ − Y_B β, then β re-solved with that friction removed; ``ITERATIONS`` times (both
+   steps lower the same weighted cost);
+5. standard errors of every parameter from the joint Jacobian [Y_B, ∂τ_f/∂θ] at the end;
+   the inertial correction Y_B(β − β_prior) reported per joint as an RMS torque, and the
+   standard parameters nearest the prior with those base parameters checked for physical
+   consistency (:func:`.regressor.physical_consistency`).
+
+The plant is never used: q, q̇, τ of the log and the robot model (the prior) only.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bcfe_tools.errors import FitError
+from bcfe_tools.identify import regressor as reg
+from bcfe_tools.identify.fit_steady import fit_lugre_steady, fit_static
+from bcfe_tools.identify.identifiability import assess_lugre, assess_static, stribeck_resolved
+from bcfe_tools.identify.log import Log
+from bcfe_tools.identify.nlp import FitResult
+from bcfe_tools.identify.samples import FrictionSamples, PlateauPoint, filtered_ddq
+from bcfe_tools.identify.segments import Plateau, _runs
+
+RATE_HZ = 200.0  # [Hz] rate of the regression after filtering
+FILTER_HZ = 8.0  # [Hz] zero-phase low-pass on q̇
+REVERSAL_SPEED = 0.03  # [rad/s] slower samples carry no weight
+ITERATIONS = 3
+N_BINS = 12  # velocity bins per direction for the curve's points (plots, LuGre's steady fit)
+MIN_SAMPLES = 200  # weighted samples per joint
+
+
+@dataclass(frozen=True)
+class InertialReport:
+    """What trajectory mode found about the rigid-body model.
+
+    Attributes:
+        n_standard: standard parameters (10 per link + armatures); n_base: base parameters;
+        condition: condition number of the column-scaled weighted regressor [Y_B, friction];
+        correction_rms: joint → RMS over the log of Y_B (β − β_prior) [N m] (what the prior
+            model's torque was wrong by); prior_rms: joint → RMS of τ − RNEA_prior − τ_f [N m];
+        fit_rms: joint → weighted RMS residual of the final fit [N m];
+        relative_correction: ‖β − β_prior‖ / ‖β_prior‖; problems: physical-consistency
+        problems of the completed standard parameters (empty: consistent).
+    """
+
+    n_standard: int
+    n_base: int
+    condition: float
+    correction_rms: dict[str, float]
+    prior_rms: dict[str, float]
+    fit_rms: dict[str, float]
+    relative_correction: float
+    problems: list[str] = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        return {"n_standard_parameters": self.n_standard, "n_base_parameters": self.n_base,
+                "condition_number": self.condition, "inertial_correction_rms": self.correction_rms,
+                "prior_model_rms": self.prior_rms, "fit_rms": self.fit_rms,
+                "relative_base_parameter_correction": self.relative_correction,
+                "physically_consistent": not self.problems, "consistency_problems": list(self.problems)}
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """Filtered, decimated signals of every model joint, arrays (T, n); ``logged``: indices."""
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+    tau: np.ndarray
+    ddq_spread: np.ndarray
+    logged: list[int]
+
+
+def _lowpass(x: np.ndarray, dt: float) -> np.ndarray:
+    from scipy.signal import butter, sosfiltfilt
+
+    nyq = 0.5 / dt
+    if FILTER_HZ >= 0.9 * nyq or x.shape[0] < 30:
+        return x.copy()
+    sos = butter(4, FILTER_HZ / nyq, output="sos")
+    return sosfiltfilt(sos, x, axis=0)
+
+
+def prepare(log: Log, robot, pose: np.ndarray | None = None) -> Prepared:
+    """Stage 1 of the module docstring."""
+    n = robot.n
+    pose = np.zeros(n) if pose is None else np.asarray(pose, float)
+    t = np.asarray(log.t, float)
+    steps = np.diff(t)
+    dt = float(np.median(steps))
+    grid = t if steps.max() - steps.min() <= 1e-3 * dt else np.arange(t[0], t[-1], dt)
+    logged = [robot.joint_index(nm) for nm in log.joint_names]
+    T = grid.shape[0]
+    q = np.tile(pose, (T, 1))
+    dq, ddq, tau, spread = (np.zeros((T, n)) for _ in range(4))
+    for nm, j in log.joints.items():
+        k = robot.joint_index(nm)
+        q[:, k] = np.interp(grid, t, j.q)
+        v = _lowpass(np.interp(grid, t, j.dq), dt)
+        dq[:, k] = v
+        tau[:, k] = np.interp(grid, t, j.tau)  # not filtered: a filter smears friction's step at reversals
+        a1 = filtered_ddq(grid, v)
+        ddq[:, k] = np.interp(grid, t, j.ddq) if j.ddq is not None else a1
+        # a second estimate over twice the window: their disagreement is the q̈ uncertainty
+        a2 = np.gradient(_lowpass(v, dt * 2), grid) if j.ddq is None else a1
+        spread[:, k] = np.abs(a1 - a2)
+    step = max(int(round(1.0 / (RATE_HZ * dt))), 1)
+    sl = slice(0, T, step)
+    return Prepared(grid[sl], q[sl], dq[sl], ddq[sl], tau[sl], spread[sl], logged)
+
+
+def _friction_columns(dq: np.ndarray, logged: list[int]) -> np.ndarray:
+    """Linear-stage friction columns per logged joint: sign(q̇), q̇, 1 (in that joint's rows)."""
+    T = dq.shape[0]
+    m = len(logged)
+    F = np.zeros((T, m, 3 * m))
+    for i, k in enumerate(logged):
+        F[:, i, 3 * i] = np.sign(dq[:, k])
+        F[:, i, 3 * i + 1] = dq[:, k]
+        F[:, i, 3 * i + 2] = 1.0
+    return F.reshape(T * m, 3 * m)
+
+
+def _static_columns(v: np.ndarray, p: dict) -> np.ndarray:
+    """∂τ_f/∂(Fc, Fv1, Fv2, b) of the static model with offset at velocities v (T, 4)."""
+    sg, av = np.sign(v), np.abs(v)
+    e = np.exp(-av / p["Fv2"])
+    return np.column_stack([sg, sg * (1 - e), -sg * p["Fv1"] * e * av / p["Fv2"] ** 2, np.ones_like(v)])
+
+
+def _static_torque(v: np.ndarray, p: dict, b: float) -> np.ndarray:
+    return np.sign(v) * (p["Fc"] + p["Fv1"] * (1 - np.exp(-np.abs(v) / p["Fv2"]))) + b
+
+
+def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=None):
+    """Identify friction of every logged joint and the base inertial parameters from ``log``.
+
+    Args:
+        log: any motion of the logged joints (no plateaus needed).
+        robot: the :class:`~bcfe_tools.robot.Robot`; its pinocchio model is the prior.
+        pose: [rad] of model joints the log does not hold.
+        model: a pinocchio model to use as the prior instead of the robot's (e.g. a model
+            with wrong inertias, to measure what the identification corrects).
+
+    Returns (joints: name → JointIdentification, report: :class:`InertialReport`).
+    """
+    from bcfe_tools.identify.pipeline import JointIdentification
+
+    model = robot.pinocchio_model() if model is None else model
+    n = robot.n
+    P = prepare(log, robot, pose)
+    names = list(log.joint_names)
+    m = len(names)
+    T = P.t.shape[0]
+    Y = reg.regressor_rows(model, P.q, P.dq, P.ddq, P.logged)  # (T m, 11 n)
+    y = P.tau[:, P.logged].reshape(T * m)
+    v_rows = P.dq[:, P.logged].reshape(T * m)
+    base = reg.base_parameters(Y)
+    YB = Y[:, base.base]
+    phi0 = reg.standard_parameters(model)
+    beta0 = base.reduce(phi0)
+    # weights: none at reversals; q̈ uncertainty × the joint's inertia against the residual scale
+    data = model.createData()
+    import pinocchio as pin
+
+    Mjj = np.array([pin.crba(model, data, P.q[k]).diagonal()[P.logged] for k in range(T)]).reshape(T * m)
+    moving = np.abs(v_rows) >= REVERSAL_SPEED
+    for i, nm in enumerate(names):
+        if int(moving[i::m].sum()) < MIN_SAMPLES:
+            raise FitError(f"joint '{nm}', trajectory mode: only {int(moving[i::m].sum())} samples faster than "
+                           f"{REVERSAL_SPEED:g} rad/s at {RATE_HZ:g} Hz (at least {MIN_SAMPLES}); move the joint more")
+    spread = P.ddq_spread[:, P.logged].reshape(T * m)
+    F = _friction_columns(P.dq, P.logged)
+    sigma = np.full(m, 1.0)
+    w = moving.astype(float)
+    A = np.hstack([YB, F])
+    x = np.zeros(A.shape[1])
+    for _ in range(2):  # linear stage, twice: the second with σ_τ from the first's residual
+        sw = np.sqrt(w)
+        x, *_ = np.linalg.lstsq(A * sw[:, None], y * sw, rcond=None)
+        r = y - A @ x
+        for i in range(m):
+            ri = r[i::m][moving[i::m]]
+            sigma[i] = 1.4826 * np.median(np.abs(ri - np.median(ri))) + 1e-9
+        w = moving / (1.0 + (Mjj * spread / np.tile(sigma, T)) ** 2)
+    scale = np.linalg.norm(A * np.sqrt(w)[:, None], axis=0)
+    cond = float(np.linalg.cond(A * np.sqrt(w)[:, None] / np.where(scale > 0, scale, 1.0)))
+    beta = x[: YB.shape[1]]
+    fits: dict[str, FitResult] = {}
+    for _ in range(ITERATIONS):
+        resid = y - YB @ beta  # friction + offset samples of every joint
+        fr = np.zeros(T * m)
+        for i, nm in enumerate(names):
+            sel = moving[i::m]
+            fit = fit_static(v_rows[i::m][sel], resid[i::m][sel], nm, offset=True, weights=w[i::m][sel])
+            fits[nm] = fit
+            fr[i::m] = _static_torque(v_rows[i::m], fit.params, fit.extra.get("offset", 0.0))
+        sw = np.sqrt(w)
+        beta, *_ = np.linalg.lstsq(YB * sw[:, None], (y - fr) * sw, rcond=None)
+    # standard errors of everything from the joint Jacobian
+    cols = [YB]
+    for i, nm in enumerate(names):
+        D = np.zeros((T * m, 4))
+        D[i::m] = _static_columns(v_rows[i::m], fits[nm].params)
+        cols.append(D)
+    J = np.hstack(cols) * np.sqrt(w)[:, None]
+    fr = np.zeros(T * m)
+    for i, nm in enumerate(names):
+        fr[i::m] = _static_torque(v_rows[i::m], fits[nm].params, fits[nm].extra.get("offset", 0.0))
+    res = (y - YB @ beta - fr) * np.sqrt(w)
+    dof = max(int(np.sum(w > 0)) - J.shape[1], 1)
+    cov = np.linalg.pinv(J.T @ J, rcond=1e-12) * float(res @ res) / dof
+    se = np.sqrt(np.clip(np.diag(cov), 0, None))
+    nb = YB.shape[1]
+    corr = YB @ (beta - beta0)
+    prior_res = y - YB @ beta0 - fr
+    fit_rms, corr_rms, prior_rms = {}, {}, {}
+    joints = {}
+    for i, nm in enumerate(names):
+        sel = moving[i::m]
+        wi = w[i::m]
+        ri = res[i::m]
+        fit_rms[nm] = float(np.sqrt(np.sum(ri ** 2) / max(np.sum(wi), 1e-300)))
+        corr_rms[nm] = float(np.sqrt(np.mean(corr[i::m][sel] ** 2)))
+        prior_rms[nm] = float(np.sqrt(np.mean(prior_res[i::m][sel] ** 2)))
+        s4 = se[nb + 4 * i: nb + 4 * i + 4]
+        f0 = fits[nm]
+        extra = dict(f0.extra, offset_stderr=float(s4[3]), Fv2_at_bound=f0.extra.get("Fv2_at_bound", 0.0))
+        static = FitResult("static", f0.params, {"Fc": float(s4[0]), "Fv1": float(s4[1]), "Fv2": float(s4[2])},
+                           fit_rms[nm], int(sel.sum()), f0.status, f0.iterations, extra=extra)
+        joints[nm] = _joint_result(JointIdentification, nm, P, i, m, y, YB, beta, static, w, robot)
+    phi = reg.consistent_completion(phi0, base.full_map(phi0.size), beta)
+    report = InertialReport(n_standard=int(phi0.size), n_base=int(nb), condition=cond, correction_rms=corr_rms,
+                            prior_rms=prior_rms, fit_rms=fit_rms,
+                            relative_correction=float(np.linalg.norm(beta - beta0) / max(np.linalg.norm(beta0), 1e-300)),
+                            problems=reg.physical_consistency(phi, n))
+    return joints, report
+
+
+def _binned_points(v: np.ndarray, f: np.ndarray, w: np.ndarray) -> list[PlateauPoint]:
+    """Weighted mean friction in log-spaced |q̇| bins per direction (≥ 10 samples each)."""
+    pts = []
+    top = float(np.max(np.abs(v)))
+    edges = np.geomspace(REVERSAL_SPEED, top * 1.0001, N_BINS + 1)
+    for sg in (1, -1):
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            sel = (np.sign(v) == sg) & (np.abs(v) >= lo) & (np.abs(v) < hi) & (w > 0)
+            if sel.sum() < 10:
+                continue
+            ww = w[sel]
+            mean = float(np.sum(ww * f[sel]) / np.sum(ww))
+            sd = float(np.sqrt(np.sum(ww * (f[sel] - mean) ** 2) / np.sum(ww)))
+            pts.append(PlateauPoint(float(np.sum(ww * v[sel]) / np.sum(ww)), mean, sd / np.sqrt(sel.sum()),
+                                    int(sel.sum())))
+    return sorted(pts, key=lambda p: p.velocity)
+
+
+def _joint_result(JointIdentification, nm, P: Prepared, i, m, y, YB, beta, static: FitResult, w, robot):
+    k = P.logged[i]
+    v = P.dq[:, k]
+    f = y[i::m] - (YB @ beta)[i::m]  # friction + offset samples with the identified inertia
+    wi = w[i::m]
+    b = float(static.extra.get("offset", 0.0))
+    samples = FrictionSamples(t=P.t, q=P.q[:, k], dq=v, friction=f, temp=None)
+    segs = [Plateau(int(a), int(a), int(c), float(np.mean(v[a:c]))) for a, c in _runs(wi > 0) if c - a >= 2]
+    points = _binned_points(v, f, wi)
+    pv = np.array([p.velocity for p in points])
+    pf = np.array([p.friction for p in points])
+    warnings = ["trajectory mode: friction from τ − Y(q, q̇, q̈) β along the motion, inertial parameters "
+                "identified with it; samples slower than "
+                f"{REVERSAL_SPEED:g} rad/s (reversals) are not used, so the Stribeck region is not seen"]
+    if not (np.any(pv > 0) and np.any(pv < 0)):
+        warnings.append("motion in one direction only: the symmetric model is assumed")
+    steady = fit_lugre_steady(pv, pf - b, nm)
+    ok, why = stribeck_resolved(steady, pv)
+    if not ok:
+        steady = fit_lugre_steady(pv, pf - b, nm, no_hump=True)
+    params = {"static": assess_static(static, pv, pf), "lugre": assess_lugre(steady, None, pv, pf - b,
+                                                                            "" if ok else why)}
+    return JointIdentification(nm, samples, segs, points, static, steady, None, [], scan=None, offset=b,
+                               parameters=params, warnings=tuple(warnings), method="trajectory")
