@@ -9,7 +9,6 @@ from typing import Optional
 
 import numpy as np
 import typer
-from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from bcfe_cli._common import console, err_console
@@ -55,6 +54,7 @@ def identify(
     from bcfe_tools.identify.log import Log, read_log
     from bcfe_tools.identify.outputs import identification_dict, write_outputs
     from bcfe_tools.identify.pipeline import identify_log
+    from bcfe_tools.parallel import rich_progress
     from bcfe_tools.robot import load_robot
     from bcfe_tools.runs import default_out, staged_output
 
@@ -94,14 +94,10 @@ def identify(
         names = wanted if wanted is not None else list(rob.joint_names)
         names = [n for n in rob.joint_names if n in names]
         t0 = time.perf_counter()
-        with Progress(TextColumn("{task.description:<40}"), BarColumn(), TaskProgressColumn(),
-                      TimeRemainingColumn(), console=show, transient=False) as bar:
-            tasks = {n: bar.add_task(f"{n}: waiting", total=1) for n in names}
-
-            def on_progress(joint, label, done, total):
-                bar.update(tasks[joint], completed=done, total=total, description=f"{joint}: {label}")
-
-            data = run_sweeps(rob, profile, names, design, seed, workers=workers, pose=pose_arr, progress=on_progress)
+        index = {n: i for i, n in enumerate(names)}
+        with rich_progress(names, console=show, width=40) as bar:
+            data = run_sweeps(rob, profile, names, design, seed, workers=workers, pose=pose_arr,
+                              progress=lambda joint, label, done, total: bar(index[joint], done, total, label))
         timings["simulation"] = time.perf_counter() - t0
         source, run_seed = "sim", seed
     fit_log = data if wanted is None else Log(t=data.t, joints={j: data.joints[j] for j in wanted}, source=data.source)

@@ -8,7 +8,6 @@ from typing import Annotated
 import typer
 from rich import box
 from rich.markup import escape
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from bcfe_cli._common import console
@@ -38,6 +37,7 @@ def run(
 ) -> None:
     """Run Exp1 and/or Exp2 and print the metrics table."""
     from bcfe_tools.errors import RunError
+    from bcfe_tools.parallel import rich_progress
     from bcfe_tools.scenarios.plan import plan_runs
     from bcfe_tools.scenarios.report import INTERACTION, TRACKING, by_scenario, table_rows
     from bcfe_tools.scenarios.runner import prepare, run_prepared
@@ -47,14 +47,9 @@ def run(
         raise RunError(f"--workers must be >= 1, got {workers}")
     prep = prepare(runs, config=config, out=out, profile=profile, seed=seed, duration=duration, save_traces=traces,
                    speed=speed, plate_intrusion=plate_intrusion, push_force=push_force, push_duration=push_duration)
-    with Progress(TextColumn("{task.description:<22}"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
-                  TimeElapsedColumn(), console=console, transient=False) as bar:
-        tasks = {r.key: bar.add_task(r.key, total=1.0) for r in runs}
-
-        def progress(key: str, k: int, n: int) -> None:
-            bar.update(tasks[key], completed=k / max(n, 1))
-
-        outcome = run_prepared(prep, workers=workers, on_progress=progress)
+    index = {r.key: i for i, r in enumerate(runs)}
+    with rich_progress([r.key for r in runs], console=console, width=22) as bar:
+        outcome = run_prepared(prep, workers=workers, on_progress=lambda key, k, n: bar(index[key], k, n, ""))
     for name, group in by_scenario(outcome.entries).items():
         for keys, what in ((TRACKING, "errors against the ideal motion"), (INTERACTION, "plate and push")):
             header, rows = table_rows(group, short=True, keys=keys)

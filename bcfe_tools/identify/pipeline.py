@@ -168,16 +168,14 @@ def _enough_plateaus(log: Log, name: str) -> bool:
     return bool(av.max() >= MIN_SPEED_SPAN * av.min())
 
 
-def _identify_all(names: list[str], samples: dict, workers: int) -> list[JointIdentification]:
-    if workers > 1 and len(names) > 1:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
+def _identify_job(job: tuple[str, FrictionSamples]) -> JointIdentification:
+    return identify_joint(*job)
 
-        with ProcessPoolExecutor(max_workers=min(workers, len(names)), mp_context=mp.get_context("fork")) as pool:
-            results = list(pool.map(identify_joint, names, [samples[n] for n in names]))
-    else:
-        results = [identify_joint(n, samples[n]) for n in names]
-    return results
+
+def _identify_all(names: list[str], samples: dict, workers: int) -> list[JointIdentification]:
+    from bcfe_tools.parallel import parallel_map
+
+    return parallel_map(_identify_job, [(n, samples[n]) for n in names], workers=workers, label="joint fit")
 
 
 def _sigma1_rule(ji: JointIdentification, robot, log: Log, pose) -> JointIdentification:

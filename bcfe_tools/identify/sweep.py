@@ -14,9 +14,7 @@ they run in parallel processes (pinocchio holds the GIL); their logs are joined 
 """
 from __future__ import annotations
 
-import multiprocessing as mp
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -29,7 +27,6 @@ from bcfe_tools.identify.tuning import PlateauLoop, check_damping, probe_referen
 Progress = Callable[[str, str, int, int], None]  # (joint, label, ticks done, ticks total)
 _REPORT_EVERY = 500  # ticks
 KD_INERTIA_FLOOR = 0.2  # [kg m²]
-_QUEUE = None
 
 
 def joint_seed(seed: int, k: int) -> int:
@@ -183,21 +180,15 @@ def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np
     return Log(t=T, joints=joints, sweep={name: facts})
 
 
-def _init_worker(queue) -> None:
-    global _QUEUE
-    _QUEUE = queue
-
-
-def _queue_progress(joint, label, done, total) -> None:
-    _QUEUE.put((joint, label, done, total))
-
-
-def _worker(args) -> Log:
-    robot_path, profile, k, design, seed, pose = args
+def _sweep_job(job) -> Log:
+    """One joint's sweep (a :func:`~bcfe_tools.parallel.parallel_map` job, here or in a worker)."""
+    from bcfe_tools.parallel import report
     from bcfe_tools.robot import load_robot
 
-    return sweep_joint(load_robot(robot_path), profile, k, design, seed, pose,
-                       progress=_queue_progress if _QUEUE is not None else None)
+    robot, profile, k, design, seed, pose = job
+    robot = load_robot(robot) if isinstance(robot, str) else robot
+    return sweep_joint(robot, profile, k, design, seed, pose,
+                       progress=lambda _joint, label, done, total: report(done, total, label))
 
 
 def run_sweeps(robot, profile, joints: list[str], design: SweepDesign, seed: int, workers: int = 2,
@@ -207,33 +198,13 @@ def run_sweeps(robot, profile, joints: list[str], design: SweepDesign, seed: int
     ``workers`` > 1 runs joints in that many processes; ``progress`` is called in this
     process with (joint, label, ticks done, ticks total).
     """
+    from bcfe_tools.parallel import parallel_map
+
     ks = [robot.joint_index(j) for j in joints]
-    if workers <= 1 or len(ks) == 1:
-        return concat_logs([sweep_joint(robot, profile, k, design, seed, pose, progress) for k in ks])
-    ctx = mp.get_context("fork")
-    queue = ctx.Queue()
-    robot_arg = str(robot.path) if robot.name not in ("indy7",) else robot.name
-    with ProcessPoolExecutor(max_workers=min(workers, len(ks)), mp_context=ctx,
-                             initializer=_init_worker, initargs=(queue,)) as pool:
-        futures = [pool.submit(_worker, (robot_arg, profile, k, design, seed, pose)) for k in ks]
-        while not all(f.done() for f in futures):
-            _drain(queue, progress, timeout=0.1)
-        _drain(queue, progress, timeout=0.0)
-        logs = [f.result() for f in futures]
+    names = [robot.joint_names[k] for k in ks]
+    # workers load the robot by name or path; in this process the loaded one is used
+    robot_arg = robot if workers <= 1 or len(ks) == 1 else (robot.name if robot.name in ("indy7",) else str(robot.path))
+    tick = None if progress is None else (lambda i, done, total, label: progress(names[i], label, done, total))
+    logs = parallel_map(_sweep_job, [(robot_arg, profile, k, design, seed, pose) for k in ks],
+                        workers=workers, label="joint sweep", progress=tick)
     return concat_logs(logs)
-
-
-def _drain(queue, progress, timeout: float) -> None:
-    import queue as _q
-
-    try:
-        item = queue.get(timeout=timeout) if timeout > 0 else queue.get_nowait()
-    except _q.Empty:
-        return
-    while True:
-        if progress is not None:
-            progress(*item)
-        try:
-            item = queue.get_nowait()
-        except _q.Empty:
-            return

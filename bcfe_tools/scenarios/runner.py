@@ -4,12 +4,10 @@ per-run traces into ``runs/<stamp>/run/`` (staged: nothing is left half-written)
 """
 from __future__ import annotations
 
+import functools
 import json
-import multiprocessing
 import os
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -64,7 +62,10 @@ def resolve_config(config: str | os.PathLike | None, root=None) -> tuple[object,
     return load_config(p), p
 
 
+@functools.lru_cache(maxsize=2)
 def _load(ctx: RunContext):
+    """(robot, config, profile) of ``ctx``, loaded once per process and set of runs
+    (:func:`execute` and :func:`prepare` clear the cache, so an edited file is reread)."""
     from bcfe_tools.config import default_config, load_config
     from bcfe_tools.plant import load_profile
     from bcfe_tools.robot import load_robot
@@ -74,60 +75,25 @@ def _load(ctx: RunContext):
     return robot, cfg, load_profile(ctx.profile)
 
 
-def _one(ctx: RunContext, spec: RunSpec, queue=None) -> Trace:
-    """Worker entry: load everything in this process and simulate one run."""
+def _one(job: tuple[RunContext, RunSpec]) -> Trace:
+    """One run (a :func:`~bcfe_tools.parallel.parallel_map` job, here or in a worker)."""
+    from bcfe_tools.parallel import report
     from bcfe_tools.scenarios.simulate import simulate
 
+    ctx, spec = job
     robot, cfg, profile = _load(ctx)
-    scenario = ctx.scenario(spec.scenario, robot)
-    tick = None if queue is None else (lambda k, n: queue.put((spec.key, k, n)))
-    return simulate(spec, scenario, robot, cfg, profile, ctx.seed, on_tick=tick)
+    return simulate(spec, ctx.scenario(spec.scenario, robot), robot, cfg, profile, ctx.seed, on_tick=report)
 
 
 def execute(runs: list[RunSpec], ctx: RunContext, workers: int = 1,
             on_progress: Progress | None = None) -> dict[str, Trace]:
     """Simulate ``runs``; ``workers`` > 1 uses that many spawned processes. → {key: Trace}."""
-    if workers < 1:
-        raise RunError(f"--workers must be >= 1, got {workers}")
-    out: dict[str, Trace] = {}
-    if workers == 1 or len(runs) == 1:
-        from bcfe_tools.scenarios.simulate import simulate
+    from bcfe_tools.parallel import parallel_map
 
-        robot, cfg, profile = _load(ctx)
-        for spec in runs:
-            scenario = ctx.scenario(spec.scenario, robot)
-            tick = None if on_progress is None else (lambda k, n, key=spec.key: on_progress(key, k, n))
-            out[spec.key] = simulate(spec, scenario, robot, cfg, profile, ctx.seed, on_tick=tick)
-            if on_progress:
-                n = len(out[spec.key].t)
-                on_progress(spec.key, n, n)
-        return out
-    mp = multiprocessing.get_context("spawn")  # no fork of a process with threads (rich, BLAS)
-    with mp.Manager() as mgr, ProcessPoolExecutor(max_workers=workers, mp_context=mp) as pool:
-        queue = mgr.Queue()
-        futures = {pool.submit(_one, ctx, spec, queue): spec for spec in runs}
-        pending = set(futures)
-        try:
-            while pending:
-                done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
-                while not queue.empty():
-                    key, k, n = queue.get()
-                    if on_progress:
-                        on_progress(key, k, n)
-                for f in done:
-                    spec = futures[f]
-                    try:
-                        out[spec.key] = f.result()  # re-raises the worker's BcfeError
-                    except BrokenProcessPool:
-                        raise RunError(f"{spec.key}: a worker process died (out of memory or killed); "
-                                       "rerun with --workers 1 to see the cause") from None
-                    if on_progress:
-                        n = len(out[spec.key].t)
-                        on_progress(spec.key, n, n)
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)  # do not finish the other runs first
-            raise
-    return {spec.key: out[spec.key] for spec in runs}
+    _load.cache_clear()
+    tick = None if on_progress is None else (lambda i, k, n, _text: on_progress(runs[i].key, k, n))
+    traces = parallel_map(_one, [(ctx, spec) for spec in runs], workers=workers, label="run", progress=tick)
+    return {spec.key: tr for spec, tr in zip(runs, traces)}
 
 
 @dataclass(frozen=True)
@@ -203,11 +169,13 @@ def prepare(runs: list[RunSpec], config=None, out=None, profile: str = "indy7_de
     cfg, cfg_path = resolve_config(config, root)
     ctx = RunContext(robot=cfg.robot, config_path=None if cfg_path is None else str(cfg_path.resolve()),
                      profile=profile, seed=int(seed), duration=duration,
-                     scenario_options=tuple((k, v) for k, v in scenario_options.items() if v is not None))
+                     scenario_options=tuple((k, tuple(v) if isinstance(v, list) else v)
+                                            for k, v in scenario_options.items() if v is not None))
     from bcfe_tools.robot import load_robot
 
     robot = load_robot(ctx.robot)
     scenarios = {n: ctx.scenario(n, robot) for n in dict.fromkeys(r.scenario for r in runs)}
+    _load.cache_clear()
     _load(ctx)  # fail fast on a bad profile before spawning workers
     out_path = Path(out) if out is not None else default_out("run", None if cfg_path is None else cfg_path.parent, root)
     label = "bundled defaults" if cfg_path is None else str(cfg_path)

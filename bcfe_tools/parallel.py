@@ -1,0 +1,202 @@
+"""One parallel map for every batch of independent jobs (identify's joints, run's runs,
+later studies): results in the order of the items, worker progress shown in this process.
+
+    from bcfe_tools.parallel import parallel_map, report
+    def job(item):                      # a module-level function: workers import it (spawn)
+        for k in range(n):
+            ...
+            report(k, n, "plateau 3/12")    # optional progress from inside the job
+        return result
+    results = parallel_map(job, items, workers=2, label="sweep", progress=on_progress)
+    # on_progress(index, done, total, text) runs in this process; index into items
+
+``workers=1`` (or one item) runs in this process, nothing pickled. More workers use
+freshly spawned processes (``spawn``: no fork of a process holding threads, rich or BLAS),
+so ``fn`` and the items must be picklable and ``fn`` importable. The first job that raises
+stops the map: the other jobs are cancelled, the workers terminated, the exception
+re-raised here (a :class:`~bcfe_tools.errors.BcfeError` arrives as itself). Workers ignore
+SIGINT, so Ctrl-C interrupts this process only (one KeyboardInterrupt here, no tracebacks
+from the workers) and the workers are terminated.
+
+Engines: ``engine="local"`` (this process or local processes). An engine is a function
+``(fn, items, workers, label, emit) -> list`` registered in :data:`ENGINES`
+(:func:`register_engine`); ``emit(index, done, total, text)`` forwards progress.
+"""
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import queue as queue_mod
+import signal
+import threading
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any
+
+from bcfe_tools.errors import RunError
+
+Progress = Callable[[int, int, int, str], None]  # (item index, done, total, text)
+Engine = Callable[[Callable, list, int, str, Progress], list]
+
+#: Where :func:`report` sends progress in this process: set by the engine per job.
+_EMIT: Callable[[int, int, str], None] | None = None
+
+
+def report(done: int, total: int, text: str = "") -> None:
+    """Progress of the current job (``done`` of ``total`` steps, with a short ``text``);
+    a no-op outside :func:`parallel_map`. Cheap enough to call every few hundred ticks."""
+    if _EMIT is not None:
+        _EMIT(done, total, text)
+
+
+def _in_process(fn: Callable, items: list, workers: int, label: str, emit: Progress) -> list:
+    global _EMIT
+    out = []
+    try:
+        for i, item in enumerate(items):
+            _EMIT = lambda d, n, t, i=i: emit(i, d, n, t)  # noqa: E731
+            out.append(fn(item))
+            emit(i, 1, 1, "done")
+    finally:
+        _EMIT = None
+    return out
+
+
+# -- local processes ---------------------------------------------------------------------
+_QUEUE = None
+
+
+def _init_worker(q) -> None:
+    """Worker start: ignore Ctrl-C (the parent handles it and terminates us), keep the queue."""
+    global _QUEUE
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _QUEUE = q
+
+
+def _run_job(fn: Callable, index: int, item: Any):
+    global _EMIT
+    _EMIT = lambda d, n, t: _QUEUE.put((index, d, n, t))  # noqa: E731
+    try:
+        return fn(item)
+    finally:
+        _EMIT = None
+
+
+def _drain(q, emit: Progress) -> None:
+    while True:
+        try:
+            index, d, n, t = q.get_nowait()
+        except queue_mod.Empty:
+            return
+        emit(index, d, n, t)
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """Ignore SIGINT while the workers are spawned (they inherit it through exec); the main
+    thread's handler is back afterwards. Elsewhere than the main thread: nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+def _terminate(pool: ProcessPoolExecutor) -> None:
+    """Stop every worker now (running jobs included) and release the pool."""
+    for p in list((getattr(pool, "_processes", None) or {}).values()):
+        if p.is_alive():
+            p.terminate()
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _processes(fn: Callable, items: list, workers: int, label: str, emit: Progress) -> list:
+    ctx = multiprocessing.get_context("spawn")
+    q = ctx.Queue()
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=ctx,
+                               initializer=_init_worker, initargs=(q,))
+    out: dict[int, Any] = {}
+    try:
+        with _sigint_ignored():  # workers start ignoring Ctrl-C, not only after their imports
+            futures = {pool.submit(_run_job, fn, i, item): i for i, item in enumerate(items)}
+        pending = set(futures)
+        while pending:
+            done, pending = wait(pending, timeout=0.1, return_when=FIRST_COMPLETED)
+            _drain(q, emit)
+            for f in done:
+                i = futures[f]
+                try:
+                    out[i] = f.result()  # re-raises the job's exception
+                except BrokenProcessPool:
+                    raise RunError(f"{label} {i + 1}/{len(items)}: a worker process died (out of memory or "
+                                   "killed); rerun with --workers 1 to see the cause") from None
+                emit(i, 1, 1, "done")
+    except BaseException:
+        _terminate(pool)
+        raise
+    pool.shutdown(wait=True)
+    return [out[i] for i in range(len(items))]
+
+
+def _local(fn: Callable, items: list, workers: int, label: str, emit: Progress) -> list:
+    if workers == 1 or len(items) <= 1:
+        return _in_process(fn, items, workers, label, emit)
+    return _processes(fn, items, workers, label, emit)
+
+
+ENGINES: dict[str, Engine] = {"local": _local}
+
+
+def register_engine(name: str, engine: Engine) -> None:
+    """Make ``engine`` available as ``parallel_map(..., engine=name)``."""
+    ENGINES[name] = engine
+
+
+def parallel_map(fn: Callable, items: Sequence, *, workers: int = 1, label: str | None = None,
+                 engine: str = "local", progress: Progress | None = None) -> list:
+    """``[fn(item) for item in items]``, in ``workers`` processes, results in item order.
+
+    Args:
+        fn: picklable, importable function of one item (for workers > 1).
+        items: the jobs' inputs (picklable for workers > 1).
+        workers: processes (≥ 1); 1 runs every job here, in order.
+        label: what a job is, for messages ("run", "joint"); default "job".
+        engine: a name in :data:`ENGINES`.
+        progress: called here as progress(index, done, total, text) with each job's
+            :func:`report` calls and (1, 1, "done") when it finishes.
+
+    Raises:
+        RunError: workers < 1, unknown engine, a worker process died. Any exception of a
+        job is re-raised as it is.
+    """
+    if not (isinstance(workers, int) and workers >= 1):
+        raise RunError(f"--workers must be >= 1, got {workers}")
+    if engine not in ENGINES:
+        raise RunError(f"parallel engine '{engine}' unknown (expected one of: {', '.join(ENGINES)})")
+    emit = progress if progress is not None else (lambda i, d, n, t: None)
+    return ENGINES[engine](fn, list(items), workers, label or "job", emit)
+
+
+def rich_progress(names: Sequence[str], console=None, width: int = 40):
+    """A context manager showing one rich bar per job (``names[index]``, its latest text and
+    progress); it yields the ``progress`` callback for :func:`parallel_map`."""
+    from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
+
+    @contextlib.contextmanager
+    def bars():
+        with Progress(TextColumn(f"{{task.description:<{width}}}"), BarColumn(), TaskProgressColumn(),
+                      TimeElapsedColumn(), console=console, transient=False) as bar:
+            tasks = [bar.add_task(str(n), total=1) for n in names]
+
+            def update(index: int, done: int, total: int, text: str) -> None:
+                desc = str(names[index]) if not text or text == "done" else f"{names[index]}: {text}"
+                bar.update(tasks[index], completed=done, total=max(total, 1),
+                           **({} if text == "done" else {"description": desc}))
+
+            yield update
+
+    return bars()

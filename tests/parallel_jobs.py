@@ -1,0 +1,41 @@
+"""Jobs for tests/test_parallel.py: module-level, so spawned workers can import them."""
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+from bcfe_tools.errors import FitError
+from bcfe_tools.parallel import parallel_map, report
+
+
+def square_after(item: tuple[int, float]) -> tuple[int, int]:
+    """(x, delay [s]) → (x², pid), after sleeping ``delay`` and reporting three steps."""
+    x, delay = item
+    for k in range(3):
+        report(k, 3, f"step {k}")
+    time.sleep(delay)
+    return x * x, os.getpid()
+
+
+def fail_on_two(x: int) -> int:
+    """x, except for 2: a FitError naming it."""
+    if x == 2:
+        raise FitError(f"item {x}: no plateau")
+    return x
+
+
+def sleep_long(x: int) -> int:
+    """Announce the start on stdout, then sleep 60 s for item 1 (to be interrupted), none otherwise
+    (that worker then waits idle for more work)."""
+    print(f"started {x}", flush=True)
+    time.sleep(60 if x == 1 else 0)
+    return x
+
+
+if __name__ == "__main__":  # the Ctrl-C test's child: two sleeping workers
+    try:
+        parallel_map(sleep_long, [1, 2], workers=2)
+    except KeyboardInterrupt:
+        print("interrupted", flush=True)
+        sys.exit(130)

@@ -1,0 +1,87 @@
+"""The parallel-map helper: order, in-process path, progress, errors, Ctrl-C."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from bcfe_tools.errors import FitError, RunError
+from bcfe_tools.parallel import ENGINES, parallel_map, register_engine
+
+sys.path.insert(0, str(Path(__file__).parent))
+import parallel_jobs as jobs  # noqa: E402
+
+
+def test_results_keep_the_item_order_whatever_finishes_first():
+    """With two workers and the first job slowest, results still come in item order, from other processes."""
+    items = [(3, 0.6), (1, 0.0), (2, 0.0)]
+    out = parallel_map(jobs.square_after, items, workers=2)
+    assert [r[0] for r in out] == [9, 1, 4]
+    assert all(pid != os.getpid() for _, pid in out)
+
+
+def test_one_worker_runs_in_this_process_in_order():
+    """workers=1 calls fn here, item by item (a lambda, which could not be pickled, works)."""
+    seen = []
+    out = parallel_map(lambda x: seen.append(x) or (x, os.getpid()), [5, 6, 7], workers=1)
+    assert seen == [5, 6, 7] and out == [(5, os.getpid()), (6, os.getpid()), (7, os.getpid())]
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_worker_progress_arrives_here_with_its_item_index(workers):
+    """Every job's report() calls reach the progress callback with the job's index, then (1, 1, 'done')."""
+    events = []
+    parallel_map(jobs.square_after, [(1, 0.0), (2, 0.0)], workers=workers,
+                 progress=lambda i, d, n, t: events.append((i, d, n, t)))
+    for i in (0, 1):
+        mine = [e[1:] for e in events if e[0] == i]
+        assert mine == [(0, 3, "step 0"), (1, 3, "step 1"), (2, 3, "step 2"), (1, 1, "done")]
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_failing_job_raises_its_own_error(workers):
+    """A job's BcfeError reaches the caller as itself, with its message."""
+    with pytest.raises(FitError, match="item 2: no plateau"):
+        parallel_map(jobs.fail_on_two, [1, 2, 3], workers=workers)
+
+
+def test_bad_workers_and_engine_are_run_errors():
+    """workers < 1 and an unknown engine are refused with the choices named."""
+    with pytest.raises(RunError, match="--workers must be >= 1"):
+        parallel_map(abs, [1], workers=0)
+    with pytest.raises(RunError, match="expected one of: local"):
+        parallel_map(abs, [1], engine="ray")
+
+
+def test_an_engine_is_a_pluggable_function(monkeypatch):
+    """A registered engine receives fn, items, workers, label and the progress emitter."""
+    monkeypatch.setitem(ENGINES, "x", None)
+    register_engine("x", lambda fn, items, workers, label, emit: [(label, workers, fn(i)) for i in items])
+    assert parallel_map(abs, [-1, -2], workers=3, label="run", engine="x") == [("run", 3, 1), ("run", 3, 2)]
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="process groups and SIGINT are POSIX")
+def test_ctrl_c_stops_the_workers_without_their_tracebacks():
+    """SIGINT to the whole process group (what Ctrl-C does) ends a two-worker map at once, one
+    worker busy, one idle: one KeyboardInterrupt in the parent, no traceback from any worker."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]))
+    child = subprocess.Popen([sys.executable, "-W", "ignore", str(Path(jobs.__file__))], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
+    try:
+        started = [child.stdout.readline(), child.stdout.readline()]
+        assert sorted(s.strip() for s in started) == ["started 1", "started 2"], started
+        time.sleep(1.0)  # one worker busy, the other idle
+        t0 = time.monotonic()
+        os.killpg(child.pid, signal.SIGINT)
+        out, err = child.communicate(timeout=30)
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGKILL)
+    assert time.monotonic() - t0 < 20  # the workers' 60 s sleeps did not run out
+    assert "interrupted" in out and child.returncode == 130
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
