@@ -1,0 +1,78 @@
+"""Finished runs on disk, so a study re-run reuses them and an interrupted one resumes.
+
+A run's key is the sha256 of (config hash, mode, scenario, seed, variation, scenario options,
+plant profile, code version); its result is one JSON file ``<root>/<key[:2]>/<key>.json``,
+written to a temporary name and renamed when complete, as soon as the run finishes — so an
+interruption loses at most the runs still in flight, and a half-written file is never read.
+The code version is bcfe's version plus a hash of every ``bcfe_tools`` source file: any code
+change starts a fresh cache rather than mixing results of two programs.
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+import os
+from pathlib import Path
+
+from bcfe_tools.studies.adapter import RunTask, config_hash
+
+
+@functools.lru_cache(maxsize=1)
+def code_version() -> str:
+    """``<version>+<sha256 of the bcfe_tools sources, 12 hex>``."""
+    import bcfe_tools
+
+    root = Path(bcfe_tools.__file__).parent
+    h = hashlib.sha256()
+    for p in sorted(root.rglob("*.py")):
+        h.update(str(p.relative_to(root)).encode())
+        h.update(p.read_bytes())
+    try:
+        from importlib.metadata import version
+
+        v = version("bcfe")
+    except Exception:  # not installed (source tree on sys.path)
+        v = "0"
+    return f"{v}+{h.hexdigest()[:12]}"
+
+
+def run_key(task: RunTask) -> str:
+    """The cache key of ``task`` (hex sha256)."""
+    doc = {"config": config_hash(task.config_toml), "mode": task.mode, "scenario": task.scenario,
+           "seed": int(task.seed), "variation": [list(v) for v in task.variation],
+           "options": task.options.as_dict(), "profile": task.profile, "code": code_version()}
+    return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
+
+
+class RunCache:
+    """A folder of finished runs; ``None`` root disables caching (every get misses)."""
+
+    def __init__(self, root: str | os.PathLike | None):
+        self.root = None if root is None else Path(root)
+
+    def _path(self, key: str) -> Path:
+        return self.root / key[:2] / f"{key}.json"
+
+    def get(self, key: str) -> dict | None:
+        """The stored result of ``key``, or None (missing, or unreadable: then it is rerun)."""
+        if self.root is None:
+            return None
+        p = self._path(key)
+        try:
+            return json.loads(p.read_text())
+        except (OSError, ValueError):
+            return None
+
+    def put(self, key: str, result: dict) -> None:
+        """Store ``result`` atomically (temporary file, then rename)."""
+        if self.root is None:
+            return
+        p = self._path(key)
+        p.parent.mkdir(parents=True, exist_ok=True)
+        tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(result))
+        os.replace(tmp, p)
+
+    def __len__(self) -> int:
+        return 0 if self.root is None or not self.root.is_dir() else sum(1 for _ in self.root.glob("*/*.json"))
