@@ -1,0 +1,50 @@
+"""The study's figure: tracking (Exp1 RMS error) against compliance (Exp2 peak plate force),
+every candidate with its interval over seeds, the front, α = 15, the fit-bound bound, the choice."""
+from __future__ import annotations
+
+from pathlib import Path
+
+
+_FAMILY_STYLE = {"alpha": ("o", "tab:blue", "constant α·w"), "fitted": ("s", "tab:green", "fitted f(q̇)"),
+                 "scaled": ("^", "tab:olive", "f(q̇) scaled per group"), "nric": ("X", "tab:red", "unbounded NRIC")}
+
+
+def front_figure(table, path: Path, note: str = "") -> Path:
+    """Write the tracking-vs-compliance figure to ``path`` (PNG) and return it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 5.5))
+    for fam, (mk, col, label) in _FAMILY_STYLE.items():
+        t = table[table.family == fam]
+        if t.empty:
+            continue
+        x, y = t.peak_plate_force_n.to_numpy(), t.tracking_rms_m.to_numpy() * 1e3
+        xerr = [x - t.peak_plate_force_n_lo.to_numpy(), t.peak_plate_force_n_hi.to_numpy() - x]
+        yerr = [y - t.tracking_rms_m_lo.to_numpy() * 1e3, t.tracking_rms_m_hi.to_numpy() * 1e3 - y]
+        ax.errorbar(x, y, xerr=xerr, yerr=yerr, fmt=mk, color=col, label=label, ms=5, capsize=2, lw=0.8, alpha=0.85)
+        if fam == "alpha":
+            for _, r in t.iterrows():
+                ax.annotate(f"{r.alpha:g}", (r.peak_plate_force_n, r.tracking_rms_m * 1e3), fontsize=6,
+                            xytext=(3, 3), textcoords="offset points", color=col)
+    f = table[table.on_front].sort_values("peak_plate_force_n")
+    ax.step(f.peak_plate_force_n, f.tracking_rms_m * 1e3, where="post", color="k", lw=1.0, label="Pareto front")
+    for sel, mk, label in ((table.paper_alpha, "o", "paper α = 15"), (table.fit_bound, "s", "fit-bound f(q̇)"),
+                           (table.chosen, "*", "chosen")):
+        t = table[sel]
+        if not t.empty:
+            ax.plot(t.peak_plate_force_n, t.tracking_rms_m * 1e3, mk, ms=14 if mk == "*" else 11, mfc="none",
+                    mec="k" if mk != "*" else "tab:purple", mew=1.6, label=label)
+    ax.set_xlabel("Exp2 peak plate force [N] (compliance: lower is better)")
+    ax.set_ylabel("Exp1 RMS error to the ideal motion [mm] (lower is better)")
+    ax.set_title("bcfe tune: tracking vs compliance", fontsize=10)
+    if note:
+        fig.text(0.01, 0.005, note, fontsize=6, wrap=True, va="bottom")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return Path(path)

@@ -1,0 +1,81 @@
+"""`bcfe tune`: choose the compensation bound on the tracking–compliance Pareto front from
+families of bounds (constant α·w, fitted f(q̇) at several settings, f(q̇) scaled per joint
+group), evaluated on Exp1/Exp2 over seeds, locally or on a Ray cluster."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich import box
+from rich.markup import escape
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from bcfe_cli._common import console
+
+
+def tune(
+    folder: Annotated[Path | None, typer.Argument(help="fit-bound run folder (or its bcfe.toml); default: the newest "
+                                                  "runs/*/fit-bound.")] = None,
+    seeds: Annotated[int, typer.Option(help="Plant seeds per candidate and scenario (0..N-1).")] = 3,
+    out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/tune beside the fit-bound "
+                                             "folder).")] = None,
+    workers: Annotated[int, typer.Option(help="Parallel runs: local processes, or CPUs of a new local Ray instance.")] = 1,
+    engine: Annotated[str, typer.Option(help="local (processes on this machine) or ray (pip install 'bcfe[ray]').")] = "local",
+    address: Annotated[str | None, typer.Option(help="--engine ray: address of a running Ray cluster, e.g. "
+                                                "HEAD:6379 or 'auto' (default: start a local instance).")] = None,
+    max_force: Annotated[float | None, typer.Option(help="Requirement: Exp2 peak plate force at most this, in N; "
+                                                    "chooses the best tracking that meets it.")] = None,
+    max_tracking_error: Annotated[float | None, typer.Option(
+        help="Requirement: Exp1 RMS error at most this, in mm; chooses the lowest force that meets it.")] = None,
+    n_alpha: Annotated[int, typer.Option(help="Coarse grid size of the constant bound α (plus 5, 10, 15, 30).")] = 8,
+    refine: Annotated[int, typer.Option(help="Rounds of α refinement next to the front points.")] = 2,
+    families: Annotated[str, typer.Option(help="Candidate families, comma-separated: alpha, fitted, scaled.")] =
+        "alpha,fitted,scaled",
+    fit_settings: Annotated[str, typer.Option(help="Fitted family: coverage:margin pairs, comma-separated.")] =
+        "0.95:1,0.99:1,0.99:1.2,0.999:1.5",
+    speed: Annotated[float, typer.Option(help="Mean TCP speed along each edge in m/s (as `bcfe run --speed`).")] = 0.06,
+    profile: Annotated[str, typer.Option(help="Plant profile: bundled name or .toml path.")] = "indy7_default",
+    cache: Annotated[bool, typer.Option(help="Reuse finished runs from the run cache (and store new ones).")] = True,
+    cache_dir: Annotated[Path | None, typer.Option(help="Run cache folder (default: runs/cache/tune).")] = None,
+    all_rows: Annotated[bool, typer.Option("--all", help="Print every candidate, not only the front and the marked "
+                                           "points.")] = False,
+) -> None:
+    """Evaluate bound candidates, find the Pareto front, write pareto.parquet, pareto.png and the chosen bcfe.toml."""
+    from bcfe_tools.studies.adapter import StudyScenarios
+    from bcfe_tools.studies.report import HEADER, row_cells, selected_rows
+    from bcfe_tools.studies.tune import StudySettings, run_study, seeds_note
+
+    from bcfe_tools.studies.tune import parse_fit_settings
+
+    settings = StudySettings(seeds=seeds, n_alpha=n_alpha, refine=refine, fit_settings=parse_fit_settings(fit_settings),
+                             families=tuple(f.strip() for f in families.split(",") if f.strip()),
+                             options=StudyScenarios(speed=speed), profile=profile)
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[note]}"),
+                  TimeElapsedColumn(), console=console, transient=False) as bar:
+        task = bar.add_task("runs", total=None, note="")
+
+        def progress(done: int, total: int, cached: int) -> None:
+            bar.update(task, completed=done, total=total, note=f"({cached} from the cache)")
+
+        study = run_study(folder, out, settings, workers=workers, engine=engine, address=address,
+                          max_force=max_force, max_tracking=None if max_tracking_error is None else max_tracking_error / 1e3,
+                          cache=(cache_dir if cache_dir is not None else True) if cache else None, on_progress=progress)
+    t = study.table
+    table = Table(title=f"bcfe tune: {len(t)} candidates, {int(t.on_front.sum())} on the front "
+                  f"({study.n_runs} runs, {study.n_cached} from the cache)", title_justify="left", box=box.SIMPLE_HEAD)
+    for h in HEADER:
+        table.add_column(escape(h), justify="left" if h in ("candidate", "family", "marks") else "right")
+    rows = selected_rows(t, all_rows)
+    for _, r in rows.assign(_f=~rows.on_front).sort_values(["_f", "tracking_rms_m"], kind="stable").iterrows():
+        table.add_row(*map(escape, row_cells(r)))
+    console.print(table)
+    chosen = t.iloc[study.choice.index]
+    console.print(f"note: {seeds_note(study)}", highlight=False)
+    console.print(f"constant α·w stops binding in Exp1 above α = {study.alpha_free:.1f} N m (unbounded NRIC's "
+                  "largest |τ_a,i|/w_i)", highlight=False)
+    console.print(f"[bold]chosen:[/] {escape(chosen.candidate)} — {chosen.tracking_rms_m * 1e3:.3f} mm, "
+                  f"{chosen.peak_plate_force_n:.1f} N: {escape(study.choice.reason)}", highlight=False)
+    console.print(f"wrote {study.out}/bcfe.toml, pareto.parquet, pareto.png, table.md, study.json, candidates/",
+                  highlight=False, soft_wrap=True)
