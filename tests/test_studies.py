@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from bcfe_tools.errors import RunError
+from bcfe_tools.plant.scene import Push
 from bcfe_tools.studies import pareto
 from bcfe_tools.studies.adapter import RunTask, StudyScenarios
 from bcfe_tools.studies.cache import RunCache, run_key
 from bcfe_tools.studies.engine import parallel_map
 from bcfe_tools.studies.objectives import interval_confidence, over_seeds, push_yield_force
-from bcfe_tools.scenarios.spec import PushSpec
 
 
 def test_front_mask_keeps_only_non_dominated_points():
@@ -51,7 +51,7 @@ def test_choice_meets_the_requirement_at_the_interval_top():
 
 def test_push_yield_force_reads_the_ramp_at_10_mm():
     """A TCP moving 1 mm per N of a ramping push yields 10 mm at 10 N (independent linear model)."""
-    push = PushSpec(t_start=1.0, duration=4.0, force=(0.0, 30.0, -40.0), ramp=2.0)  # peak 50 N
+    push = Push(t_start=1.0, duration=4.0, force=np.array([0.0, 30.0, -40.0]), ramp=2.0)  # peak 50 N
     t = np.arange(0.0, 5.0, 1e-3)
     F = 50.0 * np.clip((t - 1.0) / 2.0, 0.0, 1.0)
     p = np.zeros((len(t), 3))

@@ -82,13 +82,16 @@ def _loaded(config_toml: str, profile: str):
 
 
 def _scenario(name: str, robot, options: StudyScenarios):
-    from bcfe_tools.scenarios.spec import PushSpec, build_scenario
+    """The registered scenario ``name`` (its :class:`~bcfe_tools.scenarios.base.Setup`), with
+    the study's push in place of the scenario's own when it has one."""
+    from bcfe_tools.plant.scene import Push
+    from bcfe_tools.scenarios import build_scenario
 
     sc = build_scenario(name, robot, speed=options.speed)
     if sc.push is None:
         return sc
-    push = PushSpec(t_start=sc.push.t_start, duration=2.0 * options.push_ramp,
-                    force=tuple(map(float, options.push_peak)), ramp=options.push_ramp)
+    push = Push(t_start=sc.push.t_start, duration=2.0 * options.push_ramp,
+                force=np.array(options.push_peak, dtype=float), ramp=options.push_ramp)
     return replace(sc, push=push, duration=push.t_release + options.recovery)
 
 
