@@ -16,7 +16,8 @@ import numpy as np
 
 from bcfe_tools.errors import RunError
 
-#: The controller modes a candidate can be run in.
+#: The controller modes a candidate can be run in: its config's bound f(q̇) (``bounded``,
+#: the constant α·w candidates included, as their config holds α·w), or no bound (``nric``).
 MODES = ("bounded", "nric")
 
 
@@ -98,12 +99,12 @@ def _scenario(name: str, robot, options: StudyScenarios):
 @functools.lru_cache(maxsize=8)
 def _ideal(config_toml: str, profile: str, scenario: str, options: StudyScenarios, seed: int):
     """The ideal motion (friction-free plant, perfect sensors) of a scenario. Does not depend
-    on the bound (the ideal runs mode 'none'), so one per worker process and gains set."""
+    on the bound (the ideal run is not compensated), so one per worker process and gains set."""
     from bcfe_tools.scenarios.simulate import simulate
-    from bcfe_tools.scenarios.trace import RunSpec
+    from bcfe_tools.scenarios.trace import ideal_run
 
     robot, cfg, prof = _loaded(config_toml, profile)
-    return simulate(RunSpec(scenario, "none", ideal=True), _scenario(scenario, robot, options), robot, cfg, prof, seed)
+    return simulate(ideal_run(scenario), _scenario(scenario, robot, options), robot, cfg, prof, seed)
 
 
 def _gains_only(config_toml: str) -> str:
@@ -127,7 +128,7 @@ def run_scenario(task: RunTask) -> dict:
     """
     from bcfe_tools.scenarios.report import run_metrics
     from bcfe_tools.scenarios.simulate import simulate
-    from bcfe_tools.scenarios.trace import RunSpec
+    from bcfe_tools.scenarios.trace import fitted_run, nric_run
     from bcfe_tools.studies.objectives import run_objectives
 
     if task.mode not in MODES:
@@ -137,7 +138,8 @@ def run_scenario(task: RunTask) -> dict:
                        "have yet; only the nominal plant can be run")
     robot, cfg, prof = _loaded(task.config_toml, task.profile)
     sc = _scenario(task.scenario, robot, task.options)
-    tr = simulate(RunSpec(task.scenario, task.mode), sc, robot, cfg, prof, task.seed)
+    spec = fitted_run(task.scenario) if task.mode == "bounded" else nric_run(task.scenario)
+    tr = simulate(spec, sc, robot, cfg, prof, task.seed)
     ideal = _ideal(_gains_only(task.config_toml), task.profile, task.scenario, task.options, task.seed)
     out = run_objectives(sc, tr, ideal, run_metrics(sc, tr, ideal))
     out["peak_abs_tau_a_n_m"] = np.abs(tr.tau_a).max(axis=0).tolist()
