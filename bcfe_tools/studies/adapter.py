@@ -74,7 +74,7 @@ def config_hash(config_toml: str) -> str:
 def _loaded(config_toml: str, profile: str):
     import tomllib
 
-    from bcfe_tools.bounds.config import config_from_dict
+    from bcfe_tools.config import config_from_dict
     from bcfe_tools.plant import load_profile
     from bcfe_tools.robot import load_robot
 

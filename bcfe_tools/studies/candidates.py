@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from bcfe_tools.bounds.fit import PAPER_WEIGHTS, paper_constant_bounds
-from bcfe_tools.bounds.schema import BoundTable, ControllerConfig
+from bcfe_tools.config import BoundTable, ControllerConfig
 
 #: (coverage, margin) of the fitted family; (0.99, 1.2) is `bcfe fit-bound`'s default.
 FIT_SETTINGS = ((0.95, 1.0), (0.99, 1.0), (0.99, 1.2), (0.999, 1.5))
@@ -58,7 +58,7 @@ def config_text(cfg: ControllerConfig) -> str:
     """``cfg`` as TOML text."""
     import tomli_w
 
-    from bcfe_tools.bounds.config import config_to_dict
+    from bcfe_tools.config import config_to_dict
 
     return tomli_w.dumps(config_to_dict(cfg))
 

@@ -143,7 +143,7 @@ def parse_fit_settings(text: str) -> tuple[tuple[float, float], ...]:
 
 def _source(fit_bound) -> tuple[Path, object, Path, str]:
     """(fit-bound folder, its config, the identify folder it came from, the model)."""
-    from bcfe_tools.bounds.config import load_config
+    from bcfe_tools.config import load_config
 
     folder = latest_stage("fit-bound", required_file="bcfe.toml") if fit_bound is None else Path(fit_bound)
     path = folder / "bcfe.toml" if folder.is_dir() else folder
@@ -282,7 +282,7 @@ def seeds_note(study: Study) -> str:
 
 
 def _write(study: Study, by_name: dict, max_force, max_tracking) -> None:
-    from bcfe_tools.bounds.config import save_config
+    from bcfe_tools.config import save_config
     from bcfe_tools.studies.figure import front_figure
     from bcfe_tools.studies.report import markdown_table
 
