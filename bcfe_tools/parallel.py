@@ -18,9 +18,17 @@ re-raised here (a :class:`~bcfe_tools.errors.BcfeError` arrives as itself). Work
 SIGINT, so Ctrl-C interrupts this process only (one KeyboardInterrupt here, no tracebacks
 from the workers) and the workers are terminated.
 
-Engines: ``engine="local"`` (this process or local processes). An engine is a function
-``(fn, items, workers, label, emit) -> list`` registered in :data:`ENGINES`
-(:func:`register_engine`); ``emit(index, done, total, text)`` forwards progress.
+``on_result(index, result)`` is called here as each job finishes (completion order), so a
+caller can keep finished results (a run cache) even when a later job fails or the map is
+interrupted.
+
+Engines: ``engine="local"`` (this process or local processes) and ``engine="ray"`` (one
+one-CPU Ray task per item; ``pip install 'bcfe[ray]'``): on the Ray instance already
+initialised in this process, else on the cluster at ``address`` (``ray start --head``), else
+on a new local instance with ``workers`` CPUs, shut down afterwards. Results do not depend on
+the engine. An engine is a function ``(fn, items, workers, label, emit, deliver, **options)
+-> list`` registered in :data:`ENGINES` (:func:`register_engine`); ``emit(index, done,
+total, text)`` forwards progress, ``deliver(index, result)`` a finished job's result.
 """
 from __future__ import annotations
 
@@ -37,7 +45,8 @@ from typing import Any
 from bcfe_tools.errors import RunError
 
 Progress = Callable[[int, int, int, str], None]  # (item index, done, total, text)
-Engine = Callable[[Callable, list, int, str, Progress], list]
+Deliver = Callable[[int, Any], None]  # (item index, result)
+Engine = Callable[..., list]  # (fn, items, workers, label, emit, deliver, **options) -> list
 
 #: Where :func:`report` sends progress in this process: set by the engine per job.
 _EMIT: Callable[[int, int, str], None] | None = None
@@ -50,13 +59,14 @@ def report(done: int, total: int, text: str = "") -> None:
         _EMIT(done, total, text)
 
 
-def _in_process(fn: Callable, items: list, workers: int, label: str, emit: Progress) -> list:
+def _in_process(fn: Callable, items: list, workers: int, label: str, emit: Progress, deliver: Deliver) -> list:
     global _EMIT
     out = []
     try:
         for i, item in enumerate(items):
             _EMIT = lambda d, n, t, i=i: emit(i, d, n, t)  # noqa: E731
             out.append(fn(item))
+            deliver(i, out[-1])
             emit(i, 1, 1, "done")
     finally:
         _EMIT = None
@@ -114,7 +124,7 @@ def _terminate(pool: ProcessPoolExecutor) -> None:
     pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _processes(fn: Callable, items: list, workers: int, label: str, emit: Progress) -> list:
+def _processes(fn: Callable, items: list, workers: int, label: str, emit: Progress, deliver: Deliver) -> list:
     ctx = multiprocessing.get_context("spawn")
     q = ctx.Queue()
     pool = ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=ctx,
@@ -134,6 +144,7 @@ def _processes(fn: Callable, items: list, workers: int, label: str, emit: Progre
                 except BrokenProcessPool:
                     raise RunError(f"{label} {i + 1}/{len(items)}: a worker process died (out of memory or "
                                    "killed); rerun with --workers 1 to see the cause") from None
+                deliver(i, out[i])
                 emit(i, 1, 1, "done")
     except BaseException:
         _terminate(pool)
@@ -142,13 +153,57 @@ def _processes(fn: Callable, items: list, workers: int, label: str, emit: Progre
     return [out[i] for i in range(len(items))]
 
 
-def _local(fn: Callable, items: list, workers: int, label: str, emit: Progress) -> list:
+def _local(fn: Callable, items: list, workers: int, label: str, emit: Progress, deliver: Deliver) -> list:
     if workers == 1 or len(items) <= 1:
-        return _in_process(fn, items, workers, label, emit)
-    return _processes(fn, items, workers, label, emit)
+        return _in_process(fn, items, workers, label, emit, deliver)
+    return _processes(fn, items, workers, label, emit, deliver)
 
 
-ENGINES: dict[str, Engine] = {"local": _local}
+# -- Ray ---------------------------------------------------------------------------------
+def _ray(fn: Callable, items: list, workers: int, label: str, emit: Progress, deliver: Deliver,
+         address: str | None = None) -> list:
+    """One one-CPU Ray task per item (see the module docstring for which Ray instance)."""
+    try:
+        import ray
+    except ImportError:
+        raise RunError("--engine ray needs Ray: pip install 'bcfe[ray]'") from None
+    started = False
+    if not ray.is_initialized():
+        kw = {"address": address} if address is not None else {"num_cpus": workers}
+        try:
+            ray.init(include_dashboard=False, log_to_driver=False, **kw)
+        except (ConnectionError, RuntimeError, ValueError) as exc:
+            raise RunError(f"--address {address}: cannot connect to a Ray cluster ({str(exc)[:200]}); start one "
+                           "with `ray start --head`, or leave --address out for a local instance") from None
+        started = True
+    task = ray.remote(num_cpus=1, max_retries=0)(fn)
+    refs = {task.remote(item): i for i, item in enumerate(items)}
+    pending, out = list(refs), {}
+    try:
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            for r in done:
+                i = refs[r]
+                try:
+                    out[i] = ray.get(r)
+                except ray.exceptions.RayTaskError as exc:  # the job raised: re-raise it as it is
+                    cause = getattr(exc, "cause", None)
+                    if isinstance(cause, Exception):
+                        raise cause from None
+                    raise
+                deliver(i, out[i])
+                emit(i, 1, 1, "done")
+    except BaseException:
+        for r in pending:
+            ray.cancel(r, force=True)
+        raise
+    finally:
+        if started:
+            ray.shutdown()
+    return [out[i] for i in range(len(items))]
+
+
+ENGINES: dict[str, Engine] = {"local": _local, "ray": _ray}
 
 
 def register_engine(name: str, engine: Engine) -> None:
@@ -157,7 +212,8 @@ def register_engine(name: str, engine: Engine) -> None:
 
 
 def parallel_map(fn: Callable, items: Sequence, *, workers: int = 1, label: str | None = None,
-                 engine: str = "local", progress: Progress | None = None) -> list:
+                 engine: str = "local", progress: Progress | None = None, address: str | None = None,
+                 on_result: Deliver | None = None) -> list:
     """``[fn(item) for item in items]``, in ``workers`` processes, results in item order.
 
     Args:
@@ -168,6 +224,8 @@ def parallel_map(fn: Callable, items: Sequence, *, workers: int = 1, label: str 
         engine: a name in :data:`ENGINES`.
         progress: called here as progress(index, done, total, text) with each job's
             :func:`report` calls and (1, 1, "done") when it finishes.
+        address: ``engine="ray"`` only: a running Ray cluster's address (or "auto").
+        on_result: called here as on_result(index, result) as each job finishes.
 
     Raises:
         RunError: workers < 1, unknown engine, a worker process died. Any exception of a
@@ -177,8 +235,12 @@ def parallel_map(fn: Callable, items: Sequence, *, workers: int = 1, label: str 
         raise RunError(f"--workers must be >= 1, got {workers}")
     if engine not in ENGINES:
         raise RunError(f"parallel engine '{engine}' unknown (expected one of: {', '.join(ENGINES)})")
+    if address is not None and engine != "ray":
+        raise RunError("--address applies to --engine ray only")
     emit = progress if progress is not None else (lambda i, d, n, t: None)
-    return ENGINES[engine](fn, list(items), workers, label or "job", emit)
+    deliver = on_result if on_result is not None else (lambda i, r: None)
+    options = {} if address is None else {"address": address}
+    return ENGINES[engine](fn, list(items), workers, label or "job", emit, deliver, **options)
 
 
 def rich_progress(names: Sequence[str], console=None, width: int = 40):

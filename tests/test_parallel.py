@@ -54,14 +54,14 @@ def test_bad_workers_and_engine_are_run_errors():
     """workers < 1 and an unknown engine are refused with the choices named."""
     with pytest.raises(RunError, match="--workers must be >= 1"):
         parallel_map(abs, [1], workers=0)
-    with pytest.raises(RunError, match="expected one of: local"):
-        parallel_map(abs, [1], engine="ray")
+    with pytest.raises(RunError, match="expected one of: local, ray"):
+        parallel_map(abs, [1], engine="dask")
 
 
 def test_an_engine_is_a_pluggable_function(monkeypatch):
-    """A registered engine receives fn, items, workers, label and the progress emitter."""
+    """A registered engine receives fn, items, workers, label, the progress emitter and the result hand-over."""
     monkeypatch.setitem(ENGINES, "x", None)
-    register_engine("x", lambda fn, items, workers, label, emit: [(label, workers, fn(i)) for i in items])
+    register_engine("x", lambda fn, items, workers, label, emit, deliver: [(label, workers, fn(i)) for i in items])
     assert parallel_map(abs, [-1, -2], workers=3, label="run", engine="x") == [("run", 3, 1), ("run", 3, 2)]
 
 

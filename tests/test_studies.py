@@ -10,7 +10,7 @@ from bcfe_tools.plant.scene import Push
 from bcfe_tools.studies import pareto
 from bcfe_tools.studies.adapter import RunTask, StudyScenarios
 from bcfe_tools.studies.cache import RunCache, run_key
-from bcfe_tools.studies.engine import parallel_map
+from bcfe_tools.parallel import parallel_map
 from bcfe_tools.studies.objectives import interval_confidence, over_seeds, push_yield_force
 
 
@@ -99,16 +99,16 @@ def _square(x):
     return x * x
 
 
-def test_local_engine_matches_serial_map():
-    """Two spawned workers return the same values as the in-process map, each under its index."""
+def test_parallel_map_hands_over_each_result_as_it_finishes():
+    """on_result sees every item's result once, under its index, with one worker and with two."""
     items = list(range(7))
-    serial = dict(parallel_map(_square, items, workers=1))
-    pooled = dict(parallel_map(_square, items, workers=2))
-    assert serial == pooled == {i: i * i for i in items}
+    for workers in (1, 2):
+        got = {}
+        out = parallel_map(_square, items, workers=workers, on_result=lambda i, r: got.setdefault(i, r))
+        assert out == [i * i for i in items] and got == {i: i * i for i in items}
 
 
-def test_engine_rejects_bad_options():
-    """Unknown engine, zero workers and --address without ray are refused with the option named."""
-    for kw, msg in (({"engine": "dask"}, "--engine"), ({"workers": 0}, "--workers"), ({"address": "x:1"}, "--address")):
-        with pytest.raises(RunError, match=msg):
-            list(parallel_map(_square, [1], **kw))
+def test_parallel_map_rejects_address_without_ray():
+    """--address with the local engine is refused with the option named."""
+    with pytest.raises(RunError, match="--address"):
+        parallel_map(_square, [1], address="x:1")

@@ -7,6 +7,7 @@ Modules: :mod:`.candidates` (families of bounds from one identification, each a 
 :mod:`.adapter` (the one function that calls the scenario layer), :mod:`.objectives`
 (per-run objectives and their statistics over seeds), :mod:`.pareto` (front, knee, choice),
 :mod:`.cache` (finished runs on disk, keyed by config, scenario, seed, variation, code),
-:mod:`.engine` (local processes or Ray), :mod:`.figure`, :mod:`.tune` (the study).
+:mod:`.figure`, :mod:`.report`, :mod:`.tune` (the study). Runs go through
+:func:`bcfe_tools.parallel.parallel_map` (local processes or Ray).
 See docs/tune.md.
 """

@@ -23,7 +23,7 @@ from bcfe_tools.runs import default_out, latest_stage, runs_root, staged_output
 from bcfe_tools.studies import candidates as cand
 from bcfe_tools.studies.adapter import RunTask, StudyScenarios, config_hash, run_scenario
 from bcfe_tools.studies.cache import RunCache, code_version, run_key
-from bcfe_tools.studies.engine import parallel_map
+from bcfe_tools.parallel import parallel_map
 from bcfe_tools.studies.objectives import OBJECTIVES, interval_confidence, over_seeds
 from bcfe_tools.studies.pareto import Choice, choose, dominated_by, front_mask
 
@@ -106,13 +106,19 @@ class _Runner:
         done = len(tasks) - len(todo)
         if self.on_progress:
             self.on_progress(done, len(tasks), done)
-        for i, res in parallel_map(run_scenario, [t for t, _ in todo], self.workers, self.engine, self.address):
+        finished = [done]
+
+        def store(i: int, res: dict) -> None:  # at once: an interruption loses only the runs in flight
             t, k = todo[i]
-            self.cache.put(k, res)  # at once: an interruption loses only the runs in flight
+            self.cache.put(k, res)
             self.results[(t.candidate, t.scenario, t.seed)] = res
-            done += 1
+            finished[0] += 1
             if self.on_progress:
-                self.on_progress(done, len(tasks), len(tasks) - len(todo))
+                self.on_progress(finished[0], len(tasks), len(tasks) - len(todo))
+
+        if todo:
+            parallel_map(run_scenario, [t for t, _ in todo], workers=self.workers, label="run", engine=self.engine,
+                         address=self.address, on_result=store)
 
     def row(self, c: cand.Candidate) -> dict:
         r = {"candidate": c.name, "family": c.family, "mode": c.mode, **c.params(), "n_seeds": self.s.seeds,
@@ -217,6 +223,14 @@ def run_study(fit_bound=None, out=None, settings: StudySettings | None = None, w
     for name, v in (("--max-force", max_force), ("--max-tracking-error", max_tracking)):
         if v is not None and not (v > 0 and np.isfinite(v)):
             raise RunError(f"{name} must be a positive number, got {v}")
+    from bcfe_tools.parallel import ENGINES
+
+    if engine not in ENGINES:
+        raise RunError(f"--engine: unknown engine '{engine}' (expected one of: {', '.join(ENGINES)})")
+    if address is not None and engine != "ray":
+        raise RunError("--address applies to --engine ray only")
+    if workers < 1:
+        raise RunError(f"--workers must be >= 1, got {workers}")
     folder, base, identify, model = _source(fit_bound)
     store = RunCache(runs_root() / "cache" / "tune" if cache is True else (cache or None))
     runner = _Runner(s, store, workers, engine, address, on_progress)
