@@ -108,7 +108,7 @@ MALFORMED = [
     ("bound.joint0.value", [15.0, 10.0], ["key 'bound.joint0.value'", "wrong length 2", "as many as"]),
     ("bound.joint0.value", [], ["key 'bound.joint0.value'", "wrong length 0"]),
     ("bound.joint0.value", [-15.0], ["key 'bound.joint0.value[0]'", "negative"]),
-    ("friction.joint0.model", "coulomb", ["key 'friction.joint0.model'", "expected one of: static, lugre, none"]),
+    ("friction.joint0.model", "coulomb", ["key 'friction.joint0.model'", "expected one of: static, lugre, asymmetric, none"]),
     ("friction.joint0.Fv2", _DEL, ["key 'friction.joint0.Fv2'", "missing"]),
     ("friction.joint0.Fv2", 0.0, ["key 'friction.joint0.Fv2'", "expected > 0"]),
     ("friction.joint0.Fc", -2.0, ["key 'friction.joint0.Fc'", "negative"]),

@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 from bcfe_tools.config import BoundTable
 from bcfe_tools.control import _kernels as K
 from bcfe_tools.control.feedforward import friction_feedforward, pack_friction
-from bcfe_tools.friction import LugreParams, StaticParams
+from bcfe_tools.friction import MODELS, AsymmetricParams, LugreParams, StaticParams
+from bcfe_tools.friction.kernel import friction_ff
 
 
 def _rotations(rng, k):
@@ -68,18 +69,21 @@ def test_bound_interpolation_matches_bound_table(vel, vals, x):
 
 
 def test_friction_kernel_matches_the_friction_laws():
-    """The kernel's static and LuGre steady-state feed-forward equal the numpy friction laws."""
-    names = ("a", "b", "c")
-    fr = {"a": StaticParams(20.0, 111.0, 0.52), "b": LugreParams(5.0, 7.0, 0.02, 1e4, 50.0, 8.0), "c": None}
+    """The kernel's feed-forward of every registered model (static, LuGre steady state,
+    asymmetric) equals the numpy friction laws."""
+    names = ("a", "b", "c", "d")
+    fr = {"a": StaticParams(20.0, 111.0, 0.52), "b": LugreParams(5.0, 7.0, 0.02, 1e4, 50.0, 8.0), "c": None,
+          "d": AsymmetricParams(3.0, 10.0, 0.4, 3.6, 12.0, 0.3)}
     codes, par = pack_friction(fr, names)
+    assert {fr[j].model.name for j in names if fr[j] is not None} == set(MODELS)
     width = 0.01
     for v in np.linspace(-0.5, 0.5, 101):
-        ref = friction_feedforward(np.full(3, v), fr, names, width)
-        got = [K.friction_ff(codes[i], *par[:, i], v, width) for i in range(3)]
+        ref = friction_feedforward(np.full(4, v), fr, names, width)
+        got = [friction_ff(codes[i], par[:, i], v, width) for i in range(4)]
         np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
     # far from zero the smoothing is gone: the law itself
-    assert friction_feedforward(np.full(3, 0.3), fr, names, width)[0] == pytest.approx(
-        float(fr["a"].evaluate(0.3)), rel=1e-9)
+    assert friction_feedforward(np.full(4, 0.3), fr, names, width)[0] == pytest.approx(
+        float(fr["a"].steady_state(0.3)), rel=1e-9)
 
 
 def test_feedforward_is_continuous_through_zero_velocity():

@@ -15,7 +15,6 @@ import numpy as np
 from bcfe_tools.bounds.residuals import read_residuals
 from bcfe_tools.config import ControllerConfig
 from bcfe_tools.errors import RunError
-from bcfe_tools.friction import LugreParams, StaticParams
 
 
 class HeldOut(NamedTuple):
@@ -38,11 +37,7 @@ def feedforward(p, dq: np.ndarray) -> np.ndarray:
     """τ̂_f(q̇) [N m] of a config friction entry (zero for None)."""
     if p is None:
         return np.zeros_like(dq)
-    if isinstance(p, StaticParams):
-        return p.evaluate(dq)
-    if isinstance(p, LugreParams):
-        return p.steady_state(dq)
-    raise TypeError(p)
+    return p.steady_state(dq)
 
 
 def held_out_coverage(cfg: ControllerConfig, folder: str | os.PathLike,

@@ -16,9 +16,10 @@ from typing import NamedTuple
 import numpy as np
 
 from bcfe_tools.errors import RunError
+from bcfe_tools.friction import MODELS as FRICTION_MODELS
 from bcfe_tools.friction import LugreParams, StaticParams
 
-MODELS = ("static", "lugre")
+MODELS = ("static", "lugre")  # the models `bcfe identify` fits and writes residuals of
 COLUMNS = ("joint", "t", "dq", "friction", "plateau")  # + model_<model>
 
 
@@ -55,12 +56,12 @@ class Identification(NamedTuple):
 def _params(path: Path, joint: str, model: str, d) -> StaticParams | LugreParams | None:
     if d is None:
         return None
-    cls = StaticParams if model == "static" else LugreParams
-    keys = ("Fc", "Fv1", "Fv2") if model == "static" else ("Fc", "Fs", "vs", "sigma0", "sigma1", "sigma2")
+    fm = FRICTION_MODELS[model]
+    keys = fm.names
     if not isinstance(d, dict) or any(k not in d for k in keys):
         raise RunError(f"{path}: joints.{joint}.{model} must hold {', '.join(keys)}")
     try:
-        return cls(**{k: float(d[k]) for k in keys})
+        return fm.from_toml(d)
     except (TypeError, ValueError) as exc:
         raise RunError(f"{path}: joints.{joint}.{model}: {exc}") from None
 

@@ -14,7 +14,7 @@ from types import MappingProxyType
 from typing import Annotated, Any, ClassVar
 
 import numpy as np
-from pydantic import BeforeValidator, Field, ValidationError, ValidationInfo, field_validator, model_validator
+from pydantic import BeforeValidator, Field, ValidationError, ValidationInfo, create_model, field_validator, model_validator
 
 from bcfe_tools.config._validation import (
     FileModel,
@@ -30,7 +30,7 @@ from bcfe_tools.config._validation import (
 from bcfe_tools.config._joints import joint_names
 from bcfe_tools.errors import ConfigError, ModelError
 from bcfe_tools.paths import bundled_robots, robot_file
-from bcfe_tools.friction import LugreParams, StaticParams
+from bcfe_tools.friction import MODELS, Params
 
 SCHEMA_VERSION = 1
 
@@ -162,35 +162,25 @@ class TaskGains(_ConfigModel):
 
 # ---- friction feed-forward entries ----------------------------------------------------------
 
-class _StaticEntry(_ConfigModel):
-    model: String
-    Fc: Number(ge=0.0)
-    Fv1: Number(ge=0.0)
-    Fv2: Number(gt=0.0)
+def _entry_model(model) -> type[_ConfigModel]:
+    """The ``[friction.<joint>]`` table of one friction model: ``model`` and its parameters,
+    each with its range as a Field constraint (from the model's :class:`~bcfe_tools.friction.Parameter`)."""
+    fields = {"model": (String, ...)}
+    for p in model.parameters:
+        fields[p.name] = (Number(**p.field_limits()), ...)
+    return create_model(f"{model.name}_friction_entry", __base__=_ConfigModel, **fields)
 
 
-class _LugreEntry(_ConfigModel):
-    model: String
-    Fc: Number(ge=0.0)
-    Fs: Number(gt=0.0)
-    vs: Number(gt=0.0)
-    sigma0: Number(gt=0.0)
-    sigma1: Number(ge=0.0)
-    sigma2: Number(ge=0.0)
-
-
-class _NoneEntry(_ConfigModel):
-    model: String
-
-
-_ENTRIES = {"static": (_StaticEntry, StaticParams), "lugre": (_LugreEntry, LugreParams), "none": (_NoneEntry, None)}
+NO_FEEDFORWARD = "none"  # ``model = "none"``: no feed-forward on that joint
+_ENTRIES = {name: _entry_model(m) for name, m in MODELS.items()}
+_ENTRIES[NO_FEEDFORWARD] = create_model("none_friction_entry", __base__=_ConfigModel, model=(String, ...))
 FRICTION_MODELS = tuple(_ENTRIES)
-FrictionParams = StaticParams | LugreParams | None
+FrictionParams = Params | None
 
 
 def _friction_entry(v: Any) -> FrictionParams:
     """A ``[friction.<joint>]`` table -> the model's parameters (None for ``model = "none"``)."""
-    if v is None or isinstance(v, (StaticParams, LugreParams)):
+    if v is None or isinstance(v, Params):
         return v
     if not isinstance(v, dict):
         raise fail((), f"expected a table, got {describe(v)}")
@@ -199,16 +189,15 @@ def _friction_entry(v: Any) -> FrictionParams:
     name = v["model"]
     if not isinstance(name, str) or name not in _ENTRIES:
         raise fail("model", f"unknown value {name!r} (expected one of: {', '.join(FRICTION_MODELS)})")
-    entry, params = _ENTRIES[name]
     try:
         with nested():
-            e = entry.model_validate(v)
+            e = _ENTRIES[name].model_validate(v)
     except ValidationError as exc:
         raise reraise(exc) from None
-    if params is None:
+    if name == NO_FEEDFORWARD:
         return None
     try:
-        return params(**{k: getattr(e, k) for k in entry.model_fields if k != "model"})
+        return MODELS[name].from_toml(e.model_dump())
     except ValueError as exc:
         raise fail((), f"invalid {name} parameters: {exc}") from None
 

@@ -15,9 +15,8 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from bcfe_tools.config._validation import source
-from bcfe_tools.config.controller import ConfigFile, ControllerConfig
+from bcfe_tools.config.controller import NO_FEEDFORWARD, ConfigFile, ControllerConfig
 from bcfe_tools.errors import ConfigError
-from bcfe_tools.friction import LugreParams, StaticParams
 from bcfe_tools.paths import data_dir
 
 
@@ -46,10 +45,7 @@ def config_to_dict(cfg: ControllerConfig) -> dict:
     friction = {}
     for j in cfg.joint_names:
         p = cfg.friction[j]
-        if p is None:
-            friction[j] = {"model": "none"}
-        else:
-            friction[j] = {"model": "static" if isinstance(p, StaticParams) else "lugre", **p.as_dict()}
+        friction[j] = {"model": NO_FEEDFORWARD} if p is None else p.model.to_toml(p)
     doc = {
         "schema_version": int(cfg.schema_version),
         "robot": cfg.robot,

@@ -6,9 +6,9 @@ them). Equation numbers refer to the paper. Arguments are packed into few arrays
 each argument of a numba call costs about 0.1 µs to dispatch.
 
 Packed arrays (row indices below):
-  P  (12, n) per-joint constants: Kc = K + 1/γ², Kp, KI (eq. 3), torque limit [N m],
-             friction feed-forward parameters F0..F3, joint-space k_p, k_v (eq. 7), friction
-             model code (0 none, 1 static, 2 LuGre steady state), bound table length m_i.
+  P  (14, n) per-joint constants: Kc = K + 1/γ², Kp, KI (eq. 3), torque limit [N m],
+             friction feed-forward parameters F0..F5 (the model's kernel_params), joint-space
+             k_p, k_v (eq. 7), friction model code (its kernel_code, 0 none), bound table length m_i.
   B  (2n, m) bound tables f_i(|q̇|): rows 0..n−1 breakpoints [rad/s], rows n..2n−1 values [N m].
   G  (4, 6)  task gains M_d, K_d, B_d (eq. 8) and scalars: dt [s], sign width [rad/s],
              manipulability threshold w0, μ²_max, compensate flag (1: nominal plant, eq. (3)
@@ -24,9 +24,11 @@ import math
 import numpy as np
 from numba import njit
 
+from bcfe_tools.friction.kernel import friction_ff
+
 # rows of P
-KC, KP, KI, LIM, F0, F1, F2, F3, JKP, JKV, FMODEL, BCOUNT = range(12)
-N_P = 12
+KC, KP, KI, LIM, F0, F1, F2, F3, F4, F5, JKP, JKV, FMODEL, BCOUNT = range(14)
+N_P = 14
 # rows of X: state, diagnostics, scratch
 QN, DQN, INTEG, QGOOD, TAU, TAU_C, TAU_A, TO_REAL, TO_NOM, BOUND, TAU_FF, W0_, W1_, W2_, W3_, W4_ = range(16)
 N_X = 16
@@ -201,23 +203,6 @@ def interp_bound(B, m, i, x):
 
 
 @njit(cache=True)
-def friction_ff(model, F0_, F1_, F2_, F3_, v, width):
-    """Friction feed-forward τ̂_f [N m] at velocity v [rad/s], sign smoothed as tanh(v/width).
-
-    model 1: static, sign·[Fc + Fv1(1 − exp(−|v|/Fv2))] with (F0..F2) = (Fc, Fv1, Fv2);
-    model 2: LuGre steady state, sign·[Fc + (Fs − Fc) exp(−(v/vs)²)] + σ2 v with
-    (F0..F3) = (Fc, Fs, vs, σ2); model 0: none.
-    """
-    if model == 0:
-        return 0.0
-    s = math.tanh(v / width)
-    if model == 1:
-        return s * (F0_ + F1_ * (1.0 - math.exp(-abs(v) / F2_)))
-    r = v / F2_
-    return s * (F0_ + (F1_ - F0_) * math.exp(-r * r)) + F3_ * v
-
-
-@njit(cache=True)
 def finish(M, b, qdd, q, dq, P, B, G, X):
     """Eq. (3), the λ law of eq. (10), the feed-forward, saturation and the nominal plant step.
 
@@ -253,7 +238,7 @@ def finish(M, b, qdd, q, dq, P, B, G, X):
         f = interp_bound(B, int(P[BCOUNT, i]), i, abs(dq[i]))
         tr = min(max(ta, -f), f)  # λ law: |to_real| ≤ f
         v_ff = X[DQN, i] if ff_nominal else dq[i]
-        ff = friction_ff(int(P[FMODEL, i]), P[F0, i], P[F1, i], P[F2, i], P[F3, i], v_ff, width)
+        ff = friction_ff(int(P[FMODEL, i]), P[F0:F5 + 1, i], v_ff, width)
         tau[i] = tc + ff + tr
         tn[i] = ta - tr
         X[TAU_A, i] = ta

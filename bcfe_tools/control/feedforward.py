@@ -1,6 +1,7 @@
 """Friction feed-forward τ̂_f (the paper's Section III-B), applied to the real plant only.
 
-The config gives per joint the static model (Section IV) or LuGre. On the controller LuGre
+The config gives per joint one of the friction models of :data:`bcfe_tools.friction.MODELS`
+(the paper's static model of Section IV, LuGre, the asymmetric static model). On the controller LuGre
 is used through its steady-state curve sign(q̇) g(q̇) + σ2 q̇, not by integrating the bristle
 state z: z is not measurable, an open-loop z integration driven by a differenced encoder
 velocity drifts in presliding, and the compensation bound was fitted to residuals against
@@ -8,7 +9,8 @@ that same steady-state curve. sign(q̇) is smoothed as tanh(q̇ / width) so the 
 continuous through zero velocity (default width 0.01 rad/s, about 13 encoder quanta per
 millisecond on an Indy7 joint; tanh(x) > 0.99 beyond 2.65 widths, i.e. 0.027 rad/s).
 
-This module is the numpy reference; the tick uses the same law in ``_kernels.friction_ff``.
+This module is the numpy reference; the tick uses the same laws in
+:func:`bcfe_tools.friction.kernel.friction_ff`.
 """
 from __future__ import annotations
 
@@ -16,30 +18,26 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from bcfe_tools.friction import LugreParams, StaticParams, lugre_steady_state, static_friction
+from bcfe_tools.friction import N_KERNEL_PARAMS, Params
+from bcfe_tools.friction.kernel import NONE
 
 DEFAULT_SIGN_WIDTH = 0.01  # [rad/s]
 
 
 def pack_friction(friction: Mapping, joint_names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """Kernel form of the config's friction: model codes (n,) and parameters (4, n).
-
-    Codes: 0 none, 1 static (Fc, Fv1, Fv2, 0), 2 LuGre steady state (Fc, Fs, vs, σ2).
-    """
+    """Kernel form of the config's friction: model codes (n,) (each model's ``kernel_code``,
+    0 for none) and parameters (N_KERNEL_PARAMS, n) (each model's ``kernel_params``)."""
     n = len(joint_names)
-    codes = np.zeros(n, dtype=np.int64)
-    par = np.zeros((4, n))
-    par[2] = 1.0  # harmless divisor where no model
+    codes = np.full(n, NONE, dtype=np.int64)
+    par = np.ones((N_KERNEL_PARAMS, n))  # 1.0: a harmless divisor where no model
     for i, j in enumerate(joint_names):
         fp = friction[j]
-        if isinstance(fp, StaticParams):
-            codes[i] = 1
-            par[:3, i] = fp.Fc, fp.Fv1, fp.Fv2
-        elif isinstance(fp, LugreParams):
-            codes[i] = 2
-            par[:, i] = fp.Fc, fp.Fs, fp.vs, fp.sigma2
-        elif fp is not None:
-            raise TypeError(f"friction.{j}: expected StaticParams, LugreParams or None, got {type(fp).__name__}")
+        if fp is None:
+            continue
+        if not isinstance(fp, Params):
+            raise TypeError(f"friction.{j}: expected a friction model's parameters or None, got {type(fp).__name__}")
+        codes[i] = fp.model.kernel_code
+        par[:, i] = fp.model.kernel_params(fp)
     return codes, par
 
 
@@ -50,9 +48,6 @@ def friction_feedforward(dq, friction: Mapping, joint_names: tuple[str, ...],
     out = np.zeros_like(dq)
     for i, j in enumerate(joint_names):
         fp = friction[j]
-        s = np.tanh(dq[i] / width)
-        if isinstance(fp, StaticParams):
-            out[i] = static_friction(dq[i], fp.Fc, fp.Fv1, fp.Fv2, sign=s)
-        elif isinstance(fp, LugreParams):
-            out[i] = lugre_steady_state(dq[i], fp.Fc, fp.Fs, fp.vs, fp.sigma2, sign=s)
+        if fp is not None:
+            out[i] = fp.steady_state(dq[i], sign=np.tanh(dq[i] / width))
     return out

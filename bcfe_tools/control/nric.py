@@ -111,7 +111,7 @@ class BoundedNric:
         codes, fpar = pack_friction(cfg.friction, robot.joint_names)
         if not compensate:
             codes[:] = 0
-        P[K.F0:K.F3 + 1] = fpar
+        P[K.F0:K.F5 + 1] = fpar
         P[K.FMODEL] = codes
         P[K.JKP], P[K.JKV] = cfg.joint_gains.kp, cfg.joint_gains.kv
         self._B, P[K.BCOUNT] = _pack_bounds(bound.tables(cfg, robot.joint_names))

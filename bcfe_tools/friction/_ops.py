@@ -1,20 +1,24 @@
 """Backend dispatch: the same law evaluates on numpy arrays/floats or casadi SX/MX/DM."""
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 
+_NUMPY = SimpleNamespace(exp=np.exp, expm1=np.expm1, fabs=np.abs, tanh=np.tanh, sqrt=np.sqrt, sign=np.sign,
+                         where=np.where)
 
-def ops(x):
-    """Return (exp, fabs, tanh, sqrt) for the backend of ``x``."""
-    mod = type(x).__module__
-    if mod.startswith("casadi"):
+
+def is_casadi(*xs) -> bool:
+    """True when any argument is a casadi SX/MX/DM."""
+    return any(type(x).__module__.startswith("casadi") for x in xs)
+
+
+def backend(*xs) -> SimpleNamespace:
+    """exp, expm1, fabs, tanh, sqrt, sign, where for the backend of the arguments (casadi if any is)."""
+    if is_casadi(*xs):
         import casadi as ca
 
-        return ca.exp, ca.fabs, ca.tanh, ca.sqrt
-    return np.exp, np.abs, np.tanh, np.sqrt
-
-
-def smooth_sign(x, eps: float):
-    """sign(x) smoothed as tanh(x/eps); eps [rad/s] -> 0 gives sign. Used only inside NLPs."""
-    _, _, tanh, _ = ops(x)
-    return tanh(x / eps)
+        return SimpleNamespace(exp=ca.exp, expm1=ca.expm1, fabs=ca.fabs, tanh=ca.tanh, sqrt=ca.sqrt, sign=ca.sign,
+                               where=ca.if_else)
+    return _NUMPY

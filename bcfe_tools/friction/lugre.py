@@ -5,20 +5,21 @@
     τ_f = σ0 z + σ1 ż + σ2 q̇
 
 At constant velocity z → sign(q̇) g(q̇)/σ0, so the steady state is sign(q̇) g(q̇) + σ2 q̇.
-The z dynamics are stiff (time constant g/(σ0|q̇|)); :func:`lugre_z_step` uses the exact
-solution for a step with q̇ frozen, stable at any step size.
+The z dynamics are stiff (time constant g/(σ0|q̇|)); :func:`bristle_step` is the exact
+solution for a step with q̇ frozen, stable at any step size, written once for numpy and
+casadi (the plant's truth and the presliding fit both use it).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
-import numpy as np
-
-from bcfe_tools.friction._ops import ops
+from bcfe_tools.friction._ops import backend
+from bcfe_tools.friction.base import FrictionModel, Parameter, Params
 
 
 @dataclass(frozen=True)
-class LugreParams:
+class LugreParams(Params):
     """LuGre parameters for one joint.
 
     Attributes:
@@ -34,43 +35,58 @@ class LugreParams:
     sigma1: float
     sigma2: float
 
-    def __post_init__(self) -> None:
-        ok = self.Fc >= 0 and self.Fs > 0 and self.vs > 0 and self.sigma0 > 0 and self.sigma1 >= 0 and self.sigma2 >= 0
-        if not ok:
-            raise ValueError(f"LuGre needs Fc ≥ 0, Fs > 0, vs > 0, σ0 > 0, σ1 ≥ 0, σ2 ≥ 0; got {self}")
-
-    def steady_state(self, qd):
-        """Steady-state friction [N m] at constant velocity ``qd`` [rad/s]."""
-        return lugre_steady_state(qd, self.Fc, self.Fs, self.vs, self.sigma2)
-
-    def as_dict(self) -> dict[str, float]:
-        return {k: float(getattr(self, k)) for k in ("Fc", "Fs", "vs", "sigma0", "sigma1", "sigma2")}
-
 
 def stribeck_g(qd, Fc, Fs, vs):
     """Stribeck curve g(q̇) = Fc + (Fs − Fc) exp(−(q̇/vs)²) [N m]; numpy or casadi."""
-    exp, _, _, _ = ops(qd)
-    return Fc + (Fs - Fc) * exp(-((qd / vs) ** 2))
+    ops = backend(qd, Fc, Fs, vs)
+    return Fc + (Fs - Fc) * ops.exp(-((qd / vs) ** 2))
+
+
+def _law(qd, p, s, ops):
+    Fc, Fs, vs, _, _, sigma2 = p
+    return s * stribeck_g(qd, Fc, Fs, vs) + sigma2 * qd
+
+
+def kernel(p, v, s):
+    """The steady state on the tick's numbers: p = (Fc, Fs, vs, σ0, σ1, σ2), velocity v, sign s."""
+    r = v / p[2]
+    return s * (p[0] + (p[1] - p[0]) * math.exp(-r * r)) + p[5] * v
+
+
+MODEL = FrictionModel(
+    name="lugre",
+    parameters=(Parameter("Fc", "N m", doc="Coulomb level"),
+                Parameter("Fs", "N m", lower_open=True, doc="static (breakaway) level"),
+                Parameter("vs", "rad/s", lower_open=True, doc="Stribeck velocity"),
+                Parameter("sigma0", "N m/rad", lower_open=True, doc="bristle stiffness"),
+                Parameter("sigma1", "N m s/rad", doc="bristle damping"),
+                Parameter("sigma2", "N m s/rad", doc="viscous coefficient")),
+    params_type=LugreParams, law=_law, kernel_code=2,
+    doc="LuGre (Canudas de Wit et al. 1995); steady state sign(q̇) g(q̇) + σ2 q̇")
 
 
 def lugre_steady_state(qd, Fc, Fs, vs, sigma2, sign=None):
     """Steady-state LuGre friction sign(q̇) g(q̇) + σ2 q̇ [N m]; ``sign`` may be smoothed."""
-    s = np.sign(qd) if sign is None else sign
-    return s * stribeck_g(qd, Fc, Fs, vs) + sigma2 * qd
+    return MODEL.steady_state(qd, (Fc, Fs, vs, 1.0, 0.0, sigma2), sign)
+
+
+def bristle_step(z, qd, h, ah):
+    """Exact bristle update over a step ``h`` [s] with velocity ``qd`` [rad/s] frozen, given
+    ``ah`` = a h with a = σ0|q̇|/g ≥ 0; numpy or casadi.
+
+    ż = q̇ − a z ⇒ z(h) = z e^{−a h} + q̇ h φ(a h), φ(x) = (1 − e^{−x})/x, φ(0) = 1 (for
+    x → 0 it tends to z + q̇ h). Returns (z_new [rad], zdot_mean [rad/s]), zdot_mean =
+    (z_new − z)/h the step's mean bristle rate (for the σ1 ż term).
+    """
+    ops = backend(z, qd, ah)
+    small = ah > 1e-8
+    phi = ops.where(small, -ops.expm1(-ah) / ops.where(small, ah, 1.0), 1.0 - ah / 2)
+    z_new = z * ops.exp(-ah) + qd * h * phi
+    return z_new, (z_new - z) / h
 
 
 def lugre_z_step(z, qd, h, Fc, Fs, vs, sigma0):
-    """Exact bristle update over a step ``h`` [s] with velocity ``qd`` [rad/s] frozen.
-
-    ż = q̇ − a z with a = σ0|q̇|/g ≥ 0 ⇒ z(h) = z_ss + (z − z_ss) e^{−a h}, z_ss = q̇/a;
-    for q̇ → 0 it tends to z + q̇ h. Returns (z_new [rad], zdot_mean [rad/s]) where
-    zdot_mean = (z_new − z)/h is the step's mean bristle rate (for the σ1 ż term).
-    numpy arrays only (the plant and the presliding fit's simulator use it).
-    """
+    """:func:`bristle_step` with a h = σ0 |q̇| h / g(q̇) from the LuGre parameters (numpy)."""
+    ops = backend(z, qd)
     g = stribeck_g(qd, Fc, Fs, vs)
-    a = sigma0 * np.abs(qd) / g
-    ah = a * h
-    # (1 - e^{-ah})/a written stably: h * phi(ah) with phi(x) = (1 - e^{-x})/x, phi(0) = 1
-    phi = np.where(ah > 1e-8, -np.expm1(-ah) / np.where(ah > 1e-8, ah, 1.0), 1.0 - ah / 2)
-    z_new = z * np.exp(-ah) + qd * h * phi
-    return z_new, (z_new - z) / h
+    return bristle_step(z, qd, h, sigma0 * ops.fabs(qd) / g * h)

@@ -6,15 +6,14 @@ Monotone in |q̇| (no Stribeck dip); zero at q̇ = 0.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
-import numpy as np
-
-from bcfe_tools.friction._ops import ops
+from bcfe_tools.friction.base import FrictionModel, Parameter, Params
 
 
 @dataclass(frozen=True)
-class StaticParams:
+class StaticParams(Params):
     """Parameters of the static model for one joint.
 
     Attributes:
@@ -27,16 +26,24 @@ class StaticParams:
     Fv1: float
     Fv2: float
 
-    def __post_init__(self) -> None:
-        if not (self.Fc >= 0 and self.Fv1 >= 0 and self.Fv2 > 0):
-            raise ValueError(f"static friction needs Fc ≥ 0, Fv1 ≥ 0, Fv2 > 0; got {self}")
 
-    def evaluate(self, qd):
-        """Friction torque [N m] at joint velocity ``qd`` [rad/s] (numpy or casadi)."""
-        return static_friction(qd, self.Fc, self.Fv1, self.Fv2)
+def _law(qd, p, s, ops):
+    Fc, Fv1, Fv2 = p
+    return s * (Fc + Fv1 * (1.0 - ops.exp(-ops.fabs(qd) / Fv2)))
 
-    def as_dict(self) -> dict[str, float]:
-        return {"Fc": float(self.Fc), "Fv1": float(self.Fv1), "Fv2": float(self.Fv2)}
+
+def kernel(p, v, s):
+    """The law on the tick's numbers: p = (Fc, Fv1, Fv2), velocity v [rad/s], sign s."""
+    return s * (p[0] + p[1] * (1.0 - math.exp(-abs(v) / p[2])))
+
+
+MODEL = FrictionModel(
+    name="static",
+    parameters=(Parameter("Fc", "N m", doc="Coulomb level"),
+                Parameter("Fv1", "N m", doc="exponential-viscous amplitude"),
+                Parameter("Fv2", "rad/s", lower_open=True, doc="exponential-viscous velocity scale")),
+    params_type=StaticParams, law=_law, kernel_code=1,
+    doc="the paper's static model (Sec. IV): sign(q̇)[Fc + Fv1(1 − exp(−|q̇|/Fv2))]")
 
 
 def static_friction(qd, Fc, Fv1, Fv2, sign=None):
@@ -44,6 +51,4 @@ def static_friction(qd, Fc, Fv1, Fv2, sign=None):
 
     ``sign`` overrides sign(q̇) (e.g. a smooth sign inside an NLP); numpy or casadi input.
     """
-    exp, fabs, _, _ = ops(qd)
-    s = np.sign(qd) if sign is None else sign
-    return s * (Fc + Fv1 * (1.0 - exp(-fabs(qd) / Fv2)))
+    return MODEL.steady_state(qd, (Fc, Fv1, Fv2), sign)

@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 
 from bcfe_tools.errors import FitError
-from bcfe_tools.friction import lugre_z_step, stribeck_g
+from bcfe_tools.friction import bristle_step, lugre_z_step, stribeck_g
 from bcfe_tools.identify.nlp import FitResult, jacobian_stderr, solve_least_squares
 from bcfe_tools.identify.segments import moving_average
 
@@ -47,13 +47,11 @@ def simulate(v: np.ndarray, dt: float, w0: float, sigma0: float, sigma1: float, 
 
 
 def _step_function() -> ca.Function:
-    """One exact LuGre step on casadi symbols: (z, v, c, σ0, σ1, σ2) -> (z⁺, τ̂) with a h = σ0 c."""
+    """One exact LuGre step (:func:`~bcfe_tools.friction.bristle_step`, the same law as the
+    numpy simulation) on casadi symbols: (z, v, c, σ0, σ1, σ2) -> (z⁺, τ̂) with a h = σ0 c."""
     z, v, c, s0, s1, s2 = (ca.SX.sym(n) for n in ("z", "v", "c", "s0", "s1", "s2"))
-    x = s0 * c
-    xs = ca.if_else(c > 0, x, 1.0)
-    e = ca.exp(-xs)
-    zn = ca.if_else(c > 0, z * e + v * DT_SYM * (1 - e) / xs, z + v * DT_SYM)
-    tau = s0 * zn + s1 * (zn - z) / DT_SYM + s2 * v
+    zn, zd = bristle_step(z, v, DT_SYM, s0 * c)
+    tau = s0 * zn + s1 * zd + s2 * v
     return ca.Function("lugre_step", [z, v, c, s0, s1, s2, DT_SYM], [zn, tau])
 
 

@@ -22,7 +22,7 @@ import numpy as np
 from scipy.optimize import nnls
 
 from bcfe_tools.errors import FitError
-from bcfe_tools.friction import lugre_steady_state, static_friction
+from bcfe_tools.friction import MODELS
 from bcfe_tools.identify.nlp import FitResult, casadi_jacobian, jacobian_stderr, solve_least_squares
 
 MIN_POINTS = 6
@@ -85,7 +85,7 @@ def fit_static(v: np.ndarray, f: np.ndarray, joint: str = "?", offset: bool | No
     n_u = 4 if with_b else 3
     u = ca.SX.sym("u", n_u)  # Fc/fmax, Fv1/fmax, log10(Fv2)[, b/fmax]
     Fc, Fv1, Fv2 = u[0] * fmax, u[1] * fmax, 10 ** u[2]
-    r = static_friction(ca.DM(v), Fc, Fv1, Fv2, sign=ca.DM(sg)) - ca.DM(f_fit)
+    r = MODELS["static"].steady_state(ca.DM(v), (Fc, Fv1, Fv2), sign=ca.DM(sg)) - ca.DM(f_fit)
     u0 = [c0 / fmax, c1 / fmax, np.log10(s0)]
     lb = [0.0, 0.0, np.log10(s_lo)]
     ub = [10.0, 50.0, np.log10(s_hi)]
@@ -135,7 +135,8 @@ def fit_lugre_steady(v: np.ndarray, f: np.ndarray, joint: str = "?", no_hump: bo
     vs0, (c0, d0, k0) = _grid_start(v, f, np.geomspace(vs_lo, vs_hi, 60), basis)
     u = ca.SX.sym("u", 4)  # Fc/fmax, (Fs-Fc)/fmax, log10(vs), sigma2/s2_scale
     Fc, dF, vs, s2 = u[0] * fmax, u[1] * fmax, 10 ** u[2], u[3] * s2_scale
-    r = lugre_steady_state(ca.DM(v), Fc, Fc + dF, vs, s2, sign=ca.DM(np.sign(v))) - ca.DM(f)
+    # σ0, σ1 do not enter the steady state (placeholders 1, 0)
+    r = MODELS["lugre"].steady_state(ca.DM(v), (Fc, Fc + dF, vs, 1.0, 0.0, s2), sign=ca.DM(np.sign(v))) - ca.DM(f)
     u0 = [c0 / fmax, d0 / fmax, np.log10(vs0), k0 / s2_scale]
     lb = [0.0, 0.0, np.log10(vs_lo), 0.0]
     ub = [10.0, 10.0, np.log10(vs_hi), 10.0]
@@ -178,9 +179,9 @@ def _fit_lugre_flat(v, f, joint, fmax, s2_scale, vs_fixed) -> FitResult:
 
 def static_curve(params: dict, v: np.ndarray) -> np.ndarray:
     """Static model [N m] at velocities ``v`` [rad/s]."""
-    return static_friction(np.asarray(v, float), params["Fc"], params["Fv1"], params["Fv2"])
+    return MODELS["static"].steady_state(np.asarray(v, float), params)
 
 
 def lugre_curve(params: dict, v: np.ndarray) -> np.ndarray:
     """LuGre steady state [N m] at velocities ``v`` [rad/s]."""
-    return lugre_steady_state(np.asarray(v, float), params["Fc"], params["Fs"], params["vs"], params["sigma2"])
+    return MODELS["lugre"].steady_state(np.asarray(v, float), {"sigma0": 1.0, "sigma1": 0.0, **params})

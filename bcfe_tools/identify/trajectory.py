@@ -33,6 +33,7 @@ import numpy as np
 
 from bcfe_tools.errors import FitError
 from bcfe_tools.identify import regressor as reg
+from bcfe_tools.friction import MODELS
 from bcfe_tools.identify.fit_steady import fit_lugre_steady, fit_static
 from bcfe_tools.identify.identifiability import assess_lugre, assess_static, stribeck_resolved
 from bcfe_tools.identify.log import Log
@@ -150,7 +151,8 @@ def _static_columns(v: np.ndarray, p: dict) -> np.ndarray:
 
 
 def _static_torque(v: np.ndarray, p: dict, b: float) -> np.ndarray:
-    return np.sign(v) * (p["Fc"] + p["Fv1"] * (1 - np.exp(-np.abs(v) / p["Fv2"]))) + b
+    """The static model plus the offset b [N m] at velocities v [rad/s]."""
+    return MODELS["static"].steady_state(v, p) + b
 
 
 def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=None):
