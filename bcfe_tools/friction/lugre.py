@@ -79,9 +79,10 @@ def bristle_step(z, qd, h, ah):
     (z_new − z)/h the step's mean bristle rate (for the σ1 ż term).
     """
     ops = backend(z, qd, ah)
-    small = ah > 1e-8
-    phi = ops.where(small, -ops.expm1(-ah) / ops.where(small, ah, 1.0), 1.0 - ah / 2)
-    z_new = z * ops.exp(-ah) + qd * h * phi
+    moving = ah > 0
+    x = ops.where(moving, ah, 1.0)
+    e = ops.exp(-x)
+    z_new = ops.where(moving, z * e + qd * h * (1 - e) / x, z + qd * h)
     return z_new, (z_new - z) / h
 
 
