@@ -60,7 +60,7 @@ def main() -> None:
         for margin in (float(m) for m in args.margins.split(",")):
             t0 = time.perf_counter()
             res = fit_bounds(fit_dir, model=model, margin=margin, out=args.out / f"fit-bound-{model}-m{margin:g}",
-                             holdout=held_dir)
+                             holdout=held_dir, overwrite=True)
             dt = time.perf_counter() - t0
             print(f"## --model {model} --margin {margin:g} (coverage 0.99, confidence 0.95; fit + plots "
                   f"{dt:.2f} s)\n")
@@ -81,7 +81,8 @@ def main() -> None:
                       f"{c.ratio_bins_lin:.3f} / {c.ratio_bins_log:.3f} / {c.ratio_bins_samples:.3f} |")
             print()
     # the paper's constant bound for reference, against the static feed-forward fitted on the fit sweep
-    res = fit_bounds(fit_dir, constant=15.0, out=args.out / "fit-bound-constant15", plots=False)
+    res = fit_bounds(fit_dir, constant=15.0, out=args.out / "fit-bound-constant15", plots=False,
+                     overwrite=True)
     held = held_out_coverage(res.config, held_dir)
     print("## the paper's constant bound α = 15, w = (1, 1, 1, .5, .5, .5), static feed-forward\n")
     print("| joint | bound [N m] | in-sample cov. | held-out cov. |")

@@ -32,7 +32,9 @@ def fit_bound(
     gains: Annotated[Path | None, typer.Option(help="bcfe.toml to take the gains and limits from (default: "
                                                "data/configs/<robot>_default.toml).")] = None,
     out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/fit-bound beside the "
-                                             "identify folder).")] = None,
+                                             "identify folder); new, empty, or a previous fit-bound output "
+                                             "with --overwrite.")] = None,
+    overwrite: Annotated[bool, typer.Option(help="Replace --out when it holds a previous fit-bound output.")] = False,
     plots: Annotated[bool, typer.Option(help="Write one bound_<joint>.png per joint.")] = True,
     holdout: Annotated[Path | None, typer.Option(help="Another identify folder (e.g. a sweep with another seed): "
                                                  "report the new config's coverage on its samples.")] = None,
@@ -42,7 +44,7 @@ def fit_bound(
 
     res = fit_bounds(folder, model=model, coverage=coverage, margin=margin, confidence=confidence, bins=bins, slack=slack,
                      constant=constant, weights=parse_weights(weights), gains=gains, out=out, plots=plots,
-                     holdout=holdout)
+                     holdout=holdout, overwrite=overwrite)
     if constant is None:
         table = Table(title=f"bcfe fit-bound: achieved coverage per |q̇| bin ({model} model, requested "
                       f"{coverage:.1%} at {confidence:.0%} confidence, margin {margin:g})")

@@ -37,7 +37,9 @@ def identify(
     log: Optional[Path] = typer.Option(None, help="Fit a recorded log (CSV or Parquet) instead of sweeping."),
     pose: Optional[str] = typer.Option(None, help="Pose [rad] of every model joint, comma-separated: the sweep pose, "
                                                   "or where joints absent from --log are held (default 0)."),
-    out: Optional[Path] = typer.Option(None, help="Output folder (default runs/<stamp>/identify)."),
+    out: Optional[Path] = typer.Option(None, help="Output folder (default runs/<stamp>/identify): new, empty, or "
+                                                  "a previous identify output with --overwrite."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace --out when it holds a previous identify output."),
     workers: int = typer.Option(2, min=1, help="Processes for the sweeps and fits (joints are independent)."),
     as_json: bool = typer.Option(False, "--json", help="Print identification.json to stdout."),
     method: str = typer.Option("auto", "--method", help="auto | plateaus | trajectory: constant-velocity plateaus, "
@@ -56,11 +58,12 @@ def identify(
     from bcfe_tools.identify.pipeline import identify_log
     from bcfe_tools.parallel import rich_progress
     from bcfe_tools.robot import load_robot
-    from bcfe_tools.runs import default_out, staged_output
+    from bcfe_tools.runs import check_output, default_out, staged_output
 
     t_start = time.perf_counter()
     if method not in METHODS:
         raise typer.BadParameter(f"--method must be one of {', '.join(METHODS)}; got '{method}'")
+    out_dir = check_output(out if out is not None else default_out("identify"), "identify", overwrite)
     rob = load_robot(robot)
     pose_arr = None
     if pose is not None:
@@ -110,8 +113,7 @@ def identify(
     if source == "sim":
         extra["sweep"] = {j: data.sweep[j] for j in fit_log.joint_names if j in data.sweep}
     doc = identification_dict(ident, run_seed, source, extra, log=data)
-    out_dir = Path(out) if out is not None else default_out("identify")
-    with staged_output(out_dir) as tmp:
+    with staged_output(out_dir, "identify", overwrite) as tmp:
         write_outputs(tmp, ident, data, doc)
         if explain:
             from bcfe_tools.identify.explain import explain_figure

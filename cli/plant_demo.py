@@ -19,13 +19,17 @@ def plant_demo(
     ideal: bool = typer.Option(False, "--ideal", help="No friction, perfect sensors (the ideal plant)."),
     push: float = typer.Option(0.0, "--push", min=0.0, help="Downward push at the TCP during the second half, in N."),
     plot: Path | None = typer.Option(None, "--plot", help="Write a PNG of tracking, friction and torque here."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace the --plot file if it exists."),
 ) -> None:
     """Run the simulated robot for a few seconds (PD on measured q around a slow sine, with
     gravity compensation) and print what its friction and sensors did."""
     from bcfe_tools.plant import load_profile
     from bcfe_tools.plant.demo import plot_demo, run_demo
     from bcfe_tools.robot import load_robot
+    from bcfe_tools.runs import check_file_output
 
+    if plot is not None:
+        plot = check_file_output(plot, overwrite)  # before the simulation, not after it
     rob = load_robot(robot)
     prof = load_profile(profile)
     run = run_demo(rob, prof, seconds=seconds, seed=seed, ideal=ideal, push_force=push)
@@ -39,7 +43,6 @@ def plant_demo(
     console.print(table)
     console.print(f"real-time factor (plant + PD + pinocchio gravity): {run.real_time_factor:.1f}")
     if plot is not None:
-        plot = plot.expanduser()
         plot.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{plot.name}.", suffix=".png", dir=plot.parent)
         os.close(fd)

@@ -24,7 +24,9 @@ def run(
     seed: Annotated[int, typer.Option(help="Plant seed, the same for every run and recorded. With the bundled "
                                        "plant only the reported torque is noisy, which the controller does not read, "
                                        "so results do not depend on it.")] = 0,
-    out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/run beside the config's run).")] = None,
+    out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/run beside the config's run); "
+                                              "new, empty, or a previous run output with --overwrite.")] = None,
+    overwrite: Annotated[bool, typer.Option(help="Replace --out when it holds a previous run output.")] = False,
     workers: Annotated[int, typer.Option(help="Worker processes for the runs.")] = 1,
     profile: Annotated[str, typer.Option(help="Plant profile: bundled name or .toml path.")] = "indy7_default",
     speed: Annotated[float | None, typer.Option(help="Mean TCP speed along each edge in m/s (default 0.06).")] = None,
@@ -45,7 +47,7 @@ def run(
     runs = plan_runs(scenario, mode, alpha or None)
     if workers < 1:
         raise RunError(f"--workers must be >= 1, got {workers}")
-    prep = prepare(runs, config=config, out=out, profile=profile, seed=seed, duration=duration, save_traces=traces,
+    prep = prepare(runs, config=config, out=out, overwrite=overwrite, profile=profile, seed=seed, duration=duration, save_traces=traces,
                    speed=speed, plate_intrusion=plate_intrusion, push_force=push_force, push_duration=push_duration)
     index = {r.key: i for i, r in enumerate(runs)}
     with rich_progress([r.key for r in runs], console=console, width=22) as bar:

@@ -29,7 +29,7 @@ from bcfe_tools.bounds.report import BinCoverage, bin_coverage, plot_joint
 from bcfe_tools.bounds.residuals import read_identification, read_residuals
 from bcfe_tools.config import BoundTable, ControllerConfig
 from bcfe_tools.errors import ConfigError, RunError
-from bcfe_tools.runs import default_out, latest_stage, staged_output
+from bcfe_tools.runs import check_output, default_out, latest_stage, staged_output
 
 METHOD = "order statistics (binomial), n_eff = n / tau_int (Sokal window), per log-spaced |dq| bin"
 
@@ -86,7 +86,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
                constant: float | None = None,
                weights: tuple[float, ...] = PAPER_WEIGHTS, gains: str | os.PathLike | None = None,
                out: str | os.PathLike | None = None, plots: bool = True,
-               holdout: str | os.PathLike | None = None) -> FitBoundResult:
+               holdout: str | os.PathLike | None = None, overwrite: bool = False) -> FitBoundResult:
     """Fit the bounds of an identification run and write ``bcfe.toml`` (+ plots, ``bounds.json``).
 
     Args:
@@ -98,10 +98,13 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         out: output folder (default ``runs/<stamp>/fit-bound`` beside ``folder``).
         holdout: another identify folder; the coverage of the new config on its samples is
             reported (:mod:`.holdout`).
+        overwrite: replace ``out`` when it holds a previous fit-bound output (else RunError).
     """
     folder = latest_stage("identify", required_file="residuals.parquet") if folder is None else Path(folder)
     if not folder.is_dir():
         raise RunError(f"{folder}: identification folder not found (expected the output folder of `bcfe identify`)")
+    out = check_output(default_out("fit-bound", after=folder, overwrite=overwrite) if out is None else out,
+                       "fit-bound", overwrite)
     ident = read_identification(folder)
     residuals = read_residuals(folder, model)
     base = _gains_config(ident.robot, gains)
@@ -146,9 +149,8 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         held = held_out_coverage(cfg, holdout, bins_of)
         prov["holdout"] = str(Path(holdout).resolve())
         cfg = cfg.replace(provenance=prov)
-    out = default_out("fit-bound", after=folder) if out is None else Path(out)
     files = ["bcfe.toml", "bounds.json"]
-    with staged_output(out) as tmp:
+    with staged_output(out, "fit-bound", overwrite) as tmp:
         save_config(cfg, tmp / "bcfe.toml", header=f"Written by `bcfe fit-bound` from {folder}\n"
                     + ("Bound: the paper's constant alpha * w." if const is not None else
                        f"Bound: velocity-dependent, {coverage:.1%} coverage per |dq| bin at {confidence:.0%} "

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from bcfe_tools.errors import ConfigError, RunError
-from bcfe_tools.runs import default_out, latest_stage, staged_output
+from bcfe_tools.runs import check_output, default_out, latest_stage, staged_output
 from bcfe_tools.scenarios.base import Setup
 from bcfe_tools.scenarios.registry import build_scenario, get_scenario
 from bcfe_tools.scenarios.report import expectations, markdown, run_metrics
@@ -159,13 +159,16 @@ class Prepared:
     out: Path
     config_label: str
     save_traces: bool = True
+    overwrite: bool = False
 
 
 def prepare(runs: list[RunSpec], config=None, out=None, profile: str = "indy7_default", seed: int = 0,
-            duration: float | None = None, root=None, save_traces: bool = True, **scenario_options) -> Prepared:
+            duration: float | None = None, root=None, save_traces: bool = True, overwrite: bool = False,
+            **scenario_options) -> Prepared:
     """Resolve the config and output folder and build the scenarios, raising any BcfeError
-    (bad config, profile, option) before anything is simulated. ``scenario_options`` go to
-    :func:`build_scenario` (None values are dropped)."""
+    (bad config, profile, option, output folder: :func:`~bcfe_tools.runs.check_output`)
+    before anything is simulated. ``scenario_options`` go to :func:`build_scenario` (None
+    values are dropped); ``overwrite`` lets ``out`` replace a previous run output."""
     cfg, cfg_path = resolve_config(config, root)
     ctx = RunContext(robot=cfg.robot, config_path=None if cfg_path is None else str(cfg_path.resolve()),
                      profile=profile, seed=int(seed), duration=duration,
@@ -177,15 +180,17 @@ def prepare(runs: list[RunSpec], config=None, out=None, profile: str = "indy7_de
     scenarios = {n: ctx.scenario(n, robot) for n in dict.fromkeys(r.scenario for r in runs)}
     _load.cache_clear()
     _load(ctx)  # fail fast on a bad profile before spawning workers
-    out_path = Path(out) if out is not None else default_out("run", None if cfg_path is None else cfg_path.parent, root)
+    out_path = out if out is not None else default_out("run", None if cfg_path is None else cfg_path.parent, root,
+                                                       overwrite)
+    out_path = check_output(out_path, "run", overwrite)
     label = "bundled defaults" if cfg_path is None else str(cfg_path)
-    return Prepared(list(runs), ctx, scenarios, out_path, label, save_traces)
+    return Prepared(list(runs), ctx, scenarios, out_path, label, save_traces, overwrite)
 
 
 def run_prepared(prep: Prepared, workers: int = 1, on_progress: Progress | None = None) -> RunOutcome:
     """Simulate a :class:`Prepared` set and write its outputs (staged) → the outcome."""
     traces = execute(prep.runs, prep.ctx, workers, on_progress)
-    with staged_output(prep.out) as tmp:
+    with staged_output(prep.out, "run", prep.overwrite) as tmp:
         entries, checks, figs = write_outputs(tmp, prep.ctx, prep.scenarios, traces, prep.config_label,
                                              prep.save_traces)
     return RunOutcome(prep.out, entries, checks, [prep.out / f.name for f in figs], tuple(collect_warnings(traces)))
@@ -193,9 +198,9 @@ def run_prepared(prep: Prepared, workers: int = 1, on_progress: Progress | None 
 
 def run_experiments(runs: list[RunSpec], config=None, out=None, profile: str = "indy7_default", seed: int = 0,
                     duration: float | None = None, workers: int = 1, on_progress: Progress | None = None,
-                    root=None, **scenario_options) -> RunOutcome:
+                    root=None, overwrite: bool = False, **scenario_options) -> RunOutcome:
     """:func:`prepare` then :func:`run_prepared`: what `bcfe run` does."""
     if workers < 1:
         raise RunError(f"--workers must be >= 1, got {workers}")
-    prep = prepare(runs, config, out, profile, seed, duration, root, **scenario_options)
+    prep = prepare(runs, config, out, profile, seed, duration, root, overwrite=overwrite, **scenario_options)
     return run_prepared(prep, workers, on_progress)
