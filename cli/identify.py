@@ -26,12 +26,12 @@ def _parse_floats(text: str, what: str) -> np.ndarray:
 
 def identify(
     joints: Optional[str] = typer.Option(None, help="Comma-separated joint names to identify (default: all)."),
-    speeds: int = typer.Option(12, min=2, help="Plateau speeds per direction (log-spaced)."),
-    v_min: float = typer.Option(0.005, "--v-min", min=1e-4, help="Slowest plateau speed [rad/s]."),
-    plateau_s: float = typer.Option(1.2, "--plateau-s", min=0.3, help="Full plateau duration at low speed [s]."),
-    centres: int = typer.Option(3, min=1, help="Repeat the speed series about this many centres 2π/centres apart "
+    speeds: int = typer.Option(12, min=2, max=40, help="Plateau speeds per direction (log-spaced)."),
+    v_min: float = typer.Option(0.005, "--v-min", min=1e-4, max=1.0, help="Slowest plateau speed [rad/s]."),
+    plateau_s: float = typer.Option(1.2, "--plateau-s", min=0.3, max=30.0, help="Full plateau duration at low speed [s]."),
+    centres: int = typer.Option(3, min=1, max=12, help="Repeat the speed series about this many centres 2π/centres apart "
                                                "(gravity-free joints only; averages position-dependent friction)."),
-    seed: int = typer.Option(0, help="Seed of the simulated robot's sensor noise."),
+    seed: int = typer.Option(0, min=0, help="Seed of the simulated robot's sensor noise."),
     plant: str = typer.Option("indy7_default", help="Plant profile of the simulated robot (bundled name or .toml)."),
     robot: str = typer.Option("indy7", help="Robot model: bundled name or an MJCF/URDF file."),
     log: Optional[Path] = typer.Option(None, help="Fit a recorded log (CSV or Parquet) instead of sweeping."),
@@ -40,7 +40,7 @@ def identify(
     out: Optional[Path] = typer.Option(None, help="Output folder (default runs/<stamp>/identify): new, empty, or "
                                                   "a previous identify output with --overwrite."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace --out when it holds a previous identify output."),
-    workers: int = typer.Option(2, min=1, help="Processes for the sweeps and fits (joints are independent)."),
+    workers: int = typer.Option(2, min=1, max=64, help="Processes for the sweeps and fits (joints are independent)."),
     as_json: bool = typer.Option(False, "--json", help="Print identification.json to stdout."),
     method: str = typer.Option("auto", "--method", help="auto | plateaus | trajectory: constant-velocity plateaus, "
                                                          "or τ − RNEA along any motion with the base inertial "

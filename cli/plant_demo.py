@@ -12,12 +12,12 @@ from bcfe_cli._common import console
 
 
 def plant_demo(
-    seconds: float = typer.Option(3.0, "--seconds", min=0.01, help="Simulated time, in s."),
+    seconds: float = typer.Option(3.0, "--seconds", min=0.01, max=600.0, help="Simulated time, in s."),
     robot: str = typer.Option("indy7", "--robot", help="Bundled robot name or MJCF/URDF path."),
     profile: str = typer.Option("indy7_default", "--profile", help="Bundled plant profile name or .toml path."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the sensor noise."),
+    seed: int = typer.Option(0, "--seed", min=0, help="Seed of the sensor noise."),
     ideal: bool = typer.Option(False, "--ideal", help="No friction, perfect sensors (the ideal plant)."),
-    push: float = typer.Option(0.0, "--push", min=0.0, help="Downward push at the TCP during the second half, in N."),
+    push: float = typer.Option(0.0, "--push", min=0.0, max=1000.0, help="Downward push at the TCP during the second half, in N."),
     plot: Path | None = typer.Option(None, "--plot", help="Write a PNG of tracking, friction and torque here."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace the --plot file if it exists."),
 ) -> None:

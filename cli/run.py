@@ -21,13 +21,13 @@ def run(
     alpha: Annotated[list[float] | None, typer.Option(help="Constant bound alpha*w in N m (repeatable); "
                                                        "runs mode bounded with these instead of the default set.")] = None,
     duration: Annotated[float | None, typer.Option(help="Length of every run in seconds (default: the full scenario).")] = None,
-    seed: Annotated[int, typer.Option(help="Plant seed, the same for every run and recorded. With the bundled "
+    seed: Annotated[int, typer.Option(min=0, help="Plant seed, the same for every run and recorded. With the bundled "
                                        "plant only the reported torque is noisy, which the controller does not read, "
                                        "so results do not depend on it.")] = 0,
     out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/run beside the config's run); "
                                               "new, empty, or a previous run output with --overwrite.")] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace --out when it holds a previous run output.")] = False,
-    workers: Annotated[int, typer.Option(help="Worker processes for the runs.")] = 1,
+    workers: Annotated[int, typer.Option(max=64, help="Worker processes for the runs.")] = 1,
     profile: Annotated[str, typer.Option(help="Plant profile: bundled name or .toml path.")] = "indy7_default",
     speed: Annotated[float | None, typer.Option(help="Mean TCP speed along each edge in m/s (default 0.06).")] = None,
     plate_intrusion: Annotated[float | None, typer.Option(

@@ -71,6 +71,29 @@ def parse_weights(text: str) -> tuple[float, ...]:
         raise RunError(f"--weights '{text}': expected comma-separated numbers, e.g. 1,1,1,0.5,0.5,0.5") from None
 
 
+MAX_BINS = 100  # log-spaced |q̇| bins over ~3 decades; more only costs time (10^6: > 10 min)
+MAX_MARGIN = 100.0
+MAX_CONSTANT = 1e4  # [N m], far above any joint's torque limit
+
+
+def check_options(coverage: float, margin: float, confidence: float, bins: int, slack: float,
+                  constant: float | None, weights: tuple[float, ...]) -> None:
+    """RunError naming the option (``--bins`` …) when a fit-bound option is out of its range."""
+    def need(ok: bool, option: str, value, expected: str) -> None:
+        if not ok:
+            raise RunError(f"{option} {value}: expected {expected}")
+
+    need(0 < coverage < 1, "--coverage", coverage, "a fraction in (0, 1), e.g. 0.99")
+    need(0 < confidence < 1, "--confidence", confidence, "a fraction in (0, 1), e.g. 0.95")
+    need(0 < margin <= MAX_MARGIN, "--margin", margin, f"a finite safety factor in (0, {MAX_MARGIN:g}], normally ≥ 1")
+    need(isinstance(bins, int | np.integer) and 1 <= bins <= MAX_BINS, "--bins", bins, f"an integer in [1, {MAX_BINS}]")
+    need(0 < slack <= 1, "--slack", slack, "a number in (0, 1]")
+    if constant is not None:
+        need(0 <= constant <= MAX_CONSTANT, "--constant", constant, f"a finite α in [0, {MAX_CONSTANT:g}] N m")
+    bad = [w for w in weights if not 0 <= w <= MAX_MARGIN]
+    need(not bad, "--weights", ",".join(f"{w:g}" for w in weights), f"finite numbers in [0, {MAX_MARGIN:g}]")
+
+
 def _gains_config(robot: str, gains: str | os.PathLike | None) -> ControllerConfig:
     if gains is not None:
         p = Path(gains)
@@ -100,6 +123,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
             reported (:mod:`.holdout`).
         overwrite: replace ``out`` when it holds a previous fit-bound output (else RunError).
     """
+    check_options(coverage, margin, confidence, bins, slack, constant, weights)
     folder = latest_stage("identify", required_file="residuals.parquet") if folder is None else Path(folder)
     if not folder.is_dir():
         raise RunError(f"{folder}: identification folder not found (expected the output folder of `bcfe identify`)")

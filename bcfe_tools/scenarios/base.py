@@ -70,6 +70,10 @@ class Check(NamedTuple):
     holds: bool
 
 
+#: Longest simulated run [s] (10 min at 1 kHz is 0.6 M ticks per trace).
+MAX_DURATION = 600.0
+
+
 class Scenario:
     """One experiment. Subclasses set ``name`` and ``summary`` and implement :meth:`setup`
     and :meth:`runs`; :meth:`metrics`, :meth:`figures` and :meth:`expectations` default to
@@ -83,9 +87,13 @@ class Scenario:
         """The :class:`Setup` for ``robot``; ``duration`` [s] overrides the default length;
         ``options`` are the scenario's parameters (RunError names a bad one)."""
         sc = self.setup(robot, **options)
+        if duration is None and not sc.duration <= MAX_DURATION:
+            raise RunError(f"{self.name} would last {sc.duration:.0f} s with these options (at most "
+                           f"{MAX_DURATION:g} s); choose a higher --speed or a --duration")
         if duration is not None:
-            if not duration >= 0.01:
-                raise RunError(f"--duration must be at least 0.01 s (ten control ticks), got {duration}")
+            if not 0.01 <= duration <= MAX_DURATION:
+                raise RunError(f"--duration must be in [0.01, {MAX_DURATION:g}] s (at least ten control ticks), "
+                               f"got {duration}")
             sc = replace(sc, duration=float(duration))
         return sc
 

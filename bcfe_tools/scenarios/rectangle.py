@@ -24,6 +24,8 @@ START_CORNER = (0.50, -0.12, 0.50)
 WIDTH_AXIS = (0.0, 1.0, 0.0)
 TCP_ROTATION = ((-1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, -1.0))
 IK_SEED = (0.0, -0.3, -1.5, 0.0, -1.3, 0.0)
+MAX_PUSH_N = 1000.0  # [N] per world axis
+MAX_PUSH_S = 60.0  # [s]
 
 
 class Options(NamedTuple):
@@ -51,10 +53,11 @@ def options(robot: Robot, **given) -> Options:
         raise RunError(f"--speed must be in (0, 0.5] m/s, got {o.speed}")
     if not (0.0 <= o.plate_intrusion <= 0.1):
         raise RunError(f"--plate-intrusion must be in [0, 0.1] m, got {o.plate_intrusion}")
-    if not (o.push_duration > 0.4):
-        raise RunError(f"--push-duration must be > 0.4 s (two 0.2 s ramps), got {o.push_duration}")
-    if len(tuple(o.push_force)) != 3 or not np.all(np.isfinite(np.asarray(o.push_force, dtype=float))):
-        raise RunError(f"--push-force must be three finite numbers (N, world x y z), got {o.push_force}")
+    if not (0.4 < o.push_duration <= MAX_PUSH_S):
+        raise RunError(f"--push-duration must be in (0.4, {MAX_PUSH_S:g}] s (two 0.2 s ramps), got {o.push_duration}")
+    if len(tuple(o.push_force)) != 3 or not np.all(np.abs(np.asarray(o.push_force, dtype=float)) <= MAX_PUSH_N):
+        raise RunError(f"--push-force must be three finite numbers within ±{MAX_PUSH_N:g} N (world x y z), "
+                       f"got {o.push_force}")
     if robot.n != 6:
         raise RunError(f"{robot.path}: the bundled scenarios are defined for a 6-joint arm, got {robot.n} joints")
     return o._replace(push_force=tuple(map(float, o.push_force)))
