@@ -9,6 +9,9 @@ from __future__ import annotations
 class BcfeError(Exception):
     """Root of every error bcfe raises on purpose."""
 
+    #: the CLI's exit code for this kind of error (2: bad input or usage)
+    exit_code = 2
+
 
 class ModelError(BcfeError):
     """A robot model file is missing, unparsable or unsupported."""
@@ -32,3 +35,10 @@ class ConfigError(BcfeError):
 
 class RunError(BcfeError):
     """A run folder or stage output that a command needs is missing or inconsistent."""
+
+
+class SimulationError(BcfeError):
+    """A simulation diverged (MuJoCo instability, latched controller fault, non-finite
+    metric): its numbers are not results. The CLI exits with code 3."""
+
+    exit_code = 3

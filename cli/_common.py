@@ -11,16 +11,18 @@ err_console = Console(stderr=True)
 
 
 def report(exc: BcfeError) -> int:
-    """Print one clear line for a bcfe error on stderr; return the exit code 2."""
+    """Print one clear line for a bcfe error on stderr; return its exit code (2 for bad
+    input, 3 for a diverged simulation: ``exc.exit_code``)."""
     err_console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True)
-    return 2
+    return exc.exit_code
 
 
 def run_guarded(app, args: list[str] | None = None) -> int:
     """Run the Typer app as the console script does and return its exit code.
 
     Typer/click handle usage errors themselves (exit 2 with a usage message); a
-    :class:`BcfeError` raised by the library becomes one line on stderr and exit code 2.
+    :class:`BcfeError` raised by the library becomes one line on stderr and exit code 2
+    (3 for :class:`~bcfe_tools.errors.SimulationError`).
     Tests call this with an argument list.
     """
     try:

@@ -249,6 +249,17 @@ class Plant:
         """The saturated command of the last step [N m], shape (n,) (a copy)."""
         return self._S[K.S_TAUSAT].copy()
 
+    def sim_warnings(self) -> dict[str, int]:
+        """MuJoCo's instability warnings since :meth:`reset` → {name: count}, e.g.
+        ``{"BADQACC": 1}`` (NaN, Inf or huge acceleration: MuJoCo reset the state)."""
+        out = {}
+        for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
+                  mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADCTRL):
+            n = int(self.data.warning[w].number)
+            if n:
+                out[w.name.removeprefix("mjWARN_")] = n
+        return out
+
     def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """True TCP position [m] (3,) and rotation (3, 3), world frame, at the current state."""
         mujoco.mj_kinematics(self.model, self.data)

@@ -5,13 +5,13 @@ per-run traces into ``runs/<stamp>/run/`` (staged: nothing is left half-written)
 from __future__ import annotations
 
 import functools
-import json
 import os
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
-from bcfe_tools.errors import ConfigError, RunError
+from bcfe_tools.errors import ConfigError, RunError, SimulationError
+from bcfe_tools.jsonio import dumps
 from bcfe_tools.runs import check_output, default_out, latest_stage, staged_output
 from bcfe_tools.scenarios.base import Setup
 from bcfe_tools.scenarios.registry import build_scenario, get_scenario
@@ -105,6 +105,16 @@ class RunOutcome:
     checks: list
     figures: list
     warnings: tuple = ()
+    diverged: dict = field(default_factory=dict)
+
+
+def diverged_runs(traces: dict[str, Trace], entries: list[dict]) -> dict[str, str]:
+    """{run key: why} for every run, the ideal ones included, that diverged (:mod:`.divergence`)."""
+    from bcfe_tools.scenarios.divergence import divergence
+
+    by_key = {f"{e['scenario']}/{e['run']}": e for e in entries}
+    out = {k: divergence(tr, by_key.get(k)) for k, tr in traces.items()}
+    return {k: why for k, why in out.items() if why is not None}
 
 
 def write_outputs(out_dir: Path, ctx: RunContext, scenarios: dict[str, Setup],
@@ -120,6 +130,9 @@ def write_outputs(out_dir: Path, ctx: RunContext, scenarios: dict[str, Setup],
     bounds = {j: {"velocity_rad_s": cfg.bound[j].velocity.tolist(), "value_n_m": cfg.bound[j].value.tolist()}
               for j in cfg.joint_names}
     checks = expectations(entries, fitted_is_constant=all(len(b["value_n_m"]) == 1 for b in bounds.values()))
+    diverged = diverged_runs(traces, entries)
+    for e in entries:
+        e["diverged"] = diverged.get(f"{e['scenario']}/{e['run']}")
     if save_traces:  # about 4.5 MB per run
         (out_dir / "traces").mkdir()
         for tr in traces.values():
@@ -128,15 +141,19 @@ def write_outputs(out_dir: Path, ctx: RunContext, scenarios: dict[str, Setup],
            "scenario_options": dict(ctx.scenario_options), "config_bound": bounds,
            "scenarios": {n: sc.describe() for n, sc in scenarios.items()},
            "runs": entries, "expectations": [c._asdict() for c in checks],
-           "warnings": collect_warnings(traces)}
-    (out_dir / "metrics.json").write_text(json.dumps(doc, indent=2, default=_json_default) + "\n")
+           "warnings": collect_warnings(traces), "diverged": diverged}
+    (out_dir / "metrics.json").write_text(dumps(doc, default=_json_default) + "\n")
     (out_dir / "metrics.md").write_text(markdown(entries, checks))
     return entries, checks, [out_dir / f.name for f in figs]
 
 
 def collect_warnings(traces: dict[str, Trace]) -> list[str]:
-    """Distinct controller warnings over all runs, each once, in order of appearance."""
-    return list(dict.fromkeys(w for tr in traces.values() for w in tr.warnings))
+    """Distinct controller warnings over all runs, each once, in order of appearance, then
+    the runs whose fault latch held for a few ticks."""
+    from bcfe_tools.scenarios.divergence import fault_warning
+
+    held = [fault_warning(tr) for tr in traces.values()]
+    return list(dict.fromkeys(w for tr in traces.values() for w in tr.warnings)) + [w for w in held if w]
 
 
 def _json_default(o):
@@ -193,7 +210,13 @@ def run_prepared(prep: Prepared, workers: int = 1, on_progress: Progress | None 
     with staged_output(prep.out, "run", prep.overwrite) as tmp:
         entries, checks, figs = write_outputs(tmp, prep.ctx, prep.scenarios, traces, prep.config_label,
                                              prep.save_traces)
-    return RunOutcome(prep.out, entries, checks, [prep.out / f.name for f in figs], tuple(collect_warnings(traces)))
+    outcome = RunOutcome(prep.out, entries, checks, [prep.out / f.name for f in figs],
+                         tuple(collect_warnings(traces)), diverged_runs(traces, entries))
+    if outcome.diverged:  # written for inspection, but these numbers are not results
+        raise SimulationError(f"{len(outcome.diverged)} of {len(traces)} runs diverged: "
+                              + "; ".join(f"{k}: {why}" for k, why in outcome.diverged.items())
+                              + f" (outputs written to {prep.out} for inspection, marked 'diverged' in metrics.json)")
+    return outcome
 
 
 def run_experiments(runs: list[RunSpec], config=None, out=None, profile: str = "indy7_default", seed: int = 0,

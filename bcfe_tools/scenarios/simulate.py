@@ -120,4 +120,4 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
     return Trace(spec=spec, joint_names=robot.joint_names, seed=seed, t=t, q=rec["q"], dq=rec["dq"],
                  tau=rec["tau"], p=p, R=R, p_des=p_des, plate_force=force, tau_a=rec["tau_a"],
                  to_real=rec["to_real"], bound=rec["bound"], fault=fault, wall_time_s=wall,
-                 warnings=tuple(dict.fromkeys(str(w.message) for w in caught)))
+                 warnings=tuple(dict.fromkeys(str(w.message) for w in caught)), sim_warnings=plant.sim_warnings())

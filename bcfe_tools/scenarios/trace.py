@@ -108,7 +108,8 @@ class Trace:
     p (T, 3) true TCP position [m]; R (T, 3, 3) true TCP rotation; p_des (T, 3) desired
     TCP position [m]; plate_force (T,) [N]; tau_a, to_real, bound (T, n) [N m] (the
     auxiliary input of eq. (3), its share sent to the real plant, eq. (10), and the bound
-    f(q̇)); fault (T,) bool; wall_time_s [s] of the loop; warnings the controller raised.
+    f(q̇)); fault (T,) bool; wall_time_s [s] of the loop; warnings the controller raised;
+    sim_warnings: MuJoCo's instability warnings over the run ({name: count}, e.g. BADQACC).
     """
 
     spec: RunSpec
@@ -128,6 +129,7 @@ class Trace:
     fault: np.ndarray = field(repr=False)
     wall_time_s: float = 0.0
     warnings: tuple[str, ...] = ()
+    sim_warnings: dict = field(default_factory=dict)
 
     @property
     def dt(self) -> float:
