@@ -89,15 +89,22 @@ class BoundTable(_ConfigModel):
         return cls(np.array([0.0]), np.array([float(c)]))
 
     def evaluate(self, abs_dq):
-        """f_i at |q̇| ``abs_dq`` [rad/s] (scalar or array) -> [N m], same shape."""
-        return np.interp(abs_dq, self.velocity, self.value)
+        """f_i at |q̇| ``abs_dq`` [rad/s] (scalar or array) -> [N m], same shape.
+
+        A negative entry counts as its magnitude; a NaN speed (unknown) gives the table's
+        smallest bound, the most conservative share for the real plant — never NaN.
+        """
+        a = np.abs(np.asarray(abs_dq, dtype=float))
+        f = np.where(np.isnan(a), self.value.min(), np.interp(a, self.velocity, self.value))
+        return f if f.ndim else f[()]
 
 
 def evaluate_bounds(tables: tuple[BoundTable, ...], abs_dq: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """f_i(|q̇_i|) for every joint: ``tables`` in joint order, ``abs_dq`` (n,) [rad/s] -> (n,) [N m]."""
     out = np.empty(len(tables)) if out is None else out
     for i, tab in enumerate(tables):
-        out[i] = np.interp(abs_dq[i], tab.velocity, tab.value)
+        x = abs(abs_dq[i])
+        out[i] = tab.value.min() if x != x else np.interp(x, tab.velocity, tab.value)  # NaN: the smallest
     return out
 
 

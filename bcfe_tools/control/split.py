@@ -57,6 +57,13 @@ def alpha_bound(alpha: float, n: int) -> np.ndarray:
     """The paper's constant bound α·w [N m], w = (1, 1, 1, 0.5, 0.5, 0.5) for six joints.
 
     For other joint counts w is 1 on the first three joints and 0.5 on the rest.
+    Raises ConfigError unless α ≥ 0 (∞ allowed: plain NRIC); NaN or a negative α would
+    make the clip of eq. (10) undefined or flip its sign.
     """
+    from bcfe_tools.errors import ConfigError
+
+    a = float(alpha)
+    if not a >= 0:
+        raise ConfigError(f"alpha must be ≥ 0 [N m] (∞ allowed), got {alpha}")
     w = np.where(np.arange(n) < 3, 1.0, 0.5)
-    return float(alpha) * w
+    return a * w
