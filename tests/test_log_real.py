@@ -17,7 +17,7 @@ def _identify(frame, tmp_path, capsys, *extra, name="log.csv", robot=S.WHEEL):
     frame.to_csv(path, index=False) if name.endswith(".csv") else frame.to_parquet(path, index=False)
     capsys.readouterr()
     out = tmp_path / "out"
-    code = run_guarded(app, ["identify", "--log", str(path), "--robot", str(robot), "--out", str(out),
+    code = run_guarded(app, ["identify", "--log", str(path), "--robot", str(robot), "--out", str(out), "--overwrite",
                              "--json", *extra])
     cap = capsys.readouterr()
     err = " ".join(cap.err.split())  # rich wraps long lines

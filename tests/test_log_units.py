@@ -18,7 +18,8 @@ def _run(frame, tmp_path, capsys, suffix=".csv", robot=S.WHEEL):
     frame.to_csv(path, index=False) if suffix == ".csv" else frame.to_parquet(path, index=False)
     capsys.readouterr()
     out = tmp_path / "out"
-    code = run_guarded(app, ["identify", "--log", str(path), "--robot", str(robot), "--out", str(out), "--json"])
+    code = run_guarded(app, ["identify", "--log", str(path), "--robot", str(robot), "--out", str(out), "--overwrite",
+                             "--json"])
     cap = capsys.readouterr()
     err = " ".join(cap.err.split())  # rich wraps long lines
     return code, (json.loads(cap.out) if code == 0 else None), err, out, path
