@@ -243,21 +243,25 @@ def parallel_map(fn: Callable, items: Sequence, *, workers: int = 1, label: str 
     return ENGINES[engine](fn, list(items), workers, label or "job", emit, deliver, **options)
 
 
-def rich_progress(names: Sequence[str], console=None, width: int = 40):
-    """A context manager showing one rich bar per job (``names[index]``, its latest text and
-    progress); it yields the ``progress`` callback for :func:`parallel_map`."""
+def rich_progress(names: Sequence[str] | None = None, console=None, width: int = 40):
+    """A context manager showing one rich bar per job; it yields ``update(key, done, total,
+    text)``, the ``progress`` callback for :func:`parallel_map`. With ``names`` the key is an
+    index into them (every bar shown from the start); without, the key is the job's name and
+    its bar appears with its first update."""
     from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
 
     @contextlib.contextmanager
     def bars():
         with Progress(TextColumn(f"{{task.description:<{width}}}"), BarColumn(), TaskProgressColumn(),
                       TimeElapsedColumn(), console=console, transient=False) as bar:
-            tasks = [bar.add_task(str(n), total=1) for n in names]
+            tasks = {} if names is None else {i: bar.add_task(str(n), total=1) for i, n in enumerate(names)}
 
-            def update(index: int, done: int, total: int, text: str) -> None:
-                desc = str(names[index]) if not text or text == "done" else f"{names[index]}: {text}"
-                bar.update(tasks[index], completed=done, total=max(total, 1),
-                           **({} if text == "done" else {"description": desc}))
+            def update(key, done: int, total: int, text: str) -> None:
+                name = str(key if names is None else names[key])
+                if key not in tasks:
+                    tasks[key] = bar.add_task(name, total=1)
+                desc = {} if text == "done" else {"description": f"{name}: {text}" if text else name}
+                bar.update(tasks[key], completed=done, total=max(total, 1), **desc)
 
             yield update
 

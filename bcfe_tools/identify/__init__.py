@@ -6,6 +6,8 @@ casadi/IPOPT fits of the paper's static model and LuGre (docs/identify.md).
 - :mod:`.samples`, :mod:`.segments` — friction samples τ − RNEA, plateaus, presliding.
 - :mod:`.nlp`, :mod:`.fit_steady`, :mod:`.fit_presliding` — the fits.
 - :mod:`.pipeline` — log → :class:`~.pipeline.Identification`; :mod:`.outputs`, :mod:`.plot`.
+- :mod:`.stage` — `bcfe identify` as one call: :func:`~.stage.run_identification` →
+  :class:`~.stage.IdentifyResult` (sweep or log, fits, provenance, outputs, notices).
 """
 from bcfe_tools.identify.log import JointLog, Log, read_log, write_log
 from bcfe_tools.identify.pipeline import Identification, JointIdentification, identify_log

@@ -1,0 +1,205 @@
+"""`bcfe identify` as a library call: :func:`run_identification` → :class:`IdentifyResult`.
+
+    from bcfe_tools.identify.stage import run_identification
+    res = run_identification("indy7", joints=["joint3"], design=SweepDesign(n_speeds=6), seed=1)
+    res.out, res.doc["joints"]["joint3"]["static"], res.notices
+
+The steps (docs/identify.md): load the robot, check the options, get the data (the
+simulated sweeps of the chosen joints, or a recorded log, of which the chosen joints are
+fitted), identify, assemble ``identification.json`` (provenance, timings) and write every
+output into the run folder (staged: nothing half-written). What the user should be told is
+returned as structured :class:`Notice` entries; the CLI only prints them.
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from bcfe_tools.errors import LogError, RunError
+from bcfe_tools.identify.design import SweepDesign
+from bcfe_tools.identify.log import Log
+from bcfe_tools.identify.pipeline import Identification
+
+METHODS = ("auto", "plateaus", "trajectory")
+
+SweepProgress = Callable[[str, str, int, int], None]  # (joint, label, ticks done, ticks total)
+Status = Callable[[str], contextlib.AbstractContextManager]  # e.g. rich's console.status
+
+
+class Notice(NamedTuple):
+    """Something the user should read with the result.
+
+    kind: ``info`` (e.g. the sweep raised its gains), ``note`` (a log conversion made),
+    ``warning`` (the result is less certain than it looks), ``not_identified`` (a parameter
+    the data do not determine, with its fallback). joint: the joint concerned, or None.
+    """
+
+    kind: str
+    joint: str | None
+    text: str
+
+
+@dataclass(frozen=True)
+class IdentifyResult:
+    """What `bcfe identify` produced.
+
+    out: the run folder written; doc: the content of its ``identification.json``;
+    identification: the fits; log: the data fitted (every joint sampled); source: ``sim``
+    or ``log``; notices: what to tell the user, in order; timings: wall time [s] by stage.
+    """
+
+    out: Path
+    doc: dict
+    identification: Identification = field(repr=False)
+    log: Log = field(repr=False)
+    source: str
+    notices: tuple[Notice, ...] = ()
+    timings: dict = field(default_factory=dict)
+
+    def sigma1_from_rule(self, joint: str) -> bool:
+        """True when ``joint``'s LuGre σ1 is the critical-damping rule's, not a fit (the
+        presliding data did not resolve it)."""
+        pre = self.identification.joints[joint].presliding
+        return bool(pre is not None and pre.extra.get("sigma1_rule"))
+
+
+def _chosen_joints(robot, joints: Sequence[str] | None) -> list[str] | None:
+    if joints is None:
+        return None
+    wanted = [j.strip() for j in joints if j.strip()]
+    for j in wanted:
+        robot.joint_index(j)  # ModelError naming the known joints
+    return wanted
+
+
+def _pose(robot, pose) -> np.ndarray | None:
+    if pose is None:
+        return None
+    p = np.asarray(pose, dtype=float).reshape(-1)
+    if p.shape != (robot.n,):
+        raise RunError(f"--pose needs {robot.n} values (joints {', '.join(robot.joint_names)}), got {p.size}")
+    return p
+
+
+def notices(doc: dict) -> list[Notice]:
+    """The notices of an ``identification.json`` document, in the order a reader needs them:
+    sweep gain changes, log notes and warnings, then per joint its warnings, fitted torque
+    offset and parameters not identified."""
+    out: list[Notice] = []
+    for name, sw in (doc.get("sweep") or {}).items():
+        if sw["gain"] > 1.0:
+            out.append(Notice("info", name, f"slow probe plateaus stick-slipped, the damping check raised the sweep "
+                                            f"loop's gains x{sw['gain']:.3g} (Kd {sw['kd_base']:.3g} -> "
+                                            f"{sw['kd']:.3g} N m s/rad)"))
+        if not sw["damping_accepted"]:
+            out.append(Notice("warning", name, f"the slow probe plateaus still stick-slip at the largest sweep gain "
+                                               f"(Kd {sw['kd']:.3g} N m s/rad); the Stribeck region may be unresolved"))
+    out += [Notice("note", None, n) for n in (doc.get("log") or {}).get("notes", [])]
+    out += [Notice("warning", None, w) for w in (doc.get("log") or {}).get("warnings", [])]
+    for name, j in doc["joints"].items():
+        out += [Notice("warning", name, w) for w in j.get("warnings", [])]
+        off = j.get("offset")
+        if off:
+            out.append(Notice("info", name, f"torque offset {off['value']:.4g} ± {off['stderr']:.2g} N m (fitted; "
+                                            "removed from the friction)"))
+        for m, reps in (j.get("parameters") or {}).items():
+            for k, r in reps.items():
+                if not r["identified"] and not (k in ("sigma0", "sigma1") and j["lugre"] is None):
+                    value = "nan" if r["value"] is None else f"{r['value']:.4g}"
+                    out.append(Notice("not_identified", name, f"{m}.{k} = {value}: {r['reason']}"
+                                      + (f"; fallback: {r['fallback']}" if r["fallback"] else "")))
+    return out
+
+
+def run_identification(robot: str = "indy7", *, log: str | Path | None = None, joints: Sequence[str] | None = None,
+                       pose=None, plant: str = "indy7_default", design: SweepDesign | None = None, seed: int = 0,
+                       method: str = "auto", rate: float | None = None, workers: int = 2,
+                       out: str | Path | None = None, overwrite: bool = False, explain: bool = False, root=None,
+                       progress: SweepProgress | None = None, status: Status | None = None) -> IdentifyResult:
+    """Identify joint friction and write the identify run folder (what `bcfe identify` does).
+
+    Args:
+        robot: bundled name or MJCF/URDF path.
+        log: a recorded log (CSV or Parquet) to fit instead of sweeping the simulated robot.
+        joints: joint names to identify (default: all; of a log, those it holds).
+        pose: (n,) [rad] the sweep pose, or where joints absent from the log are held.
+        plant: plant profile of the simulated robot (bundled name or .toml).
+        design: the sweep protocol (default :class:`SweepDesign()`); seed: sensor-noise seed.
+        method: ``auto``, ``plateaus`` or ``trajectory`` (:func:`~.pipeline.identify_log`).
+        rate: sample rate [Hz] of a log without a ``t`` column.
+        workers: processes for the sweeps and fits (≥ 1).
+        out: the output folder (default ``runs/<stamp>/identify`` under ``root``): new, empty,
+            or a previous identify output with ``overwrite``.
+        explain: also draw ``explain.png`` (every candidate segment and its verdict).
+        progress: sweep progress (joint, label, ticks done, ticks total), in this process.
+        status: a context-manager factory wrapped around the fits (e.g. a spinner).
+
+    Raises:
+        BcfeError subclasses naming the bad option, file, column or joint; nothing is
+        written then.
+    """
+    from bcfe_tools.identify.outputs import identification_dict, write_outputs
+    from bcfe_tools.identify.pipeline import identify_log
+    from bcfe_tools.robot import load_robot
+    from bcfe_tools.runs import check_output, default_out, staged_output
+
+    t_start = time.perf_counter()
+    if method not in METHODS:
+        raise RunError(f"--method must be one of {', '.join(METHODS)}; got '{method}'")
+    if not (isinstance(workers, int) and workers >= 1):
+        raise RunError(f"--workers must be >= 1, got {workers}")
+    out_dir = check_output(out if out is not None else default_out("identify", root=root), "identify", overwrite)
+    rob = load_robot(robot)
+    pose_arr = _pose(rob, pose)
+    wanted = _chosen_joints(rob, joints)
+    timings: dict[str, float] = {}
+    if log is not None:
+        from bcfe_tools.identify.log import read_log
+
+        data = read_log(log, rob, rate=rate)
+        if wanted is not None:
+            missing = [j for j in wanted if j not in data.joints]
+            if missing:
+                raise LogError(f"{log}: --joints asks for {', '.join(missing)}, which the log does not hold "
+                               f"(it holds {', '.join(data.joint_names)})")
+        source, run_seed = "log", None
+    else:
+        if rate is not None:
+            raise RunError("--rate is for a --log without a 't' column")
+        from bcfe_tools.identify.sweep import run_sweeps
+        from bcfe_tools.plant import load_profile
+
+        profile = load_profile(plant)
+        names = [n for n in rob.joint_names if wanted is None or n in wanted]
+        t0 = time.perf_counter()
+        data = run_sweeps(rob, profile, names, design or SweepDesign(), seed, workers=workers, pose=pose_arr,
+                          progress=progress)
+        timings["simulation"] = time.perf_counter() - t0
+        source, run_seed = "sim", seed
+    fit_log = data if wanted is None else Log(t=data.t, joints={j: data.joints[j] for j in wanted}, source=data.source)
+    t0 = time.perf_counter()
+    with (status or (lambda _text: contextlib.nullcontext()))("fitting friction models (casadi/IPOPT)…"):
+        ident = identify_log(fit_log, rob, pose_arr, workers=workers, method=method)
+    timings["fitting"] = time.perf_counter() - t0
+    extra = {"robot_model": str(rob.path), "plant_profile": plant if source == "sim" else None,
+             "log_file": str(log) if log is not None else None}
+    if source == "sim":
+        extra["sweep"] = {j: data.sweep[j] for j in fit_log.joint_names if j in data.sweep}
+    doc = identification_dict(ident, run_seed, source, extra, log=data)
+    with staged_output(out_dir, "identify", overwrite) as tmp:
+        write_outputs(tmp, ident, data, doc)
+        if explain:
+            from bcfe_tools.identify.explain import explain_figure
+
+            explain_figure(ident, tmp / "explain.png")
+        timings["total"] = time.perf_counter() - t_start
+        doc["timings_s"].update(timings)
+        (tmp / "identification.json").write_text(json.dumps(doc, indent=2) + "\n")
+    return IdentifyResult(out_dir, doc, ident, data, source, tuple(notices(doc)), dict(doc["timings_s"]))
