@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import contextlib
 import multiprocessing
-import queue as queue_mod
 import signal
 import threading
 from collections.abc import Callable, Sequence
@@ -94,12 +93,8 @@ def _run_job(fn: Callable, index: int, item: Any):
 
 
 def _drain(q, emit: Progress) -> None:
-    while True:
-        try:
-            index, d, n, t = q.get_nowait()
-        except queue_mod.Empty:
-            return
-        emit(index, d, n, t)
+    while not q.empty():
+        emit(*q.get())
 
 
 @contextlib.contextmanager
@@ -126,7 +121,9 @@ def _terminate(pool: ProcessPoolExecutor) -> None:
 
 def _processes(fn: Callable, items: list, workers: int, label: str, emit: Progress, deliver: Deliver) -> list:
     ctx = multiprocessing.get_context("spawn")
-    q = ctx.Queue()
+    # a SimpleQueue writes each report to its pipe before put() returns, so a job's reports are
+    # all readable here once its future is done (an mp.Queue's feeder thread may lag behind)
+    q = ctx.SimpleQueue()
     pool = ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=ctx,
                                initializer=_init_worker, initargs=(q,))
     out: dict[int, Any] = {}

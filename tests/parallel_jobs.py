@@ -28,7 +28,8 @@ def fail_on_two(x: int) -> int:
 def sleep_long(x: int) -> int:
     """Announce the start on stdout, then sleep 60 s for item 1 (to be interrupted), none otherwise
     (that worker then waits idle for more work)."""
-    print(f"started {x}", flush=True)
+    sys.stdout.write(f"started {x}\n")  # one write: the two workers share the pipe
+    sys.stdout.flush()
     time.sleep(60 if x == 1 else 0)
     return x
 

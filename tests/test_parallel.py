@@ -73,8 +73,11 @@ def test_ctrl_c_stops_the_workers_without_their_tracebacks():
     child = subprocess.Popen([sys.executable, "-W", "ignore", str(Path(jobs.__file__))], stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
     try:
-        started = [child.stdout.readline(), child.stdout.readline()]
-        assert sorted(s.strip() for s in started) == ["started 1", "started 2"], started
+        started = ""
+        while not ("started 1" in started and "started 2" in started):
+            line = child.stdout.readline()
+            assert line, f"the child ended before both workers started: {started!r}"
+            started += line
         time.sleep(1.0)  # one worker busy, the other idle
         t0 = time.monotonic()
         os.killpg(child.pid, signal.SIGINT)
