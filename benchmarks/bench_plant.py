@@ -17,7 +17,7 @@ import numpy as np
 
 from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.plant import Plant, load_profile
-from bcfe_tools.plant import _kernels as K
+from bcfe_tools.plant import _kernels as kern
 from bcfe_tools.robot import load_robot
 
 Q0 = np.array([0.0, -0.5, -1.5, 0.0, -1.1416, 0.0])  # [rad] tool pointing down
@@ -68,8 +68,8 @@ def main() -> None:
     def kernels_only(steps):
         plant.reset(Q0)
         for _ in range(steps):
-            K.friction_pre(tau, P, F, S, plant._qpos, plant._qvel, plant._qfrc, plant._damp)
-            K.friction_post(P, F, S, plant._qpos, plant._qvel, plant._qacc, noise, True, out)
+            kern.friction_pre(tau, P, F, S, plant._qpos, plant._qvel, plant._qfrc, plant._damp)
+            kern.friction_post(P, F, S, plant._qpos, plant._qvel, plant._qacc, noise, True, out)
 
     real(100)
     ideal_run(100)

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bcfe_tools.config import BoundTable
-from bcfe_tools.control import _kernels as K
+from bcfe_tools.control import _kernels as kern
 from bcfe_tools.control.feedforward import friction_feedforward, pack_friction
 from bcfe_tools.friction import MODELS, AsymmetricParams, LugreParams, StaticParams
 from bcfe_tools.friction.kernel import friction_ff
@@ -29,7 +29,7 @@ def test_log3_matches_pinocchio():
     rng = np.random.default_rng(5)
     out = np.empty(3)
     for R in _rotations(rng, 500):
-        K.log3(R, out)
+        kern.log3(R, out)
         ref = pin.log3(R)
         if np.linalg.norm(ref) > np.pi - 1e-6:  # at π, ±axis are the same rotation
             np.testing.assert_allclose(pin.exp3(out), R, atol=1e-9)
@@ -45,15 +45,15 @@ def test_cholesky_solve_matches_numpy():
         A = B @ B.T + m * np.eye(m)
         b = rng.normal(size=m)
         L, x = np.zeros((m, m)), np.empty(m)
-        w = K.cholesky(A, L)
-        K.cho_solve(L, b, x)
+        w = kern.cholesky(A, L)
+        kern.cho_solve(L, b, x)
         np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-10)
         np.testing.assert_allclose(w, np.sqrt(np.linalg.det(A)), rtol=1e-10)
 
 
 def test_cholesky_flags_an_indefinite_matrix():
     """A matrix with a negative eigenvalue returns −1 (not positive definite)."""
-    assert K.cholesky(np.diag([1.0, -1.0]), np.zeros((2, 2))) == -1.0
+    assert kern.cholesky(np.diag([1.0, -1.0]), np.zeros((2, 2))) == -1.0
 
 
 @settings(max_examples=200, deadline=None)
@@ -65,7 +65,7 @@ def test_bound_interpolation_matches_bound_table(vel, vals, x):
     vel = np.sort(np.asarray(vel))
     tab = BoundTable(vel, np.asarray(vals[: len(vel)]))
     B = np.vstack([tab.velocity, tab.value])  # one joint: breakpoints row, values row
-    assert K.interp_bound(B, len(vel), 0, x) == pytest.approx(float(tab.evaluate(x)), rel=1e-12, abs=1e-12)
+    assert kern.interp_bound(B, len(vel), 0, x) == pytest.approx(float(tab.evaluate(x)), rel=1e-12, abs=1e-12)
 
 
 def test_friction_kernel_matches_the_friction_laws():

@@ -5,17 +5,16 @@ their inputs (the :class:`~bcfe_tools.control.nric.BoundedNric` constructor vali
 them). Equation numbers refer to the paper. Arguments are packed into few arrays because
 each argument of a numba call costs about 0.1 µs to dispatch.
 
-Packed arrays (row indices below):
-  P  (14, n) per-joint constants: Kc = K + 1/γ², Kp, KI (eq. 3), torque limit [N m],
-             friction feed-forward parameters F0..F5 (the model's kernel_params), joint-space
-             k_p, k_v (eq. 7), friction model code (its kernel_code, 0 none), bound table length m_i.
+Packed arrays, their rows named by the constants below (one prefix per array):
+  P  (N_P_ROWS, n) per-joint constants (P_...): the eq. (3) gains, the torque limit, the
+             friction feed-forward's kernel code and parameters, the eq. (7) gains, the bound
+             table length m_i.
   B  (2n, m) bound tables f_i(|q̇|): rows 0..n−1 breakpoints [rad/s], rows n..2n−1 values [N m].
-  G  (4, 6)  task gains M_d, K_d, B_d (eq. 8) and scalars: dt [s], sign width [rad/s],
-             manipulability threshold w0, μ²_max, compensate flag (1: nominal plant, eq. (3)
-             and feed-forward; 0: nominal controller on the measured state), feed-forward-at-nominal flag.
-  X  (16, n) state: q_n [rad], q̇_n [rad/s], ∫e_rn [rad s], last good measured q [rad];
-             diagnostics of the last tick: τ, τ_c, τ_a, to_real, to_nominal, bound, τ̂_f [N m];
-             then scratch rows.
+  G  (4, 6)  rows G_MD, G_KD, G_BD: task gains of eq. (8); row G_SCALARS: the SC_... entries
+             dt [s], sign width [rad/s], manipulability threshold w0, μ²_max, compensate flag
+             (1: nominal plant, eq. (3) and feed-forward; 0: nominal controller on the
+             measured state), feed-forward-at-nominal flag.
+  X  (N_X_ROWS, n) state, diagnostics of the last tick and work rows (X_...).
 """
 from __future__ import annotations
 
@@ -24,16 +23,29 @@ import math
 import numpy as np
 from numba import njit
 
+from bcfe_tools.friction import N_KERNEL_PARAMS
 from bcfe_tools.friction.kernel import friction_ff
 
-# rows of P
-KC, KP, KI, LIM, F0, F1, F2, F3, F4, F5, JKP, JKV, FMODEL, BCOUNT = range(14)
-N_P = 14
-# rows of X: state, diagnostics, scratch
-QN, DQN, INTEG, QGOOD, TAU, TAU_C, TAU_A, TO_REAL, TO_NOM, BOUND, TAU_FF, W0_, W1_, W2_, W3_, W4_ = range(16)
-N_X = 16
-# entries of G[3]
-DT, SIGN_W, W0, MU2, COMPENSATE, FF_NOM = range(6)
+# Layouts (one prefix per array; rows unless noted):
+# P (N_P_ROWS, n) per-joint constants
+P_AUX_GAIN = 0        # K + 1/γ² [N m s/rad], the input gain of eq. (3)
+P_NRIC_KP = 1         # eq. (3) Kp [1/s]
+P_NRIC_KI = 2         # eq. (3) KI [1/s²]
+P_TORQUE_LIMIT = 3    # |τ| limit [N m]
+P_FRICTION = 4        # rows 4 .. 4 + N_KERNEL_PARAMS − 1: the feed-forward model's kernel_params
+P_JOINT_KP = P_FRICTION + N_KERNEL_PARAMS  # eq. (7) k_p [1/s²]
+P_JOINT_KV = P_JOINT_KP + 1                # eq. (7) k_v [1/s]
+P_FRICTION_CODE = P_JOINT_KV + 1           # the model's kernel_code (0: no feed-forward)
+P_BOUND_ROWS = P_FRICTION_CODE + 1         # bound table length m_i
+N_P_ROWS = P_BOUND_ROWS + 1
+# X (N_X_ROWS, n): state, diagnostics of the last tick, then work rows of one tick
+X_QN, X_DQN, X_INTEGRAL, X_Q_GOOD = range(4)                                  # q_n, q̇_n, ∫e_rn, last good q
+X_TAU, X_TAU_C, X_TAU_A, X_TO_REAL, X_TO_NOMINAL, X_BOUND, X_TAU_FF = range(4, 11)  # [N m]
+X_NEXT_TAU, X_NEXT_TO_NOMINAL, X_NEXT_QN, X_NEXT_DQN, X_QDD = range(11, 16)   # work rows
+N_X_ROWS = 16
+# G (4, 6): rows G_MD, G_KD, G_BD (eq. 8 diagonals), row G_SCALARS holds the SC_ entries
+G_MD, G_KD, G_BD, G_SCALARS = range(4)
+SC_DT, SC_SIGN_WIDTH, SC_MANIP_THRESHOLD, SC_MU2_MAX, SC_COMPENSATE, SC_FF_NOMINAL = range(6)
 # return codes
 OK, BAD_MEASUREMENT, NONFINITE_RESULT = range(3)
 
@@ -150,7 +162,7 @@ def task_qdd(J, Jdq, p, R, dq_n, pd, Rd, vd, ad, TG, w0, mu2max, qdd):
         pdot = 0.0
         for j in range(n):
             pdot += J[k, j] * dq_n[j]
-        acc[k] = ad[k] + (TG[1, k] * e[k] + TG[2, k] * (vd[k] - pdot)) / TG[0, k] - Jdq[k]
+        acc[k] = ad[k] + (TG[G_KD, k] * e[k] + TG[G_BD, k] * (vd[k] - pdot)) / TG[G_MD, k] - Jdq[k]
     A = np.empty((6, 6))
     for i in range(6):
         for k in range(i + 1):
@@ -180,7 +192,7 @@ def task_qdd(J, Jdq, p, R, dq_n, pd, Rd, vd, ad, TG, w0, mu2max, qdd):
 def joint_qdd(q_n, dq_n, qd, dqd, ddqd, P, qdd):
     """Eq. (7) acceleration: q̈ = q̈_d + k_v (q̇_d − q̇_n) + k_p (q_d − q_n)."""
     for i in range(q_n.shape[0]):
-        qdd[i] = ddqd[i] + P[JKV, i] * (dqd[i] - dq_n[i]) + P[JKP, i] * (qd[i] - q_n[i])
+        qdd[i] = ddqd[i] + P[P_JOINT_KV, i] * (dqd[i] - dq_n[i]) + P[P_JOINT_KP, i] * (qd[i] - q_n[i])
 
 
 @njit(cache=True)
@@ -206,77 +218,77 @@ def interp_bound(B, m, i, x):
 def finish(M, b, qdd, q, dq, P, B, G, X):
     """Eq. (3), the λ law of eq. (10), the feed-forward, saturation and the nominal plant step.
 
-    τ_c = M q̈ + b (eq. 7/8); e_rn = q_n − q_r; τ_a = Kc (ė_rn + Kp e_rn + KI ∫e_rn);
+    τ_c = M q̈ + b (eq. 7/8); e_rn = q_n − q_r; τ_a = Kc (ė_rn + Kp e_rn + P_NRIC_KI ∫e_rn);
     to_real = clip(τ_a, ±f(|q̇_r|)), to_nominal = τ_a − to_real; τ = sat(τ_c + τ̂_f + to_real);
     nominal plant M q̈_n + b = τ_c − to_nominal integrated by semi-implicit Euler.
-    Without compensation (G[3, COMPENSATE] = 0) τ = sat(τ_c) with τ_c from the measured state. Returns a code (OK, ...).
+    Without compensation (G[G_SCALARS, SC_COMPENSATE] = 0) τ = sat(τ_c) with τ_c from the measured state. Returns a code (OK, ...).
     The state rows of X change only when the code is OK.
     """
     n = q.shape[0]
     for i in range(n):
         if not (math.isfinite(q[i]) and math.isfinite(dq[i])):
             return BAD_MEASUREMENT
-    compensate = G[3, COMPENSATE] != 0.0
-    ff_nominal = G[3, FF_NOM] != 0.0
-    dt = G[3, DT]
-    width = G[3, SIGN_W]
-    tau = X[W0_]
-    tn = X[W1_]
+    compensate = G[G_SCALARS, SC_COMPENSATE] != 0.0
+    ff_nominal = G[G_SCALARS, SC_FF_NOMINAL] != 0.0
+    dt = G[G_SCALARS, SC_DT]
+    width = G[G_SCALARS, SC_SIGN_WIDTH]
+    tau = X[X_NEXT_TAU]
+    tn = X[X_NEXT_TO_NOMINAL]
     for i in range(n):
         tc = b[i]
         for j in range(n):
             tc += M[i, j] * qdd[j]
-        X[TAU_C, i] = tc
+        X[X_TAU_C, i] = tc
         if not compensate:
             tau[i] = tc
             tn[i] = 0.0
             continue
-        e = X[QN, i] - q[i]  # e_rn = q_n - q_r [rad]
-        de = X[DQN, i] - dq[i]
-        integ = X[INTEG, i] + e * dt
-        ta = P[KC, i] * (de + P[KP, i] * e + P[KI, i] * integ)  # eq. (3)
-        f = interp_bound(B, int(P[BCOUNT, i]), i, abs(dq[i]))
+        e = X[X_QN, i] - q[i]  # e_rn = q_n - q_r [rad]
+        de = X[X_DQN, i] - dq[i]
+        integ = X[X_INTEGRAL, i] + e * dt
+        ta = P[P_AUX_GAIN, i] * (de + P[P_NRIC_KP, i] * e + P[P_NRIC_KI, i] * integ)  # eq. (3)
+        f = interp_bound(B, int(P[P_BOUND_ROWS, i]), i, abs(dq[i]))
         tr = min(max(ta, -f), f)  # λ law: |to_real| ≤ f
-        v_ff = X[DQN, i] if ff_nominal else dq[i]
-        ff = friction_ff(int(P[FMODEL, i]), P[F0:F5 + 1, i], v_ff, width)
+        v_ff = X[X_DQN, i] if ff_nominal else dq[i]
+        ff = friction_ff(int(P[P_FRICTION_CODE, i]), P[P_FRICTION:P_FRICTION + N_KERNEL_PARAMS, i], v_ff, width)
         tau[i] = tc + ff + tr
         tn[i] = ta - tr
-        X[TAU_A, i] = ta
-        X[TO_REAL, i] = tr
-        X[TO_NOM, i] = ta - tr
-        X[BOUND, i] = f
-        X[TAU_FF, i] = ff
+        X[X_TAU_A, i] = ta
+        X[X_TO_REAL, i] = tr
+        X[X_TO_NOMINAL, i] = ta - tr
+        X[X_BOUND, i] = f
+        X[X_TAU_FF, i] = ff
     for i in range(n):
-        lim = P[LIM, i]
+        lim = P[P_TORQUE_LIMIT, i]
         t = min(max(tau[i], -lim), lim)
         if not math.isfinite(t):
             return NONFINITE_RESULT
         tau[i] = t
     if not compensate:
         for i in range(n):
-            X[TAU, i] = tau[i]
-            X[QN, i] = q[i]
-            X[DQN, i] = dq[i]
-            X[QGOOD, i] = q[i]
+            X[X_TAU, i] = tau[i]
+            X[X_QN, i] = q[i]
+            X[X_DQN, i] = dq[i]
+            X[X_Q_GOOD, i] = q[i]
         return OK
     # nominal plant, eq. (10) second line in this sign convention: q̈_n = q̈ − M⁻¹ to_nominal
     L = np.zeros((n, n))
     if cholesky(M, L) < 0.0:
         return NONFINITE_RESULT
     cho_solve(L, tn, tn)
-    qn_new = X[W2_]
-    dqn_new = X[W3_]
+    qn_new = X[X_NEXT_QN]
+    dqn_new = X[X_NEXT_DQN]
     for i in range(n):
-        dqn_new[i] = X[DQN, i] + dt * (qdd[i] - tn[i])
-        qn_new[i] = X[QN, i] + dt * dqn_new[i]
+        dqn_new[i] = X[X_DQN, i] + dt * (qdd[i] - tn[i])
+        qn_new[i] = X[X_QN, i] + dt * dqn_new[i]
         if not (math.isfinite(dqn_new[i]) and math.isfinite(qn_new[i])):
             return NONFINITE_RESULT
     for i in range(n):
-        X[INTEG, i] += (X[QN, i] - q[i]) * dt
-        X[DQN, i] = dqn_new[i]
-        X[QN, i] = qn_new[i]
-        X[QGOOD, i] = q[i]
-        X[TAU, i] = tau[i]
+        X[X_INTEGRAL, i] += (X[X_QN, i] - q[i]) * dt
+        X[X_DQN, i] = dqn_new[i]
+        X[X_QN, i] = qn_new[i]
+        X[X_Q_GOOD, i] = q[i]
+        X[X_TAU, i] = tau[i]
     return OK
 
 
@@ -284,20 +296,20 @@ def finish(M, b, qdd, q, dq, P, B, G, X):
 def tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, q, dq, P, B, G, X):
     """One task-space tick (eq. 8 then :func:`finish`); pinocchio terms at the controlled state.
 
-    The controlled state is (q_n, q̇_n) = X[QN], X[DQN], or the measured (q, q̇) without compensation.
+    The controlled state is (q_n, q̇_n) = X[X_QN], X[X_DQN], or the measured (q, q̇) without compensation.
     """
-    qdd = X[W4_]
-    dq_c = X[DQN] if G[3, COMPENSATE] != 0.0 else dq
-    task_qdd(J, Jdq, p, R, dq_c, pd, Rd, vd, ad, G, G[3, W0], G[3, MU2], qdd)
+    qdd = X[X_QDD]
+    dq_c = X[X_DQN] if G[G_SCALARS, SC_COMPENSATE] != 0.0 else dq
+    task_qdd(J, Jdq, p, R, dq_c, pd, Rd, vd, ad, G, G[G_SCALARS, SC_MANIP_THRESHOLD], G[G_SCALARS, SC_MU2_MAX], qdd)
     return finish(M, b, qdd, q, dq, P, B, G, X)
 
 
 @njit(cache=True)
 def tick_joint(M, b, qd, dqd, ddqd, q, dq, P, B, G, X):
     """One joint-space tick (eq. 7 then :func:`finish`)."""
-    qdd = X[W4_]
-    if G[3, COMPENSATE] != 0.0:
-        joint_qdd(X[QN], X[DQN], qd, dqd, ddqd, P, qdd)
+    qdd = X[X_QDD]
+    if G[G_SCALARS, SC_COMPENSATE] != 0.0:
+        joint_qdd(X[X_QN], X[X_DQN], qd, dqd, ddqd, P, qdd)
     else:
         joint_qdd(q, dq, qd, dqd, ddqd, P, qdd)
     return finish(M, b, qdd, q, dq, P, B, G, X)

@@ -22,7 +22,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from bcfe_tools.control import _kernels as K
+from bcfe_tools.control import _kernels as kern
 from bcfe_tools.control.bound import Bound, FittedBound
 from bcfe_tools.control.checks import ControlError, check_inputs, check_sampling
 from bcfe_tools.control.feedforward import DEFAULT_SIGN_WIDTH, pack_friction
@@ -104,26 +104,26 @@ class BoundedNric:
         self._ffn = ff_velocity == "nominal"
 
         nr = cfg.nric
-        P = np.zeros((K.N_P, n))
-        P[K.KC] = np.asarray(nr.K, float) + 1.0 / np.asarray(nr.gamma, float) ** 2  # K + I/γ², eq. (3)
-        P[K.KP], P[K.KI] = nr.Kp, nr.KI
-        P[K.LIM] = np.minimum(np.asarray(cfg.torque_limit, float), robot.effort_limit)
+        P = np.zeros((kern.N_P_ROWS, n))
+        P[kern.P_AUX_GAIN] = np.asarray(nr.K, float) + 1.0 / np.asarray(nr.gamma, float) ** 2  # K + I/γ², eq. (3)
+        P[kern.P_NRIC_KP], P[kern.P_NRIC_KI] = nr.Kp, nr.KI
+        P[kern.P_TORQUE_LIMIT] = np.minimum(np.asarray(cfg.torque_limit, float), robot.effort_limit)
         codes, fpar = pack_friction(cfg.friction, robot.joint_names)
         if not compensate:
             codes[:] = 0
-        P[K.F0:K.F5 + 1] = fpar
-        P[K.FMODEL] = codes
-        P[K.JKP], P[K.JKV] = cfg.joint_gains.kp, cfg.joint_gains.kv
-        self._B, P[K.BCOUNT] = _pack_bounds(bound.tables(cfg, robot.joint_names))
+        P[kern.P_FRICTION:kern.P_FRICTION + fpar.shape[0]] = fpar
+        P[kern.P_FRICTION_CODE] = codes
+        P[kern.P_JOINT_KP], P[kern.P_JOINT_KV] = cfg.joint_gains.kp, cfg.joint_gains.kv
+        self._B, P[kern.P_BOUND_ROWS] = _pack_bounds(bound.tables(cfg, robot.joint_names))
         self._P = P
         tg = cfg.task_gains
-        G = np.zeros((4, 6))
-        G[0], G[1], G[2] = tg.M_d, tg.K_d, tg.B_d
-        G[3, [K.DT, K.SIGN_W, K.W0, K.MU2, K.COMPENSATE, K.FF_NOM]] = (
+        G = np.zeros((kern.G_SCALARS + 1, 6))
+        G[kern.G_MD], G[kern.G_KD], G[kern.G_BD] = tg.M_d, tg.K_d, tg.B_d
+        G[kern.G_SCALARS, [kern.SC_DT, kern.SC_SIGN_WIDTH, kern.SC_MANIP_THRESHOLD, kern.SC_MU2_MAX, kern.SC_COMPENSATE, kern.SC_FF_NOMINAL]] = (
             dt, sign_width, singular_threshold, singular_damping, float(self.compensate), float(self._ffn))
         self._G = G
-        self._X = np.zeros((K.N_X, n))
-        self._qn, self._dqn = self._X[K.QN], self._X[K.DQN]
+        self._X = np.zeros((kern.N_X_ROWS, n))
+        self._qn, self._dqn = self._X[kern.X_QN], self._X[kern.X_DQN]
         self._z6, self._zn = np.zeros(6), np.zeros(n)
         self._t = math.nan
         self._ready = False
@@ -157,9 +157,9 @@ class BoundedNric:
             if not np.all(np.isfinite(x)):
                 raise ControlError(f"reset: {name} has non-finite entries {x}; the controller needs a valid state")
         if not self._none:
-            check_sampling(self.sampling_ratio(q), self._P[K.KC], self.dt, self.robot.joint_names)
+            check_sampling(self.sampling_ratio(q), self._P[kern.P_AUX_GAIN], self.dt, self.robot.joint_names)
         self._X[:] = 0.0
-        self._X[K.QN], self._X[K.DQN], self._X[K.QGOOD] = q, dq, q
+        self._X[kern.X_QN], self._X[kern.X_DQN], self._X[kern.X_Q_GOOD] = q, dq, q
         self._fault = False
         self._ready = True
         self._checked = False
@@ -173,7 +173,7 @@ class BoundedNric:
         """
         M = self._body.mass_matrix(np.asarray(q, dtype=float))
         m_eff = 1.0 / np.diag(np.linalg.inv(M))
-        return self.dt * self._P[K.KC] / m_eff
+        return self.dt * self._P[kern.P_AUX_GAIN] / m_eff
 
     # -- the tick -----------------------------------------------------------------------
     def _call(self, q, dq, target) -> int:
@@ -188,13 +188,13 @@ class BoundedNric:
             M = pin.crba(m, d, qs)
             b = pin.nonLinearEffects(m, d, qs, vs)
             v, a = target.v, target.a
-            return K.tick_task(M, b, J, Jdq, T.translation, T.rotation, target.p, target.R,
+            return kern.tick_task(M, b, J, Jdq, T.translation, T.rotation, target.p, target.R,
                                self._z6 if v is None else v, self._z6 if a is None else a,
                                q, dq, self._P, self._B, self._G, self._X)
         M = pin.crba(m, d, qs)
         b = pin.nonLinearEffects(m, d, qs, vs)
         dqd, ddqd = target.dq, target.ddq
-        return K.tick_joint(M, b, target.q, self._zn if dqd is None else dqd, self._zn if ddqd is None else ddqd,
+        return kern.tick_joint(M, b, target.q, self._zn if dqd is None else dqd, self._zn if ddqd is None else ddqd,
                             q, dq, self._P, self._B, self._G, self._X)
 
     def step(self, t: float, q: np.ndarray, dq: np.ndarray, target: TaskTarget | JointTarget) -> np.ndarray:
@@ -212,19 +212,19 @@ class BoundedNric:
         if not self._checked:  # once per reset: types and shapes the kernel relies on
             check_inputs(self._task, self.n, q, dq, target)
             self._checked = True
-        code = self._call(q, dq, target) if math.isfinite(t) else K.BAD_MEASUREMENT
-        if code != K.OK:
+        code = self._call(q, dq, target) if math.isfinite(t) else kern.BAD_MEASUREMENT
+        if code != kern.OK:
             self._enter_fault()
             return self._hold.copy()
-        return self._X[K.TAU].copy()
+        return self._X[kern.X_TAU].copy()
 
     def _enter_fault(self) -> None:
-        qg = self._X[K.QGOOD]
+        qg = self._X[kern.X_Q_GOOD]
         g = pin.computeGeneralizedGravity(self._model, self._data, qg)
-        lim = self._P[K.LIM]
+        lim = self._P[kern.P_TORQUE_LIMIT]
         self._hold = np.clip(g, -lim, lim)
-        self._X[K.TAU:K.TAU_FF + 1] = 0.0
-        self._X[K.TAU] = self._hold
+        self._X[kern.X_TAU:kern.X_TAU_FF + 1] = 0.0
+        self._X[kern.X_TAU] = self._hold
         self._fault = True
 
     # -- diagnostics --------------------------------------------------------------------
@@ -237,14 +237,14 @@ class BoundedNric:
     def last(self) -> Diagnostics:
         """Copies of the last tick's quantities (see :class:`~bcfe_tools.control.targets.Diagnostics`)."""
         X = self._X
-        tau = X[K.TAU].copy()
-        return Diagnostics(t=self._t, tau=tau, tau_c=X[K.TAU_C].copy(), tau_a=X[K.TAU_A].copy(),
-                           to_real=X[K.TO_REAL].copy(), to_nominal=X[K.TO_NOM].copy(),
-                           bound=X[K.BOUND].copy(), tau_ff=X[K.TAU_FF].copy(),
-                           q_n=X[K.QN].copy(), dq_n=X[K.DQN].copy(),
-                           saturated=np.abs(tau) >= self._P[K.LIM], fault=self._fault)
+        tau = X[kern.X_TAU].copy()
+        return Diagnostics(t=self._t, tau=tau, tau_c=X[kern.X_TAU_C].copy(), tau_a=X[kern.X_TAU_A].copy(),
+                           to_real=X[kern.X_TO_REAL].copy(), to_nominal=X[kern.X_TO_NOMINAL].copy(),
+                           bound=X[kern.X_BOUND].copy(), tau_ff=X[kern.X_TAU_FF].copy(),
+                           q_n=X[kern.X_QN].copy(), dq_n=X[kern.X_DQN].copy(),
+                           saturated=np.abs(tau) >= self._P[kern.P_TORQUE_LIMIT], fault=self._fault)
 
     @property
     def torque_limit(self) -> np.ndarray:
         """The saturation applied to commands [N m] (n,): min of config and model limits."""
-        return self._P[K.LIM].copy()
+        return self._P[kern.P_TORQUE_LIMIT].copy()

@@ -29,10 +29,9 @@ NP = 21
 # --- S rows: state per joint ---
 S_Z, S_T, S_LOAD, S_QMPREV, S_DQF = 0, 1, 2, 3, 4
 S_E, S_PHI, S_TAU0, S_D, S_TAUSAT, S_TAUF = 5, 6, 7, 8, 9, 10
-S_OUT = 11     # rows 11..14: current measurement q, dq, tau, temp
-S_DELAY = 15   # rows 15..18: measurement delayed by one tick
-S_FSMAX = 19   # this step's largest Stribeck level Fs' [N m] (bound of σ0|z|)
-NS = 20
+S_DELAY = 11   # rows 11..14: measurement (q, dq, tau, temp) delayed by one tick
+S_FSMAX = 15   # this step's largest Stribeck level Fs' [N m] (bound of σ0|z|)
+NS = 16
 
 # --- F: scalars ---
 F_H, F_BETA, F_LOAD, F_RIPPLE, F_THERMAL, F_FRICTION, F_SENSORS, F_LATENCY, F_TRES, F_DTC = range(10)

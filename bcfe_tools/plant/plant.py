@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from bcfe_tools.errors import ProfileError
-from bcfe_tools.plant import _kernels as K
+from bcfe_tools.plant import _kernels as kern
 from bcfe_tools.config.profile import Profile
 from bcfe_tools.plant.scene import PLATE_NAME, Scene, build_model
 
@@ -77,36 +77,36 @@ class Plant:
         self._substeps = profile.substeps
         self._shape = (n,)
 
-        P = np.zeros((K.NP, n))
+        P = np.zeros((kern.NP, n))
         for i, jt in enumerate(profile.joints.values()):
-            P[K.P_FC, i], P[K.P_FS, i], P[K.P_VS, i] = jt.Fc, jt.Fs, jt.vs
-            P[K.P_S0, i], P[K.P_S1, i], P[K.P_S2, i] = jt.sigma0, jt.sigma1, jt.sigma2
-            P[K.P_KLOAD, i] = jt.load_coeff
-            P[K.P_R1, i], P[K.P_PH1, i] = jt.ripple1, jt.ripple1_phase
-            P[K.P_R2, i], P[K.P_PH2, i] = jt.ripple2, jt.ripple2_phase
-            P[K.P_ATC, i], P[K.P_ATV, i] = jt.temp_coeff_coulomb, jt.temp_coeff_viscous
-            P[K.P_RTH, i], P[K.P_CU, i] = jt.thermal_resistance, jt.copper_loss
-            P[K.P_ETH, i] = np.exp(-h / jt.thermal_time_constant)
-        P[K.P_TREF] = profile.thermal.reference
-        P[K.P_TAMB] = profile.thermal.ambient
-        P[K.P_EFF] = robot.effort_limit
-        P[K.P_ENC] = 2 * np.pi / (profile.sensors.encoder_counts * robot.gear_ratio)
-        P[K.P_ARM] = m.dof_armature
+            P[kern.P_FC, i], P[kern.P_FS, i], P[kern.P_VS, i] = jt.Fc, jt.Fs, jt.vs
+            P[kern.P_S0, i], P[kern.P_S1, i], P[kern.P_S2, i] = jt.sigma0, jt.sigma1, jt.sigma2
+            P[kern.P_KLOAD, i] = jt.load_coeff
+            P[kern.P_R1, i], P[kern.P_PH1, i] = jt.ripple1, jt.ripple1_phase
+            P[kern.P_R2, i], P[kern.P_PH2, i] = jt.ripple2, jt.ripple2_phase
+            P[kern.P_ATC, i], P[kern.P_ATV, i] = jt.temp_coeff_coulomb, jt.temp_coeff_viscous
+            P[kern.P_RTH, i], P[kern.P_CU, i] = jt.thermal_resistance, jt.copper_loss
+            P[kern.P_ETH, i] = np.exp(-h / jt.thermal_time_constant)
+        P[kern.P_TREF] = profile.thermal.reference
+        P[kern.P_TAMB] = profile.thermal.ambient
+        P[kern.P_EFF] = robot.effort_limit
+        P[kern.P_ENC] = 2 * np.pi / (profile.sensors.encoder_counts * robot.gear_ratio)
+        P[kern.P_ARM] = m.dof_armature
         self._P = P
         eff = profile.effects
-        F = np.zeros(K.NF)
-        F[K.F_H] = h
-        F[K.F_DTC] = self.dt
-        F[K.F_BETA] = 1.0 - np.exp(-2 * np.pi * profile.sensors.velocity_filter_hz * self.dt)
-        F[K.F_LOAD] = float(eff.load_dependent_coulomb)
-        F[K.F_RIPPLE] = float(eff.ripple)
-        F[K.F_THERMAL] = float(eff.thermal and not ideal)
-        F[K.F_FRICTION] = float(not ideal)
-        F[K.F_SENSORS] = float(not ideal)
-        F[K.F_LATENCY] = float(profile.sensors.latency_ticks if not ideal else 0)
-        F[K.F_TRES] = profile.sensors.temp_resolution
+        F = np.zeros(kern.NF)
+        F[kern.F_H] = h
+        F[kern.F_DTC] = self.dt
+        F[kern.F_BETA] = 1.0 - np.exp(-2 * np.pi * profile.sensors.velocity_filter_hz * self.dt)
+        F[kern.F_LOAD] = float(eff.load_dependent_coulomb)
+        F[kern.F_RIPPLE] = float(eff.ripple)
+        F[kern.F_THERMAL] = float(eff.thermal and not ideal)
+        F[kern.F_FRICTION] = float(not ideal)
+        F[kern.F_SENSORS] = float(not ideal)
+        F[kern.F_LATENCY] = float(profile.sensors.latency_ticks if not ideal else 0)
+        F[kern.F_TRES] = profile.sensors.temp_resolution
         self._F = F
-        self._S = np.zeros((K.NS, n))
+        self._S = np.zeros((kern.NS, n))
         self._noise_sigma = 0.0 if ideal else profile.sensors.torque_noise * np.where(
             np.isfinite(robot.effort_limit), robot.effort_limit, 0.0)
         # cached views of MuJoCo's buffers (valid for the life of self.data)
@@ -123,7 +123,7 @@ class Plant:
             self._site_pos = d.site_xpos[self._tcp_site]
             self._com = d.xipos[body]
             self._push_force = np.zeros(3)
-        K.warm_up(n)
+        kern.warm_up(n)
         self.reset(np.zeros(n))
 
     # ------------------------------------------------------------------ run
@@ -144,21 +144,21 @@ class Plant:
         mujoco.mj_forward(m, d)
         S = self._S
         S[:] = 0.0
-        S[K.S_T] = self.profile.thermal.initial
-        S[K.S_LOAD] = d.qfrc_bias  # link-side load at rest: gravity (+ Coriolis) [N m]
-        S[K.S_E] = 1.0
-        S[K.S_PHI] = 1.0
+        S[kern.S_T] = self.profile.thermal.initial
+        S[kern.S_LOAD] = d.qfrc_bias  # link-side load at rest: gravity (+ Coriolis) [N m]
+        S[kern.S_E] = 1.0
+        S[kern.S_PHI] = 1.0
         if self.ideal:
             qm = q0.copy()
         else:
-            qm = np.floor(q0 / self._P[K.P_ENC] + 0.5) * self._P[K.P_ENC]
-        S[K.S_QMPREV] = qm
-        S[K.S_DQF] = dq0
-        temp = S[K.S_T].copy()
+            qm = np.floor(q0 / self._P[kern.P_ENC] + 0.5) * self._P[kern.P_ENC]
+        S[kern.S_QMPREV] = qm
+        S[kern.S_DQF] = dq0
+        temp = S[kern.S_T].copy()
         if not self.ideal and self.profile.sensors.temp_resolution > 0:
             r = self.profile.sensors.temp_resolution
             temp = np.floor(temp / r + 0.5) * r
-        for row, val in zip(range(K.S_DELAY, K.S_DELAY + 4), (qm, dq0, np.zeros(n), temp)):
+        for row, val in zip(range(kern.S_DELAY, kern.S_DELAY + 4), (qm, dq0, np.zeros(n), temp)):
             S[row] = val
         self._rng = np.random.default_rng(self.seed if seed is None else seed)
         self._noise = np.zeros((0, n))
@@ -193,9 +193,9 @@ class Plant:
         P, F, S, m, d = self._P, self._F, self._S, self.model, self.data
         bad = 0
         for s in range(self._substeps):
-            bad += K.friction_pre(tau_cmd, P, F, S, self._qpos, self._qvel, self._qfrc, self._damp)
+            bad += kern.friction_pre(tau_cmd, P, F, S, self._qpos, self._qvel, self._qfrc, self._damp)
             mujoco.mj_step(m, d)
-            K.friction_post(P, F, S, self._qpos, self._qvel, self._qacc, noise,
+            kern.friction_post(P, F, S, self._qpos, self._qvel, self._qacc, noise,
                             s == self._substeps - 1, out)
         self._tick += 1
         self.t = t = self._tick * self.dt
@@ -215,7 +215,7 @@ class Plant:
     def _apply_push(self) -> None:
         scale = self._push.scale(self.t)
         np.multiply(self._push.force, scale, out=self._push_force)
-        K.apply_push(self._push_force, self._site_pos, self._com, self._xfrc)
+        kern.apply_push(self._push_force, self._site_pos, self._com, self._xfrc)
 
     # ------------------------------------------------------- ground truth
     @property
@@ -232,22 +232,22 @@ class Plant:
     def friction_torque(self) -> np.ndarray:
         """Ground-truth friction of the last step [N m], shape (n,): the joint sees
         τ_cmd,sat − friction_torque (so it has the sign of the motion when sliding)."""
-        return self._S[K.S_TAUF].copy()
+        return self._S[kern.S_TAUF].copy()
 
     @property
     def bristle_state(self) -> np.ndarray:
         """LuGre bristle deflection z [rad], shape (n,) (a copy)."""
-        return self._S[K.S_Z].copy()
+        return self._S[kern.S_Z].copy()
 
     @property
     def temperature(self) -> np.ndarray:
         """True motor temperature [°C], shape (n,) (a copy)."""
-        return self._S[K.S_T].copy()
+        return self._S[kern.S_T].copy()
 
     @property
     def applied_torque(self) -> np.ndarray:
         """The saturated command of the last step [N m], shape (n,) (a copy)."""
-        return self._S[K.S_TAUSAT].copy()
+        return self._S[kern.S_TAUSAT].copy()
 
     def sim_warnings(self) -> dict[str, int]:
         """MuJoCo's instability warnings since :meth:`reset` → {name: count}, e.g.
