@@ -1,5 +1,5 @@
 """Closed-loop real-time factor at 1 kHz: simulated plant + bounded NRIC controller, plate
-contacts on (issue 5, §8; target ≥ 15). Prints figures; asserts nothing.
+contacts on (target ≥ 15). Prints figures; asserts nothing.
 
 Workload: the first 8 s of Exp2 with bounded α = 15 (hold, descent onto the plate, sliding
 along it, dropping off its edge), i.e. free-space and in-contact ticks. Baselines timed in

@@ -1,4 +1,4 @@
-"""Controller tick benchmark (issue 5 §8): task-space bounded NRIC tick on the 6-DOF Indy7.
+"""Controller tick benchmark: task-space bounded NRIC tick on the 6-DOF Indy7.
 
 Prints the median tick [µs], the median of the same pinocchio calls the tick makes, timed
 alone in the same run on the same states, and their ratio (target: ≤ 2.5). Blocks of the two
@@ -82,7 +82,7 @@ def main() -> None:
     print(f"space={args.space} run={args.run} blocks={args.blocks} x {T} ticks")
     print(f"median tick          : {tk:7.2f} us  (IQR {np.percentile(tick_us, 25):.2f}-{np.percentile(tick_us, 75):.2f})")
     print(f"median pinocchio only: {pc:7.2f} us  (IQR {np.percentile(pin_us, 25):.2f}-{np.percentile(pin_us, 75):.2f})")
-    print(f"ratio tick / pinocchio: {tk / pc:5.2f}  (issue 5 target for the task-space tick: <= 2.5)")
+    print(f"ratio tick / pinocchio: {tk / pc:5.2f}  (target for the task-space tick: <= 2.5)")
     print(f"max rate at this tick: {1e6 / tk / 1e3:6.1f} kHz")
 
 

@@ -1,4 +1,4 @@
-"""Benchmark and accuracy table of `bcfe identify` (issue 3, §6 and §7).
+"""Benchmark and accuracy table of `bcfe identify` (docs/identify.md).
 
 Runs the full 6-joint `bcfe identify` with defaults on a plant profile, prints the wall
 time split into simulation and fitting, then compares the fit with the profile's ground

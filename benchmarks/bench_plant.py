@@ -2,7 +2,7 @@
 
 Both run the bundled Indy7 at 1 kHz in the same run, held at the same pose by a constant
 gravity-compensating torque (no contacts). Prints median µs per step over repeated blocks
-and the ratio plant / bare (issue 2 target: ≤ 3). Also prints the parts of the plant step.
+and the ratio plant / bare (target: ≤ 3). Also prints the parts of the plant step.
 
     python benchmarks/bench_plant.py [--steps 20000] [--repeats 7]
 """

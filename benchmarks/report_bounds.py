@@ -1,4 +1,4 @@
-"""Closing figures of `bcfe fit-bound` from real sweeps on the simulated plant (issue 4 §5).
+"""Closing figures of `bcfe fit-bound` from real sweeps on the simulated plant (docs/bounds.md).
 
 Runs `bcfe identify` twice with different seeds (the fit sweep and the held-out sweep), fits
 the bounds on the first, and prints per joint: the bins, the in-sample and held-out coverage

@@ -10,6 +10,7 @@ import typer
 from rich.table import Table
 
 from bcfe_cli._common import console
+from bcfe_tools.config.controller import PAPER_WEIGHTS
 
 
 def _v(x: float) -> str:
@@ -28,7 +29,7 @@ def fit_bound(
                                          "slack·(1 − coverage); 1 = merge only where no bound exists.")] = 0.7,
     constant: Annotated[float | None, typer.Option(help="Write the paper's constant bound α·w with this α [N m] "
                                                    "instead of fitting.")] = None,
-    weights: Annotated[str, typer.Option(help="w for --constant, one per joint.")] = "1,1,1,0.5,0.5,0.5",
+    weights: Annotated[str, typer.Option(help="w for --constant, one per joint.")] = ",".join(f"{w:g}" for w in PAPER_WEIGHTS),
     gains: Annotated[Path | None, typer.Option(help="bcfe.toml to take the gains and limits from (default: "
                                                "data/configs/<robot>_default.toml).")] = None,
     out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/fit-bound beside the "

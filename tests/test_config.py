@@ -38,7 +38,9 @@ def test_default_config_matches_reference_gains():
     cfg = default_config("indy7")
     assert cfg.joint_names == tuple(f"joint{i}" for i in range(6))
     np.testing.assert_array_equal(cfg.nric.K, [550, 600, 450, 250, 250, 175])
-    assert np.all(cfg.nric.Kp ** 2 > 2 * cfg.nric.KI)
+    np.testing.assert_array_equal(cfg.nric.gamma, [80, 80, 50, 15, 15, 15])
+    np.testing.assert_array_equal(cfg.nric.Kp, [20, 25, 10, 3, 3, 1.5])
+    np.testing.assert_array_equal(cfg.nric.KI, [5, 5.5, 2.5, 0.8, 0.8, 0.6])
 
 
 def test_round_trip_gives_same_values(tmp_path):

@@ -98,11 +98,12 @@ def _presliding(seed=0, s0=5e4, s1=300.0, J=3.0):
 
 
 def test_presliding_fit_recovers_sigma0():
-    """σ0 of a finely simulated, quantised presliding ramp is recovered within 3 %."""
+    """σ0 of a finely simulated, quantised presliding ramp is recovered within 3 %; σ1 (weakly
+    resolved by a slow ramp: it only damps the bristle) within a factor of two of the true 300."""
     t, q, f, steady = _presliding()
     r = fit_presliding([(t, q, f)], steady, "j")
     assert abs(r.params["sigma0"] - 5e4) / 5e4 < 0.03, r.params
-    assert r.params["sigma1"] >= 0
+    assert 150.0 < r.params["sigma1"] < 600.0, r.params
 
 
 def test_presliding_without_segments_raises():

@@ -3,7 +3,7 @@ controller config, :mod:`bcfe_tools.config`).
 
 - :mod:`.quantile` — distribution-free confidence bounds on a coverage quantile, with an
   effective sample size for autocorrelated samples.
-- :mod:`.fit` — per-joint velocity-dependent bound from a residual table (issue 4 §2), and
+- :mod:`.fit` — per-joint velocity-dependent bound from a residual table, and
   the comparison with constant bounds.
 - :mod:`.residuals` — reading an identify folder; :mod:`.holdout` — coverage on another run;
   :mod:`.report` — per-bin coverage rows and plots; :mod:`.pipeline` — `bcfe fit-bound`.

@@ -1,4 +1,4 @@
-"""Velocity-dependent compensation bound f_i(|q̇|) from one joint's residuals (issue 4 §2).
+"""Velocity-dependent compensation bound f_i(|q̇|) from one joint's residuals (docs/bounds.md).
 
 Construction (derived in docs/bounds.md):
 
@@ -28,8 +28,7 @@ from bcfe_tools.bounds.quantile import QuantileBound, min_samples, quantile_boun
 from bcfe_tools.bounds.residuals import JointResiduals
 from bcfe_tools.config import BoundTable
 from bcfe_tools.errors import FitError
-
-PAPER_WEIGHTS = (1.0, 1.0, 1.0, 0.5, 0.5, 0.5)  # the paper's f = α (1, 1, 1, .5, .5, .5), Sec. V
+from bcfe_tools.masks import true_runs
 
 
 class BinStat(NamedTuple):
@@ -65,12 +64,12 @@ class VelocityBound(NamedTuple):
 
 def _runs(mask: np.ndarray, res: JointResiduals, x: np.ndarray) -> list[np.ndarray]:
     """Split the masked samples into runs contiguous in time within one plateau."""
-    idx = np.nonzero(mask)[0]
-    if idx.size == 0:
-        return []
     dt = np.median(np.diff(res.t)) if len(res.t) > 1 else 1.0
-    brk = (np.diff(idx) != 1) | (np.diff(res.plateau[idx]) != 0) | (np.diff(res.t[idx]) > 1.5 * dt)
-    return np.split(x[idx], np.nonzero(brk)[0] + 1)
+    out: list[np.ndarray] = []
+    for a, b in true_runs(mask):  # contiguous in index, then split at plateau changes and time gaps
+        brk = (np.diff(res.plateau[a:b]) != 0) | (np.diff(res.t[a:b]) > 1.5 * dt)
+        out += np.split(x[a:b], np.nonzero(brk)[0] + 1)
+    return out
 
 
 def _bin_stats(res, a, x, edges, lo_i, hi_i, p, conf) -> QuantileBound:

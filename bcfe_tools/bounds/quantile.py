@@ -134,26 +134,21 @@ class QuantileBound(NamedTuple):
     certified: bool
 
 
-def quantile_bounds(x: np.ndarray, runs: list[np.ndarray], p: float, confidence: float,
-                    ess: str = "indicator") -> QuantileBound:
+def quantile_bounds(x: np.ndarray, runs: list[np.ndarray], p: float, confidence: float) -> QuantileBound:
     """Upper and lower ``confidence`` bounds on the ``p``-quantile of ``x`` (all samples), with
-    the effective sample size taken from ``runs`` (the same samples split into contiguous runs).
-
-    ``ess="indicator"``: τ_int of the exceedance indicator 1{x ≥ q̂_p} (centred on its overall
-    rate), whose long-run variance is that of the empirical CDF at the quantile;
-    ``ess="value"``: τ_int of the values themselves, each run centred on its own mean.
+    the effective sample size taken from ``runs`` (the same samples split into contiguous runs):
+    τ_int of the exceedance indicator 1{x ≥ q̂_p} (centred on its overall rate), whose
+    long-run variance is that of the empirical CDF at the quantile.
     """
     x = np.sort(np.asarray(x, float))
     n = len(x)
     if n == 0:
         return QuantileBound(math.nan, math.nan, math.nan, 0, 1.0, 0.0, False)
-    if ess == "indicator":  # clustering of exceedances of the empirical quantile (the quantile's own variance)
-        q_hat = x[min(n, max(1, int(math.ceil(p * n)))) - 1]
-        ind = [(np.asarray(r) >= q_hat).astype(float) for r in runs]  # ≥: ties (quantised or held values) count
-        rate = float(np.mean(x >= q_hat))
-        tau = integrated_autocorr_time(ind, centre=rate) if 0 < rate < 1 else 1.0
-    else:
-        tau = integrated_autocorr_time(runs)
+    # clustering of exceedances of the empirical quantile (the quantile's own variance)
+    q_hat = x[min(n, max(1, int(math.ceil(p * n)))) - 1]
+    ind = [(np.asarray(r) >= q_hat).astype(float) for r in runs]  # ≥: ties (quantised or held values) count
+    rate = float(np.mean(x >= q_hat))
+    tau = integrated_autocorr_time(ind, centre=rate) if 0 < rate < 1 else 1.0
     n_eff = n / tau
     m = max(int(math.floor(n_eff)), 1)
 

@@ -1,4 +1,4 @@
-"""Per-bin coverage rows and the per-joint bound plot (issue 4 §4)."""
+"""Per-bin coverage rows and the per-joint bound plot (docs/bounds.md)."""
 from __future__ import annotations
 
 import math

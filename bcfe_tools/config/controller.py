@@ -99,6 +99,15 @@ class BoundTable(_ConfigModel):
         return f if f.ndim else f[()]
 
 
+def paper_weights(n: int) -> np.ndarray:
+    """The paper's weights w of the constant bound f = α w (Sec. V): 1 on the first three
+    joints, 0.5 on the rest, (n,)."""
+    return np.where(np.arange(n) < 3, 1.0, 0.5)
+
+
+PAPER_WEIGHTS = tuple(float(w) for w in paper_weights(6))  # (1, 1, 1, .5, .5, .5) for a six-joint arm
+
+
 def evaluate_bounds(tables: tuple[BoundTable, ...], abs_dq: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """f_i(|q̇_i|) for every joint: ``tables`` in joint order, ``abs_dq`` (n,) [rad/s] -> (n,) [N m]."""
     out = np.empty(len(tables)) if out is None else out

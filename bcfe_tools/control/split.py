@@ -16,6 +16,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from bcfe_tools.config.controller import paper_weights
+
 
 class Split(NamedTuple):
     """Result of :func:`split_compensation`; unpacks as ``(to_real, to_nominal)``.
@@ -54,9 +56,9 @@ def split_compensation(tau_a, bound) -> Split:
 
 
 def alpha_bound(alpha: float, n: int) -> np.ndarray:
-    """The paper's constant bound α·w [N m], w = (1, 1, 1, 0.5, 0.5, 0.5) for six joints.
+    """The paper's constant bound α·w [N m] (:func:`~bcfe_tools.config.controller.paper_weights`:
+    1 on the first three joints, 0.5 on the rest).
 
-    For other joint counts w is 1 on the first three joints and 0.5 on the rest.
     Raises ConfigError unless α ≥ 0 (∞ allowed: plain NRIC); NaN or a negative α would
     make the clip of eq. (10) undefined or flip its sign.
     """
@@ -65,5 +67,4 @@ def alpha_bound(alpha: float, n: int) -> np.ndarray:
     a = float(alpha)
     if not a >= 0:
         raise ConfigError(f"alpha must be ≥ 0 [N m] (∞ allowed), got {alpha}")
-    w = np.where(np.arange(n) < 3, 1.0, 0.5)
-    return a * w
+    return a * paper_weights(n)

@@ -17,7 +17,7 @@ import numpy as np
 
 from bcfe_tools.errors import FitError
 from bcfe_tools.friction import bristle_step, lugre_z_step, stribeck_g
-from bcfe_tools.identify.nlp import FitResult, jacobian_stderr, solve_least_squares
+from bcfe_tools.identify.nlp import FitResult, covariance, propagated_stderr, solve_least_squares
 from bcfe_tools.identify.segments import moving_average
 
 Q_SMOOTH_S = 0.01  # [s] moving average on q before differencing
@@ -116,9 +116,11 @@ def fit_presliding(segments: list[tuple[np.ndarray, np.ndarray, np.ndarray]], st
     fun = ca.Function("r", [u], [res, ca.jacobian(res, u)])
     r, J = fun(x)
     r, J = np.asarray(r).ravel(), np.asarray(J)
-    se_u = jacobian_stderr(J, r)
     sigma0, sigma1 = 10 ** x[0], max(x[1], 0.0) * SIGMA1_SCALE
-    se = {"sigma0": float(se_u[0] * np.log(10) * sigma0), "sigma1": float(se_u[1] * SIGMA1_SCALE)}
+    T = np.zeros((2, J.shape[1]))  # σ0 = 10^u0, σ1 = u1 · SIGMA1_SCALE; the initial states are nuisance
+    T[0, 0], T[1, 1] = np.log(10) * sigma0, SIGMA1_SCALE
+    se_p = propagated_stderr(covariance(J, r), T)
+    se = {"sigma0": float(se_p[0]), "sigma1": float(se_p[1])}
     return FitResult("lugre_presliding", {"sigma0": float(sigma0), "sigma1": float(sigma1)}, se,
                      float(np.sqrt(np.mean(r ** 2))), int(r.shape[0]), status, it,
                      extra={"segments": float(m)})

@@ -23,7 +23,7 @@ from scipy.optimize import nnls
 
 from bcfe_tools.errors import FitError
 from bcfe_tools.friction import MODELS
-from bcfe_tools.identify.nlp import FitResult, casadi_jacobian, jacobian_stderr, solve_least_squares
+from bcfe_tools.identify.nlp import FitResult, casadi_jacobian, covariance, propagated_stderr, solve_least_squares
 
 MIN_POINTS = 6
 
@@ -98,14 +98,15 @@ def fit_static(v: np.ndarray, f: np.ndarray, joint: str = "?", offset: bool | No
     x = np.clip(x, lb, ub)  # IPOPT's bound relaxation (e.g. Fc = -3e-8)
     p = np.array([x[0] * fmax, x[1] * fmax, 10 ** x[2]])
     J, res = casadi_jacobian(u, r, x)
-    se_u = jacobian_stderr(J, res)
-    se = np.array([se_u[0] * fmax, se_u[1] * fmax, se_u[2] * np.log(10) * p[2]])
+    # p = (Fc, Fv1, Fv2[, b]) = (u0 fmax, u1 fmax, 10^u2[, u3 fmax]): diagonal ∂p/∂u
+    se_all = propagated_stderr(covariance(J, res), np.diag([fmax, fmax, np.log(10) * p[2]] + [fmax] * with_b))
+    se = se_all[:3]
     rms = float(np.sqrt(np.mean(res ** 2) if sw is None else np.sum(res ** 2) / max(np.sum(sw ** 2), 1e-300)))
     names = ("Fc", "Fv1", "Fv2")
     at_bound = float(x[2] <= lb[2] + 1e-6 or x[2] >= ub[2] - 1e-6)
     extra = {"Fv2_at_bound": at_bound, "both_directions": float(both)}
     if with_b:
-        extra.update(offset=float(x[3] * fmax), offset_stderr=float(se_u[3] * fmax))
+        extra.update(offset=float(x[3] * fmax), offset_stderr=float(se_all[3]))
     return FitResult("static", dict(zip(names, map(float, p))), dict(zip(names, map(float, se))),
                      rms, int(v.shape[0]), status, it, extra=extra)
 
@@ -143,13 +144,11 @@ def fit_lugre_steady(v: np.ndarray, f: np.ndarray, joint: str = "?", no_hump: bo
     x, status, it = solve_least_squares(u, r, u0, lb, ub, joint=joint, model="lugre")
     x = np.clip(x, lb, ub)  # IPOPT's bound relaxation
     J, res = casadi_jacobian(u, r, x)
-    n, p_ = J.shape
-    s2r = float(res @ res) / max(n - p_, 1)
-    cov_u = np.linalg.pinv(J.T @ J, rcond=1e-12) * s2r
+    cov_u = covariance(J, res)
     # p = T(u): Fc, Fs = Fc + dF, vs, sigma2 — propagate the covariance through T's Jacobian
     vs_v = 10 ** x[2]
     T = np.array([[fmax, 0, 0, 0], [fmax, fmax, 0, 0], [0, 0, np.log(10) * vs_v, 0], [0, 0, 0, s2_scale]])
-    se = np.sqrt(np.clip(np.diag(T @ cov_u @ T.T), 0, None))
+    se = propagated_stderr(cov_u, T)
     vals = np.array([x[0] * fmax, (x[0] + x[1]) * fmax, vs_v, x[3] * s2_scale])
     rms = float(np.sqrt(np.mean(res ** 2)))
     names = ("Fc", "Fs", "vs", "sigma2")
@@ -169,10 +168,10 @@ def _fit_lugre_flat(v, f, joint, fmax, s2_scale, vs_fixed) -> FitResult:
     x, status, it = solve_least_squares(u, r, [c0[0] / fmax, c0[1] / s2_scale], lb, ub, joint=joint, model="lugre")
     x = np.clip(x, lb, ub)
     J, res = casadi_jacobian(u, r, x)
-    se_u = jacobian_stderr(J, res)
+    se_p = propagated_stderr(covariance(J, res), np.diag([fmax, s2_scale]))
     Fc, s2 = float(x[0] * fmax), float(x[1] * s2_scale)
     params = {"Fc": Fc, "Fs": Fc, "vs": vs_fixed, "sigma2": s2}
-    stderr = {"Fc": float(se_u[0] * fmax), "Fs": float("nan"), "vs": float("nan"), "sigma2": float(se_u[1] * s2_scale)}
+    stderr = {"Fc": float(se_p[0]), "Fs": float("nan"), "vs": float("nan"), "sigma2": float(se_p[1])}
     return FitResult("lugre_steady", params, stderr, float(np.sqrt(np.mean(res ** 2))), int(v.shape[0]),
                      status, it, extra={"no_hump": 1.0})
 

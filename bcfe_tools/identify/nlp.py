@@ -88,16 +88,24 @@ def solve_least_squares(u: ca.SX, residual: ca.SX, u0, lb, ub, *, joint: str, mo
     return x, status, int(stats.get("iter_count", -1))
 
 
-def jacobian_stderr(jac: np.ndarray, resid: np.ndarray) -> np.ndarray:
-    """Standard errors from the residual Jacobian (N, p) and residuals (N,) at the optimum."""
+def covariance(jac: np.ndarray, resid: np.ndarray, dof: int | None = None) -> np.ndarray:
+    """Covariance (p, p) of the variables at a least-squares optimum, s² (JᵀJ)⁺ with
+    s² = ‖r‖²/dof (dof default N − p), from the residual Jacobian (N, p) and residuals (N,);
+    NaN where JᵀJ cannot be inverted."""
     n, p = jac.shape
-    s2 = float(resid @ resid) / max(n - p, 1)
-    jtj = jac.T @ jac
+    s2 = float(resid @ resid) / max(n - p if dof is None else dof, 1)
     try:
-        cov = np.linalg.pinv(jtj, rcond=1e-12) * s2
+        return np.linalg.pinv(jac.T @ jac, rcond=1e-12) * s2
     except np.linalg.LinAlgError:
-        return np.full(p, np.nan)
-    return np.sqrt(np.clip(np.diag(cov), 0.0, None))
+        return np.full((p, p), np.nan)
+
+
+def propagated_stderr(cov: np.ndarray, T: np.ndarray | None = None) -> np.ndarray:
+    """Standard errors of parameters p = g(u) from the covariance of u: sqrt(diag(T C Tᵀ)) with
+    T = ∂p/∂u (k, p) at the optimum (None: of u itself). The one propagation every fit uses."""
+    c = cov if T is None else T @ cov @ T.T
+    return np.sqrt(np.clip(np.diag(c), 0.0, None))
+
 
 
 def casadi_jacobian(u: ca.SX, residual: ca.SX, u_opt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

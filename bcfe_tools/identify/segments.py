@@ -27,6 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bcfe_tools.masks import true_runs
+
 SMOOTH_S = 0.02  # [s] moving-average window on dq
 SLOPE_S = 0.05  # [s] half-window of the steadiness test
 REL_TOL = 0.04  # relative velocity band of a plateau
@@ -168,11 +170,7 @@ def velocity_noise(dq: np.ndarray) -> float:
     return 1.4826 * (mad if mad > 0 else float(np.mean(dev))) + 1e-12
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """[start, stop) index pairs of the True runs of a boolean array."""
-    m = np.concatenate([[False], mask, [False]]).astype(np.int8)
-    d = np.diff(m)
-    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
+_runs = true_runs  # [start, stop) pairs of the True runs of a boolean array
 
 
 def find_plateaus(t: np.ndarray, q: np.ndarray, dq: np.ndarray) -> list[Plateau]:

@@ -37,7 +37,7 @@ from bcfe_tools.friction import MODELS
 from bcfe_tools.identify.fit_steady import fit_lugre_steady, fit_static
 from bcfe_tools.identify.identifiability import assess_lugre, assess_static, stribeck_resolved
 from bcfe_tools.identify.log import Log
-from bcfe_tools.identify.nlp import FitResult
+from bcfe_tools.identify.nlp import FitResult, covariance, propagated_stderr
 from bcfe_tools.identify.samples import FrictionSamples, PlateauPoint, filtered_ddq
 from bcfe_tools.identify.segments import Plateau, _runs
 
@@ -231,9 +231,7 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
     for i, nm in enumerate(names):
         fr[i::m] = _static_torque(v_rows[i::m], fits[nm].params, fits[nm].extra.get("offset", 0.0))
     res = (y - YB @ beta - fr) * np.sqrt(w)
-    dof = max(int(np.sum(w > 0)) - J.shape[1], 1)
-    cov = np.linalg.pinv(J.T @ J, rcond=1e-12) * float(res @ res) / dof
-    se = np.sqrt(np.clip(np.diag(cov), 0, None))
+    se = propagated_stderr(covariance(J, res, dof=int(np.sum(w > 0)) - J.shape[1]))
     nb = YB.shape[1]
     corr = YB @ (beta - beta0)
     prior_res = y - YB @ beta0 - fr

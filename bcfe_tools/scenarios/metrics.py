@@ -11,9 +11,11 @@ from typing import NamedTuple
 
 import numpy as np
 
+from bcfe_tools.masks import true_runs
+
 #: A sample counts as in contact with the plate above this normal force [N].
 CONTACT_THRESHOLD_N = 1.0
-#: Return tolerance after a push is released [m] (issue 5, §4).
+#: Return tolerance after a push is released [m] (docs/scenarios.md).
 RETURN_TOLERANCE_M = 2e-3
 
 
@@ -41,13 +43,12 @@ def intervals(mask: np.ndarray, t: np.ndarray, merge_gap: float = 0.0) -> list[t
     """Maximal runs of True in ``mask`` as (t_first, t_last) pairs [s]; runs separated by
     less than ``merge_gap`` [s] are merged (a tool sliding on a plate loses contact for a
     millisecond or two at a time)."""
-    m = np.asarray(mask, dtype=bool)
-    if not m.any():
+    runs = true_runs(mask)
+    if not runs:
         return []
-    edges = np.diff(np.concatenate([[0], m.astype(np.int8), [0]]))
-    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
-    out = [(float(t[starts[0]]), float(t[ends[0]]))]
-    for a, b in zip(starts[1:], ends[1:]):
+    out = [(float(t[runs[0][0]]), float(t[runs[0][1] - 1]))]
+    for a, stop in runs[1:]:
+        b = stop - 1
         if t[a] - out[-1][1] < merge_gap:
             out[-1] = (out[-1][0], float(t[b]))
         else:

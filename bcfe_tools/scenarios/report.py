@@ -114,6 +114,6 @@ def markdown(entries: list[dict], checks: list[Check]) -> str:
         lines += [f"### {name}", "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
         lines += ["| " + " | ".join(r) + " |" for r in rows] + [""]
     if checks:
-        lines += ["### expected outcomes (issue 5, §7)", "", "| expected | measured | holds |", "|---|---|---|"]
+        lines += ["### expected outcomes", "", "| expected | measured | holds |", "|---|---|---|"]
         lines += [f"| {c.expected} | {c.measured} | {'yes' if c.holds else 'NO'} |" for c in checks]
     return "\n".join(lines) + "\n"

@@ -20,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from bcfe_tools.bounds.fit import PAPER_WEIGHTS, paper_constant_bounds
+from bcfe_tools.bounds.fit import paper_constant_bounds
+from bcfe_tools.config.controller import PAPER_WEIGHTS
 from bcfe_tools.config import BoundTable, ControllerConfig
 
 #: (coverage, margin) of the fitted family; (0.99, 1.2) is `bcfe fit-bound`'s default.

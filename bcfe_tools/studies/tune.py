@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bcfe_tools.bounds.fit import PAPER_WEIGHTS
+from bcfe_tools.config.controller import PAPER_WEIGHTS
 from bcfe_tools.errors import RunError
 from bcfe_tools.runs import default_out, latest_stage, runs_root, staged_output
 from bcfe_tools.studies import candidates as cand
