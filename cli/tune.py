@@ -35,7 +35,8 @@ def tune(
         "alpha,fitted,scaled",
     fit_settings: Annotated[str, typer.Option(help="Fitted family: coverage:margin pairs, comma-separated.")] =
         "0.95:1,0.99:1,0.99:1.2,0.999:1.5",
-    speed: Annotated[float, typer.Option(help="Mean TCP speed along each edge in m/s (as `bcfe run --speed`).")] = 0.06,
+    speed: Annotated[float | None, typer.Option(help="Mean TCP speed along each edge in m/s (as `bcfe run --speed`; "
+                                                "default: the scenarios' own).")] = None,
     profile: Annotated[str, typer.Option(help="Plant profile: bundled name or .toml path.")] = "indy7_default",
     cache: Annotated[bool, typer.Option(help="Reuse finished runs from the run cache (and store new ones).")] = True,
     cache_dir: Annotated[Path | None, typer.Option(help="Run cache folder (default: runs/cache/tune).")] = None,

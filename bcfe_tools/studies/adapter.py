@@ -25,14 +25,14 @@ MODES = ("bounded", "nric")
 class StudyScenarios:
     """How the study's scenarios differ from `bcfe run`'s defaults.
 
-    speed: mean TCP edge speed [m/s] (both experiments); push_peak: peak push force at the
+    speed: mean TCP edge speed [m/s] (both experiments; None: the scenarios' default); push_peak: peak push force at the
     TCP, world x y z [N]; push_ramp: rise time of the push [s] — the study's push is a
     triangle (rise ``push_ramp``, fall ``push_ramp``) so the force at which the TCP has moved
     10 mm is read off a slow, nearly quasi-static ramp; recovery: time [s] after the push.
     Exp1 and the plate part of Exp2 are exactly `bcfe run`'s at the same speed.
     """
 
-    speed: float = 0.06
+    speed: float | None = None
     push_peak: tuple[float, float, float] = (0.0, 80.0, -80.0)
     push_ramp: float = 2.0
     recovery: float = 1.0
@@ -88,7 +88,7 @@ def _scenario(name: str, robot, options: StudyScenarios):
     from bcfe_tools.plant.scene import Push
     from bcfe_tools.scenarios import build_scenario
 
-    sc = build_scenario(name, robot, speed=options.speed)
+    sc = build_scenario(name, robot, **({} if options.speed is None else {"speed": options.speed}))
     if sc.push is None:
         return sc
     push = Push(t_start=sc.push.t_start, duration=2.0 * options.push_ramp,

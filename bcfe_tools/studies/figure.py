@@ -9,6 +9,24 @@ _FAMILY_STYLE = {"alpha": ("o", "tab:blue", "constant α·w"), "fitted": ("s", "
                  "scaled": ("^", "tab:olive", "f(q̇) scaled per group"), "nric": ("X", "tab:red", "unbounded NRIC")}
 
 
+def _clip_outliers(ax, table) -> None:
+    """Unbounded NRIC presses far harder than any bound: keep the axis on the bounded
+    candidates and say where the clipped points are."""
+    bounded = table[table["mode"] == "bounded"]
+    if bounded.empty:
+        return
+    lo, hi = bounded.peak_plate_force_n_lo.min(), bounded.peak_plate_force_n_hi.max()
+    far = table[table.peak_plate_force_n > hi + 0.5 * (hi - lo) + 1.0]
+    if far.empty:
+        return
+    right = hi + 0.12 * (hi - lo) + 1.0
+    ax.set_xlim(lo - 0.05 * (hi - lo) - 1.0, right)
+    text = "; ".join(f"{r.candidate}: {r.tracking_rms_m * 1e3:.3f} mm at {r.peak_plate_force_n:.0f} N"
+                     for _, r in far.iterrows())
+    ax.text(0.99, 0.02, f"off the axis →  {text}", transform=ax.transAxes, ha="right", va="bottom", fontsize=7,
+            color="tab:red")
+
+
 def front_figure(table, path: Path, note: str = "") -> Path:
     """Write the tracking-vs-compliance figure to ``path`` (PNG) and return it."""
     import matplotlib
@@ -37,6 +55,7 @@ def front_figure(table, path: Path, note: str = "") -> Path:
         if not t.empty:
             ax.plot(t.peak_plate_force_n, t.tracking_rms_m * 1e3, mk, ms=14 if mk == "*" else 11, mfc="none",
                     mec="k" if mk != "*" else "tab:purple", mew=1.6, label=label)
+    _clip_outliers(ax, table)
     ax.set_xlabel("Exp2 peak plate force [N] (compliance: lower is better)")
     ax.set_ylabel("Exp1 RMS error to the ideal motion [mm] (lower is better)")
     ax.set_title("bcfe tune: tracking vs compliance", fontsize=10)

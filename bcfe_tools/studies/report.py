@@ -5,7 +5,7 @@ from __future__ import annotations
 from bcfe_tools.studies.objectives import OBJECTIVES
 
 HEADER = ["candidate", "family", "Exp1 RMS [mm]", "peak plate [N]", "push 10 mm [N]", "free RMS [mm]",
-          "front", "dominated by (gives away)", "marks"]
+          "front", "dominated by, gives away", "marks"]
 
 
 def _stat(r, key: str) -> str:
@@ -38,7 +38,7 @@ def row_cells(r) -> list[str]:
     """One formatted row of :data:`HEADER`."""
     dom = ""
     if isinstance(r.get("dominated_by"), str):
-        dom = f"{r['dominated_by']} (+{r['d_tracking_m'] * 1e3:.3f} mm, +{r['d_force_n']:.1f} N)"
+        dom = f"{r['dominated_by']} +{r['d_tracking_m'] * 1e3:.3f} mm +{r['d_force_n']:.1f} N"
     front = "yes" if r.get("on_front") else ("–" if r["mode"] == "nric" else "")
     return [r["candidate"], r["family"], *(_stat(r, k) for k in OBJECTIVES), front, dom, marks(r)]
 
