@@ -23,6 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from bcfe_tools.control import _kernels as kern
+from bcfe_tools.control import plausibility as PL
 from bcfe_tools.control.bound import Bound, FittedBound
 from bcfe_tools.control.checks import ControlError, check_inputs, check_sampling
 from bcfe_tools.control.feedforward import DEFAULT_SIGN_WIDTH, pack_friction
@@ -128,7 +129,9 @@ class BoundedNric:
         self._t = math.nan
         self._ready = False
         self._fault = False
+        self._fault_reason = None
         self._hold = np.zeros(n)
+        self._L = PL.limits(robot)  # plausible q range and |q̇| (3, n)
         self._warm_up()
 
     # -- life cycle ---------------------------------------------------------------------
@@ -138,9 +141,12 @@ class BoundedNric:
         q = np.zeros(self.n)
         if self._task:
             p, R = self._body.tcp_pose(q)
-            self._call(q, q.copy(), TaskTarget(p, np.ascontiguousarray(R)))
+            target = TaskTarget(p, np.ascontiguousarray(R))
         else:
-            self._call(q, q.copy(), JointTarget(q.copy()))
+            target = JointTarget(q.copy())
+        self._call(q, q.copy(), target)
+        PL.measurement_code(q, q.copy(), self._L)
+        self._target_code(target)
         self._X[:] = X
 
     def reset(self, q, dq=None) -> None:
@@ -201,8 +207,11 @@ class BoundedNric:
         """One control tick: measured q [rad] (n,), q̇ [rad/s] (n,) at time t [s] → τ [N m] (n,).
 
         Inputs are trusted to be float64 arrays of shape (n,) (checked once in :meth:`reset`).
-        A non-finite measurement, or a non-finite result, latches a fault: from then on the
-        command is the hold torque g(q_last_good) (saturated) until :meth:`reset`.
+        A non-finite or implausible measurement or target (beyond the joint range by a
+        margin, faster than a multiple of the velocity limit, out of reach:
+        :mod:`~bcfe_tools.control.plausibility`), or a non-finite result, latches a fault in
+        every mode: from then on the command is the hold torque g(q_last_good) (saturated)
+        until :meth:`reset`.
         """
         if not self._ready:
             raise ControlError("step called before reset(q, dq): the nominal plant has no initial state")
@@ -212,13 +221,26 @@ class BoundedNric:
         if not self._checked:  # once per reset: types and shapes the kernel relies on
             check_inputs(self._task, self.n, q, dq, target)
             self._checked = True
-        code = self._call(q, dq, target) if math.isfinite(t) else kern.BAD_MEASUREMENT
-        if code != kern.OK:
-            self._enter_fault()
+        code = PL.measurement_code(q, dq, self._L) if math.isfinite(t) else PL.NON_FINITE
+        if code == PL.OK:
+            code = self._target_code(target)
+        if code != PL.OK:
+            self._enter_fault(PL.describe(code, q, dq, self._L, self.robot.joint_names))
+            return self._hold.copy()
+        if self._call(q, dq, target) != kern.OK:
+            self._enter_fault("non-finite controller result")
             return self._hold.copy()
         return self._X[kern.X_TAU].copy()
 
-    def _enter_fault(self) -> None:
+    def _target_code(self, target) -> int:
+        if self._task:
+            return PL.task_target_code(target.p, target.R, self._z6 if target.v is None else target.v,
+                                       self._z6 if target.a is None else target.a)
+        return PL.joint_target_code(target.q, self._zn if target.dq is None else target.dq,
+                                    self._zn if target.ddq is None else target.ddq, self._L)
+
+    def _enter_fault(self, reason: str) -> None:
+        self._fault_reason = reason
         qg = self._X[kern.X_Q_GOOD]
         g = pin.computeGeneralizedGravity(self._model, self._data, qg)
         lim = self._P[kern.P_TORQUE_LIMIT]
@@ -230,8 +252,14 @@ class BoundedNric:
     # -- diagnostics --------------------------------------------------------------------
     @property
     def fault(self) -> bool:
-        """True once a non-finite measurement or result was seen (latched until reset)."""
+        """True once a non-finite or implausible measurement or target, or a non-finite
+        result, was seen (latched until reset; :mod:`~bcfe_tools.control.plausibility`)."""
         return self._fault
+
+    @property
+    def fault_reason(self) -> str | None:
+        """Why the fault latched (None without a fault), e.g. the joint measured out of range."""
+        return self._fault_reason if self._fault else None
 
     @property
     def last(self) -> Diagnostics:
