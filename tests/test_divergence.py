@@ -22,7 +22,7 @@ def _strict(text: str):
 
 @pytest.fixture()
 def coarse_profile(tmp_path):
-    """The default plant stepping at 0.1 s: MuJoCo goes unstable."""
+    """The default plant stepping at 0.1 s (MuJoCo went unstable on it before the dt range)."""
     p = tmp_path / "coarse.toml"
     text = plant_profile_file("indy7_default").read_text()
     assert "\ndt = 0.001 " in text
@@ -30,21 +30,55 @@ def coarse_profile(tmp_path):
     return p
 
 
-def test_diverging_run_exits_non_zero_with_strict_json(coarse_profile, tmp_path, capsys, monkeypatch):
-    """Plant dt = 0.1 s: exit 3, one line naming the runs and MuJoCo, metrics.json strict with null metrics."""
-    monkeypatch.setenv("COLUMNS", "200")
-    monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working folder
+RUN = ["run", "--scenario", "exp1", "--mode", "nric", "--duration", "0.3", "--no-traces"]
+
+
+def test_coarse_plant_step_is_refused_before_running(coarse_profile, tmp_path, capsys):
+    """D6/D4: a profile dt of 0.1 s (MuJoCo NaN, RMS ~1 m, exit 0 before) is refused naming the key, exit 2."""
     out = tmp_path / "out"
-    code = run_guarded(app, ["run", "--scenario", "exp1", "--mode", "nric", "--duration", "1", "--no-traces",
-                             "--profile", str(coarse_profile), "--out", str(out)])
+    assert run_guarded(app, [*RUN, "--profile", str(coarse_profile), "--out", str(out)]) == 2
+    err = " ".join(capsys.readouterr().err.split())
+    assert "coarse.toml" in err and "'dt'" in err and not out.exists()
+
+
+def test_unstable_simulation_exits_non_zero_with_strict_json(tmp_path, capsys, monkeypatch):
+    """A run in which MuJoCo reports an instability: exit 3, one line naming the run and MuJoCo, strict JSON."""
+    from bcfe_tools.plant import Plant
+
+    monkeypatch.setenv("COLUMNS", "200")
+    monkeypatch.setattr(Plant, "sim_warnings", lambda self: {"BADQACC": 1})  # as MuJoCo counts it
+    out = tmp_path / "out"
+    code = run_guarded(app, [*RUN, "--out", str(out)])
     err = " ".join(capsys.readouterr().err.split())
     assert code == 3, err
     assert "Traceback" not in err and err.count("error:") == 1
-    assert "exp1/nric" in err and "diverged" in err and "MuJoCo" in err
+    assert "exp1/nric" in err and "diverged" in err and "MuJoCo" in err and "BADQACC" in err
     doc = _strict((out / "metrics.json").read_text())
-    assert "exp1/nric" in doc["diverged"]
+    assert "exp1/nric" in doc["diverged"] and doc["runs"][0]["diverged"]
+
+
+def test_run_whose_measurements_go_non_finite_exits_non_zero(tmp_path, capsys, monkeypatch):
+    """A plant whose measurements turn NaN mid-run: the fault latches and holds, the run is
+    marked diverged, exit 3, and metrics.json is strict JSON."""
+    from bcfe_tools.plant import Plant
+
+    real_step = Plant.step
+
+    def step(self, tau):
+        m = real_step(self, tau)
+        if m.t > 0.1 and not self.ideal:
+            m.q[:] = np.nan
+        return m
+
+    monkeypatch.setenv("COLUMNS", "200")
+    monkeypatch.setattr(Plant, "step", step)
+    out = tmp_path / "out"
+    code = run_guarded(app, [*RUN, "--out", str(out)])
+    err = " ".join(capsys.readouterr().err.split())
+    assert code == 3 and "fault latched" in err and "non-finite q" in err, err
+    doc = _strict((out / "metrics.json").read_text())
     entry = doc["runs"][0]
-    assert entry["diverged"] and entry["rms_position_error_m"] is None
+    assert entry["fault_ticks"] > 100 and "fault latched" in entry["diverged"]
 
 
 def test_healthy_run_is_not_diverged(tmp_path, monkeypatch):

@@ -38,11 +38,11 @@ SCHEMA_VERSION = 1
 # One place for the admissible range of every numeric key (docs/config.md lists them). A key
 # without an obvious physical range only has its sign here; add tighter ranges here.
 RATE_HZ = {"ge": 100.0, "le": 20000.0}  # controller rate [Hz]: a 100 Hz .. 20 kHz loop
-GAIN = {"ge": 0.0}                      # gains ≥ 0
-POSITIVE = {"gt": 0.0}
-VELOCITY = {"ge": 0.0}                  # |q̇| breakpoints [rad/s]
-TORQUE = {"ge": 0.0}                    # bound values [N m]
-TORQUE_LIMIT = {"gt": 0.0}              # |τ| limits [N m]
+GAIN = {"ge": 0.0, "le": 1e7}           # gains ≥ 0 (1e300 only overflowed the tick)
+POSITIVE = {"gt": 0.0, "le": 1e7}
+VELOCITY = {"ge": 0.0, "le": 1e3}       # |q̇| breakpoints [rad/s]
+TORQUE = {"ge": 0.0, "le": 1e7}         # bound values [N m]
+TORQUE_LIMIT = {"gt": 0.0, "le": 1e7}   # |τ| limits [N m]
 
 
 class _ConfigModel(FileModel):

@@ -7,6 +7,7 @@ only. Every key is documented in ``docs/plant.md``. The models below validate ev
 """
 from __future__ import annotations
 
+import math
 import os
 import tomllib
 from pathlib import Path
@@ -19,7 +20,13 @@ from bcfe_tools.errors import ProfileError
 from bcfe_tools.paths import data_dir, plant_profile_file
 
 SCHEMA_VERSION = 1
-_CELSIUS = {"ge": -273.15}
+# Sane ranges of the numeric keys (docs/plant.md): wide enough for any real geared arm,
+# narrow enough that an absurd value (1e300, 1e-300) is refused instead of hanging the
+# simulation, making it non-finite or silently ignoring the effect.
+_CELSIUS = {"ge": -50.0, "le": 200.0}  # [°C]
+_TORQUE = {"le": 1e4}  # [N m]
+_PHASE = {"ge": -2 * math.pi, "le": 2 * math.pi}  # [rad]
+_PER_K = {"ge": 0.0, "le": 0.05}  # [1/K]
 
 
 class _ProfileModel(FileModel):
@@ -38,22 +45,22 @@ class JointTruth(_ProfileModel):
     heating per τ²).
     """
 
-    Fc: Number(ge=0.0)
-    Fs: Number(gt=0.0)
-    vs: Number(gt=0.0)
-    sigma0: Number(gt=0.0)
-    sigma1: Number(ge=0.0)
-    sigma2: Number(ge=0.0)
-    load_coeff: Number(ge=0.0)
+    Fc: Number(ge=0.0, **_TORQUE)
+    Fs: Number(gt=0.0, **_TORQUE)
+    vs: Number(ge=1e-4, le=10.0)
+    sigma0: Number(gt=0.0, le=1e8)
+    sigma1: Number(ge=0.0, le=1e6)
+    sigma2: Number(ge=0.0, le=1e5)
+    load_coeff: Number(ge=0.0, le=1.0)
     ripple1: Number(ge=0.0)
-    ripple1_phase: Number()
+    ripple1_phase: Number(**_PHASE)
     ripple2: Number(ge=0.0)
-    ripple2_phase: Number()
-    temp_coeff_coulomb: Number(ge=0.0)
-    temp_coeff_viscous: Number(ge=0.0)
-    thermal_resistance: Number(ge=0.0)
-    thermal_time_constant: Number(gt=0.0)
-    copper_loss: Number(ge=0.0)
+    ripple2_phase: Number(**_PHASE)
+    temp_coeff_coulomb: Number(**_PER_K)
+    temp_coeff_viscous: Number(**_PER_K)
+    thermal_resistance: Number(ge=0.0, le=100.0)
+    thermal_time_constant: Number(ge=0.1, le=1e6)
+    copper_loss: Number(ge=0.0, le=1.0)
 
     @model_validator(mode="after")
     def _consistent(self) -> JointTruth:
@@ -78,11 +85,11 @@ class Sensors(_ProfileModel):
     encoder [Hz]; torque_noise: current-loop noise σ as a fraction of the effort limit [-];
     latency_ticks: 0 or 1 control periods of measurement delay; temp_resolution [K]."""
 
-    encoder_counts: Annotated[Integer, Field(ge=1)] = 65536
-    velocity_filter_hz: Number(gt=0.0) = 200.0
-    torque_noise: Number(ge=0.0) = 0.003
+    encoder_counts: Annotated[Integer, Field(ge=1, le=2**32)] = 65536
+    velocity_filter_hz: Number(gt=0.0, le=1e5) = 200.0
+    torque_noise: Number(ge=0.0, le=1.0) = 0.003
     latency_ticks: Annotated[Integer, Field(ge=0, le=1)] = 0
-    temp_resolution: Number(ge=0.0) = 0.1
+    temp_resolution: Number(ge=0.0, le=10.0) = 0.1
 
 
 class Thermal(_ProfileModel):
@@ -97,10 +104,11 @@ class PlateMaterial(_ProfileModel):
     """Contact of the plate with the tool: MuJoCo solref (timeconst [s], dampratio [-]),
     solimp (dmin, dmax, width [m]) and sliding friction coefficient [-]."""
 
-    timeconst: Number(gt=0.0) = 0.01
-    dampratio: Number(ge=0.0) = 1.0
-    solimp: Annotated[tuple[Number(ge=0.0), Number(ge=0.0), Number(ge=0.0)], Field()] = (0.9, 0.95, 0.001)
-    friction: Number(ge=0.0) = 0.4
+    timeconst: Number(gt=0.0, le=1.0) = 0.01
+    dampratio: Number(ge=0.0, le=10.0) = 1.0
+    solimp: Annotated[tuple[Number(ge=0.0, lt=1.0), Number(ge=0.0, lt=1.0), Number(ge=0.0, le=1.0)],
+                      Field()] = (0.9, 0.95, 0.001)
+    friction: Number(ge=0.0, le=10.0) = 0.4
 
     @field_validator("solimp", mode="before")
     @classmethod
@@ -116,8 +124,8 @@ class Profile(_ProfileModel):
 
     schema_version: Literal[1]
     robot: Annotated[String, Field(min_length=1)]
-    dt: Number(gt=0.0)
-    substeps: Annotated[Integer, Field(ge=1)] = 1
+    dt: Number(ge=1e-5, le=0.01)  # [s]; 0.1 s made MuJoCo diverge, 1e-9 s never finished
+    substeps: Annotated[Integer, Field(ge=1, le=100)] = 1
     effects: Effects = Effects()
     sensors: Sensors = Sensors()
     thermal: Thermal = Thermal()
