@@ -127,6 +127,8 @@ def _read_table(path: Path):
         raise LogError(f"{path}: unsupported log file type '{path.suffix}' (expected .csv or .parquet)")
     if path.stat().st_size == 0:
         raise LogError(f"{path}: the log file is empty")
+    if suffix == ".csv":
+        _unique_header(path)  # pandas would rename a repeated 'q_j' to 'q_j.1'
     try:
         if suffix == ".csv":
             frame = pd.read_csv(path)
@@ -138,6 +140,51 @@ def _read_table(path: Path):
         first = str(exc).strip().splitlines()[0][:200] if str(exc).strip() else type(exc).__name__
         raise LogError(f"{path}: cannot read the log (truncated or corrupt file?): {first}") from None
     return frame
+
+
+def _unique_header(path: Path) -> None:
+    import csv
+
+    try:
+        with open(path, newline="", encoding="utf-8", errors="replace") as fh:
+            header = [h.strip() for h in next(csv.reader(fh), [])]
+    except (OSError, csv.Error):
+        return  # the reader below reports it
+    dup = next((h for h in header if header.count(h) > 1), None)
+    if dup is not None:
+        raise LogError(f"{path}: column '{dup}' appears more than once")
+
+
+def _raw_csv_field(path: Path, col: str, i: int) -> str | None:
+    """The text of data row i (0-based) in column ``col`` of a CSV file (None if unknown)."""
+    import csv
+
+    try:
+        with open(path, newline="", encoding="utf-8", errors="replace") as fh:
+            rows = csv.reader(fh)
+            header = [h.strip() for h in next(rows)]
+            for k, row in enumerate(rows):
+                if k == i:
+                    j = header.index(col)
+                    return row[j].strip() if j < len(row) else ""
+    except (OSError, csv.Error, StopIteration, ValueError):
+        return None
+    return None
+
+
+def _shown(raw, path: Path, col: str, i: int) -> str:
+    """How a value that is not a finite number reads: 'empty (truncated file?)', 'nan', 'inf', 'abc'."""
+    import pandas as pd
+
+    v = raw.iloc[i]
+    if v is None or v is pd.NA:
+        return "empty (truncated file?)"
+    if isinstance(v, float) and np.isnan(v):
+        if path.suffix.lower() != ".csv":
+            return "NaN"
+        text = _raw_csv_field(path, col, i)
+        return "empty (truncated file?)" if text == "" else (f"'{text}'" if text is not None else "NaN")
+    return f"'{v}'"
 
 
 def _row_text(path: Path, i: int) -> str:
@@ -155,9 +202,7 @@ def _numeric(frame, col: str, path: Path) -> np.ndarray:
     bad = ~np.isfinite(values)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        shown = raw.iloc[i]
-        what = "empty (truncated file?)" if (shown is None or (isinstance(shown, float) and np.isnan(shown))) \
-            else f"'{shown}'"
+        what = _shown(raw, path, col, i)
         raise LogError(f"{path}: column '{col}', {_row_text(path, i)}: value {what} is not a finite number "
                        f"({int(bad.sum())} such value(s) in this column)")
     return values
