@@ -1,4 +1,4 @@
-"""Run folders: ``runs/<stamp>/<stage>/`` where stage is identify, fit-bound or run.
+"""Run folders: ``runs/<stamp>/<stage>/`` where stage is identify, fit-bound, run or tune.
 
 Each command writes into a temporary sibling folder and renames it into place only on
 success (:func:`staged_output`), so a failed or interrupted command leaves nothing
@@ -27,7 +27,7 @@ from pathlib import Path
 
 from bcfe_tools.errors import RunError
 
-STAGES = ("identify", "fit-bound", "run")
+STAGES = ("identify", "fit-bound", "run", "tune")
 MARKER = ".bcfe-output.json"  # in every output folder: {"stage": ..., "entries": [...]}
 TMP_MARKER = ".bcfe-tmp.json"  # in every temporary folder: {"pid": ..., "host": ...}
 # What each stage wrote before the marker existed: a folder holding the first entry and only
@@ -57,7 +57,7 @@ def latest_stage(stage: str, root: str | os.PathLike | None = None, required_fil
     found = sorted(p for p in base.glob(f"*/{stage}") if p.is_dir() and
                    (required_file is None or (p / required_file).is_file()))
     if not found:
-        before = {"identify": "bcfe identify", "fit-bound": "bcfe fit-bound", "run": "bcfe run"}[stage]
+        before = f"bcfe {stage}"
         raise RunError(f"{base}: no '{stage}' output found; run `{before}` first or pass the folder explicitly")
     return found[-1]
 

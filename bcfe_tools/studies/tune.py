@@ -302,7 +302,7 @@ def _write(study: Study, by_name: dict, max_force, max_tracking) -> None:
 
     t = study.table
     chosen = t.iloc[study.choice.index]
-    with staged_output(study.out) as tmp:
+    with staged_output(study.out, "tune", overwrite=True) as tmp:  # replaces only a previous tune output
         t.to_parquet(tmp / "pareto.parquet", index=False)
         front_figure(t, tmp / "pareto.png", seeds_note(study))
         (tmp / "candidates").mkdir()
