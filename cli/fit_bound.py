@@ -29,7 +29,9 @@ def fit_bound(
                                          "slack·(1 − coverage); 1 = merge only where no bound exists.")] = 0.7,
     constant: Annotated[float | None, typer.Option(help="Write the paper's constant bound α·w with this α [N m] "
                                                    "instead of fitting.")] = None,
-    weights: Annotated[str, typer.Option(help="w for --constant, one per joint.")] = ",".join(f"{w:g}" for w in PAPER_WEIGHTS),
+    weights: Annotated[str | None, typer.Option(help="w for --constant, one per joint (default: 1 for joints "
+                                                "with at least 30 % of the largest effort limit, else 0.5; "
+                                                "1,1,1,0.5,0.5,0.5 on the Indy7).")] = None,
     gains: Annotated[Path | None, typer.Option(help="bcfe.toml to take the gains and limits from (default: "
                                                "data/configs/<robot>_default.toml).")] = None,
     out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/fit-bound beside the "
@@ -44,8 +46,8 @@ def fit_bound(
     from bcfe_tools.bounds.pipeline import fit_bounds, parse_weights
 
     res = fit_bounds(folder, model=model, coverage=coverage, margin=margin, confidence=confidence, bins=bins, slack=slack,
-                     constant=constant, weights=parse_weights(weights), gains=gains, out=out, plots=plots,
-                     holdout=holdout, overwrite=overwrite)
+                     constant=constant, weights=None if weights is None else parse_weights(weights), gains=gains,
+                     out=out, plots=plots, holdout=holdout, overwrite=overwrite)
     if constant is None:
         table = Table(title=f"bcfe fit-bound: achieved coverage per |q̇| bin ({model} model, requested "
                       f"{coverage:.1%} at {confidence:.0%} confidence, margin {margin:g})")

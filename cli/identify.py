@@ -28,8 +28,10 @@ def identify(
     centres: int = typer.Option(3, min=1, max=12, help="Repeat the speed series about this many centres 2π/centres apart "
                                                "(gravity-free joints only; averages position-dependent friction)."),
     seed: int = typer.Option(0, min=0, help="Seed of the simulated robot's sensor noise."),
-    plant: str = typer.Option("indy7_default", help="Plant profile of the simulated robot (bundled name or .toml)."),
-    robot: str = typer.Option("indy7", help="Robot model: bundled name or an MJCF/URDF file."),
+    plant: Optional[str] = typer.Option(None, help="Plant profile of the simulated robot (bundled name or .toml; "
+                                                  "default: the robot's bundled <robot>_default, else the generic "
+                                                  "profile `bcfe init-robot` writes)."),
+    robot: str = typer.Option("indy7", help="Robot model: bundled name (indy7, ur5, panda) or an MJCF/URDF file."),
     log: Optional[Path] = typer.Option(None, help="Fit a recorded log (CSV or Parquet) instead of sweeping."),
     pose: Optional[str] = typer.Option(None, help="Pose [rad] of every model joint, comma-separated: the sweep pose, "
                                                   "or where joints absent from --log are held (default 0)."),

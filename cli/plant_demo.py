@@ -14,7 +14,8 @@ from bcfe_cli._common import console
 def plant_demo(
     seconds: float = typer.Option(3.0, "--seconds", min=0.01, max=600.0, help="Simulated time, in s."),
     robot: str = typer.Option("indy7", "--robot", help="Bundled robot name or MJCF/URDF path."),
-    profile: str = typer.Option("indy7_default", "--profile", help="Bundled plant profile name or .toml path."),
+    profile: str | None = typer.Option(None, "--profile", help="Bundled plant profile name or .toml path "
+                                       "(default: the robot's <robot>_default, else the generic `bcfe init-robot` one)."),
     seed: int = typer.Option(0, "--seed", min=0, help="Seed of the sensor noise."),
     ideal: bool = typer.Option(False, "--ideal", help="No friction, perfect sensors (the ideal plant)."),
     push: float = typer.Option(0.0, "--push", min=0.0, max=1000.0, help="Downward push at the TCP during the second half, in N."),
@@ -31,7 +32,9 @@ def plant_demo(
     if plot is not None:
         plot = check_file_output(plot, overwrite)  # before the simulation, not after it
     rob = load_robot(robot)
-    prof = load_profile(profile)
+    from bcfe_tools.robots.defaults import profile_for
+
+    prof = load_profile(profile_for(robot, profile))
     run = run_demo(rob, prof, seconds=seconds, seed=seed, ideal=ideal, push_force=push)
     table = Table(title=f"plant-demo: {rob.name}, profile {Path(prof.source).stem}"
                   f"{' (ideal)' if ideal else ''}, {run.t[-1]:g} s, seed {seed}")

@@ -28,7 +28,9 @@ def run(
                                               "new, empty, or a previous run output with --overwrite.")] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace --out when it holds a previous run output.")] = False,
     workers: Annotated[int, typer.Option(max=64, help="Worker processes for the runs.")] = 1,
-    profile: Annotated[str, typer.Option(help="Plant profile: bundled name or .toml path.")] = "indy7_default",
+    profile: Annotated[str | None, typer.Option(help="Plant profile: bundled name or .toml path (default: the "
+                                                "config's robot's <robot>_default, else the generic profile of "
+                                                "`bcfe init-robot`).")] = None,
     speed: Annotated[float | None, typer.Option(help="Mean TCP speed along each edge in m/s (default 0.06).")] = None,
     plate_intrusion: Annotated[float | None, typer.Option(
         help="Exp2: how far the desired path runs into the plate, in m (default 0.02).")] = None,

@@ -101,13 +101,20 @@ def _gains_config(robot: str, gains: str | os.PathLike | None) -> ControllerConf
     try:
         return load_config(default_config_path(Path(robot).stem if robot.endswith((".xml", ".urdf")) else robot))
     except ConfigError as exc:
-        raise ConfigError(f"{exc}; pass --gains <bcfe.toml> with the gains for this robot") from None
+        from bcfe_tools.errors import ModelError
+        from bcfe_tools.robots.defaults import config_for
+
+        try:  # no bundled config: the generic one of `bcfe init-robot` (docs/robots.md)
+            return load_config(config_for(robot))
+        except ModelError:
+            raise ConfigError(f"{exc}; pass --gains <bcfe.toml> with the gains for this robot "
+                              "(`bcfe init-robot MODEL` writes one)") from None
 
 
 def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", coverage: float = 0.99,
                margin: float = 1.2, confidence: float = 0.95, bins: int = 6, slack: float = 0.7,
                constant: float | None = None,
-               weights: tuple[float, ...] = PAPER_WEIGHTS, gains: str | os.PathLike | None = None,
+               weights: tuple[float, ...] | None = None, gains: str | os.PathLike | None = None,
                out: str | os.PathLike | None = None, plots: bool = True,
                holdout: str | os.PathLike | None = None, overwrite: bool = False) -> FitBoundResult:
     """Fit the bounds of an identification run and write ``bcfe.toml`` (+ plots, ``bounds.json``).
@@ -116,7 +123,8 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         folder: ``runs/<stamp>/identify`` (default: the newest with residuals.parquet).
         model: feed-forward model whose residuals are bounded: static | lugre.
         coverage, margin, confidence, bins, slack: see :func:`~bcfe_tools.bounds.fit.fit_velocity_bound`.
-        constant: α of the paper's constant bound α·w instead of the fit; weights: w.
+        constant: α of the paper's constant bound α·w instead of the fit; weights: w (None:
+            sized to the arm, :func:`bcfe_tools.robots.defaults.default_weights`).
         gains: bcfe.toml to take gains and limits from (default data/configs/<robot>_default.toml).
         out: output folder (default ``runs/<stamp>/fit-bound`` beside ``folder``).
         holdout: another identify folder; the coverage of the new config on its samples is
@@ -137,6 +145,11 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         if j not in names:
             raise RunError(f"{folder}/residuals.parquet: joint '{j}' is not a joint of robot '{base.robot}' "
                            f"({', '.join(names)})")
+    if weights is None and constant is not None:
+        from bcfe_tools.robot import load_robot
+        from bcfe_tools.robots.defaults import default_weights
+
+        weights = default_weights(load_robot(base.robot))
     const = paper_constant_bounds(constant, weights, names) if constant is not None else None
     friction, bound, joints = dict(base.friction), dict(base.bound), {}
     for j, res in residuals.items():

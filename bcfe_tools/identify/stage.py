@@ -119,7 +119,7 @@ def notices(doc: dict) -> list[Notice]:
 
 
 def run_identification(robot: str = "indy7", *, log: str | Path | None = None, joints: Sequence[str] | None = None,
-                       pose=None, plant: str = "indy7_default", design: SweepDesign | None = None, seed: int = 0,
+                       pose=None, plant: str | None = None, design: SweepDesign | None = None, seed: int = 0,
                        method: str = "auto", rate: float | None = None, workers: int = 2,
                        out: str | Path | None = None, overwrite: bool = False, explain: bool = False, root=None,
                        progress: SweepProgress | None = None, status: Status | None = None) -> IdentifyResult:
@@ -130,7 +130,8 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
         log: a recorded log (CSV or Parquet) to fit instead of sweeping the simulated robot.
         joints: joint names to identify (default: all; of a log, those it holds).
         pose: (n,) [rad] the sweep pose, or where joints absent from the log are held.
-        plant: plant profile of the simulated robot (bundled name or .toml).
+        plant: plant profile of the simulated robot (bundled name or .toml); None: the robot's
+            bundled ``<robot>_default``, else the generic profile of ``bcfe init-robot``.
         design: the sweep protocol (default :class:`SweepDesign()`); seed: sensor-noise seed.
         method: ``auto``, ``plateaus`` or ``trajectory`` (:func:`~.pipeline.identify_log`).
         rate: sample rate [Hz] of a log without a ``t`` column.
@@ -176,6 +177,9 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
         from bcfe_tools.identify.sweep import run_sweeps
         from bcfe_tools.plant import load_profile
 
+        from bcfe_tools.robots.defaults import profile_for
+
+        plant = profile_for(robot, plant)
         profile = load_profile(plant)
         names = [n for n in rob.joint_names if wanted is None or n in wanted]
         t0 = time.perf_counter()
@@ -193,6 +197,10 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
     if source == "sim":
         extra["sweep"] = {j: data.sweep[j] for j in fit_log.joint_names if j in data.sweep}
     doc = identification_dict(ident, run_seed, source, extra, log=data)
+    from bcfe_tools.paths import bundled_robots
+
+    if rob.name not in bundled_robots():  # fit-bound and run reload the model from here
+        doc["robot"] = str(rob.path)
     with staged_output(out_dir, "identify", overwrite) as tmp:
         write_outputs(tmp, ident, data, doc)
         if explain:

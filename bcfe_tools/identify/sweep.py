@@ -27,6 +27,7 @@ from bcfe_tools.identify.tuning import PlateauLoop, check_damping, probe_referen
 Progress = Callable[[str, str, int, int], None]  # (joint, label, ticks done, ticks total)
 _REPORT_EVERY = 500  # ticks
 KD_INERTIA_FLOOR = 0.2  # [kg m²]
+KD_FLOOR_DT = 0.5  # [-] the floor's Kd is at most this × J/dt
 
 
 def joint_seed(seed: int, k: int) -> int:
@@ -35,9 +36,27 @@ def joint_seed(seed: int, k: int) -> int:
 
 
 def default_pose(robot) -> np.ndarray:
-    """The sweep pose [rad]: q = 0, clipped into the joint ranges (upright for the Indy7:
-    straight arm, no gravity load on any joint at the centre of its sweep)."""
+    """q = 0 clipped into the joint ranges (upright for the Indy7: straight arm, no gravity
+    load on any joint at the centre of its sweep)."""
     return np.clip(np.zeros(robot.n), robot.lower, robot.upper)
+
+
+#: joint k keeps q = 0 (clipped) as its sweep pose when its gravity torque there is at most
+#: this fraction of its effort limit (upright at the sweep centre, as every Indy7 joint)
+UPRIGHT_FRACTION = 0.01
+
+
+def sweep_pose(robot, rb: RigidBody, k: int) -> np.ndarray:
+    """The pose [rad] (n,) joint k is swept from: q = 0 clipped when joint k is upright there
+    (:data:`UPRIGHT_FRACTION`), else the gravity-chosen pose of :func:`.pose.joint_pose`
+    (the UR5's shoulder at q = 0 holds its horizontal upper arm: 59 of 150 N m)."""
+    q0 = default_pose(robot)
+    eff = robot.effort_limit[k] if np.isfinite(robot.effort_limit[k]) else 100.0
+    if abs(rb.gravity(q0)[k]) <= UPRIGHT_FRACTION * eff:
+        return q0
+    from bcfe_tools.identify.pose import joint_pose
+
+    return joint_pose(robot, k, rb).q
 
 
 def gravity_free(robot, rb: RigidBody, k: int, pose: np.ndarray, lo: float, hi: float, limit: float) -> bool:
@@ -98,6 +117,45 @@ def joint_reference(robot, rb: RigidBody, k: int, pose: np.ndarray, design: Swee
     return ref, pose[k] + offs
 
 
+def _ramp_to(plant, m, k: int, q_ref: np.ndarray, target: float, kp, kd, grav, dt: float):
+    """Move joint k from where it is to ``target`` [rad] (minimum jerk, ≥ 0.5 s, 1.5 s/rad),
+    then hold 0.3 s, under PD + gravity; not logged. Returns the last measurement."""
+    dist = abs(target - m.q[k])
+    move = return_move(m.q[k], target, max(0.5, 1.5 * dist), dt)
+    for x in np.concatenate([move, np.full(int(round(0.3 / dt)), target)]):
+        q_ref[k] = x
+        m = plant.step(grav(m.q) + kp * (q_ref - m.q) - kd * m.dq)
+    return m
+
+
+#: a plateau settles when no sample exceeds SPEED_LIMIT_MARGIN × the velocity limit and, at
+#: reference speeds of at least SETTLE_MIN_SPEED, its measured mean velocity (second half)
+#: is within SETTLE_TOLERANCE of the reference (slower plateaus may stick-slip: the damping
+#: check and the plateau detector handle those)
+SETTLE_TOLERANCE = 0.25
+SETTLE_MIN_SPEED = 0.05  # [rad/s]
+SPEED_LIMIT_MARGIN = 1.05
+
+
+def unsettled_levels(ref: Reference, dq: np.ndarray, v_limit: float) -> list[float]:
+    """Reference speeds [rad/s] of the levels with a plateau that did not settle: its
+    measured velocity ``dq`` [rad/s] (ticks of ``ref``) off the reference by more than
+    :data:`SETTLE_TOLERANCE` on average over the plateau's second half, or beyond the
+    joint's velocity limit (a wound-up loop racing at 8–10 rad/s on a 3.15 rad/s joint)."""
+    on = (ref.level >= 0) & (np.abs(ref.dq) > 0) & (np.abs(np.gradient(ref.dq)) < 1e-12)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
+    bad: list[float] = []
+    for a, b in zip(edges[::2], edges[1::2]):
+        v = float(ref.dq[a])
+        half = dq[(a + b) // 2:b]
+        fast = np.isfinite(v_limit) and np.abs(dq[a:b]).max() > SPEED_LIMIT_MARGIN * v_limit
+        off = abs(v) >= SETTLE_MIN_SPEED and half.size and abs(half.mean() - v) > SETTLE_TOLERANCE * abs(v)
+        if off or fast:
+            if abs(v) not in bad:
+                bad.append(abs(v))
+    return sorted(bad)
+
+
 def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np.ndarray | None = None,
                 progress: Progress | None = None) -> Log:
     """Sweep joint ``k`` on a fresh :class:`~bcfe_tools.plant.Plant` and return its log."""
@@ -105,14 +163,16 @@ def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np
 
     plant = Plant(robot, profile, seed=joint_seed(seed, k))
     dt, n, name = plant.dt, robot.n, robot.joint_names[k]
-    pose = default_pose(robot) if pose is None else np.asarray(pose, float)
     rb = RigidBody(robot)
+    pose = sweep_pose(robot, rb, k) if pose is None else np.asarray(pose, float)
     J = rb.mass_matrix(pose).diagonal()
     w = design.bandwidth
     kp = 3 * J * w ** 2
     # velocity gain on at least KD_INERTIA_FLOOR: light joints (wrist, J ~ 0.1 kg m²) limit-cycle
-    # at low speed with Kd = 3Jω (measured on the plant: velocity ripple 60 % → 8 % at 5 mrad/s)
-    kd = 3 * np.maximum(J, KD_INERTIA_FLOOR) * w
+    # at low speed with Kd = 3Jω (measured on the plant: velocity ripple 60 % → 8 % at 5 mrad/s);
+    # the floor stops at KD_FLOOR_DT J/dt, inside the sampled loop's limit 2 J/dt (URDF arms
+    # without rotor inertia: the Panda's last joint has J = 0.007 kg m²)
+    kd = np.maximum(3 * J * w, np.minimum(3 * KD_INERTIA_FLOOR * w, KD_FLOOR_DT * J / dt))
     kd_base = kd[k]
     ki = J[k] * w ** 3
     ref, centres = joint_reference(robot, rb, k, pose, design, dt)
@@ -135,6 +195,8 @@ def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np
 
     check, m = check_damping(plant, m, loop, design, robot.velocity_limit[k], q_ref.copy(), probe_progress)
     kd, kp = loop.kd, loop.kp  # the damping check may have raised joint k's gains
+    m = _ramp_to(plant, m, k, q_ref, ref.q[0], kp, kd, grav, dt)  # no step into the sweep
+    loop.set_gain(loop.gain)  # fresh integral for the plateaus
     low_friction: list[float] = []
     n_low = max(np.argmax(ref.level >= 2), 1)  # ticks of the two slowest levels
     label = ""
@@ -172,11 +234,13 @@ def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np
         record(i, m)
         if progress is not None and (i % _REPORT_EVERY == 0 or i == total - 1):
             progress(name, label, check.ticks + i + 1, check.ticks + total)
+    unsettled = unsettled_levels(ref, DQ[:n_plateau, k], robot.velocity_limit[k])
     joints = {nm: JointLog(q=Q[:, j], dq=DQ[:, j], tau=TAU[:, j], temp=TEMP[:, j])
               for j, nm in enumerate(robot.joint_names)}
     facts = {"gain": float(check.gain), "kd": float(check.kd), "kd_base": float(kd_base),
              "damping_trials": [[float(a), float(b)] for a, b in check.trials],
-             "damping_accepted": bool(check.accepted)}
+             "damping_accepted": bool(check.accepted),
+             "unsettled_speeds": [float(v) for v in unsettled]}
     return Log(t=T, joints=joints, sweep={name: facts})
 
 
@@ -203,8 +267,24 @@ def run_sweeps(robot, profile, joints: list[str], design: SweepDesign, seed: int
     ks = [robot.joint_index(j) for j in joints]
     names = [robot.joint_names[k] for k in ks]
     # workers load the robot by name or path; in this process the loaded one is used
-    robot_arg = robot if workers <= 1 or len(ks) == 1 else (robot.name if robot.name in ("indy7",) else str(robot.path))
+    from bcfe_tools.paths import bundled_robots
+
+    robot_arg = robot if workers <= 1 or len(ks) == 1 else (robot.name if robot.name in bundled_robots()
+                                                            else str(robot.path))
     tick = None if progress is None else (lambda i, done, total, label: progress(names[i], label, done, total))
     logs = parallel_map(_sweep_job, [(robot_arg, profile, k, design, seed, pose) for k in ks],
                         workers=workers, label="joint sweep", progress=tick)
-    return concat_logs(logs)
+    return _checked(concat_logs(logs))
+
+
+def _checked(log: Log) -> Log:
+    """FitError for the first joint whose sweep plateaus did not settle: reported, not fitted."""
+    from bcfe_tools.errors import FitError
+
+    for name, facts in (log.sweep or {}).items():
+        bad = facts.get("unsettled_speeds") or []
+        if bad:
+            raise FitError(f"joint '{name}': the sweep plateaus at {', '.join(f'{v:.3g}' for v in bad)} rad/s did not "
+                           "settle (measured velocity off the reference by > 25 % or beyond the velocity limit); "
+                           "not fitted — use fewer/slower --speeds or a longer --plateau-s")
+    return log

@@ -88,7 +88,11 @@ class DampingCheck:
 def probe_reference(design: SweepDesign, v_limit: float, dt: float):
     """Probe velocity reference (:class:`~bcfe_tools.identify.design.Reference`, q relative
     to the start) at the ``design.probe_levels`` slowest speeds; level = speed index."""
+    # the slowest speeds, and only those whose probe leg stays within a quarter of the
+    # design's span (with --speeds 4 the fourth speed is 2.5 rad/s: 2.5 rad per leg)
     speeds = design.speeds(v_limit)[: design.probe_levels]
+    speeds = speeds[speeds * design.probe_s / 2 <= design.span / 4] if np.any(speeds * design.probe_s / 2
+                                                                               <= design.span / 4) else speeds[:1]
     leg = design.probe_s
     targets: list[tuple[float, float, int]] = [(0.0, 0.1, -1)]
     for i, v in enumerate(speeds):

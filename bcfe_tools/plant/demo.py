@@ -55,8 +55,11 @@ def run_demo(robot, profile, seconds: float = 3.0, seed: int = 0, ideal: bool = 
     from bcfe_tools.dynamics import RigidBody
 
     n = robot.n
-    q0 = Q0_INDY7 if n == 6 else np.zeros(n)
-    q0 = np.clip(q0, robot.lower, robot.upper)
+    amp = np.full(n, 0.2)                 # [rad]
+    # start where the ±amp sine stays 0.1 rad inside every joint range (the Panda's joint4
+    # range is [-3.07, -0.07] rad: q = 0 clipped would sit on its limit)
+    q0 = Q0_INDY7 if robot.name == "indy7" else np.zeros(n)
+    q0 = np.clip(q0, robot.lower + amp + 0.1, robot.upper - amp - 0.1)
     scene = Scene()
     if push_force > 0:
         scene = Scene(push=Push(t_start=seconds / 2, duration=seconds / 2, force=[0, 0, -push_force],
@@ -66,7 +69,6 @@ def run_demo(robot, profile, seconds: float = 3.0, seed: int = 0, ideal: bool = 
     eff = np.where(np.isfinite(robot.effort_limit), robot.effort_limit, 100.0)
     kp = 2.0 * eff                        # [N m/rad]: full effort at 0.5 rad error
     kv = 0.2 * eff                        # [N m s/rad]
-    amp = np.full(n, 0.2)                 # [rad]
     freq = 0.5                            # [Hz]
     steps = max(1, int(round(seconds / plant.dt)))
     t = np.empty(steps)

@@ -53,7 +53,10 @@ class Exp2(Scenario):
         corner = path.corners[int(np.argmin(path.corners[:, 2]))]
         q_low = solve_ik(RigidBody(robot), corner, R, start.q0).q
         top = rect.tool_lowest_point(robot, q_low) + o.plate_intrusion
-        plate = Plate(pos=np.array([rect.START_CORNER[0], -0.11, top - 0.005]), half_size=np.array([0.10, 0.09, 0.005]))
+        pl = rect.placement(robot, o.speed)  # the paper's plate, moved and scaled with the rectangle
+        c, sc = path.corners[0], pl.scale
+        plate = Plate(pos=np.array([c[0], c[1] + 0.01 * sc, top - 0.005]),
+                      half_size=np.array([0.10 * sc, 0.09 * sc, 0.005]))
         push = Push(t_start=path.t_end + 1.0, duration=o.push_duration, force=np.array(o.push_force), ramp=0.2)
         return Setup(self.name, path, R, start, duration=push.t_release + 3.0, plate=plate, push=push)
 

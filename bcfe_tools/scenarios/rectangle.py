@@ -49,6 +49,8 @@ def options(robot: Robot, **given) -> Options:
         raise RunError(f"unknown scenario option(s) {', '.join(sorted(unknown))} "
                        f"(expected: {', '.join(Options._fields)})")
     o = Options(**given)
+    if "push_force" not in given:  # scaled to the arm's payload class (1 on the Indy7)
+        o = o._replace(push_force=tuple(float(f) * force_scale(robot) for f in o.push_force))
     if not (0.0 < o.speed <= 0.5):
         raise RunError(f"--speed must be in (0, 0.5] m/s, got {o.speed}")
     if not (0.0 <= o.plate_intrusion <= 0.1):
@@ -58,8 +60,9 @@ def options(robot: Robot, **given) -> Options:
     if len(tuple(o.push_force)) != 3 or not np.all(np.abs(np.asarray(o.push_force, dtype=float)) <= MAX_PUSH_N):
         raise RunError(f"--push-force must be three finite numbers within ±{MAX_PUSH_N:g} N (world x y z), "
                        f"got {o.push_force}")
-    if robot.n != 6:
-        raise RunError(f"{robot.path}: the bundled scenarios are defined for a 6-joint arm, got {robot.n} joints")
+    if robot.n < 6:
+        raise RunError(f"{robot.path}: the rectangle scenarios need an arm with at least 6 joints "
+                       f"(task-space control of position and orientation), got {robot.n}")
     return o._replace(push_force=tuple(map(float, o.push_force)))
 
 
@@ -90,16 +93,103 @@ def tool_lowest_point(robot: Robot, q: np.ndarray) -> float:
     return float(low)
 
 
+#: reach [m] of the Indy7 (largest TCP distance from the first joint's anchor): the rectangle
+#: and the default forces are the paper's at this size and scale with the arm
+REFERENCE_REACH = 1.204
+REFERENCE_EFFORT = 431.97  # [N m] the Indy7's largest effort limit (payload class 7 kg)
+
+
+class Placement(NamedTuple):
+    """The rectangle placed for one arm: path, checked start pose, size scale [-] (1 on the
+    Indy7) and the try that succeeded (0: the paper's corner and IK seed)."""
+
+    path: RectanglePath
+    start: StartPose
+    scale: float
+    attempt: int
+
+
+def reach(body: RigidBody, samples: int = 200, seed: int = 0) -> float:
+    """Largest distance [m] from the first joint's anchor to the TCP over seeded poses."""
+    import pinocchio as pin
+
+    r = body.robot
+    lo, hi = np.maximum(np.where(np.isfinite(r.lower), r.lower, -np.pi), -np.pi), \
+        np.minimum(np.where(np.isfinite(r.upper), r.upper, np.pi), np.pi)
+    rng = np.random.default_rng(seed)
+    best = 0.0
+    for _ in range(samples):
+        q = rng.uniform(lo, hi)
+        p, _ = body.tcp_pose(q)
+        pin.forwardKinematics(body.model, body.data, q)
+        best = max(best, float(np.linalg.norm(p - body.data.oMi[1].translation)))
+    return best
+
+
+def _candidates(body: RigidBody, speed: float):
+    """(path, IK seed, scale) tries in a fixed order, the rectangle scaled by reach / the
+    Indy7's reach (rounded to 0.01): the paper's corner and seed (6-joint arms),
+    then corners in front of the arm at 35–65 % of its reach, heights from the shoulder's
+    −20 % to +20 % of the reach, each from q = 0 and four seeded poses."""
+    r = body.robot
+    scale = float(np.clip(round(reach(body) / REFERENCE_REACH, 2), 0.5, 1.5))  # 1.0 on the Indy7
+    w, h = 0.24 * scale, 0.18 * scale
+    if r.n == 6:
+        yield rectangle(np.array(START_CORNER), width=w, height=h, width_axis=np.array(WIDTH_AXIS), speed=speed), \
+            np.array(IK_SEED), scale
+    import pinocchio as pin
+
+    q0 = np.clip(np.zeros(r.n), r.lower, r.upper)
+    pin.forwardKinematics(body.model, body.data, q0)
+    shoulder = body.data.oMi[min(2, r.n)].translation
+    R = reach(body)
+    rng = np.random.default_rng(7)
+    lo, hi = np.maximum(np.where(np.isfinite(r.lower), r.lower, -np.pi), -np.pi), \
+        np.minimum(np.where(np.isfinite(r.upper), r.upper, np.pi), np.pi)
+    seeds = [q0] + [rng.uniform(lo, hi) for _ in range(4)]
+    for fx in (0.5, 0.4, 0.6, 0.35, 0.65):
+        for dz in (0.0, 0.1, -0.1, 0.2, -0.2):
+            for sx in (1.0, -1.0):
+                corner = np.array([sx * fx * R, -w / 2, shoulder[2] + dz * R + h / 2])
+                path = rectangle(corner, width=w, height=h, width_axis=np.array(WIDTH_AXIS), speed=speed)
+                for q in seeds:
+                    yield path, q, scale
+
+
 @functools.lru_cache(maxsize=4)
-def _start_pose(robot_path: str, speed: float) -> tuple[RectanglePath, StartPose]:
+def _start_pose(robot_path: str, tcp: str, speed: float) -> Placement:
     from bcfe_tools.robot import load_robot
 
-    body = RigidBody(load_robot(robot_path))
-    path = rectangle(np.array(START_CORNER), width_axis=np.array(WIDTH_AXIS), speed=speed)
-    pts = path.sample_many(np.linspace(0.0, path.t_end, 400))
-    return path, start_configuration(body, pts, np.array(TCP_ROTATION), np.array(IK_SEED))
+    body = RigidBody(load_robot(robot_path, tcp=tcp))
+    R = np.array(TCP_ROTATION)
+    last = None
+    for k, (path, seed, scale) in enumerate(_candidates(body, speed)):
+        pts = path.sample_many(np.linspace(0.0, path.t_end, 400))
+        try:
+            return Placement(path, start_configuration(body, pts, R, seed), scale, k)
+        except RunError as exc:
+            last = exc
+        if k > 300:
+            break
+    raise RunError(f"{robot_path}: no placement of the rectangle in the workspace passes the IK checks "
+                   f"(Jacobian conditioning, joint-limit margins); last: {last}")
 
 
 def start_pose(robot: Robot, speed: float) -> tuple[RectanglePath, StartPose]:
-    """The rectangle at mean edge ``speed`` [m/s] and the IK start configuration (cached)."""
-    return _start_pose(str(robot.path), float(speed))
+    """The rectangle at mean edge ``speed`` [m/s] and the IK start configuration (cached):
+    the paper's placement when the arm passes its checks there, else the first placement of
+    :func:`_candidates` that does."""
+    pl = placement(robot, speed)
+    return pl.path, pl.start
+
+
+def placement(robot: Robot, speed: float) -> Placement:
+    """:class:`Placement` of the rectangle for ``robot`` (cached per model, TCP and speed)."""
+    return _start_pose(str(robot.path), robot.tcp_frame, float(speed))
+
+
+def force_scale(robot: Robot) -> float:
+    """Default push force scale [-]: the arm's largest effort limit over the Indy7's (its
+    payload class), at most 1."""
+    eff = robot.effort_limit[np.isfinite(robot.effort_limit)]
+    return float(min(eff.max() / REFERENCE_EFFORT, 1.0)) if eff.size else 1.0

@@ -179,7 +179,7 @@ class Prepared:
     overwrite: bool = False
 
 
-def prepare(runs: list[RunSpec], config=None, out=None, profile: str = "indy7_default", seed: int = 0,
+def prepare(runs: list[RunSpec], config=None, out=None, profile: str | None = None, seed: int = 0,
             duration: float | None = None, root=None, save_traces: bool = True, overwrite: bool = False,
             **scenario_options) -> Prepared:
     """Resolve the config and output folder and build the scenarios, raising any BcfeError
@@ -187,6 +187,10 @@ def prepare(runs: list[RunSpec], config=None, out=None, profile: str = "indy7_de
     before anything is simulated. ``scenario_options`` go to :func:`build_scenario` (None
     values are dropped); ``overwrite`` lets ``out`` replace a previous run output."""
     cfg, cfg_path = resolve_config(config, root)
+    if profile is None:  # the robot's bundled profile, else the generic one (docs/robots.md)
+        from bcfe_tools.robots.defaults import profile_for
+
+        profile = profile_for(cfg.robot, None)
     ctx = RunContext(robot=cfg.robot, config_path=None if cfg_path is None else str(cfg_path.resolve()),
                      profile=profile, seed=int(seed), duration=duration,
                      scenario_options=tuple((k, tuple(v) if isinstance(v, list) else v)
@@ -219,7 +223,7 @@ def run_prepared(prep: Prepared, workers: int = 1, on_progress: Progress | None 
     return outcome
 
 
-def run_experiments(runs: list[RunSpec], config=None, out=None, profile: str = "indy7_default", seed: int = 0,
+def run_experiments(runs: list[RunSpec], config=None, out=None, profile: str | None = None, seed: int = 0,
                     duration: float | None = None, workers: int = 1, on_progress: Progress | None = None,
                     root=None, overwrite: bool = False, **scenario_options) -> RunOutcome:
     """:func:`prepare` then :func:`run_prepared`: what `bcfe run` does."""

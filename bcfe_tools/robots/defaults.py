@@ -1,0 +1,220 @@
+"""Default plant profile and controller config for any arm, from its model (``bcfe init-robot``).
+
+**Plant profile: a generic geared cobot.** Per joint, with τ_max the effort limit [N m],
+v_max the velocity limit [rad/s] and J = M_jj at q = 0 (clipped) [kg m²]:
+
+    Fc = 0.04 τ_max          (Coulomb; the Indy7's is 2.5–4.6 % of its effort limits)
+    Fs = 1.3 Fc,  vs = 0.03 rad/s
+    σ2 = 0.25 τ_max / v_max  (viscous friction reaches a quarter of the effort at full speed)
+    σ0 = Fs / 3e-4 rad       (breakaway after ~0.3 mrad of presliding, as the Indy7's 0.2–0.5)
+    σ1 = 2 √(σ0 J) − σ2 (≥ 0.05 √(σ0 J))   (critical bristle damping, as the bundled profiles)
+
+with the Indy7 profile's extra effects (load-dependent Coulomb 0.02, ripple 3 % + 1.5 %,
+thermal drift). **Sensors**: a 16-bit motor encoder behind the joint's reducer. Where the
+model states no gear ratio above 1 (the UR5 URDF writes ``mechanicalReduction`` 1, a ROS
+placeholder; the Panda's has no transmission) a 100:1 reducer is assumed, i.e. the
+profile's ``encoder_counts`` is 65536 × 100 / (smallest stated ratio) — without it the
+joint-side resolution is the bare motor's (96 µrad) and slow plateaus stick-slip on
+quantisation. Every key is documented in docs/plant.md.
+
+**Controller config** (docs/config.md). m_eff,j = min over seeded poses of 1/(M⁻¹)_jj:
+
+    K + 1/γ² = Kc = RATIO m_eff / dt, 1/γ² = 0.1 K     (the sampled-loop check of
+        BoundedNric.reset, dt·Kc/m_eff, is RATIO = 0.5 at the lightest pose: 4× inside
+        the instability at 2, 2× inside the warning at 1)
+    Kp = clip(Kc/m_eff / 10, 1, 25) [1/s], KI = Kp/4 [1/s²]  (Kp² > 2 KI for Kp ≥ 1)
+    joint space, eq. (7): kp = ω_j², kv = 2 ζ ω_j with ω_j = 7 rad/s, ζ = 0.7 (eqs. (7)
+        and (8) are computed-torque laws: the model's M(q) supplies the inertia)
+    task space, eq. (8): M_d = 1, K_d = ω_t², B_d = 2 ω_t with ω_t = 20 rad/s (critical)
+    friction feed-forward none (identify + fit-bound fill it), bound 0.06 τ_max (constant)
+    torque limits = the model's effort limits
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from bcfe_tools.dynamics import RigidBody
+
+CONTROL_RATE_HZ = 1000.0
+RATIO = 0.5
+ASSUMED_GEAR = 100.0
+MOTOR_COUNTS = 65536
+OMEGA_JOINT, ZETA_JOINT = 7.0, 0.7
+OMEGA_TASK = 20.0
+
+
+def _finite(x: np.ndarray, default: float) -> np.ndarray:
+    return np.where(np.isfinite(x), x, default)
+
+
+def home_pose(robot) -> np.ndarray:
+    """q = 0 clipped into the joint ranges [rad] (n,)."""
+    return np.clip(np.zeros(robot.n), robot.lower, robot.upper)
+
+
+def effective_inertia(robot, rb: RigidBody | None = None, samples: int = 64, seed: int = 0) -> np.ndarray:
+    """Smallest m_eff = 1/(M⁻¹)_jj [kg m²] (n,) over q = 0 and ``samples`` seeded poses in the ranges."""
+    rb = RigidBody(robot) if rb is None else rb
+    lo = np.maximum(_finite(robot.lower, -np.pi), -np.pi)
+    hi = np.minimum(_finite(robot.upper, np.pi), np.pi)
+    rng = np.random.default_rng(seed)
+    poses = [home_pose(robot)] + [rng.uniform(lo, hi) for _ in range(samples)]
+    return np.min([1.0 / np.diag(np.linalg.inv(rb.mass_matrix(q))) for q in poses], axis=0)
+
+
+def encoder_counts(robot) -> int:
+    """Counts per motor revolution for the profile (module docstring)."""
+    g = float(np.min(robot.gear_ratio))
+    return int(MOTOR_COUNTS * round(ASSUMED_GEAR / g)) if g < 1.5 else MOTOR_COUNTS
+
+
+def profile_doc(robot, dt: float = 1.0 / CONTROL_RATE_HZ) -> dict:
+    """The plant profile (a TOML document as a dict) of a generic geared cobot for ``robot``."""
+    rb = RigidBody(robot)
+    J = rb.mass_matrix(home_pose(robot)).diagonal()
+    eff = _finite(robot.effort_limit, 100.0)
+    vmax = _finite(robot.velocity_limit, 2.0)
+    joints = {}
+    for j, name in enumerate(robot.joint_names):
+        fc = 0.04 * eff[j]
+        fs = 1.3 * fc
+        s2 = 0.25 * eff[j] / vmax[j]
+        s0 = fs / 3e-4
+        crit = 2.0 * np.sqrt(s0 * J[j])
+        s1 = max(crit - s2, 0.05 * crit)
+        joints[name] = {
+            "Fc": round(fc, 4), "Fs": round(fs, 4), "vs": 0.03, "sigma0": round(s0, 1),
+            "sigma1": round(s1, 4), "sigma2": round(s2, 4), "load_coeff": 0.02,
+            "ripple1": 0.03, "ripple1_phase": round(0.4 + 1.1 * j, 3) % 6.283,
+            "ripple2": 0.015, "ripple2_phase": round(1.3 + 0.7 * j, 3) % 6.283,
+            "temp_coeff_coulomb": 0.003, "temp_coeff_viscous": 0.01,
+            "thermal_resistance": 0.4 if eff[j] > 0.5 * eff.max() else 1.0,
+            "thermal_time_constant": 1200.0 if eff[j] > 0.5 * eff.max() else 600.0,
+            "copper_loss": round(0.004 * (eff.max() / eff[j]) ** 0.5, 5),
+        }
+    return {
+        "schema_version": 1, "robot": robot.name, "dt": float(dt), "substeps": 1,
+        "effects": {"load_dependent_coulomb": True, "ripple": True, "thermal": True},
+        "sensors": {"encoder_counts": encoder_counts(robot), "velocity_filter_hz": 200.0,
+                    "torque_noise": 0.003, "latency_ticks": 0, "temp_resolution": 0.1},
+        "thermal": {"ambient": 25.0, "initial": 25.0, "reference": 25.0},
+        "plate": {"timeconst": 0.01, "dampratio": 1.0, "solimp": [0.9, 0.95, 0.001], "friction": 0.4},
+        "joints": joints,
+    }
+
+
+def default_weights(robot) -> tuple[float, ...]:
+    """w of the paper's constant bound α·w sized to the arm: 1 for joints whose effort limit
+    is at least 30 % of the largest, else 0.5 (the paper's 1,1,1,.5,.5,.5 on the Indy7)."""
+    eff = _finite(robot.effort_limit, 100.0)
+    return tuple(1.0 if e >= 0.3 * eff.max() else 0.5 for e in eff)
+
+
+def config_doc(robot, rate_hz: float = CONTROL_RATE_HZ, robot_ref: str | None = None) -> dict:
+    """The default controller config (a TOML document as a dict) for ``robot``;
+    ``robot_ref`` is what its ``robot`` key says (default: the robot's name)."""
+    dt = 1.0 / rate_hz
+    m_eff = effective_inertia(robot)
+    kc = RATIO * m_eff / dt
+    K = kc / 1.1
+    gamma = np.sqrt(10.0 / K)
+    kp = np.clip(kc / m_eff / 10.0, 1.0, 25.0)
+    ki = kp / 4.0
+    eff = _finite(robot.effort_limit, 100.0)
+    f = lambda a: [float(round(x, 6)) for x in a]  # noqa: E731
+    return {
+        "schema_version": 1, "robot": robot_ref or robot.name, "control_rate_hz": float(rate_hz),
+        "friction": {j: {"model": "none"} for j in robot.joint_names},
+        "bound": {j: {"velocity": [0.0], "value": [float(round(0.06 * eff[i], 4))]}
+                  for i, j in enumerate(robot.joint_names)},
+        "nric": {"K": f(K), "gamma": f(gamma), "Kp": f(kp), "KI": f(ki)},
+        "nominal": {"joint_space": {"kp": [OMEGA_JOINT ** 2] * robot.n, "kv": [2 * ZETA_JOINT * OMEGA_JOINT] * robot.n},
+                    "task_space": {"M_d": [1.0] * 6, "K_d": [OMEGA_TASK ** 2] * 6, "B_d": [2 * OMEGA_TASK] * 6}},
+        "limits": {"torque": f(eff)},
+    }
+
+
+PROFILE_HEADER = """Plant profile of a generic geared cobot for {name}, written by `bcfe init-robot` from
+{path}. Ground truth of the SIMULATED robot: only bcfe_tools.plant reads it.
+Friction scaled from each joint's effort limit (Fc = 4 %, Fs = 1.3 Fc, vs = 0.03 rad/s,
+sigma2 = 0.25 effort / velocity limit, sigma0 = Fs / 0.3 mrad, sigma1 critical);
+encoder_counts {counts} per motor revolution ({gear}). Rules: bcfe_tools/robots/defaults.py;
+every key: docs/plant.md."""
+
+CONFIG_HEADER = """Default controller config for {name}, written by `bcfe init-robot` from {path}.
+NRIC K, gamma from the lightest effective inertia so that dt (K + 1/gamma^2) / m_eff = {ratio}
+at {rate:g} Hz; Kp = Kc/(10 m_eff) clipped to [1, 25], KI = Kp/4; joint space w = 7 rad/s,
+zeta 0.7; task space K_d = 400, B_d = 40 (M_d = 1). No friction feed-forward (identify +
+fit-bound fill it); bound 0.06 x effort limit. Rules: bcfe_tools/robots/defaults.py."""
+
+
+def write_robot_files(robot, out: Path, robot_ref: str | None = None) -> tuple[Path, Path]:
+    """Write ``out/plant.toml`` and ``out/bcfe.toml`` (atomically each) → their paths."""
+    import os
+
+    import tomli_w
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    g = float(np.min(robot.gear_ratio))
+    gear = (f"a {ASSUMED_GEAR:g}:1 reducer assumed: the model states no ratio above 1" if g < 1.5
+            else f"gear ratios from the model, smallest {g:g}")
+    src = f"the bundled model '{robot_ref}' ({robot.path.name})" if robot_ref and not Path(robot_ref).is_absolute() \
+        else str(robot.path)
+    docs = {
+        "plant.toml": (PROFILE_HEADER.format(name=robot.name, path=src, counts=encoder_counts(robot), gear=gear),
+                       profile_doc(robot)),
+        "bcfe.toml": (CONFIG_HEADER.format(name=robot.name, path=src, ratio=RATIO, rate=CONTROL_RATE_HZ),
+                      config_doc(robot, robot_ref=robot_ref)),
+    }
+    paths = []
+    for fname, (header, doc) in docs.items():
+        text = "\n".join(f"# {ln}".rstrip() for ln in header.splitlines()) + "\n" + tomli_w.dumps(doc)
+        p = out / fname
+        tmp = p.with_name(f".{fname}.tmp")
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, p)
+        paths.append(p)
+    return paths[0], paths[1]
+
+
+def generic_files(robot) -> tuple[Path, Path]:
+    """``plant.toml`` and ``bcfe.toml`` of :func:`write_robot_files` for a robot without
+    bundled files, in a per-model folder under the system temp dir (deterministic content:
+    the same model always gives the same files; worker processes read them by path)."""
+    import hashlib
+    import tempfile
+
+    key = hashlib.sha256(f"{robot.path}|{robot.tcp_frame}".encode()).hexdigest()[:12]
+    out = Path(tempfile.gettempdir()) / "bcfe-init-robot" / f"{robot.name}-{key}"
+    plant, cfg = out / "plant.toml", out / "bcfe.toml"
+    if not (plant.is_file() and cfg.is_file()):
+        write_robot_files(robot, out, robot_ref=str(robot.path))
+    return plant, cfg
+
+
+def profile_for(robot_spec: str, plant: str | None) -> str:
+    """The plant profile to use (a bundled name or a path): ``plant`` when given, else the
+    bundled ``<robot>_default``, else the generic profile of :func:`generic_files`."""
+    if plant is not None:
+        return plant
+    from bcfe_tools.plant.profile import bundled_profiles
+    from bcfe_tools.robot import load_robot
+
+    robot = load_robot(robot_spec)
+    if f"{robot.name}_default" in bundled_profiles():
+        return f"{robot.name}_default"
+    return str(generic_files(robot)[0])
+
+
+def config_for(robot_spec: str) -> Path:
+    """The default controller config of a robot: the bundled ``<robot>_default.toml``, else
+    the generic config of :func:`generic_files`."""
+    from bcfe_tools.paths import data_dir
+    from bcfe_tools.robot import load_robot
+
+    robot = load_robot(robot_spec)
+    p = data_dir() / "configs" / f"{robot.name}_default.toml"
+    return p if p.is_file() else generic_files(robot)[1]

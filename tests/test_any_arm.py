@@ -1,0 +1,154 @@
+"""Any arm (issue 11): init-robot's files, the gravity-chosen sweep pose, sweeps that do not
+settle, plant-demo on a 7-joint arm, and the UR5 end to end (identify on two joints with few
+speeds → fit-bound → run exp1 and exp2 shortened). Failures 4–7 of the issue as tests."""
+from __future__ import annotations
+
+import json
+import tomllib
+
+import numpy as np
+import pytest
+
+from bcfe_cli._common import run_guarded
+from bcfe_cli.main import app
+from bcfe_tools.bounds.config import load_config
+from bcfe_tools.dynamics import RigidBody
+from bcfe_tools.identify.design import SweepDesign, plateau_reference
+from bcfe_tools.identify.sweep import sweep_pose, unsettled_levels
+from bcfe_tools.plant import load_profile
+from bcfe_tools.robot import load_robot
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_init_robot_writes_loadable_files_with_model_gains(tmp_path, name):
+    """Failure 4: init-robot writes a plant profile and a config for any arm; the config's
+    NRIC loop passes the sampled-loop check with margin (≤ 0.5 at the lightest of 64 poses
+    and at the scenario start), Kp² > 2 KI, and the bundled copies are these files."""
+    assert run_guarded(app, ["init-robot", name, "--out", str(tmp_path)]) == 0
+    robot = load_robot(name)
+    prof = load_profile(tmp_path / "plant.toml")
+    cfg = load_config(tmp_path / "bcfe.toml")
+    assert prof.joint_names == robot.joint_names == cfg.joint_names
+    assert prof.sensors.encoder_counts == 65536 * 100  # the URDFs state no reduction above 1
+    kp, ki = np.asarray(cfg.nric.Kp), np.asarray(cfg.nric.KI)
+    assert np.all(kp ** 2 > 2 * ki)
+    kc = np.asarray(cfg.nric.K) + 1 / np.asarray(cfg.nric.gamma) ** 2
+    rb = RigidBody(robot)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q = rng.uniform(np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi))
+        m_eff = 1 / np.diag(np.linalg.inv(rb.mass_matrix(q)))
+        assert np.all(kc / cfg.control_rate_hz / m_eff <= 0.5 * 1.05)
+    bundled = tomllib.loads((tmp_path / "bcfe.toml").read_text())
+    from bcfe_tools.paths import data_dir
+
+    assert bundled == tomllib.loads((data_dir() / "configs" / f"{name}_default.toml").read_text())
+    assert tomllib.loads((tmp_path / "plant.toml").read_text()) == tomllib.loads(
+        (data_dir() / "plants" / f"{name}_default.toml").read_text())
+    assert run_guarded(app, ["init-robot", name, "--out", str(tmp_path)]) == 2  # no silent overwrite
+
+
+def test_every_plant_key_is_documented():
+    """Every key init-robot writes is in docs/plant.md."""
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "plant.md").read_text()
+    prof = tomllib.loads((Path(__file__).resolve().parents[1] / "data" / "plants" / "ur5_default.toml").read_text())
+    keys = set(prof) | {k for t in ("effects", "sensors", "thermal", "plate") for k in prof[t]} | set(
+        next(iter(prof["joints"].values())))
+    missing = [k for k in keys - {"joints", "effects", "sensors", "thermal", "plate"} if f"`{k}`" not in doc]
+    assert not missing
+
+
+def test_sweep_pose_from_gravity_on_the_ur5():
+    """Failure 5: q = 0 holds the UR5's upper arm horizontal (59 N m on the shoulder); the
+    chosen pose brings the shoulder's gravity torque at the sweep centre below 5 % of that,
+    and keeps q = 0 for the joints already upright there (the first joint, the Indy7's)."""
+    robot = load_robot("ur5")
+    rb = RigidBody(robot)
+    k = robot.joint_index("shoulder_lift_joint")
+    q0 = np.zeros(robot.n)
+    q = sweep_pose(robot, rb, k)
+    assert abs(rb.gravity(q0)[k]) > 50
+    assert abs(rb.gravity(q)[k]) < 0.05 * abs(rb.gravity(q0)[k])
+    assert np.all(q >= robot.lower) and np.all(q <= robot.upper)
+    np.testing.assert_array_equal(sweep_pose(robot, rb, 0), q0)
+    indy = load_robot("indy7")
+    irb = RigidBody(indy)
+    for j in range(indy.n):
+        np.testing.assert_array_equal(sweep_pose(indy, irb, j), np.zeros(indy.n))
+
+
+def test_plateaus_that_do_not_settle_are_found():
+    """Failure 6: a plateau measured beyond the velocity limit, or far off a fast reference, is
+    reported; slow stick-slip plateaus are left to the plateau detector."""
+    ref = plateau_reference(SweepDesign(n_speeds=4), 3.15, 0.001)
+    assert unsettled_levels(ref, ref.dq.copy(), 3.15) == []
+    racing = ref.dq * 3.5  # a wound-up loop
+    bad = unsettled_levels(ref, racing, 3.15)
+    assert bad and max(bad) == pytest.approx(np.abs(ref.dq).max())
+    slow = ref.dq.copy()
+    slow[np.abs(ref.dq) < 0.01] = 0.0  # stuck at the slowest speed
+    assert unsettled_levels(ref, slow, 3.15) == []
+
+
+def test_speeds_4_on_the_ur5_never_fits_plateaus_beyond_the_limit(tmp_path):
+    """Failure 6 end to end: `--speeds 4` either fits plateaus all within the velocity limit or
+    refuses the joint with one line (exit 2) — never fits 8–10 rad/s "plateaus" with exit 0."""
+    out = tmp_path / "id"
+    code = run_guarded(app, ["identify", "--robot", "ur5", "--joints", "wrist_1_joint", "--speeds", "4",
+                             "--centres", "1", "--plateau-s", "0.6", "--out", str(out)])
+    if code == 0:
+        doc = json.loads((out / "identification.json").read_text())
+        j = doc["joints"]["wrist_1_joint"]
+        speeds = [abs(p["velocity"]) for p in j.get("plateaus", [])] if "plateaus" in j else []
+        assert all(v <= 3.2 * 1.05 for v in speeds)
+        assert doc["sweep"]["wrist_1_joint"]["unsettled_speeds"] == []
+    else:
+        assert code == 2 and not out.exists()
+
+
+def test_plant_demo_starts_a_7_joint_arm_inside_its_limits():
+    """Failure 5: the Panda's demo sine stays 0.1 rad inside every joint range."""
+    from bcfe_tools.plant.demo import run_demo
+    from bcfe_tools.robots.defaults import profile_for
+
+    robot = load_robot("panda")
+    run = run_demo(robot, load_profile(profile_for("panda", None)), seconds=0.2)
+    assert np.all(run.q_ref >= robot.lower + 0.1 - 1e-9) and np.all(run.q_ref <= robot.upper - 0.1 + 1e-9)
+
+
+def test_run_on_a_small_urdf_is_one_line(tmp_path, capsys):
+    """Failure 7: `bcfe run` with a config for an arm the scenarios cannot drive is one error line."""
+    from tests.test_robot_urdf import _urdf
+
+    p = tmp_path / "arm.urdf"
+    p.write_text(_urdf())
+    assert run_guarded(app, ["init-robot", str(p), "--out", str(tmp_path / "cfg")]) == 0
+    code = run_guarded(app, ["run", "--config", str(tmp_path / "cfg"), "--scenario", "exp1", "--duration", "0.1",
+                             "--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "at least 6 joints" in err and "Traceback" not in err
+
+
+@pytest.mark.slow
+def test_ur5_end_to_end(tmp_path):
+    """identify (two joints, few speeds) → fit-bound (no --gains) → run exp1 and exp2 shortened
+    on the UR5 from example-robot-data, with no hand-written file; the fitted Coulomb levels
+    are within 10 % of the generic profile's truth and the bounded run tracks within 1.5× of
+    nric."""
+    ident, fb = tmp_path / "id", tmp_path / "fb"
+    assert run_guarded(app, ["identify", "--robot", "ur5", "--joints", "shoulder_pan_joint,wrist_1_joint",
+                             "--speeds", "6", "--plateau-s", "0.6", "--centres", "1", "--out", str(ident)]) == 0
+    doc = json.loads((ident / "identification.json").read_text())
+    truth = load_profile("ur5_default").joints
+    for j in ("shoulder_pan_joint", "wrist_1_joint"):
+        assert doc["joints"][j]["lugre"]["Fc"] == pytest.approx(truth[j].Fc, rel=0.1)
+    assert run_guarded(app, ["fit-bound", str(ident), "--out", str(fb), "--no-plots"]) == 0
+    for sc in ("exp1", "exp2"):
+        out = tmp_path / sc
+        assert run_guarded(app, ["run", "--config", str(fb), "--scenario", sc, "--duration", "3", "--no-traces",
+                                 "--out", str(out)]) == 0
+        runs = {r["run"]: r for r in json.loads((out / "metrics.json").read_text())["runs"]}
+        if sc == "exp1":
+            assert runs["bounded-a15"]["rms_position_error_m"] <= 1.5 * runs["nric"]["rms_position_error_m"]
