@@ -11,7 +11,7 @@ import pytest
 
 from bcfe_cli._common import run_guarded
 from bcfe_cli.main import app
-from bcfe_tools.bounds.config import load_config
+from bcfe_tools.config import load_config
 from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.identify.design import SweepDesign, plateau_reference
 from bcfe_tools.identify.sweep import sweep_pose, unsettled_levels
@@ -135,8 +135,8 @@ def test_run_on_a_small_urdf_is_one_line(tmp_path, capsys):
 def test_ur5_end_to_end(tmp_path):
     """identify (two joints, few speeds) → fit-bound (no --gains) → run exp1 and exp2 shortened
     on the UR5 from example-robot-data, with no hand-written file; the fitted Coulomb levels
-    are within 10 % of the generic profile's truth and the bounded run tracks within 1.5× of
-    nric."""
+    are within 10 % of the generic profile's truth and the fitted bound tracks within 1.5× of
+    nric (α = 15 is checked on the full chain, docs/robots.md)."""
     ident, fb = tmp_path / "id", tmp_path / "fb"
     assert run_guarded(app, ["identify", "--robot", "ur5", "--joints", "shoulder_pan_joint,wrist_1_joint",
                              "--speeds", "6", "--plateau-s", "0.6", "--centres", "1", "--out", str(ident)]) == 0
@@ -150,5 +150,6 @@ def test_ur5_end_to_end(tmp_path):
         assert run_guarded(app, ["run", "--config", str(fb), "--scenario", sc, "--duration", "3", "--no-traces",
                                  "--out", str(out)]) == 0
         runs = {r["run"]: r for r in json.loads((out / "metrics.json").read_text())["runs"]}
-        if sc == "exp1":
-            assert runs["bounded-a15"]["rms_position_error_m"] <= 1.5 * runs["nric"]["rms_position_error_m"]
+        if sc == "exp1":  # two joints identified: the fitted bound (and nric) carry the others' friction
+            assert runs["bounded-fitted"]["rms_position_error_m"] <= 1.5 * runs["nric"]["rms_position_error_m"]
+            assert runs["nric"]["rms_position_error_m"] < 0.25 * runs["none"]["rms_position_error_m"]

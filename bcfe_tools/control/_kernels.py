@@ -14,7 +14,8 @@ Packed arrays, their rows named by the constants below (one prefix per array):
              dt [s], sign width [rad/s], manipulability threshold w0, μ²_max, compensate flag
              (1: nominal plant, eq. (3) and feed-forward; 0: nominal controller on the
              measured state), feed-forward-at-nominal flag.
-  X  (N_X_ROWS, n) state, diagnostics of the last tick and work rows (X_...).
+  X  (N_X_ROWS, n) state, diagnostics of the last tick and work rows (X_...), and the
+             null-space posture q_post [rad] (X_POSTURE; arms with n > 6).
 """
 from __future__ import annotations
 
@@ -42,7 +43,8 @@ N_P_ROWS = P_BOUND_ROWS + 1
 X_QN, X_DQN, X_INTEGRAL, X_Q_GOOD = range(4)                                  # q_n, q̇_n, ∫e_rn, last good q
 X_TAU, X_TAU_C, X_TAU_A, X_TO_REAL, X_TO_NOMINAL, X_BOUND, X_TAU_FF = range(4, 11)  # [N m]
 X_NEXT_TAU, X_NEXT_TO_NOMINAL, X_NEXT_QN, X_NEXT_DQN, X_QDD = range(11, 16)   # work rows
-N_X_ROWS = 16
+X_POSTURE = 16        # q_post [rad] of the null-space posture task (n > 6), set at reset
+N_X_ROWS = 17
 # G (4, 6): rows G_MD, G_KD, G_BD (eq. 8 diagonals), row G_SCALARS holds the SC_ entries
 G_MD, G_KD, G_BD, G_SCALARS = range(4)
 SC_DT, SC_SIGN_WIDTH, SC_MANIP_THRESHOLD, SC_MU2_MAX, SC_COMPENSATE, SC_FF_NOMINAL = range(6)
@@ -189,6 +191,54 @@ def task_qdd(J, Jdq, p, R, dq_n, pd, Rd, vd, ad, TG, w0, mu2max, qdd):
 
 
 @njit(cache=True)
+def null_space_qdd(M, J, q, dq, qpost, P, qdd):
+    """Add the null-space posture task of a redundant arm (n > 6) to the eq. (8) acceleration.
+
+    y = −k_p (q − q_post) − k_v q̇ (the joint-space gains of eq. (7), [1/s²], [1/s]) is
+    projected with the dynamically consistent null-space projector (Khatib 1987):
+        q̈_null = (I − J̄ J) y,   J̄ = M⁻¹ Jᵀ (J M⁻¹ Jᵀ)⁻¹,
+    i.e. the torque τ_null = M q̈_null = (I − Jᵀ J̄ᵀ) M y, which leaves the task acceleration
+    J q̈ untouched (J J̄ = I). Without it the arm's self-motion is undamped.
+    """
+    n = q.shape[0]
+    L = np.zeros((n, n))
+    if cholesky(M, L) < 0.0:
+        return
+    y = np.empty(n)
+    for i in range(n):
+        y[i] = -P[P_JOINT_KP, i] * (q[i] - qpost[i]) - P[P_JOINT_KV, i] * dq[i]
+    Z = np.empty((n, 6))  # M⁻¹ Jᵀ
+    col = np.empty(n)
+    for k in range(6):
+        for i in range(n):
+            col[i] = J[k, i]
+        cho_solve(L, col, col)
+        for i in range(n):
+            Z[i, k] = col[i]
+    A = np.empty((6, 6))  # J M⁻¹ Jᵀ
+    s = np.empty(6)
+    for a in range(6):
+        acc = 0.0
+        for i in range(n):
+            acc += J[a, i] * y[i]
+        s[a] = acc
+        for b in range(6):
+            acc = 0.0
+            for i in range(n):
+                acc += J[a, i] * Z[i, b]
+            A[a, b] = acc
+    LA = np.zeros((6, 6))
+    if cholesky(A, LA) <= 0.0:
+        return
+    cho_solve(LA, s, s)
+    for i in range(n):
+        acc = y[i]
+        for k in range(6):
+            acc -= Z[i, k] * s[k]
+        qdd[i] += acc
+
+
+@njit(cache=True)
 def joint_qdd(q_n, dq_n, qd, dqd, ddqd, P, qdd):
     """Eq. (7) acceleration: q̈ = q̈_d + k_v (q̇_d − q̇_n) + k_p (q_d − q_n)."""
     for i in range(q_n.shape[0]):
@@ -301,6 +351,8 @@ def tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, q, dq, P, B, G, X):
     qdd = X[X_QDD]
     dq_c = X[X_DQN] if G[G_SCALARS, SC_COMPENSATE] != 0.0 else dq
     task_qdd(J, Jdq, p, R, dq_c, pd, Rd, vd, ad, G, G[G_SCALARS, SC_MANIP_THRESHOLD], G[G_SCALARS, SC_MU2_MAX], qdd)
+    if q.shape[0] > 6:  # redundant arm: null-space posture task (6-joint arms skip it)
+        null_space_qdd(M, J, X[X_QN] if G[G_SCALARS, SC_COMPENSATE] != 0.0 else q, dq_c, X[X_POSTURE], P, qdd)
     return finish(M, b, qdd, q, dq, P, B, G, X)
 
 

@@ -58,7 +58,7 @@ class BoundedNric:
         compensate: True: nominal plant, eq. (3) and the friction feed-forward; False: the
             nominal controller alone on the measured state (no feed-forward, no
             compensation; ``bound`` unused).
-        space: ``task`` (eq. 8, needs 6 joints) or ``joint`` (eq. 7).
+        space: ``task`` (eq. 8; needs ≥ 6 joints, with a null-space posture task above 6) or ``joint`` (eq. 7).
         dt: control period [s]; None: 1 / cfg.control_rate_hz.
         sign_width: feed-forward sign smoothing tanh(q̇/width) [rad/s].
         ff_velocity: velocity the feed-forward is evaluated at: ``measured`` q̇_r or ``nominal`` q̇_n.
@@ -82,8 +82,8 @@ class BoundedNric:
             raise ConfigError(f"config joints ({', '.join(cfg.joint_names)}) do not match robot "
                               f"'{robot.name}' joints ({', '.join(robot.joint_names)})")
         n = robot.n
-        if space == "task" and n != 6:
-            raise ConfigError(f"task-space control (eq. 8) needs a 6-joint arm; robot '{robot.name}' has {n} "
+        if space == "task" and n < 6:
+            raise ConfigError(f"task-space control (eq. 8) needs at least 6 joints; robot '{robot.name}' has {n} "
                               "(use space='joint')")
         dt = 1.0 / float(cfg.control_rate_hz) if dt is None else float(dt)
         if not (math.isfinite(dt) and dt > 0):
@@ -166,6 +166,7 @@ class BoundedNric:
             check_sampling(self.sampling_ratio(q), self._P[kern.P_AUX_GAIN], self.dt, self.robot.joint_names)
         self._X[:] = 0.0
         self._X[kern.X_QN], self._X[kern.X_DQN], self._X[kern.X_Q_GOOD] = q, dq, q
+        self._X[kern.X_POSTURE] = q  # posture of the null-space task (n > 6): the reset configuration
         self._fault = False
         self._ready = True
         self._checked = False

@@ -200,7 +200,7 @@ def profile_for(robot_spec: str, plant: str | None) -> str:
     bundled ``<robot>_default``, else the generic profile of :func:`generic_files`."""
     if plant is not None:
         return plant
-    from bcfe_tools.plant.profile import bundled_profiles
+    from bcfe_tools.config.profile import bundled_profiles
     from bcfe_tools.robot import load_robot
 
     robot = load_robot(robot_spec)

@@ -50,13 +50,8 @@ class Exp2(Scenario):
         o = rect.options(robot, **options)
         path, start = rect.start_pose(robot, o.speed)
         R = np.array(rect.TCP_ROTATION)
-        corner = path.corners[int(np.argmin(path.corners[:, 2]))]
-        q_low = solve_ik(RigidBody(robot), corner, R, start.q0).q
-        top = rect.tool_lowest_point(robot, q_low) + o.plate_intrusion
         pl = rect.placement(robot, o.speed)  # the paper's plate, moved and scaled with the rectangle
-        c, sc = path.corners[0], pl.scale
-        plate = Plate(pos=np.array([c[0], c[1] + 0.01 * sc, top - 0.005]),
-                      half_size=np.array([0.10 * sc, 0.09 * sc, 0.005]))
+        plate = rect.plate_for(robot, RigidBody(robot), path, start.q0, pl.scale, o.plate_intrusion)
         push = Push(t_start=path.t_end + 1.0, duration=o.push_duration, force=np.array(o.push_force), ramp=0.2)
         return Setup(self.name, path, R, start, duration=push.t_release + 3.0, plate=plate, push=push)
 

@@ -67,7 +67,8 @@ def options(robot: Robot, **given) -> Options:
 
 
 def tool_lowest_point(robot: Robot, q: np.ndarray) -> float:
-    """Lowest height [m] of the geoms (spheres, capsules) on the body carrying the TCP at q.
+    """Lowest height [m] of the geoms (spheres, capsules, meshes by their bounding box) on the
+    body carrying the TCP, and the bodies welded to it, at q.
 
     This is what touches a plate under the tool (on the bundled Indy7 the link6 capsule's
     end, radius 0.045 m, reaches lower than the ``tool`` sphere). Robot model only.
@@ -81,7 +82,14 @@ def tool_lowest_point(robot: Robot, q: np.ndarray) -> float:
     sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, robot.tcp_frame)
     body = int(m.site_bodyid[sid]) if sid >= 0 else m.nbody - 1
     low = np.inf
-    for g in np.flatnonzero(m.geom_bodyid == body):
+    # every geom rigidly attached to the TCP's body (a URDF's links welded to the last link)
+    welded = np.flatnonzero(m.body_weldid == m.body_weldid[body])
+    for g in np.flatnonzero(np.isin(m.geom_bodyid, welded)):
+        if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:  # its bounding box in the geom frame
+            R = d.geom_xmat[g].reshape(3, 3)
+            c, h = m.geom_aabb[g, :3], m.geom_aabb[g, 3:]
+            low = min(low, float((d.geom_xpos[g] + R @ c)[2] - np.abs(R[2]) @ h))
+            continue
         c, r = d.geom_xpos[g], m.geom_size[g]
         if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE:
             low = min(low, c[2] - r[0])
@@ -156,6 +164,56 @@ def _candidates(body: RigidBody, speed: float):
                     yield path, q, scale
 
 
+PLATE_INTRUSION = 0.020  # [m] the default of Options.plate_intrusion
+
+
+def plate_for(robot: Robot, body: RigidBody, path: RectanglePath, q0: np.ndarray, scale: float,
+              intrusion: float = PLATE_INTRUSION):
+    """Exp2's plate for this placement: the paper's 0.20 × 0.18 × 0.01 m box (× ``scale`` in
+    x, y) under the first part of the lower edge, its top ``intrusion`` [m] above the lowest
+    point of the tool at the lower corner (:func:`tool_lowest_point`)."""
+    from bcfe_tools.plant.scene import Plate
+    from bcfe_tools.scenarios.ik import solve_ik
+
+    R = np.array(TCP_ROTATION)
+    corner = path.corners[int(np.argmin(path.corners[:, 2]))]
+    q_low = solve_ik(body, corner, R, q0).q
+    top = tool_lowest_point(robot, q_low) + intrusion
+    c = path.corners[0]
+    return Plate(pos=np.array([c[0], c[1] + 0.01 * scale, top - 0.005]),
+                 half_size=np.array([0.10 * scale, 0.09 * scale, 0.005]))
+
+
+def clear_of_plate(robot: Robot, body: RigidBody, path: RectanglePath, q0: np.ndarray, scale: float,
+                   points: int = 60) -> bool:
+    """True when, along the rectangle (IK walked from ``q0`` through ``points`` points), only
+    the tool (the TCP's body and the bodies welded to it) touches Exp2's plate. On the UR5 the
+    paper's corner puts the forearm through the plate (4.7 kN at t = 0) without this check."""
+    import mujoco
+
+    from bcfe_tools.config.profile import PlateMaterial
+    from bcfe_tools.plant.scene import Scene, build_model
+    from bcfe_tools.scenarios.ik import solve_ik
+
+    plate = plate_for(robot, body, path, q0, scale)
+    m = build_model(robot, Scene(plate=plate), PlateMaterial(), 0.001)
+    d = mujoco.MjData(m)
+    pid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "bcfe_plate")
+    sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, robot.tcp_frame)
+    tool = m.body_weldid[m.site_bodyid[sid]]
+    R = np.array(TCP_ROTATION)
+    q = np.asarray(q0, float)
+    for p in path.sample_many(np.linspace(0.0, path.t_end, points)):
+        q = solve_ik(body, p, R, q).q
+        d.qpos[:] = q
+        mujoco.mj_forward(m, d)
+        for c in d.contact[:d.ncon]:
+            other = c.geom2 if c.geom1 == pid else (c.geom1 if c.geom2 == pid else -1)
+            if other >= 0 and m.body_weldid[m.geom_bodyid[other]] != tool and c.dist < 0.005:
+                return False
+    return True
+
+
 @functools.lru_cache(maxsize=4)
 def _start_pose(robot_path: str, tcp: str, speed: float) -> Placement:
     from bcfe_tools.robot import load_robot
@@ -166,13 +224,17 @@ def _start_pose(robot_path: str, tcp: str, speed: float) -> Placement:
     for k, (path, seed, scale) in enumerate(_candidates(body, speed)):
         pts = path.sample_many(np.linspace(0.0, path.t_end, 400))
         try:
-            return Placement(path, start_configuration(body, pts, R, seed), scale, k)
+            start = start_configuration(body, pts, R, seed)
         except RunError as exc:
             last = exc
+            continue
+        if clear_of_plate(body.robot, body, path, start.q0, scale):
+            return Placement(path, start, scale, k)
+        last = RunError(f"placement {k}: a link other than the tool touches Exp2's plate")
         if k > 300:
             break
     raise RunError(f"{robot_path}: no placement of the rectangle in the workspace passes the IK checks "
-                   f"(Jacobian conditioning, joint-limit margins); last: {last}")
+                   f"(Jacobian conditioning, joint-limit margins, only the tool on Exp2's plate); last: {last}")
 
 
 def start_pose(robot: Robot, speed: float) -> tuple[RectanglePath, StartPose]:

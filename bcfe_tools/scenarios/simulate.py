@@ -27,6 +27,22 @@ from bcfe_tools.scenarios.trace import RunSpec, Trace
 FF_VELOCITY = "nominal"
 
 
+def arm_bound(bound, robot: Robot):
+    """The scenarios' constant bounds α·w for this arm: α is Indy7-equivalent (the paper's
+    values 5–30 N m) and scaled by the arm's payload class (:func:`rectangle.force_scale`,
+    1 on the Indy7, 0.35 on the UR5, 0.20 on the Panda); w = 1 for joints with ≥ 30 % of the
+    largest effort limit, else 0.5 (the paper's 1,1,1,.5,.5,.5 on the Indy7). Other bounds
+    and explicit weights pass unchanged."""
+    from bcfe_tools.control.bound import ConstantBound
+    from bcfe_tools.robots.defaults import default_weights
+    from bcfe_tools.scenarios.rectangle import force_scale
+
+    if not isinstance(bound, ConstantBound) or bound.weights is not None:
+        return bound
+    s = force_scale(robot)
+    return ConstantBound(bound.alpha, tuple(s * w for w in default_weights(robot)))
+
+
 def make_scene(scenario: Setup, ideal: bool):
     """The plant scene of a scenario (free space for the ideal motion)."""
     from bcfe_tools.plant import Scene
@@ -86,7 +102,7 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
     plant = Plant(robot, profile, seed=seed, scene=make_scene(scenario, spec.ideal), ideal=spec.ideal)
     with warnings.catch_warnings(record=True) as caught:  # kept in the trace, reported once by the runner
         warnings.simplefilter("always")
-        ctrl = BoundedNric(robot, cfg, bound=spec.bound, compensate=spec.compensate, space="task", dt=dt,
+        ctrl = BoundedNric(robot, cfg, bound=arm_bound(spec.bound, robot), compensate=spec.compensate, space="task", dt=dt,
                            ff_velocity=ff_velocity)
         m = plant.reset(scenario.q0)
         ctrl.reset(m.q, m.dq)
