@@ -153,3 +153,53 @@ def test_ur5_end_to_end(tmp_path):
         if sc == "exp1":  # two joints identified: the fitted bound (and nric) carry the others' friction
             assert runs["bounded-fitted"]["rms_position_error_m"] <= 1.5 * runs["nric"]["rms_position_error_m"]
             assert runs["nric"]["rms_position_error_m"] < 0.25 * runs["none"]["rms_position_error_m"]
+
+
+@pytest.mark.slow
+def test_panda_end_to_end(tmp_path):
+    """The 7-joint Panda: identify (two joints, few speeds) → fit-bound → run exp1 and exp2
+    shortened, in task space with the null-space posture task (issue 11, failure 7: a 7-joint
+    arm was refused); the posture keeps the arm's self-motion small."""
+    ident, fb = tmp_path / "id", tmp_path / "fb"
+    assert run_guarded(app, ["identify", "--robot", "panda", "--joints", "panda_joint1,panda_joint7",
+                             "--speeds", "6", "--plateau-s", "0.6", "--centres", "1", "--out", str(ident)]) == 0
+    assert run_guarded(app, ["fit-bound", str(ident), "--out", str(fb), "--no-plots"]) == 0
+    for sc in ("exp1", "exp2"):
+        out = tmp_path / sc
+        assert run_guarded(app, ["run", "--config", str(fb), "--scenario", sc, "--duration", "3", "--no-traces",
+                                 "--mode", "nric", "--out", str(out)]) == 0
+        doc = json.loads((out / "metrics.json").read_text())
+        (run,) = [r for r in doc["runs"] if r["run"] == "nric"]
+        assert run["rms_position_error_m"] < 0.005
+
+
+def test_constant_bound_weights_are_sized_to_the_arm():
+    """Failure 4: --weights defaults to one value per joint of the arm (the paper's on the Indy7)."""
+    from bcfe_tools.robots.defaults import default_weights
+
+    assert default_weights(load_robot("indy7")) == (1.0, 1.0, 1.0, 0.5, 0.5, 0.5)
+    assert default_weights(load_robot("ur5")) == (1.0, 1.0, 1.0, 0.5, 0.5, 0.5)
+    assert default_weights(load_robot("panda")) == (1.0, 1.0, 1.0, 1.0, 0.5, 0.5, 0.5)
+
+
+def test_null_space_task_leaves_the_task_acceleration_alone():
+    """The posture term q̈_null = (I − J̄ J) y (Khatib 1987) has J q̈_null = 0 and, with y a
+    pure self-motion, passes it through: checked against numpy on the Panda."""
+    from bcfe_tools.control import _kernels as K
+
+    robot = load_robot("panda")
+    rb = RigidBody(robot)
+    rng = np.random.default_rng(5)
+    q = rng.uniform(robot.lower + 0.3, robot.upper - 0.3)
+    dq = rng.normal(size=7) * 0.1
+    qpost = q + rng.normal(size=7) * 0.2
+    P = np.zeros((K.N_P, 7))
+    P[K.JKP], P[K.JKV] = 49.0, 9.8
+    M, J = rb.mass_matrix(q), rb.tcp_jacobian(q)
+    out = np.zeros(7)
+    K.null_space_qdd(M, J, q, dq, qpost, P, out)
+    y = -49.0 * (q - qpost) - 9.8 * dq
+    Minv = np.linalg.inv(M)
+    Jbar = Minv @ J.T @ np.linalg.inv(J @ Minv @ J.T)
+    np.testing.assert_allclose(out, (np.eye(7) - Jbar @ J) @ y, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(J @ out, 0.0, atol=1e-9)

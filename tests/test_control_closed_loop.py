@@ -137,9 +137,9 @@ def test_reset_refuses_a_sampled_loop_that_cannot_be_stable(one_dof):
 
 
 def test_task_space_needs_six_joints(one_dof):
-    """A task-space controller for a 1-joint robot is refused with a ConfigError."""
+    """A task-space controller for a 1-joint robot (fewer than 6 joints) is refused with a ConfigError."""
     robot, cfg = one_dof
-    with pytest.raises(ConfigError, match="needs a 6-joint arm"):
+    with pytest.raises(ConfigError, match="needs at least 6 joints"):
         BoundedNric(robot, cfg, space="task")
 
 
