@@ -90,8 +90,9 @@ def check_options(coverage: float, margin: float, confidence: float, bins: int, 
     need(0 < slack <= 1, "--slack", slack, "a number in (0, 1]")
     if constant is not None:
         need(0 <= constant <= MAX_CONSTANT, "--constant", constant, f"a finite α in [0, {MAX_CONSTANT:g}] N m")
-    bad = [w for w in weights if not 0 <= w <= MAX_MARGIN]
-    need(not bad, "--weights", ",".join(f"{w:g}" for w in weights), f"finite numbers in [0, {MAX_MARGIN:g}]")
+    if weights is not None:  # None: sized to the arm later
+        bad = [w for w in weights if not 0 <= w <= MAX_MARGIN]
+        need(not bad, "--weights", ",".join(f"{w:g}" for w in weights), f"finite numbers in [0, {MAX_MARGIN:g}]")
 
 
 def _gains_config(robot: str, gains: str | os.PathLike | None) -> ControllerConfig:
