@@ -10,7 +10,6 @@ import typer
 from rich.table import Table
 
 from bcfe_cli._common import console
-from bcfe_tools.config.controller import PAPER_WEIGHTS
 
 
 def _v(x: float) -> str:

@@ -197,8 +197,8 @@ def test_null_space_task_leaves_the_task_acceleration_alone():
     q = rng.uniform(robot.lower + 0.3, robot.upper - 0.3)
     dq = rng.normal(size=7) * 0.1
     qpost = q + rng.normal(size=7) * 0.2
-    P = np.zeros((K.N_P, 7))
-    P[K.JKP], P[K.JKV] = 49.0, 9.8
+    P = np.zeros((K.N_P_ROWS, 7))
+    P[K.P_JOINT_KP], P[K.P_JOINT_KV] = 49.0, 9.8
     M, J = rb.mass_matrix(q), rb.tcp_jacobian(q)
     out = np.zeros(7)
     K.null_space_qdd(M, J, q, dq, qpost, P, out)

@@ -15,7 +15,6 @@ from typing import NamedTuple
 import numpy as np
 
 from bcfe_tools.config import default_config_path, load_config, save_config
-from bcfe_tools.config.controller import PAPER_WEIGHTS
 from bcfe_tools.bounds.fit import (
     BoundComparison,
     VelocityBound,
