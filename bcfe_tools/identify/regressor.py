@@ -90,10 +90,21 @@ def base_parameters(Y: np.ndarray, tol: float = RANK_TOL) -> BaseParameters:
     return BaseParameters(base.astype(int), dependent, K, scale)
 
 
-def consistent_completion(phi0: np.ndarray, G: np.ndarray, beta: np.ndarray) -> np.ndarray:
-    """The standard parameters nearest to the prior ``phi0`` (least-norm change) whose base
-    parameters are ``beta``: φ = φ0 + Gᵀ (G Gᵀ)⁻¹ (β − G φ0)."""
-    return phi0 + G.T @ np.linalg.solve(G @ G.T, beta - G @ phi0)
+def parameter_scale(phi0: np.ndarray, n: int) -> np.ndarray:
+    """A scale per standard parameter: |φ0| with a floor per kind (0.1 kg, 0.01 kg m,
+    1e-3 kg m² for links; 1e-3 kg m² for armatures), so changes are compared relatively."""
+    floor = np.tile([0.1, 0.01, 0.01, 0.01, 1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 1e-3], n)
+    floor = np.concatenate([floor, np.full(phi0.size - 10 * n, 1e-3)])
+    return np.maximum(np.abs(phi0), floor)
+
+
+def consistent_completion(phi0: np.ndarray, G: np.ndarray, beta: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
+    """The standard parameters nearest to the prior ``phi0`` (least change relative to
+    ``scale``, :func:`parameter_scale`) whose base parameters are ``beta``:
+    φ = φ0 + S² Gᵀ (G S² Gᵀ)⁻¹ (β − G φ0), S = diag(scale)."""
+    S2 = np.ones_like(phi0) if scale is None else scale ** 2
+    GS = G * S2[None, :]
+    return phi0 + GS.T @ np.linalg.solve(GS @ G.T, beta - G @ phi0)
 
 
 def physical_consistency(phi: np.ndarray, n: int) -> list[str]:

@@ -41,10 +41,10 @@ from bcfe_tools.identify.nlp import FitResult, covariance, propagated_stderr
 from bcfe_tools.identify.samples import FrictionSamples, PlateauPoint, filtered_ddq
 from bcfe_tools.identify.segments import Plateau, _runs
 
-RATE_HZ = 200.0  # [Hz] rate of the regression after filtering
+RATE_HZ = 100.0  # [Hz] rate of the regression after filtering
 FILTER_HZ = 8.0  # [Hz] zero-phase low-pass on q̇
 REVERSAL_SPEED = 0.03  # [rad/s] slower samples carry no weight
-ITERATIONS = 3
+ITERATIONS = 2
 N_BINS = 12  # velocity bins per direction for the curve's points (plots, LuGre's steady fit)
 MIN_SAMPLES = 200  # weighted samples per joint
 
@@ -143,6 +143,19 @@ def _friction_columns(dq: np.ndarray, logged: list[int]) -> np.ndarray:
     return F.reshape(T * m, 3 * m)
 
 
+def _wls(A: np.ndarray, y: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Weighted least squares min Σ w (A x − y)² through the normal equations (columns scaled
+    to unit weighted norm first; the problem's condition number is reported separately)."""
+    sw = np.sqrt(w)
+    As = A * sw[:, None]
+    sc = np.linalg.norm(As, axis=0)
+    sc = np.where(sc > 0, sc, 1.0)
+    As = As / sc
+    G = As.T @ As
+    x = np.linalg.lstsq(G, As.T @ (y * sw), rcond=1e-13)[0]
+    return x / sc
+
+
 def _static_columns(v: np.ndarray, p: dict) -> np.ndarray:
     """∂τ_f/∂(Fc, Fv1, Fv2, b) of the static model with offset at velocities v (T, 4)."""
     sg, av = np.sign(v), np.abs(v)
@@ -199,8 +212,7 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
     A = np.hstack([YB, F])
     x = np.zeros(A.shape[1])
     for _ in range(2):  # linear stage, twice: the second with σ_τ from the first's residual
-        sw = np.sqrt(w)
-        x, *_ = np.linalg.lstsq(A * sw[:, None], y * sw, rcond=None)
+        x = _wls(A, y, w)
         r = y - A @ x
         for i in range(m):
             ri = r[i::m][moving[i::m]]
@@ -218,8 +230,7 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
             fit = fit_static(v_rows[i::m][sel], resid[i::m][sel], nm, offset=True, weights=w[i::m][sel])
             fits[nm] = fit
             fr[i::m] = _static_torque(v_rows[i::m], fit.params, fit.extra.get("offset", 0.0))
-        sw = np.sqrt(w)
-        beta, *_ = np.linalg.lstsq(YB * sw[:, None], (y - fr) * sw, rcond=None)
+        beta = _wls(YB, y - fr, w)
     # standard errors of everything from the joint Jacobian
     cols = [YB]
     for i, nm in enumerate(names):
@@ -250,7 +261,7 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
         static = FitResult("static", f0.params, {"Fc": float(s4[0]), "Fv1": float(s4[1]), "Fv2": float(s4[2])},
                            fit_rms[nm], int(sel.sum()), f0.status, f0.iterations, extra=extra)
         joints[nm] = _joint_result(JointIdentification, nm, P, i, m, y, YB, beta, static, w, robot)
-    phi = reg.consistent_completion(phi0, base.full_map(phi0.size), beta)
+    phi = reg.consistent_completion(phi0, base.full_map(phi0.size), beta, reg.parameter_scale(phi0, n))
     report = InertialReport(n_standard=int(phi0.size), n_base=int(nb), condition=cond, correction_rms=corr_rms,
                             prior_rms=prior_rms, fit_rms=fit_rms,
                             relative_correction=float(np.linalg.norm(beta - beta0) / max(np.linalg.norm(beta0), 1e-300)),

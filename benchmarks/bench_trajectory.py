@@ -1,0 +1,128 @@
+"""Trajectory-mode acceptance (issue 10, part C): a Fourier excitation of the bundled Indy7
+plant, identified with the true model and with a model whose link masses and COMs are
+perturbed by ±20 %, against the plateau sweeps of the same plant.
+
+    python benchmarks/bench_trajectory.py [--duration 30] [--seed 0] [--sweep-dir DIR]
+
+Prints, per joint: the excited speed range (REVERSAL_SPEED to the 99th percentile of |q̇|),
+the largest relative difference of the static friction curve from the sweep's over that
+range, with the true and with the perturbed model (targets 5 % and 10 %), and the
+trajectory fit's inertial correction and condition number. The sweep identification is run
+once (default design, all joints) unless --sweep-dir names an existing identify folder.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def perturbed_model(robot, rel: float, seed: int):
+    """The robot's pinocchio model with every link mass and COM lever scaled by 1 ± U(0, rel)
+    (sign random; the rotational inertia about the COM kept)."""
+    import pinocchio as pin
+
+    rng = np.random.default_rng(seed)
+    model = robot.pinocchio_model()
+    for i in range(1, model.njoints):
+        In = model.inertias[i]
+        fm = 1 + rel * rng.choice([-1, 1]) * rng.uniform(0.5, 1.0)
+        fc = 1 + rel * rng.choice([-1, 1]) * rng.uniform(0.5, 1.0)
+        model.inertias[i] = pin.Inertia(In.mass * fm, In.lever * fc, In.inertia)
+    return model
+
+
+def curve_error(p_traj: dict, p_ref: dict, lo: float, hi: float) -> float:
+    """max over |q̇| in [lo, hi] of |F_traj − F_ref| / |F_ref| (static model curves)."""
+    from bcfe_tools.friction import static_friction
+
+    v = np.geomspace(lo, hi, 200)
+    a = static_friction(v, p_traj["Fc"], p_traj["Fv1"], p_traj["Fv2"])
+    b = static_friction(v, p_ref["Fc"], p_ref["Fv1"], p_ref["Fv2"])
+    return float(np.max(np.abs(a - b) / np.abs(b)))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--duration", type=float, default=30.0)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--sweep-dir", type=Path, default=None)
+    ap.add_argument("--joints", default=None, help="comma-separated subset (default: all)")
+    args = ap.parse_args()
+
+    from bcfe_cli._common import run_guarded
+    from bcfe_cli.main import app
+    from bcfe_tools.identify.excitation import Excitation, run_excitation
+    from bcfe_tools.identify.log import Log
+    from bcfe_tools.identify.trajectory import REVERSAL_SPEED, identify_trajectory
+    from bcfe_tools.plant import load_profile
+    from bcfe_tools.robot import load_robot
+
+    robot = load_robot("indy7")
+    profile = load_profile("indy7_default")
+    names = list(robot.joint_names) if args.joints is None else args.joints.split(",")
+    sweep_dir = args.sweep_dir
+    if sweep_dir is None or not (sweep_dir / "identification.json").is_file():
+        sweep_dir = sweep_dir or Path("runs") / "bench_trajectory" / "sweep"
+        t0 = time.perf_counter()
+        code = run_guarded(app, ["identify", "--seed", str(args.seed), "--joints", ",".join(names),
+                                 "--out", str(sweep_dir), "--overwrite"] if _has_overwrite() else
+                           ["identify", "--seed", str(args.seed), "--joints", ",".join(names), "--out", str(sweep_dir)])
+        if code != 0:
+            raise SystemExit(f"sweep identification failed ({code})")
+        print(f"sweeps: {time.perf_counter() - t0:.0f} s")
+    ref = json.loads((sweep_dir / "identification.json").read_text())["joints"]
+    t0 = time.perf_counter()
+    log = run_excitation(robot, profile, Excitation(duration=args.duration, seed=args.seed), seed=args.seed)
+    log = Log(t=log.t, joints={n: log.joints[n] for n in names})
+    print(f"excitation: {args.duration:g} s simulated in {time.perf_counter() - t0:.0f} s")
+    rows = {}
+    reports = {}
+    for label, model in (("true", None), ("perturbed", perturbed_model(robot, 0.2, args.seed))):
+        t0 = time.perf_counter()
+        joints, rep = identify_trajectory(log, robot, model=model)
+        reports[label] = (rep, time.perf_counter() - t0)
+        for n in names:
+            dq = np.abs(log.joints[n].dq)
+            lo, hi = REVERSAL_SPEED, float(np.percentile(dq, 99))
+            rows.setdefault(n, {"range": (lo, hi)})[label] = (curve_error(joints[n].static.params, ref[n]["static"],
+                                                                          lo, hi), joints[n].static.params)
+    print("\nstatic friction curve vs the plateau sweeps of the same plant, max relative difference over the "
+          "excited speed range")
+    print(f"{'joint':8} {'|q̇| range [rad/s]':>20} {'true model':>11} {'±20 % model':>12}  targets 5 % / 10 %")
+    ok = True
+    for n in names:
+        r = rows[n]
+        e_t, e_p = r["true"][0], r["perturbed"][0]
+        good = e_t <= 0.05 and e_p <= 0.10
+        ok &= good
+        print(f"{n:8} {r['range'][0]:9.3g} – {r['range'][1]:<8.3g} {100 * e_t:10.1f}% {100 * e_p:11.1f}%  "
+              f"{'met' if good else 'NOT met'}")
+    print("\nFc, Fv1, Fv2 [N m, N m, rad/s]: sweep | trajectory (true) | trajectory (perturbed)")
+    for n in names:
+        f = lambda p: f"{p['Fc']:.3g}, {p['Fv1']:.3g}, {p['Fv2']:.3g}"  # noqa: E731
+        print(f"{n:8} {f(ref[n]['static'])} | {f(rows[n]['true'][1])} | {f(rows[n]['perturbed'][1])}")
+    for label, (rep, secs) in reports.items():
+        corr = ", ".join(f"{k} {v:.3g}" for k, v in rep.correction_rms.items())
+        prior = ", ".join(f"{k} {v:.3g}" for k, v in rep.prior_rms.items())
+        print(f"\n{label} model: {rep.n_base} base parameters of {rep.n_standard}, condition number "
+              f"{rep.condition:.3g}, relative base-parameter correction {rep.relative_correction:.3g}, fit {secs:.1f} s")
+        print(f"  inertial correction RMS [N m]: {corr}")
+        print(f"  prior model's torque error RMS [N m]: {prior}")
+        print(f"  physically consistent: {not rep.problems} {'; '.join(rep.problems)}")
+    print("\nacceptance:", "met on every joint" if ok else "NOT met on every joint")
+
+
+def _has_overwrite() -> bool:
+    from bcfe_cli.identify import identify
+
+    import inspect
+
+    return "overwrite" in inspect.signature(identify).parameters
+
+
+if __name__ == "__main__":
+    main()
