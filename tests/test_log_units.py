@@ -97,3 +97,27 @@ def test_units_that_cannot_be_verified_are_warned(tmp_path, capsys):
     """A joint with neither position nor velocity limits: identification runs and warns about units."""
     code, _, err, _, _ = _run(S.sweep(), tmp_path, capsys)
     assert code == 0 and "could not be verified" in err
+
+
+@pytest.mark.parametrize("side,factor", [("joint", 1.0), ("motor", 50.0)])
+def test_motor_current_with_a_torque_constant(tmp_path, capsys, side, factor):
+    """i_<joint> [A] with --torque-constant gives the same fit as the torque column (motor side: × gear ratio 50)."""
+    f = S.sweep()
+    g = f.drop(columns=["tau_spin"])
+    g["i_spin"] = f["tau_spin"] / (0.2 * factor)
+    path = tmp_path / "cur.csv"
+    g.to_csv(path, index=False)
+    capsys.readouterr()
+    code = run_guarded(app, ["identify", "--log", str(path), "--robot", str(S.DATA / "wheel_geared.xml"),
+                             "--out", str(tmp_path / "o"), "--json", "--torque-constant", f"spin=0.2:{side}"])
+    cap = capsys.readouterr()
+    assert code == 0 and "i_spin" in " ".join(cap.err.split())
+    got = json.loads(cap.out)["joints"]["spin"]["static"]
+    assert abs(got["Fc"] - S.TRUTH["Fc"]) < 0.03
+
+
+def test_motor_current_without_a_torque_constant_is_refused(tmp_path, capsys):
+    """An i_<joint> column without --torque-constant is refused naming the option."""
+    f = S.sweep()
+    f = f.rename(columns={"tau_spin": "i_spin"})
+    _refused(f, tmp_path, capsys, "i_spin", "--torque-constant")

@@ -23,6 +23,7 @@ from bcfe_tools.identify import units
 
 REQUIRED = ("q", "dq", "tau")
 OPTIONAL = ("ddq", "temp")
+CURRENT = "i"  # i_<joint> [A]: motor current, with torque constants instead of tau_<joint>
 MIN_SAMPLES = 100
 
 
@@ -208,7 +209,8 @@ def _numeric(frame, col: str, path: Path) -> np.ndarray:
     return values
 
 
-def read_log(path: str | os.PathLike, robot=None, rate: float | None = None) -> Log:
+def read_log(path: str | os.PathLike, robot=None, rate: float | None = None,
+             torque_constant: dict[str, tuple[float, str]] | None = None) -> Log:
     """Read and validate a log file (CSV or Parquet).
 
     Args:
@@ -216,6 +218,9 @@ def read_log(path: str | os.PathLike, robot=None, rate: float | None = None) -> 
         robot: a :class:`~bcfe_tools.robot.Robot`; when given, every logged joint must be one
             of its joints and positions are checked against its limits.
         rate: sample rate [Hz] of a log without a ``t`` column (``--rate``): t = i / rate.
+        torque_constant: joint → (K_t [N m/A], "motor" | "joint") for logs with motor-current
+            columns ``i_<joint>`` [A] instead of ``tau_<joint>``: τ = i K_t (× the model's gear
+            ratio for a motor-side constant).
 
     Raises:
         LogError: missing or unknown columns, unknown joints, NaN/inf, bool or date columns,
@@ -242,9 +247,9 @@ def read_log(path: str | os.PathLike, robot=None, rate: float | None = None) -> 
         if c == "t":
             continue
         prefix, sep, joint = c.partition("_")
-        if not sep or prefix not in REQUIRED + OPTIONAL or not joint:
+        if not sep or prefix not in REQUIRED + OPTIONAL + (CURRENT,) or not joint:
             raise LogError(f"{path}: column '{c}' is not part of the log format "
-                           f"(expected t, q_<joint>, dq_<joint>, tau_<joint>, ddq_<joint>, temp_<joint>)")
+                           f"(expected t, q_<joint>, dq_<joint>, tau_<joint> or i_<joint>, ddq_<joint>, temp_<joint>)")
         if joint not in names:
             names.append(joint)
     if not names:
@@ -256,9 +261,14 @@ def read_log(path: str | os.PathLike, robot=None, rate: float | None = None) -> 
                                f"(its joints: {', '.join(robot.joint_names)})")
     for n in names:
         for p in REQUIRED:
+            if p == "tau" and f"tau_{n}" not in columns and f"{CURRENT}_{n}" in columns:
+                if torque_constant is None or n not in torque_constant:
+                    raise LogError(f"{path}: joint '{n}' has a motor-current column 'i_{n}' but no torque "
+                                   f"constant: give --torque-constant (e.g. {n}=0.1:motor, N m/A)")
+                continue
             if f"{p}_{n}" not in columns:
                 raise LogError(f"{path}: missing column '{p}_{n}' for joint '{n}' "
-                               f"(each joint needs q_, dq_ and tau_ columns)")
+                               f"(each joint needs q_, dq_ and tau_ (or i_ with --torque-constant) columns)")
     if len(frame) < MIN_SAMPLES:
         raise LogError(f"{path}: only {len(frame)} rows; at least {MIN_SAMPLES} samples are needed")
     if rate is not None:
@@ -282,7 +292,18 @@ def read_log(path: str | os.PathLike, robot=None, rate: float | None = None) -> 
         kind = "duplicate" if dt[i - 1] == 0 else "decreasing"
         raise LogError(f"{path}: column 't', {_row_text(path, i)}: {kind} timestamp {t[i]:.6g} s after "
                        f"{t[i - 1]:.6g} s (time must be strictly increasing)")
-    sig = {n: {p: _numeric(frame, f"{p}_{n}", path) for p in REQUIRED} for n in names}
+    sig = {n: {p: _numeric(frame, f"{p}_{n}", path) for p in REQUIRED if f"{p}_{n}" in columns} for n in names}
+    for n in names:
+        if "tau" not in sig[n]:
+            kt, side = torque_constant[n]
+            gear = float(robot.gear_ratio[robot.joint_index(n)]) if (robot is not None and side == "motor") else 1.0
+            if side == "motor" and robot is None:
+                raise LogError(f"{path}: a motor-side torque constant for 'i_{n}' needs the robot model's gear ratio")
+            sig[n]["tau"] = _numeric(frame, f"{CURRENT}_{n}", path) * kt * gear
+            notes.append(f"tau_{n} = i_{n} × {kt:g} N m/A" + (f" × gear ratio {gear:g} (motor side)" if side == "motor"
+                                                                 else " (joint side)"))
+        elif f"{CURRENT}_{n}" in columns:
+            notes.append(f"i_{n} ignored: the log has tau_{n}")
     # the time unit first (a few wrap jumps do not move the median ratio), then the wraps
     ratios = {n: r for n in names if (r := units.derivative_ratio(t, sig[n]["q"], sig[n]["dq"])) is not None}
     scale, unit = units.time_scale(path, ratios)

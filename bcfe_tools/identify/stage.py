@@ -118,9 +118,32 @@ def notices(doc: dict) -> list[Notice]:
     return out
 
 
+def parse_torque_constants(text: str | None, rob) -> dict[str, tuple[float, str]] | None:
+    """'0.1', '0.1:joint' or 'joint0=0.1:motor,joint1=12:joint' → joint → (K_t [N m/A], side);
+    a constant without a joint name holds for every joint; the side defaults to motor."""
+    if text is None:
+        return None
+    out = {}
+    for part in [p.strip() for p in str(text).split(",") if p.strip()]:
+        name, _, val = part.rpartition("=")
+        val, _, side = val.partition(":")
+        side = side or "motor"
+        try:
+            kt = float(val)
+        except ValueError:
+            raise RunError(f"--torque-constant: '{part}' is not [joint=]value[:motor|:joint]") from None
+        if side not in ("motor", "joint") or not (np.isfinite(kt) and kt > 0):
+            raise RunError(f"--torque-constant: '{part}' needs a positive value and :motor or :joint")
+        for j in ([name] if name else rob.joint_names):
+            rob.joint_index(j)  # ModelError naming the known joints
+            out[j] = (kt, side)
+    return out
+
+
 def run_identification(robot: str = "indy7", *, log: str | Path | None = None, joints: Sequence[str] | None = None,
                        pose=None, plant: str | None = None, design: SweepDesign | None = None, seed: int = 0,
-                       method: str = "auto", rate: float | None = None, workers: int = 2,
+                       method: str = "auto", rate: float | None = None, torque_constant: str | None = None,
+                       workers: int = 2,
                        out: str | Path | None = None, overwrite: bool = False, explain: bool = False, root=None,
                        progress: SweepProgress | None = None, status: Status | None = None) -> IdentifyResult:
     """Identify joint friction and write the identify run folder (what `bcfe identify` does).
@@ -135,6 +158,8 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
         design: the sweep protocol (default :class:`SweepDesign()`); seed: sensor-noise seed.
         method: ``auto``, ``plateaus`` or ``trajectory`` (:func:`~.pipeline.identify_log`).
         rate: sample rate [Hz] of a log without a ``t`` column.
+        torque_constant: for ``i_<joint>`` current columns, "K_t" or "joint=K_t[:motor|:joint],…"
+            [N m/A] (:func:`parse_torque_constants`).
         workers: processes for the sweeps and fits (≥ 1).
         out: the output folder (default ``runs/<stamp>/identify`` under ``root``): new, empty,
             or a previous identify output with ``overwrite``.
@@ -164,7 +189,7 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
     if log is not None:
         from bcfe_tools.identify.log import read_log
 
-        data = read_log(log, rob, rate=rate)
+        data = read_log(log, rob, rate=rate, torque_constant=parse_torque_constants(torque_constant, rob))
         if wanted is not None:
             missing = [j for j in wanted if j not in data.joints]
             if missing:
