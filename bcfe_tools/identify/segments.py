@@ -308,7 +308,26 @@ def _scan_piece(t, q, dq, noise):
         cands.append(Candidate(int(a), int(b), float(t[a]), float(t[b - 1]), vel, True))
         prev_stop = b
     cands.sort(key=lambda c: c.start)
-    return plateaus, cands, moving_s
+    return plateaus, _merge_rejected(cands, t, SLOPE_S), moving_s
+
+
+def _merge_rejected(cands: list[Candidate], t: np.ndarray, gap_s: float) -> list[Candidate]:
+    """Join runs of rejected candidates less than ``gap_s`` [s] apart (the fragments of one
+    transient) into one, keeping the reason of the longest fragment."""
+    out: list[Candidate] = []
+    longest = 0.0
+    for c in cands:
+        prev = out[-1] if out else None
+        if prev is not None and not c.accepted and not prev.accepted and c.t0 - prev.t1 < gap_s:
+            n_prev, n_c = prev.stop - prev.start, c.stop - c.start
+            reason = c.reason if (c.t1 - c.t0) > longest else prev.reason
+            longest = max(longest, c.t1 - c.t0)
+            vel = (prev.velocity * n_prev + c.velocity * n_c) / max(n_prev + n_c, 1)
+            out[-1] = Candidate(prev.start, c.stop, prev.t0, c.t1, float(vel), False, reason)
+        else:
+            out.append(c)
+            longest = c.t1 - c.t0
+    return out
 
 
 def find_presliding(t: np.ndarray, dq: np.ndarray, friction: np.ndarray, breakaway: float,
