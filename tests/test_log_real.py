@@ -3,6 +3,8 @@ right within its stated uncertainty, flagged, or refused with one line and exit 
 from __future__ import annotations
 
 import json
+import tempfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,7 +18,7 @@ def _identify(frame, tmp_path, capsys, *extra, name="log.csv", robot=S.WHEEL):
     path = tmp_path / name
     frame.to_csv(path, index=False) if name.endswith(".csv") else frame.to_parquet(path, index=False)
     capsys.readouterr()
-    out = tmp_path / "out"
+    out = Path(tempfile.mkdtemp(dir=tmp_path)) / "out"  # a fresh folder per run
     code = run_guarded(app, ["identify", "--log", str(path), "--robot", str(robot), "--out", str(out), "--overwrite",
                              "--json", *extra])
     cap = capsys.readouterr()

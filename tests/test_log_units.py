@@ -3,6 +3,8 @@ refused with one line naming file and column, exit code 2, nothing written."""
 from __future__ import annotations
 
 import json
+import tempfile
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -17,7 +19,7 @@ def _run(frame, tmp_path, capsys, suffix=".csv", robot=S.WHEEL):
     path = tmp_path / f"log{suffix}"
     frame.to_csv(path, index=False) if suffix == ".csv" else frame.to_parquet(path, index=False)
     capsys.readouterr()
-    out = tmp_path / "out"
+    out = Path(tempfile.mkdtemp(dir=tmp_path)) / "out"  # a fresh folder per run
     code = run_guarded(app, ["identify", "--log", str(path), "--robot", str(robot), "--out", str(out), "--overwrite",
                              "--json"])
     cap = capsys.readouterr()
