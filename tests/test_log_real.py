@@ -188,3 +188,28 @@ def test_trajectory_mode_corrects_a_wrong_inertia():
     assert abs(report.relative_correction - 0.018 / 0.078) < 0.02
     st = joints["spin"].static
     assert abs(st.params["Fc"] - S.TRUTH["Fc"]) <= 3 * st.stderr["Fc"] + 6e-3
+
+
+def test_temperature_dependence_is_fitted_where_the_log_spans_a_range(tmp_path, capsys):
+    """The sweep run twice while warming from 25 to 45 °C, with Fc and Fv1 rising 0.3 %/K and
+    1 %/K: both coefficients are recovered within 3 standard errors and reported."""
+    import pandas as pd
+
+    a, b = S.sweep(seed=2), S.sweep(seed=3)
+    b["t"] = b["t"] + a["t"].iloc[-1] + 1e-3
+    b["q_spin"] = b["q_spin"] + a["q_spin"].iloc[-1]
+    f = pd.concat([a, b], ignore_index=True)
+    t = f["t"].to_numpy()
+    temp = 25.0 + 20.0 * t / t[-1]
+    v = np.gradient(f["q_spin"].to_numpy(), t)
+    dT = temp - 35.0
+    true = np.sign(v) * (S.TRUTH["Fc"] * (1 + 0.003 * dT)
+                         + S.TRUTH["Fv1"] * (1 + 0.01 * dT) * (1 - np.exp(-np.abs(v) / S.TRUTH["Fv2"])))
+    f["tau_spin"] = f["tau_spin"] - S.true_friction(v) + true
+    f["temp_spin"] = np.round(temp, 1)
+    code, doc, _, _ = _identify(f, tmp_path, capsys)
+    assert code == 0
+    tf = doc["joints"]["spin"]["temperature"]
+    assert abs(tf["a_coulomb"] - 0.003) <= 3 * tf["a_coulomb_stderr"] + 2e-4
+    assert abs(tf["a_viscous"] - 0.01) <= 3 * tf["a_viscous_stderr"] + 5e-4
+    assert tf["a_coulomb_identified"] and tf["a_viscous_identified"]

@@ -64,6 +64,7 @@ def identification_dict(ident: Identification, seed: int | None, source: str, ex
             "segments": ([{"t0": c.t0, "t1": c.t1, "start": c.start, "stop": c.stop, "velocity": c.velocity,
                            "accepted": c.accepted, "reason": c.reason} for c in ji.scan.candidates]
                          if ji.scan is not None else []),
+            "temperature": ji.temperature.as_dict() if ji.temperature is not None else None,
             "velocity_noise": ji.scan.noise if ji.scan is not None else None,
             "plateau_coverage": ji.scan.coverage if ji.scan is not None else None,
         }

@@ -54,6 +54,7 @@ class JointIdentification:
     parameters: dict[str, dict[str, ParameterReport]] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
     method: str = "plateaus"
+    temperature: object | None = None  # :class:`.temperature.TemperatureFit` where temp_ spans a range
 
     @property
     def lugre(self) -> dict[str, float] | None:
@@ -109,8 +110,14 @@ def identify_joint(joint: str, s: FrictionSamples) -> JointIdentification:
     pre = fit_presliding([(s.t[a.start:a.stop], s.q[a.start:a.stop], friction[a.start:a.stop]) for a in segs],
                          steady.params, joint) if segs else None
     params = {"static": assess_static(static, v, f), "lugre": assess_lugre(steady, pre, v, f_c, hump_reason if not ok else "")}
+    temp_fit = None
+    if s.temp is not None:
+        from bcfe_tools.identify.temperature import fit_temperature
+
+        temps = np.array([float(np.mean(s.temp[p.steady:p.stop])) for p in plateaus])
+        temp_fit = fit_temperature(v, f, temps, static.params)
     return JointIdentification(joint, s, plateaus, points, static, steady, pre, segs, scan=scan, offset=offset,
-                               parameters=params, warnings=tuple(warnings))
+                               parameters=params, warnings=tuple(warnings), temperature=temp_fit)
 
 
 def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int = 1,
