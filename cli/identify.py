@@ -63,7 +63,8 @@ def identify(
     with rich_progress(console=show, width=40) as bar:
         res = run_identification(robot, log=log, joints=wanted, pose=pose_arr, plant=plant, seed=seed,
                                  design=SweepDesign(n_speeds=speeds, v_min=v_min, plateau_s=plateau_s, centres=centres),
-                                 method=method, rate=rate, torque_constant=torque_constant, workers=workers, out=out, overwrite=overwrite, explain=explain,
+                                 method=method, rate=rate, torque_constant=torque_constant, workers=workers, out=out,
+                                 overwrite=overwrite, explain=explain,
                                  progress=lambda joint, label, done, total: bar(joint, done, total, label),
                                  status=show.status)
     _summary(show, res)
