@@ -44,6 +44,8 @@ def identify(
                                                          "or τ − RNEA along any motion with the base inertial "
                                                          "parameters identified too (auto: plateaus where enough)."),
     rate: Optional[float] = typer.Option(None, "--rate", min=1e-6, help="Sample rate [Hz] of a --log without a 't' column."),
+    asymmetric: bool = typer.Option(False, "--asymmetric", help="Also fit the static model with its own parameters "
+                                                                "per direction (for fit-bound --model asymmetric)."),
     torque_constant: Optional[str] = typer.Option(
         None, "--torque-constant", help="For i_<joint> motor-current columns [A]: K_t [N m/A], one value for every "
         "joint or joint=value, each optionally :motor (default; × the model's gear ratio) or :joint."),
@@ -63,7 +65,7 @@ def identify(
     with rich_progress(console=show, width=40) as bar:
         res = run_identification(robot, log=log, joints=wanted, pose=pose_arr, plant=plant, seed=seed,
                                  design=SweepDesign(n_speeds=speeds, v_min=v_min, plateau_s=plateau_s, centres=centres),
-                                 method=method, rate=rate, torque_constant=torque_constant, workers=workers, out=out,
+                                 method=method, asymmetric=asymmetric, rate=rate, torque_constant=torque_constant, workers=workers, out=out,
                                  overwrite=overwrite, explain=explain,
                                  progress=lambda joint, label, done, total: bar(joint, done, total, label),
                                  status=show.status)

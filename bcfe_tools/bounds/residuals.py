@@ -19,7 +19,7 @@ from bcfe_tools.errors import RunError
 from bcfe_tools.friction import MODELS as FRICTION_MODELS
 from bcfe_tools.friction import LugreParams, StaticParams
 
-MODELS = ("static", "lugre")  # the models `bcfe identify` fits and writes residuals of
+MODELS = ("static", "lugre", "asymmetric")  # the models `bcfe identify` fits (asymmetric: with --asymmetric)
 COLUMNS = ("joint", "t", "dq", "friction", "plateau")  # + model_<model>
 
 
@@ -87,7 +87,7 @@ def read_identification(folder: str | os.PathLike) -> Identification:
 
 
 def read_residuals(folder: str | os.PathLike, model: str) -> dict[str, JointResiduals]:
-    """Per-joint residuals of ``model`` (static | lugre) from ``<folder>/residuals.parquet``."""
+    """Per-joint residuals of ``model`` (static | lugre | asymmetric) from ``<folder>/residuals.parquet``."""
     import pandas as pd
 
     if model not in MODELS:
@@ -102,7 +102,8 @@ def read_residuals(folder: str | os.PathLike, model: str) -> dict[str, JointResi
     need = COLUMNS + (f"model_{model}",)
     missing = [c for c in need if c not in df.columns]
     if missing:
-        raise RunError(f"{path}: missing column(s) {', '.join(missing)} (expected {', '.join(need)})")
+        hint = " (run `bcfe identify --asymmetric` for --model asymmetric)" if model == "asymmetric" else ""
+        raise RunError(f"{path}: missing column(s) {', '.join(missing)} (expected {', '.join(need)}){hint}")
     if len(df) == 0:
         raise RunError(f"{path}: no rows")
     out = {}

@@ -65,6 +65,8 @@ def identification_dict(ident: Identification, seed: int | None, source: str, ex
                            "accepted": c.accepted, "reason": c.reason} for c in ji.scan.candidates]
                          if ji.scan is not None else []),
             "temperature": ji.temperature.as_dict() if ji.temperature is not None else None,
+            **({"asymmetric": ji.asymmetric.params, "asymmetric_stderr": ji.asymmetric.stderr,
+                "asymmetric_rms": ji.asymmetric.rms} if ji.asymmetric is not None else {}),
             "velocity_noise": ji.scan.noise if ji.scan is not None else None,
             "plateau_coverage": ji.scan.coverage if ji.scan is not None else None,
         }

@@ -55,6 +55,7 @@ class JointIdentification:
     warnings: tuple[str, ...] = ()
     method: str = "plateaus"
     temperature: object | None = None  # :class:`.temperature.TemperatureFit` where temp_ spans a range
+    asymmetric: FitResult | None = None  # per-direction static model (--asymmetric, :mod:`.asymmetric`)
 
     @property
     def lugre(self) -> dict[str, float] | None:
@@ -121,12 +122,13 @@ def identify_joint(joint: str, s: FrictionSamples) -> JointIdentification:
 
 
 def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int = 1,
-                 method: str = "auto") -> Identification:
+                 method: str = "auto", asymmetric: bool = False) -> Identification:
     """Identify every joint held in ``log`` against ``robot``'s rigid-body model.
 
     ``method``: "plateaus" (constant-velocity plateaus), "trajectory" (:mod:`.trajectory`:
     any motion, base inertial parameters identified with friction) or "auto" (plateaus for
     every joint that has enough of them over a wide enough speed range, else trajectory).
+    ``asymmetric``: also fit the per-direction static model (plateau method only).
 
     Raises LogError for a log that does not fit the model and FitError (naming joint and
     model) for a fit that fails or lacks data.
@@ -147,6 +149,12 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
         except FitError as exc:
             raise FitError(f"{log.source}: {exc}" if log.source else str(exc)) from None
         t1 = time.perf_counter()
+        if asymmetric:
+            import dataclasses
+
+            joints = {n: dataclasses.replace(ji, warnings=ji.warnings + (
+                "--asymmetric is not supported in trajectory mode: the symmetric model was fitted",))
+                for n, ji in joints.items()}
         return Identification(robot=robot.name, joints=joints, timings={"fits": t1 - t0}, method="trajectory",
                               inertial=report)
     samples = friction_samples(log, robot, pose)
@@ -157,6 +165,10 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
     except FitError as exc:
         raise FitError(f"{log.source}: {exc}" if log.source else str(exc)) from None
     results = [_sigma1_rule(r, robot, log, pose) for r in results]
+    if asymmetric:
+        from bcfe_tools.identify.asymmetric import fit_asymmetric
+
+        results = [fit_asymmetric(r) for r in results]
     t2 = time.perf_counter()
     return Identification(robot=robot.name, joints={r.joint: r for r in results},
                           timings={"friction_samples": t1 - t0, "fits": t2 - t1})
@@ -239,6 +251,10 @@ def residual_table(ident: Identification):
                 "model_static": static_curve(ji.static.params, dq),
                 "model_lugre": lugre_curve(ji.lugre_steady.params, dq),
                 "plateau": pid, "settling": settling}))
+            if ji.asymmetric is not None:  # fitted to the raw friction: its offset-free column
+                from bcfe_tools.identify.asymmetric import asymmetric_curve
+
+                parts[-1]["model_asymmetric"] = asymmetric_curve(ji.asymmetric.params, dq) - ji.offset
     if not parts:
         return pd.DataFrame(columns=["joint", "t", "dq", "friction", "model_static", "model_lugre",
                                      "plateau", "settling"])

@@ -142,7 +142,8 @@ def parse_torque_constants(text: str | None, rob) -> dict[str, tuple[float, str]
 
 def run_identification(robot: str = "indy7", *, log: str | Path | None = None, joints: Sequence[str] | None = None,
                        pose=None, plant: str | None = None, design: SweepDesign | None = None, seed: int = 0,
-                       method: str = "auto", rate: float | None = None, torque_constant: str | None = None,
+                       method: str = "auto", asymmetric: bool = False, rate: float | None = None,
+                       torque_constant: str | None = None,
                        workers: int = 2,
                        out: str | Path | None = None, overwrite: bool = False, explain: bool = False, root=None,
                        progress: SweepProgress | None = None, status: Status | None = None) -> IdentifyResult:
@@ -157,6 +158,7 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
             bundled ``<robot>_default``, else the generic profile of ``bcfe init-robot``.
         design: the sweep protocol (default :class:`SweepDesign()`); seed: sensor-noise seed.
         method: ``auto``, ``plateaus`` or ``trajectory`` (:func:`~.pipeline.identify_log`).
+        asymmetric: also fit the per-direction static model (``fit-bound --model asymmetric``).
         rate: sample rate [Hz] of a log without a ``t`` column.
         torque_constant: for ``i_<joint>`` current columns, "K_t" or "joint=K_t[:motor|:joint],…"
             [N m/A] (:func:`parse_torque_constants`).
@@ -215,7 +217,7 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
     fit_log = data if wanted is None else Log(t=data.t, joints={j: data.joints[j] for j in wanted}, source=data.source)
     t0 = time.perf_counter()
     with (status or (lambda _text: contextlib.nullcontext()))("fitting friction models (casadi/IPOPT)…"):
-        ident = identify_log(fit_log, rob, pose_arr, workers=workers, method=method)
+        ident = identify_log(fit_log, rob, pose_arr, workers=workers, method=method, asymmetric=asymmetric)
     timings["fitting"] = time.perf_counter() - t0
     extra = {"robot_model": str(rob.path), "plant_profile": plant if source == "sim" else None,
              "log_file": str(log) if log is not None else None}

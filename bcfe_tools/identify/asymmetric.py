@@ -1,0 +1,70 @@
+"""`bcfe identify --asymmetric`: the static model with its own parameters per direction
+(:mod:`bcfe_tools.friction.asymmetric`), fitted to the plateau points of each direction.
+
+    τ_f = sign(q̇)[Fc± + Fv1±(1 − exp(−|q̇|/Fv2±))]
+
+Each side is the static fit (:func:`.fit_steady.fit_static`) of that direction's plateaus,
+without a torque offset: a constant difference between the directions (a gravity-loaded
+joint, a sensor bias) is part of the per-direction levels here, so the residuals are those
+of the raw friction. Where a direction has fewer plateaus than a static fit needs, or none,
+the symmetric static fit is used for both directions, with a warning.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from bcfe_tools.errors import FitError
+from bcfe_tools.identify.fit_steady import MIN_POINTS, fit_static
+from bcfe_tools.identify.identifiability import assess_static
+from bcfe_tools.identify.nlp import FitResult
+
+SIDES = (("pos", 1.0), ("neg", -1.0))
+
+
+def fit_asymmetric(ji):
+    """``ji`` (a plateau-method :class:`~.pipeline.JointIdentification`) with ``asymmetric``
+    set: a FitResult with Fc_pos … Fv2_neg [N m, N m, rad/s] and their standard errors, and
+    verdicts in ``parameters["asymmetric"]``."""
+    v = np.array([p.velocity for p in ji.points])
+    f = np.array([p.friction for p in ji.points])
+    params, stderr, reports, warnings = {}, {}, {}, list(ji.warnings)
+    fits = {}
+    for side, sg in SIDES:
+        sel = np.sign(v) == sg
+        if sel.sum() >= MIN_POINTS:
+            try:
+                fits[side] = fit_static(v[sel], f[sel], ji.joint, offset=False)
+            except FitError:
+                pass
+    if len(fits) < 2:
+        warnings.append(f"--asymmetric: fewer than {MIN_POINTS} plateaus in one direction; the symmetric "
+                        f"static fit is used for both directions")
+        fits = {"pos": ji.static, "neg": ji.static}
+    res2 = []
+    for side, sg in SIDES:
+        fit = fits[side]
+        sel = np.sign(v) == sg
+        for k in ("Fc", "Fv1", "Fv2"):
+            params[f"{k}_{side}"] = fit.params[k]
+            stderr[f"{k}_{side}"] = fit.stderr[k]
+        if sel.any():
+            for k, r in assess_static(fit, v[sel], f[sel]).items():
+                if k != "offset":
+                    reports[f"{k}_{side}"] = r
+        model = np.sign(v[sel]) * (fit.params["Fc"] + fit.params["Fv1"] * (1 - np.exp(-np.abs(v[sel]) / fit.params["Fv2"])))
+        res2.append((f[sel] - model) ** 2)
+    rms = float(np.sqrt(np.mean(np.concatenate(res2)))) if res2 else float("nan")
+    status = "; ".join(f"{s}: {fits[s].status}" for s, _ in SIDES)
+    result = FitResult("asymmetric", params, stderr, rms, int(v.size), status,
+                       sum(fits[s].iterations for s, _ in SIDES))
+    return dataclasses.replace(ji, asymmetric=result, parameters=dict(ji.parameters, asymmetric=reports),
+                               warnings=tuple(warnings))
+
+
+def asymmetric_curve(params: dict, dq: np.ndarray) -> np.ndarray:
+    """The per-direction static model [N m] at velocities ``dq`` [rad/s]."""
+    from bcfe_tools.friction import MODELS
+
+    return np.asarray(MODELS["asymmetric"].steady_state(np.asarray(dq, float), params), float)
