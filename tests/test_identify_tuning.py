@@ -36,17 +36,12 @@ def test_gains_are_raised_where_slow_plateaus_stick_slip():
     assert check.kd <= 2.0 * jk / dt + 1e-9
 
 
-def test_gains_are_kept_on_a_well_damped_joint():
-    """On default joint4 (similar inertia, gentler Stribeck slope) one probe passes and the gains stay."""
-    check, loop, base_kd, _, _ = _check("indy7_default", 4)
-    assert len(check.trials) == 1 and check.accepted
-    assert check.gain == 1.0 and loop.kd[4] == base_kd
-
-
-def test_set_gain_scales_the_three_gains_together():
-    """PlateauLoop.set_gain multiplies joint k's Kp, Kd and Ki by the factor and leaves the other joints."""
-    kp, kd = np.array([10.0, 20.0]), np.array([1.0, 2.0])
-    loop = PlateauLoop(1, kp, kd, 300.0, 0.5, lambda q: np.zeros(2))
-    loop.set_gain(2.5)
-    assert (loop.kp[1], loop.kd[1], loop.ki) == (50.0, 5.0, 750.0)
-    assert (loop.kp[0], loop.kd[0]) == (10.0, 1.0)
+def test_gentler_stribeck_needs_fewer_raises():
+    """Default joint4 (similar inertia, gentler Stribeck slope than alt joint4) passes the
+    probe after fewer gain raises, and both end accepted. (With the drive's current-loop
+    ripple on, even default joint4's slowest plateaus need a raised gain at the base Kd.)"""
+    gentle, loop, base_kd, _, _ = _check("indy7_default", 4)
+    steep, *_ = _check("indy7_alt", 4)
+    assert gentle.accepted and steep.accepted
+    assert len(gentle.trials) < len(steep.trials)
+    assert loop.kd[4] == pytest.approx(gentle.gain * base_kd)

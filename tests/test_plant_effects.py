@@ -5,9 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bcfe_tools.plant import Plant, load_profile
+from bcfe_tools.plant import Plant
+from bcfe_tools.plant import load_profile as _load_profile
 
 Q0 = np.array([0.0, -0.5, -1.5, 0.0, -1.1416, 0.0])  # [rad]
+
+
+def load_profile(name):
+    """A bundled profile with a quiet drive (no applied-torque ripple, no encoder jitter, no
+    latency): these tests measure the friction law; the drive is tested in test_plant_sensors."""
+    return _load_profile(name).with_drive(torque_noise=0.0).with_sensors(encoder_noise=0.0, latency_ticks=0)
 KP = np.array([1500, 1500, 800, 200, 200, 100.0])    # [N m/rad] hold the other joints
 KV = np.array([150, 150, 80, 20, 20, 10.0])          # [N m s/rad]
 
@@ -78,7 +85,7 @@ def test_motor_heats_to_the_thermal_steady_state(robot, rb):
     jt = prof.joints["joint1"]
     plant = Plant(robot, prof.with_sensors(temp_resolution=0.0), seed=0)
     plant.reset(Q0)
-    for _ in range(8000):
+    for _ in range(int(round(8.0 / plant.dt))):   # 8 time constants
         m = plant.step(rb.gravity(plant.true_q))
     tau = plant.applied_torque[1]
     rise = jt.thermal_resistance * jt.copper_loss * tau**2            # [K]

@@ -6,15 +6,22 @@ import numpy as np
 import pytest
 
 from bcfe_tools.friction import lugre_steady_state
-from bcfe_tools.plant import Plant, load_profile
+from bcfe_tools.plant import Plant
+from bcfe_tools.plant import load_profile as _load_profile
 
 Q0 = np.array([0.0, -0.5, -1.5, 0.0, -1.1416, 0.0])  # [rad] arm bent, tool pointing down
+
+
+def load_profile(name):
+    """A bundled profile with a quiet drive (no applied-torque ripple, no encoder jitter, no
+    latency): these tests measure the friction law; the drive is tested in test_plant_sensors."""
+    return _load_profile(name).with_drive(torque_noise=0.0).with_sensors(encoder_noise=0.0, latency_ticks=0)
 
 
 @pytest.fixture(scope="module")
 def plain(profile):
     """The default profile with every extra effect off: pure LuGre + Stribeck + sensors."""
-    return profile.with_effects(load_dependent_coulomb=False, ripple=False, thermal=False)
+    return load_profile("indy7_default").with_effects(load_dependent_coulomb=False, ripple=False, thermal=False)
 
 
 def _hold(plant, rb, extra, steps):

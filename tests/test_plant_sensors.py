@@ -26,8 +26,9 @@ def _run(plant, rb, steps):
 
 
 def test_encoder_is_quantised_to_one_count(robot, rb, profile):
-    """Measured q is a whole number of encoder counts, within half a count of the truth."""
-    plant = Plant(robot, profile, seed=0)
+    """Measured q is a whole number of encoder counts; without jitter and delay it is within
+    half a count of the truth."""
+    plant = Plant(robot, profile.with_sensors(encoder_noise=0.0, latency_ticks=0), seed=0)
     meas, true_q = _run(plant, rb, 800)
     q = np.array([m.q for m in meas])
     step = 2 * np.pi / (profile.sensors.encoder_counts * robot.gear_ratio)   # [rad]
@@ -35,6 +36,19 @@ def test_encoder_is_quantised_to_one_count(robot, rb, profile):
     np.testing.assert_allclose(counts, np.round(counts), atol=1e-6)
     assert np.all(np.abs(q - true_q) <= 0.5 * step * (1 + 1e-9))
     assert np.ptp(q, axis=0).min() > 100 * step.max()  # the arm really moved
+
+
+def test_encoder_jitter_has_the_profile_sigma(robot, rb, profile):
+    """With encoder_noise = 2 counts the reading − truth (in counts) has σ ≈ √(2² + 1/12)
+    (jitter + quantisation) and zero mean, and the readings stay whole counts."""
+    plant = Plant(robot, profile.with_sensors(encoder_noise=2.0, latency_ticks=0), seed=1)
+    meas, true_q = _run(plant, rb, 3000)
+    step = 2 * np.pi / (profile.sensors.encoder_counts * robot.gear_ratio)
+    q = np.array([m.q for m in meas])
+    np.testing.assert_allclose(q / step, np.round(q / step), atol=1e-6)
+    err = ((q - true_q) / step)[1:]
+    np.testing.assert_allclose(err.std(axis=0), np.sqrt(4 + 1 / 12), rtol=0.08)
+    assert np.all(np.abs(err.mean(axis=0)) < 0.2)
 
 
 def test_velocity_is_filtered_encoder_difference(robot, rb, profile):
@@ -52,8 +66,8 @@ def test_velocity_is_filtered_encoder_difference(robot, rb, profile):
 
 
 def test_torque_noise_has_the_profile_sigma(robot, rb, profile):
-    """Measured τ − saturated command has zero mean and σ = 0.3 % of the effort limit (±10 %)."""
-    plant = Plant(robot, profile, seed=3)
+    """Measured τ − applied torque has zero mean and σ = 0.3 % of the effort limit (±10 %)."""
+    plant = Plant(robot, profile.with_sensors(latency_ticks=0), seed=3)
     plant.reset(Q0)
     err = []
     for k in range(4000):
@@ -65,9 +79,33 @@ def test_torque_noise_has_the_profile_sigma(robot, rb, profile):
     assert np.all(np.abs(err.mean(axis=0)) < 4 * sigma / np.sqrt(len(err)))
 
 
+def test_drive_ripple_is_on_the_applied_torque(robot, rb, profile):
+    """The torque the drive produces = saturated command + Gaussian ripple of σ =
+    drive.torque_noise × effort limit (±10 %), zero mean, fresh every tick; a zero ripple
+    applies the command exactly."""
+    plant = Plant(robot, profile, seed=4)
+    plant.reset(Q0)
+    err = []
+    for k in range(4000):
+        cmd = _wave(k, rb, plant.true_q)
+        plant.step(cmd)
+        err.append(plant.applied_torque - np.clip(cmd, -robot.effort_limit, robot.effort_limit))
+    err = np.array(err)
+    sigma = profile.drive.torque_noise * robot.effort_limit
+    assert profile.drive.torque_noise > 0
+    np.testing.assert_allclose(err.std(axis=0), sigma, rtol=0.1)
+    assert np.all(np.abs(err.mean(axis=0)) < 4 * sigma / np.sqrt(len(err)))
+    assert np.abs(np.corrcoef(err[1:, 0], err[:-1, 0])[0, 1]) < 0.06
+    quiet = Plant(robot, profile.with_drive(torque_noise=0.0), seed=4)
+    quiet.reset(Q0)
+    cmd = _wave(3, rb, Q0)
+    quiet.step(cmd)
+    np.testing.assert_array_equal(quiet.applied_torque, cmd)
+
+
 def test_commands_saturate_at_effort_limits(robot, profile):
     """A command of twice the effort limit is applied (and measured, noise-free) at the limit."""
-    plant = Plant(robot, profile.with_sensors(torque_noise=0.0), seed=0)
+    plant = Plant(robot, profile.with_sensors(torque_noise=0.0, latency_ticks=0).with_drive(torque_noise=0.0), seed=0)
     plant.reset(Q0)
     cmd = 2.0 * robot.effort_limit * np.array([1, -1, 1, -1, 1, -1])
     m = plant.step(cmd)
@@ -75,18 +113,19 @@ def test_commands_saturate_at_effort_limits(robot, profile):
     np.testing.assert_array_equal(m.tau, np.sign(cmd) * robot.effort_limit)
 
 
-def test_one_tick_latency_delays_every_reading(robot, rb, profile):
-    """With latency_ticks = 1 each measurement equals the undelayed one of the tick before."""
+@pytest.mark.parametrize("lat", [1, 3, 7])
+def test_latency_delays_every_reading(robot, rb, profile, lat):
+    """With latency_ticks = L each measurement equals the undelayed one of L ticks before."""
     runs = []
-    for lat in (0, 1):
-        plant = Plant(robot, profile.with_sensors(latency_ticks=lat), seed=5)
+    for ticks in (0, lat):
+        plant = Plant(robot, profile.with_sensors(latency_ticks=ticks), seed=5)
         plant.reset(Q0)
         rows = []
         for k in range(300):
             m = plant.step(_wave(k, rb, plant.true_q))   # command from the truth: same motion
             rows.append(np.concatenate([m.q, m.dq, m.tau, m.temp]))
         runs.append(np.array(rows))
-    np.testing.assert_array_equal(runs[1][1:], runs[0][:-1])
+    np.testing.assert_array_equal(runs[1][lat:], runs[0][:-lat])
 
 
 def test_ideal_plant_is_the_bare_rigid_body(robot, rb, profile):

@@ -79,17 +79,35 @@ class Effects(_ProfileModel):
     thermal: Boolean = True
 
 
+#: Longest measurement delay a profile may ask for [control ticks].
+MAX_LATENCY_TICKS = 1000
+
+
 class Sensors(_ProfileModel):
     """Sensor model: encoder_counts per motor revolution (joint resolution = 2π /
-    (counts · gear ratio)) [-]; velocity_filter_hz: first-order filter on the differenced
-    encoder [Hz]; torque_noise: current-loop noise σ as a fraction of the effort limit [-];
-    latency_ticks: 0 or 1 control periods of measurement delay; temp_resolution [K]."""
+    (counts · gear ratio)) [-]; encoder_noise: Gaussian jitter σ added to the true position
+    before quantisation [counts]; velocity_filter_hz: first-order filter on the differenced
+    encoder [Hz]; torque_noise: noise σ of the torque reading as a fraction of the effort
+    limit [-]; latency_ticks: control periods of measurement delay (0 … 1000);
+    temp_resolution [K]."""
 
     encoder_counts: Annotated[Integer, Field(ge=1, le=2**32)] = 65536
+    encoder_noise: Number(ge=0.0, le=100.0) = 0.5
     velocity_filter_hz: Number(gt=0.0, le=1e5) = 200.0
     torque_noise: Number(ge=0.0, le=1.0) = 0.003
-    latency_ticks: Annotated[Integer, Field(ge=0, le=1)] = 0
+    latency_ticks: Annotated[Integer, Field(ge=0, le=MAX_LATENCY_TICKS)] = 1
     temp_resolution: Number(ge=0.0, le=10.0) = 0.1
+
+
+class Drive(_ProfileModel):
+    """The drive between command and joint: torque_noise: current-loop ripple on the
+    APPLIED torque, σ per plant step (profile ``dt``) as a fraction of the effort limit [-]
+    (held over a control period of m steps with σ/√m: the same low-frequency power);
+    friction_scale: every joint's friction level (Fc, Fs, σ2, load_coeff) × this factor
+    [-] (a cold, worn or run-in joint against the identified model), 0 < S ≤ 10."""
+
+    torque_noise: Number(ge=0.0, le=1.0) = 0.001
+    friction_scale: Number(gt=0.0, le=10.0) = 1.0
 
 
 class Thermal(_ProfileModel):
@@ -128,6 +146,7 @@ class Profile(_ProfileModel):
     substeps: Annotated[Integer, Field(ge=1, le=100)] = 1
     effects: Effects = Effects()
     sensors: Sensors = Sensors()
+    drive: Drive = Drive()
     thermal: Thermal = Thermal()
     plate: PlateMaterial = PlateMaterial()
     joints: dict[str, JointTruth]
@@ -173,8 +192,16 @@ class Profile(_ProfileModel):
         return self.replace(effects={**self.effects.model_dump(), **switches})
 
     def with_sensors(self, **fields) -> Profile:
-        """A copy with some sensor fields changed, e.g. ``with_sensors(latency_ticks=1)``."""
+        """A copy with some sensor fields changed, e.g. ``with_sensors(latency_ticks=3)``."""
         return self.replace(sensors={**self.sensors.model_dump(), **fields})
+
+    def with_drive(self, **fields) -> Profile:
+        """A copy with some drive fields changed, e.g. ``with_drive(friction_scale=1.5)``."""
+        return self.replace(drive={**self.drive.model_dump(), **fields})
+
+    def with_thermal(self, **fields) -> Profile:
+        """A copy with some temperatures changed [°C], e.g. ``with_thermal(initial=5.0)``."""
+        return self.replace(thermal={**self.thermal.model_dump(), **fields})
 
     def with_joint(self, name: str, **fields: float) -> Profile:
         """A copy with some ground-truth parameters of one joint changed."""

@@ -55,3 +55,41 @@ def check_inputs(task: bool, n: int, q, dq, target) -> None:
         if not (isinstance(x, np.ndarray) and x.dtype == np.float64 and x.shape == shape):
             got = f"{type(x).__name__} {getattr(x, 'dtype', '')} {getattr(x, 'shape', '')}".strip()
             raise ControlError(f"step: {name} must be a float64 numpy array of shape {shape}, got {got}")
+
+
+#: Sampling ratio dt·(K + 1/γ²)/m_eff that :func:`gains_for_rate` aims at (well below the
+#: warning at 1: the sampled auxiliary pole 1 − ratio stays real and positive).
+TARGET_SAMPLING_RATIO = 0.8
+
+
+def gains_for_rate(K, gamma, m_eff, rate_hz: float, ratio: float = TARGET_SAMPLING_RATIO) -> np.ndarray:
+    """NRIC K [N m s/rad] (n,) that passes :func:`check_sampling` at ``rate_hz`` [Hz].
+
+    Each joint keeps its K where dt·(K + 1/γ²)/m_eff ≤ ``ratio`` already, else gets
+    K = ratio·m_eff/dt − 1/γ² (γ is kept; it sets the ISS gain of eq. (3), not the
+    sampled pole). ``m_eff`` [kg m²] (n,): the smallest 1/(M⁻¹)_ii the arm reaches
+    (:func:`smallest_effective_inertia`).
+
+    Raises:
+        ConfigError: a rate so low that even K = 0 fails (1/γ² alone exceeds the ratio).
+    """
+    K = np.asarray(K, dtype=float)
+    inv_g2 = 1.0 / np.asarray(gamma, dtype=float) ** 2
+    m_eff = np.asarray(m_eff, dtype=float)
+    dt = 1.0 / float(rate_hz)
+    k_max = ratio * m_eff / dt - inv_g2
+    if np.any(k_max <= 0):
+        i = int(np.argmin(k_max))
+        raise ConfigError(f"control_rate_hz = {rate_hz:g} Hz is too low for joint {i}: even K = 0 gives "
+                          f"dt/(γ² m_eff) > {ratio:g}; raise the rate or γ")
+    return np.minimum(K, k_max)
+
+
+def smallest_effective_inertia(body, q_lo, q_hi, samples: int = 64, seed: int = 0) -> np.ndarray:
+    """Smallest m_eff = 1/(M⁻¹)_ii [kg m²] (n,) over q = 0 and ``samples`` seeded uniform poses
+    in [q_lo, q_hi] [rad] of a :class:`~bcfe_tools.dynamics.RigidBody`."""
+    lo = np.where(np.isfinite(q_lo), q_lo, -np.pi)
+    hi = np.where(np.isfinite(q_hi), q_hi, np.pi)
+    rng = np.random.default_rng(seed)
+    poses = np.vstack([np.zeros_like(lo), rng.uniform(lo, hi, size=(samples, lo.shape[0]))])
+    return np.min([1.0 / np.diag(np.linalg.inv(body.mass_matrix(q))) for q in poses], axis=0)

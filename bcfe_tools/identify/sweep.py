@@ -157,11 +157,14 @@ def unsettled_levels(ref: Reference, dq: np.ndarray, v_limit: float) -> list[flo
 
 
 def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np.ndarray | None = None,
-                progress: Progress | None = None) -> Log:
-    """Sweep joint ``k`` on a fresh :class:`~bcfe_tools.plant.Plant` and return its log."""
+                progress: Progress | None = None, rate_hz: float | None = None) -> Log:
+    """Sweep joint ``k`` on a fresh :class:`~bcfe_tools.plant.Plant` and return its log.
+
+    ``rate_hz``: the sweep loop's (and the log's) rate [Hz], an integer fraction of the
+    plant's step rate (ConfigError otherwise); None: the plant's own step rate."""
     from bcfe_tools.plant import Plant  # the simulated robot: the only place a profile is used
 
-    plant = Plant(robot, profile, seed=joint_seed(seed, k))
+    plant = Plant(robot, profile, seed=joint_seed(seed, k), rate_hz=rate_hz)
     dt, n, name = plant.dt, robot.n, robot.joint_names[k]
     rb = RigidBody(robot)
     pose = sweep_pose(robot, rb, k) if pose is None else np.asarray(pose, float)
@@ -249,20 +252,25 @@ def _sweep_job(job) -> Log:
     from bcfe_tools.parallel import report
     from bcfe_tools.robot import load_robot
 
-    robot, profile, k, design, seed, pose = job
+    robot, profile, k, design, seed, pose, rate_hz = job
     robot = load_robot(robot) if isinstance(robot, str) else robot
     return sweep_joint(robot, profile, k, design, seed, pose,
-                       progress=lambda _joint, label, done, total: report(done, total, label))
+                       progress=lambda _joint, label, done, total: report(done, total, label), rate_hz=rate_hz)
 
 
 def run_sweeps(robot, profile, joints: list[str], design: SweepDesign, seed: int, workers: int = 2,
-               pose: np.ndarray | None = None, progress: Progress | None = None) -> Log:
+               pose: np.ndarray | None = None, progress: Progress | None = None,
+               rate_hz: float | None = None) -> Log:
     """Sweep each joint of ``joints`` (names, model order kept) and join their logs.
 
     ``workers`` > 1 runs joints in that many processes; ``progress`` is called in this
-    process with (joint, label, ticks done, ticks total).
+    process with (joint, label, ticks done, ticks total). ``rate_hz``: the sweep loop's
+    rate [Hz] (:func:`sweep_joint`; checked against the plant before any sweep).
     """
     from bcfe_tools.parallel import parallel_map
+    from bcfe_tools.plant.plant import plant_steps_per_period
+
+    plant_steps_per_period(profile, rate_hz)
 
     ks = [robot.joint_index(j) for j in joints]
     names = [robot.joint_names[k] for k in ks]
@@ -272,7 +280,7 @@ def run_sweeps(robot, profile, joints: list[str], design: SweepDesign, seed: int
     robot_arg = robot if workers <= 1 or len(ks) == 1 else (robot.name if robot.name in bundled_robots()
                                                             else str(robot.path))
     tick = None if progress is None else (lambda i, done, total, label: progress(names[i], label, done, total))
-    logs = parallel_map(_sweep_job, [(robot_arg, profile, k, design, seed, pose) for k in ks],
+    logs = parallel_map(_sweep_job, [(robot_arg, profile, k, design, seed, pose, rate_hz) for k in ks],
                         workers=workers, label="joint sweep", progress=tick)
     return _checked(concat_logs(logs))
 

@@ -29,18 +29,24 @@ NP = 21
 # --- S rows: state per joint ---
 S_Z, S_T, S_LOAD, S_QMPREV, S_DQF = 0, 1, 2, 3, 4
 S_E, S_PHI, S_TAU0, S_D, S_TAUSAT, S_TAUF = 5, 6, 7, 8, 9, 10
-S_DELAY = 11   # rows 11..14: measurement (q, dq, tau, temp) delayed by one tick
-S_FSMAX = 15   # this step's largest Stribeck level Fs' [N m] (bound of σ0|z|)
-NS = 16
+S_FSMAX = 11   # this step's largest Stribeck level Fs' [N m] (bound of σ0|z|)
+NS = 12
+
+# --- N rows: this tick's noise [SI units], drawn in seeded blocks by the plant ---
+N_DRIVE, N_TAU, N_ENC = 0, 1, 2   # applied-torque ripple [N m], torque reading [N m], encoder [rad]
+NN = 3
 
 # --- F: scalars ---
-F_H, F_BETA, F_LOAD, F_RIPPLE, F_THERMAL, F_FRICTION, F_SENSORS, F_LATENCY, F_TRES, F_DTC = range(10)
-NF = 10
+(F_H, F_BETA, F_LOAD, F_RIPPLE, F_THERMAL, F_FRICTION, F_SENSORS, F_LATENCY, F_TRES, F_DTC,
+ F_DIDX) = range(11)
+NF = 11   # F_LATENCY: delay [ticks]; F_DIDX: next slot of the delay ring buffer
 
 
 @njit(cache=True, fastmath=False)
-def friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping):
-    """Saturate τ_cmd [N m]; linearise LuGre over the step; write qfrc_applied, dof_damping.
+def friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping, noise):
+    """Saturate τ_cmd [N m], add the drive's current-loop ripple ``noise[N_DRIVE]`` [N m]
+    (the torque the motor really produces); linearise LuGre over the step; write
+    qfrc_applied, dof_damping.
 
     LuGre with the step's bristle rate a = σ0|q̇_k|/g(q̇_k) frozen at the step's starting
     velocity (exact exponential update). A predicted velocity q̇_k + h q̈_{k−1} here is more
@@ -69,6 +75,7 @@ def friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping):
             u = lim
         elif u < -lim:
             u = -lim
+        u += noise[N_DRIVE, i]
         S[S_TAUSAT, i] = u
         if F[F_FRICTION] == 0.0:
             S[S_TAU0, i] = 0.0
@@ -115,11 +122,13 @@ def friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping):
 
 
 @njit(cache=True, fastmath=False)
-def friction_post(P, F, S, qpos, qvel, qacc, noise, sense, out):
+def friction_post(P, F, S, qpos, qvel, qacc, noise, delay, sense, out):
     """Finish the step: bristle state, applied friction, load torque, temperature; then,
     if ``sense``, the measurement into ``out`` (4, n): q, dq, tau, temp.
 
-    noise: current-loop torque noise of this tick [N m], shape (n,).
+    noise: this tick's noise (NN, n): encoder noise [rad] added before quantisation, torque
+    reading noise [N m]. delay: ring buffer (L, 4, n) of the last L undelayed measurements
+    (L = F[F_LATENCY] ≥ 1; unused when the latency is 0).
     """
     n = qvel.shape[0]
     h = F[F_H]
@@ -147,7 +156,7 @@ def friction_post(P, F, S, qpos, qvel, qacc, noise, sense, out):
     for i in range(n):
         if F[F_SENSORS] != 0.0:
             step = P[P_ENC, i]
-            qm = np.floor(qpos[i] / step + 0.5) * step
+            qm = np.floor((qpos[i] + noise[N_ENC, i]) / step + 0.5) * step
             raw = (qm - S[S_QMPREV, i]) / F[F_DTC]
             S[S_QMPREV, i] = qm
             S[S_DQF, i] += F[F_BETA] * (raw - S[S_DQF, i])
@@ -155,23 +164,27 @@ def friction_post(P, F, S, qpos, qvel, qacc, noise, sense, out):
             res = F[F_TRES]
             if res > 0.0:
                 tm = np.floor(tm / res + 0.5) * res
-            cur_q, cur_dq, cur_tau, cur_temp = qm, S[S_DQF, i], S[S_TAUSAT, i] + noise[i], tm
+            cur_q, cur_dq, cur_tau, cur_temp = qm, S[S_DQF, i], S[S_TAUSAT, i] + noise[N_TAU, i], tm
         else:
             cur_q, cur_dq, cur_tau, cur_temp = qpos[i], qvel[i], S[S_TAUSAT, i], S[S_T, i]
         if F[F_LATENCY] != 0.0:
-            out[0, i] = S[S_DELAY, i]
-            out[1, i] = S[S_DELAY + 1, i]
-            out[2, i] = S[S_DELAY + 2, i]
-            out[3, i] = S[S_DELAY + 3, i]
-            S[S_DELAY, i] = cur_q
-            S[S_DELAY + 1, i] = cur_dq
-            S[S_DELAY + 2, i] = cur_tau
-            S[S_DELAY + 3, i] = cur_temp
+            j = int(F[F_DIDX])
+            out[0, i] = delay[j, 0, i]
+            out[1, i] = delay[j, 1, i]
+            out[2, i] = delay[j, 2, i]
+            out[3, i] = delay[j, 3, i]
+            delay[j, 0, i] = cur_q
+            delay[j, 1, i] = cur_dq
+            delay[j, 2, i] = cur_tau
+            delay[j, 3, i] = cur_temp
         else:
             out[0, i] = cur_q
             out[1, i] = cur_dq
             out[2, i] = cur_tau
             out[3, i] = cur_temp
+    if F[F_LATENCY] != 0.0:
+        j = int(F[F_DIDX]) + 1
+        F[F_DIDX] = 0.0 if j >= int(F[F_LATENCY]) else float(j)
 
 
 @njit(cache=True)
@@ -198,7 +211,9 @@ def warm_up(n: int) -> None:
         return
     P, S, F = np.ones((NP, n)), np.zeros((NS, n)), np.ones(NF)
     v = np.zeros(n)
-    friction_pre(v, P, F, S, v.copy(), v.copy(), v.copy(), v.copy())
-    friction_post(P, F, S, v.copy(), v.copy(), v.copy(), v, True, np.empty((4, n)))
+    F[F_DIDX] = 0.0
+    noise = np.zeros((NN, n))
+    friction_pre(v, P, F, S, v.copy(), v.copy(), v.copy(), v.copy(), noise)
+    friction_post(P, F, S, v.copy(), v.copy(), v.copy(), noise, np.zeros((1, 4, n)), True, np.empty((4, n)))
     apply_push(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(6))
     _warm = True

@@ -1,9 +1,10 @@
 """The simulated real robot: MuJoCo rigid body + ground-truth friction + sensors + scene.
 
-One :meth:`Plant.step` is one control period (profile ``dt``, 1 ms by default): the
-command is saturated at the effort limits, the friction of :mod:`._kernels` is applied
-(stiff part implicit through MuJoCo's joint damping), MuJoCo integrates, and the sensors
-produce a :class:`Measurement` — what a real controller would read.
+One :meth:`Plant.step` is one control period (``1 / rate_hz``, an integer multiple of the
+profile's ``dt``): the command is saturated at the effort limits, the drive adds its
+current-loop ripple, the friction of :mod:`._kernels` is applied (stiff part implicit
+through MuJoCo's joint damping), MuJoCo integrates, and the sensors produce a
+:class:`Measurement` — what a real controller would read.
 """
 from __future__ import annotations
 
@@ -12,12 +13,39 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from bcfe_tools.errors import ProfileError
+from bcfe_tools.errors import ConfigError, ProfileError
 from bcfe_tools.plant import _kernels as kern
 from bcfe_tools.config.profile import Profile
 from bcfe_tools.plant.scene import PLATE_NAME, Scene, build_model
 
-_NOISE_BLOCK = 4096  # control ticks of torque noise drawn at once
+_NOISE_BLOCK = 4096  # control ticks of noise drawn at once
+
+
+def plant_steps_per_period(profile: Profile, rate_hz: float | None) -> int:
+    """Plant steps (profile ``dt`` each) in one control period of a ``rate_hz`` [Hz] loop.
+
+    The plant can only be sampled at its own step or an integer multiple of it, so
+    1/rate_hz must be m · dt with m a whole number ≥ 1 (to 1e-6 relative); ``None`` → 1.
+
+    Raises:
+        ConfigError: the rate is not finite and positive, faster than the plant, or not an
+            integer fraction of its step rate (e.g. 2000 Hz on a 1 ms plant, issue 9 D5).
+    """
+    if rate_hz is None:
+        return 1
+    rate = float(rate_hz)
+    plant_hz = 1.0 / profile.dt
+    if not (np.isfinite(rate) and rate > 0):
+        raise ConfigError(f"control_rate_hz must be a positive number of Hz, got {rate_hz!r}")
+    m = plant_hz / rate
+    mi = int(round(m))
+    if mi < 1 or abs(m - mi) > 1e-6 * m:
+        ok = ", ".join(f"{plant_hz / k:g}" for k in range(1, 5))
+        raise ConfigError(
+            f"control_rate_hz = {rate:g} Hz does not fit the plant profile {profile.source}: it steps at "
+            f"dt = {profile.dt * 1e3:g} ms ({plant_hz:g} Hz) and can only be controlled at that rate divided "
+            f"by a whole number ({ok}, … Hz); change control_rate_hz or the profile's dt")
+    return mi
 
 
 @dataclass(frozen=True)
@@ -28,8 +56,10 @@ class Measurement:
         t: time [s].
         q: encoder position [rad] (quantised to one count).
         dq: velocity [rad/s] (differenced encoder, first-order filtered).
-        tau: torque [N m] (commanded torque after saturation + current-loop noise).
+        tau: torque [N m] (the torque the drive produced + the reading's noise).
         temp: motor temperature [°C] (as a real robot reports it).
+
+    With ``sensors.latency_ticks`` = L every reading is the one of L ticks before ``t``.
     """
 
     t: float
@@ -48,12 +78,15 @@ class Plant:
             the robot's joint names (ProfileError otherwise).
         seed: seed of the sensor noise.
         scene: plate and push (:class:`~bcfe_tools.plant.scene.Scene`).
-        ideal: no friction and perfect sensors (same rigid body, same saturation); the
-            "ideal motion" that scenario metrics compare against.
+        ideal: no friction, no drive noise and perfect undelayed sensors (same rigid body,
+            same saturation); the "ideal motion" that scenario metrics compare against.
+        rate_hz: control rate [Hz]: one :meth:`step` is 1/rate_hz, i.e. an integer number
+            of the profile's ``dt`` (:func:`plant_steps_per_period`, ConfigError otherwise);
+            None: one profile ``dt``.
     """
 
     def __init__(self, robot, profile: Profile, seed: int = 0, scene: Scene | None = None,
-                 ideal: bool = False) -> None:
+                 ideal: bool = False, rate_hz: float | None = None) -> None:
         if tuple(profile.joints) != tuple(robot.joint_names):
             raise ProfileError(
                 f"{profile.source}: key 'joints' lists {len(profile.joints)} joints "
@@ -67,21 +100,23 @@ class Plant:
         self.scene = scene if scene is not None else Scene()
         self.ideal = ideal
         self.n = n = robot.n
-        self.dt = profile.dt                                    # control period [s]
+        per = plant_steps_per_period(profile, rate_hz)
+        self.dt = profile.dt * per                              # control period [s]
         h = profile.dt / profile.substeps                       # physics step [s]
         self.model = build_model(robot, self.scene, profile.plate, h)
         self.data = mujoco.MjData(self.model)
         m, d = self.model, self.data
         if m.nv != n:
             raise ProfileError(f"{robot.path}: model has {m.nv} DOF but {n} joints")
-        self._substeps = profile.substeps
+        self._substeps = profile.substeps * per
         self._shape = (n,)
 
         P = np.zeros((kern.NP, n))
+        fs = profile.drive.friction_scale
         for i, jt in enumerate(profile.joints.values()):
-            P[kern.P_FC, i], P[kern.P_FS, i], P[kern.P_VS, i] = jt.Fc, jt.Fs, jt.vs
-            P[kern.P_S0, i], P[kern.P_S1, i], P[kern.P_S2, i] = jt.sigma0, jt.sigma1, jt.sigma2
-            P[kern.P_KLOAD, i] = jt.load_coeff
+            P[kern.P_FC, i], P[kern.P_FS, i], P[kern.P_VS, i] = fs * jt.Fc, fs * jt.Fs, jt.vs
+            P[kern.P_S0, i], P[kern.P_S1, i], P[kern.P_S2, i] = jt.sigma0, jt.sigma1, fs * jt.sigma2
+            P[kern.P_KLOAD, i] = fs * jt.load_coeff
             P[kern.P_R1, i], P[kern.P_PH1, i] = jt.ripple1, jt.ripple1_phase
             P[kern.P_R2, i], P[kern.P_PH2, i] = jt.ripple2, jt.ripple2_phase
             P[kern.P_ATC, i], P[kern.P_ATV, i] = jt.temp_coeff_coulomb, jt.temp_coeff_viscous
@@ -103,12 +138,22 @@ class Plant:
         F[kern.F_THERMAL] = float(eff.thermal and not ideal)
         F[kern.F_FRICTION] = float(not ideal)
         F[kern.F_SENSORS] = float(not ideal)
-        F[kern.F_LATENCY] = float(profile.sensors.latency_ticks if not ideal else 0)
+        self.latency_ticks = lat = 0 if ideal else profile.sensors.latency_ticks
+        F[kern.F_LATENCY] = float(lat)
         F[kern.F_TRES] = profile.sensors.temp_resolution
         self._F = F
         self._S = np.zeros((kern.NS, n))
-        self._noise_sigma = 0.0 if ideal else profile.sensors.torque_noise * np.where(
-            np.isfinite(robot.effort_limit), robot.effort_limit, 0.0)
+        self._delay = np.zeros((max(lat, 1), 4, n))
+        eff_lim = np.where(np.isfinite(robot.effort_limit), robot.effort_limit, 0.0)
+        sig = np.zeros((kern.NN, n))
+        if not ideal:
+            # σ is per plant step; held over `per` steps it is σ/√per: the same low-frequency
+            # power whatever the control rate (a continuous-time disturbance, not a per-tick one)
+            sig[kern.N_DRIVE] = profile.drive.torque_noise * eff_lim / np.sqrt(per)
+            sig[kern.N_TAU] = profile.sensors.torque_noise * eff_lim
+            sig[kern.N_ENC] = profile.sensors.encoder_noise * P[kern.P_ENC]
+        self._noise_sigma = sig
+        self._noisy = bool(np.any(sig != 0.0))
         # cached views of MuJoCo's buffers (valid for the life of self.data)
         self._qpos, self._qvel, self._qacc = d.qpos, d.qvel, d.qacc
         self._qfrc, self._damp = d.qfrc_applied, m.dof_damping
@@ -158,10 +203,10 @@ class Plant:
         if not self.ideal and self.profile.sensors.temp_resolution > 0:
             r = self.profile.sensors.temp_resolution
             temp = np.floor(temp / r + 0.5) * r
-        for row, val in zip(range(kern.S_DELAY, kern.S_DELAY + 4), (qm, dq0, np.zeros(n), temp)):
-            S[row] = val
+        self._delay[:, 0], self._delay[:, 1], self._delay[:, 2], self._delay[:, 3] = qm, dq0, 0.0, temp
+        self._F[kern.F_DIDX] = 0.0
         self._rng = np.random.default_rng(self.seed if seed is None else seed)
-        self._noise = np.zeros((0, n))
+        self._noise = np.zeros((_NOISE_BLOCK if not self._noisy else 0, kern.NN, n))
         self._k_noise = 0
         self._tick = 0
         self.t = 0.0
@@ -170,14 +215,15 @@ class Plant:
         return Measurement(0.0, qm.copy(), dq0.copy(), np.zeros(n), temp)
 
     def _refill_noise(self) -> None:
-        self._noise = self._rng.standard_normal((_NOISE_BLOCK, self.n)) * self._noise_sigma
+        if self._noisy:
+            self._noise = self._rng.standard_normal((_NOISE_BLOCK, kern.NN, self.n)) * self._noise_sigma
         self._k_noise = 0
 
     def step(self, tau_cmd) -> Measurement:
         """Apply ``tau_cmd`` [N m] (shape (n,); saturated at the effort limits) for one
         control period and return the measurement at its end.
 
-        The 1 kHz path: a float64 array of shape (n,) is used as is; anything else is
+        The hot path: a float64 array of shape (n,) is used as is; anything else is
         converted once (ValueError for a wrong size); a non-finite entry raises ValueError
         after the step (that joint got 0 N m).
         """
@@ -193,9 +239,9 @@ class Plant:
         P, F, S, m, d = self._P, self._F, self._S, self.model, self.data
         bad = 0
         for s in range(self._substeps):
-            bad += kern.friction_pre(tau_cmd, P, F, S, self._qpos, self._qvel, self._qfrc, self._damp)
+            bad += kern.friction_pre(tau_cmd, P, F, S, self._qpos, self._qvel, self._qfrc, self._damp, noise)
             mujoco.mj_step(m, d)
-            kern.friction_post(P, F, S, self._qpos, self._qvel, self._qacc, noise,
+            kern.friction_post(P, F, S, self._qpos, self._qvel, self._qacc, noise, self._delay,
                             s == self._substeps - 1, out)
         self._tick += 1
         self.t = t = self._tick * self.dt
@@ -246,7 +292,8 @@ class Plant:
 
     @property
     def applied_torque(self) -> np.ndarray:
-        """The saturated command of the last step [N m], shape (n,) (a copy)."""
+        """The torque the drive produced in the last step [N m], shape (n,) (a copy): the
+        saturated command + the current-loop ripple (``drive.torque_noise``)."""
         return self._S[kern.S_TAUSAT].copy()
 
     def sim_warnings(self) -> dict[str, int]:
