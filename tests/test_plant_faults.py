@@ -10,8 +10,8 @@ from bcfe_tools.bounds.config import default_config
 from bcfe_tools.plant import load_profile
 from bcfe_tools.scenarios.metrics import position_error, rms
 from bcfe_tools.scenarios.simulate import simulate
-from bcfe_tools.scenarios.spec import build_scenario
-from bcfe_tools.scenarios.trace import RunSpec
+from bcfe_tools.scenarios.registry import build_scenario
+from bcfe_tools.scenarios.trace import bounded_run
 
 SECONDS = 1.2  # the hold and the start of the first edge
 
@@ -21,7 +21,7 @@ def env(robot):
     cfg = default_config("indy7")
     prof = load_profile("indy7_default")
     sc = build_scenario("exp1", robot, duration=SECONDS)
-    base = simulate(RunSpec("exp1", "bounded", 15.0), sc, robot, cfg, prof, seed=2)
+    base = simulate(bounded_run("exp1", 15.0), sc, robot, cfg, prof, seed=2)
     return cfg, prof, sc, base
 
 
@@ -41,7 +41,7 @@ FAULTS = {
 @pytest.mark.parametrize("name", list(FAULTS))
 def test_fault_keeps_the_loop_finite_and_unlatched(robot, env, name):
     cfg, prof, sc, base = env
-    tr = simulate(RunSpec("exp1", "bounded", 15.0), sc, robot, cfg, FAULTS[name](prof), seed=2)
+    tr = simulate(bounded_run("exp1", 15.0), sc, robot, cfg, FAULTS[name](prof), seed=2)
     for sig in (tr.q, tr.dq, tr.tau, tr.tau_a, tr.p):
         assert np.all(np.isfinite(sig))
     assert not tr.fault.any(), f"{name}: fault latched at t = {tr.t[tr.fault.argmax()]:.3f} s"
@@ -57,8 +57,8 @@ def test_fault_keeps_the_loop_finite_and_unlatched(robot, env, name):
 def test_same_seed_same_trace_other_seed_other_trace(robot, env):
     """Determinism with every noise on: the same seed is bit-identical, another seed differs."""
     cfg, prof, sc, base = env
-    again = simulate(RunSpec("exp1", "bounded", 15.0), sc, robot, cfg, prof, seed=2)
-    other = simulate(RunSpec("exp1", "bounded", 15.0), sc, robot, cfg, prof, seed=3)
+    again = simulate(bounded_run("exp1", 15.0), sc, robot, cfg, prof, seed=2)
+    other = simulate(bounded_run("exp1", 15.0), sc, robot, cfg, prof, seed=3)
     np.testing.assert_array_equal(again.tau, base.tau)
     np.testing.assert_array_equal(again.p, base.p)
     assert not np.array_equal(other.tau, base.tau)

@@ -1,4 +1,5 @@
-"""Physics of the simulated plant against independent truth (issue 2, section 3)."""
+"""Physics of the simulated plant against independent truth (issue 2, section 3). Plants are
+stepped at 1 kHz (four 0.25 ms plant steps per call): step counts below are ms."""
 from __future__ import annotations
 
 
@@ -52,7 +53,7 @@ def test_joint_sticks_below_breakaway(robot, rb, name, j):
     """Ramped in 0.5 s to 0.8 Fs (all effects on), a joint moves < 2 Fs/σ0 in 10 s of holding."""
     profile = load_profile(name)
     jt = profile.joints[robot.joint_names[j]]
-    plant = Plant(robot, profile, seed=1)
+    plant = Plant(robot, profile, seed=1, rate_hz=1000)
     plant.reset(Q0)
     q = _ramp_and_hold(plant, rb, j, 0.8 * jt.Fs, 0.5, 10.0)
     drift = np.abs(q - Q0[j]).max()
@@ -63,7 +64,7 @@ def test_joint_sticks_below_breakaway(robot, rb, name, j):
 def test_presliding_follows_lugre_curve(robot, rb, plain, j, frac):
     """A slow ramp to τ < Fs deflects the joint by −(Fs/σ0) ln(1 − τ/Fs) (LuGre, q̇ ≪ vs) within 3 %."""
     jt = plain.joints[robot.joint_names[j]]
-    plant = Plant(robot, plain, seed=1)
+    plant = Plant(robot, plain, seed=1, rate_hz=1000)
     plant.reset(Q0)
     q = _ramp_and_hold(plant, rb, j, frac * jt.Fs, 1.0, 0.5)
     expected = -(jt.Fs / jt.sigma0) * np.log(1.0 - frac)
@@ -74,7 +75,7 @@ def test_presliding_follows_lugre_curve(robot, rb, plain, j, frac):
 def test_torque_above_breakaway_slides(robot, rb, plain, j):
     """A constant torque of 1.2 Fs starts the joint sliding (displacement ≫ Fs/σ0 in 0.3 s)."""
     jt = plain.joints[robot.joint_names[j]]
-    plant = Plant(robot, plain, seed=1)
+    plant = Plant(robot, plain, seed=1, rate_hz=1000)
     plant.reset(Q0)
     extra = np.zeros(6)
     extra[j] = 1.2 * jt.Fs
@@ -87,7 +88,7 @@ def test_torque_above_breakaway_slides(robot, rb, plain, j):
 def test_steady_friction_matches_stribeck_plus_viscous(robot, rb, plain, j, v):
     """At constant velocity the mean measured τ − g(q) equals sign(v) g(v) + σ2 v within 1 %."""
     jt = plain.joints[robot.joint_names[j]]
-    plant = Plant(robot, plain, seed=2)
+    plant = Plant(robot, plain, seed=2, rate_hz=1000)
     plant.reset(Q0)
     kp = np.array([1500, 1500, 800, 200, 200, 100.0])   # [N m/rad] hold the other joints
     kv = np.array([150, 150, 80, 20, 20, 10.0])         # [N m s/rad]
@@ -117,7 +118,7 @@ def test_same_seed_same_trajectory(robot, rb, profile):
     """Two plants with the same seed give bit-identical measurements; another seed differs."""
     runs = []
     for seed in (7, 7, 8):
-        plant = Plant(robot, profile, seed=seed)
+        plant = Plant(robot, profile, seed=seed, rate_hz=1000)
         m = plant.reset(Q0)
         log = []
         for k in range(400):
@@ -133,7 +134,7 @@ def test_changing_the_profile_changes_the_motion(robot, rb):
     """The same torque sequence moves the arm differently under the default and alt profiles."""
     finals = []
     for name in ("indy7_default", "indy7_alt"):
-        plant = Plant(robot, load_profile(name), seed=0)
+        plant = Plant(robot, load_profile(name), seed=0, rate_hz=1000)
         plant.reset(Q0)
         for k in range(1000):
             plant.step(rb.gravity(plant.true_q) + np.array([40, 30, 12, 4, 4, 4.0]) * np.sin(0.004 * k))
@@ -150,7 +151,7 @@ def test_one_ms_step_converges_to_fine_integration(robot, rb, name, j):
     jt = base.joints[robot.joint_names[j]]
     runs = []
     for sub in (1, 16):
-        plant = Plant(robot, base.replace(substeps=sub), seed=0)
+        plant = Plant(robot, base.replace(substeps=sub), seed=0, rate_hz=1000)
         plant.reset(Q0)
         q, f = np.empty(1500), np.empty(1500)
         extra = np.zeros(6)
@@ -171,7 +172,7 @@ def test_slow_velocity_loop_has_no_numerical_limit_cycle(robot, rb, name, j):
     v, ticks = 0.02, 3000
     ripple = []
     for sub in (1, 8):
-        plant = Plant(robot, load_profile(name).replace(substeps=sub), seed=0)
+        plant = Plant(robot, load_profile(name).replace(substeps=sub), seed=0, rate_hz=1000)
         m = plant.reset(Q0)
         J = rb.mass_matrix(Q0).diagonal()
         kp, kd, ki = 3 * J * 80.0 ** 2, 3 * np.maximum(J, 0.5) * 80.0, J[j] * 80.0 ** 3

@@ -1,4 +1,5 @@
-"""The scene: a rigid plate with contact and a push at the TCP (issue 2, section 3)."""
+"""The scene: a rigid plate with contact and a push at the TCP (issue 2, section 3). The
+plant is stepped at 1 kHz (four 0.25 ms plant steps per call), the step counts below are ms."""
 from __future__ import annotations
 
 import numpy as np
@@ -20,7 +21,7 @@ def plate(rb):
 def test_plate_carries_the_push_at_rest(robot, rb, plate):
     """Pressed by a 50 N push on the frictionless arm, the plate reports 50 N (±5 %) at rest."""
     push = Push(t_start=0.2, duration=5.0, force=[0.0, 0.0, -50.0], ramp=0.2)
-    plant = Plant(robot, load_profile("indy7_default"), scene=Scene(plate=plate, push=push), ideal=True)
+    plant = Plant(robot, load_profile("indy7_default"), rate_hz=1000, scene=Scene(plate=plate, push=push), ideal=True)
     plant.reset(Q0)
     damping = np.array([5, 5, 5, 1, 1, 1.0])                  # [N m s/rad]
     for _ in range(2000):
@@ -34,7 +35,7 @@ def test_plate_contact_is_about_as_stiff_as_acrylic_on_steel(robot, rb, plate, f
     """Pressed at rest, the contact stiffness F/δ is 2e6–2e7 N/m (Hertz for a 45 mm steel cap on
     acrylic: 3.7e6 N/m at 50 N, 7.4e6 N/m at 400 N)."""
     push = Push(t_start=0.1, duration=5.0, force=[0.0, 0.0, -force], ramp=0.2)
-    plant = Plant(robot, load_profile("indy7_default"), scene=Scene(plate=plate, push=push), ideal=True)
+    plant = Plant(robot, load_profile("indy7_default"), rate_hz=1000, scene=Scene(plate=plate, push=push), ideal=True)
     plant.reset(Q0)
     damping = np.array([5, 5, 5, 1, 1, 1.0])                  # [N m s/rad]
     for _ in range(1200):
@@ -45,7 +46,7 @@ def test_plate_contact_is_about_as_stiff_as_acrylic_on_steel(robot, rb, plate, f
 
 def test_plate_stops_the_tcp_of_the_real_plant(robot, rb, plate):
     """A joint PD aiming 5 cm below the plate is stopped on it, never more than 2 mm in."""
-    plant = Plant(robot, load_profile("indy7_default"), scene=Scene(plate=plate), seed=0)
+    plant = Plant(robot, load_profile("indy7_default"), rate_hz=1000, scene=Scene(plate=plate), seed=0)
     m = plant.reset(Q0)
     J = rb.tcp_jacobian(Q0)
     q_goal = Q0 + np.linalg.lstsq(J, np.array([0, 0, -0.05, 0, 0, 0]), rcond=None)[0]
@@ -65,7 +66,7 @@ def test_plate_stops_the_tcp_of_the_real_plant(robot, rb, plate):
 def test_push_acts_at_the_tcp(robot, rb):
     """A push's first velocity change is h M⁻¹ Jᵀ F with J the TCP Jacobian (force at the TCP)."""
     F = np.array([20.0, -10.0, 5.0])
-    plant = Plant(robot, load_profile("indy7_default"), ideal=True,
+    plant = Plant(robot, load_profile("indy7_default"), rate_hz=1000, ideal=True,
                   scene=Scene(push=Push(t_start=0.0005, duration=1.0, force=F, ramp=0.0)))
     plant.reset(Q0)
     plant.step(rb.gravity(plant.true_q))                      # t = 0: before the push

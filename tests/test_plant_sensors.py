@@ -133,6 +133,7 @@ def test_ideal_plant_is_the_bare_rigid_body(robot, rb, profile):
     plant = Plant(robot, profile, seed=0, ideal=True)
     m = plant.reset(Q0)
     model = robot.mujoco_model()
+    model.opt.timestep = plant.dt   # the plant's step (the bundled profiles: 0.25 ms)
     data = mujoco.MjData(model)
     data.qpos[:] = Q0
     for k in range(500):

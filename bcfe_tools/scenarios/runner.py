@@ -200,7 +200,10 @@ def prepare(runs: list[RunSpec], config=None, out=None, profile: str | None = No
     robot = load_robot(ctx.robot)
     scenarios = {n: ctx.scenario(n, robot) for n in dict.fromkeys(r.scenario for r in runs)}
     _load.cache_clear()
-    _load(ctx)  # fail fast on a bad profile before spawning workers
+    from bcfe_tools.plant.plant import plant_steps_per_period
+
+    _, cfg_, prof_ = _load(ctx)  # fail fast on a bad profile before spawning workers
+    plant_steps_per_period(prof_, cfg_.control_rate_hz)  # and on a rate the plant cannot run (issue 9 D5)
     out_path = out if out is not None else default_out("run", None if cfg_path is None else cfg_path.parent, root,
                                                        overwrite)
     out_path = check_output(out_path, "run", overwrite)

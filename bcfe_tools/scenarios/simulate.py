@@ -3,10 +3,10 @@ control rate, recording a :class:`~bcfe_tools.scenarios.trace.Trace`.
 
 The controller sees only the plant's measurements (q, q̇, t). The recorder reads the
 plant's ground-truth TCP pose and plate force, which is what the scenario metrics compare.
-Every run of a set uses the same seed, so any sensor-noise realisation is common to all
-runs and differences come from the controller alone. (With the bundled plant the seeded
-noise is only in the reported joint torque, which the controller does not read, so the
-closed loop is deterministic whatever the seed.)
+The plant steps a whole number of its own steps per control period (ConfigError otherwise).
+Its seed drives the drive's current-loop ripple and the encoder jitter, both in the loop:
+a run is deterministic for a seed, and statistics come from running several seeds
+(:mod:`bcfe_tools.scenarios.stats`).
 """
 from __future__ import annotations
 
@@ -99,7 +99,8 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
     from bcfe_tools.plant import Plant
 
     dt = 1.0 / float(cfg.control_rate_hz)
-    plant = Plant(robot, profile, seed=seed, scene=make_scene(scenario, spec.ideal), ideal=spec.ideal)
+    plant = Plant(robot, profile, seed=seed, scene=make_scene(scenario, spec.ideal), ideal=spec.ideal,
+                  rate_hz=cfg.control_rate_hz)  # one control period = a whole number of plant steps
     with warnings.catch_warnings(record=True) as caught:  # kept in the trace, reported once by the runner
         warnings.simplefilter("always")
         ctrl = BoundedNric(robot, cfg, bound=arm_bound(spec.bound, robot), compensate=spec.compensate, space="task", dt=dt,
