@@ -26,6 +26,18 @@ class RigidBody:
         self.tcp_id = self.model.getFrameId(robot.tcp_frame)
         self.n = self.model.nv
 
+    def with_link_masses_scaled(self, factor: float) -> "RigidBody":
+        """A copy whose link masses and rotational inertias are × ``factor`` [-] (the centres
+        of mass and the motors' armature stay): a controller model with a mass error."""
+        if not (np.isfinite(factor) and factor > 0):
+            raise ValueError(f"mass factor must be a positive number, got {factor}")
+        out = RigidBody(self.robot)
+        for i in range(1, out.model.njoints):
+            I = out.model.inertias[i]
+            out.model.inertias[i] = pin.Inertia(I.mass * factor, I.lever.copy(), I.inertia * factor)
+        out.data = out.model.createData()
+        return out
+
     def inverse_dynamics(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
         """τ = M q̈ + C q̇ + g [N m] (RNEA)."""
         return pin.rnea(self.model, self.data, q, dq, ddq).copy()

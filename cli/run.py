@@ -21,9 +21,15 @@ def run(
     alpha: Annotated[list[float] | None, typer.Option(help="Constant bound alpha*w in N m (repeatable); "
                                                        "runs mode bounded with these instead of the default set.")] = None,
     duration: Annotated[float | None, typer.Option(help="Length of every run in seconds (default: the full scenario).")] = None,
-    seed: Annotated[int, typer.Option(min=0, help="Plant seed, the same for every run and recorded. With the bundled "
-                                       "plant only the reported torque is noisy, which the controller does not read, "
-                                       "so results do not depend on it.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="First plant seed: runs use seeds SEED … SEED+N-1 (drive ripple, "
+                                       "encoder jitter), the same for every run, recorded.")] = 0,
+    seeds: Annotated[int, typer.Option(min=1, max=100, help="Plant seeds per run (N): each metric is the median "
+                                        "over them with a 95 % interval (<key>_ci in metrics.json).")] = 5,
+    payload: Annotated[float, typer.Option(help="Unmodelled payload at the plant's TCP in kg (robustness).")] = 0.0,
+    friction_scale: Annotated[float, typer.Option(help="The plant's friction x this against the identified "
+                                                  "model (robustness; e.g. 0.7 or 1.5).")] = 1.0,
+    model_error: Annotated[float, typer.Option(help="The controller model's link masses x (1 + this) "
+                                               "(robustness; e.g. 0.2).")] = 0.0,
     out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/run beside the config's run); "
                                               "new, empty, or a previous run output with --overwrite.")] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace --out when it holds a previous run output.")] = False,
@@ -31,13 +37,15 @@ def run(
     profile: Annotated[str | None, typer.Option(help="Plant profile: bundled name or .toml path (default: the "
                                                 "config's robot's <robot>_default, else the generic profile of "
                                                 "`bcfe init-robot`).")] = None,
-    speed: Annotated[float | None, typer.Option(help="Mean TCP speed along each edge in m/s (default 0.06).")] = None,
+    speed: Annotated[float | None, typer.Option(help="Mean TCP speed along each edge in m/s (default 0.03: the "
+                                                 "paper's regime, peak joint speed ~0.15 rad/s; 0.06: twice that).")] = None,
     plate_intrusion: Annotated[float | None, typer.Option(
         help="Exp2: how far the desired path runs into the plate, in m (default 0.02).")] = None,
     push_force: Annotated[tuple[float, float, float] | None, typer.Option(
         help="Exp2: peak push force at the TCP, world x y z in N (default 0 40 -40).")] = None,
     push_duration: Annotated[float | None, typer.Option(help="Exp2: push length incl. ramps in s (default 2).")] = None,
-    traces: Annotated[bool, typer.Option(help="Write every run's signals to traces/*.parquet (~4.5 MB a run).")] = True,
+    traces: Annotated[bool, typer.Option(help="Write every run's signals (first seed) to traces/*.parquet "
+                                            "(~18 MB a run at 4 kHz).")] = True,
 ) -> None:
     """Run Exp1 and/or Exp2 and print the metrics table."""
     from bcfe_tools.errors import RunError
@@ -50,6 +58,7 @@ def run(
     if workers < 1:
         raise RunError(f"--workers must be >= 1, got {workers}")
     prep = prepare(runs, config=config, out=out, overwrite=overwrite, profile=profile, seed=seed, duration=duration, save_traces=traces,
+                   seeds=seeds, payload_kg=payload, friction_scale=friction_scale, model_error=model_error,
                    speed=speed, plate_intrusion=plate_intrusion, push_force=push_force, push_duration=push_duration)
     index = {r.key: i for i, r in enumerate(runs)}
     with rich_progress([r.key for r in runs], console=console, width=22) as bar:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bcfe_tools.bounds.config import default_config
+from bcfe_tools.config import default_config
 from bcfe_tools.plant import load_profile
 from bcfe_tools.scenarios.metrics import position_error, rms
 from bcfe_tools.scenarios.simulate import simulate

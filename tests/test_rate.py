@@ -11,7 +11,7 @@ import pytest
 
 from bcfe_cli._common import run_guarded
 from bcfe_cli.main import app
-from bcfe_tools.bounds.config import default_config, save_config
+from bcfe_tools.config import default_config, save_config
 from bcfe_tools.control import BoundedNric
 from bcfe_tools.control.checks import gains_for_rate, smallest_effective_inertia
 from bcfe_tools.errors import ConfigError

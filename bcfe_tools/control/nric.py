@@ -64,6 +64,8 @@ class BoundedNric:
         ff_velocity: velocity the feed-forward is evaluated at: ``measured`` q̇_r or ``nominal`` q̇_n.
         singular_threshold: manipulability sqrt(det J Jᵀ) below which eq. (8) is damped.
         singular_damping: μ²_max of the damping at zero manipulability [m² | 1].
+        body: the rigid-body model the controller uses (default ``RigidBody(robot)``; e.g.
+            ``RigidBody(robot).with_link_masses_scaled(1.1)`` for a model error).
 
     Raises:
         ConfigError: not a bound, unknown space, joints of ``cfg`` and ``robot`` differ, bad dt.
@@ -72,7 +74,8 @@ class BoundedNric:
     def __init__(self, robot, cfg, bound: Bound = FittedBound(), compensate: bool = True,
                  space: str = "task", dt: float | None = None, *,
                  sign_width: float = DEFAULT_SIGN_WIDTH, ff_velocity: str = "measured",
-                 singular_threshold: float = 1e-3, singular_damping: float = 1e-2) -> None:
+                 singular_threshold: float = 1e-3, singular_damping: float = 1e-2,
+                 body: RigidBody | None = None) -> None:
         if not isinstance(bound, Bound):
             raise ConfigError(f"controller bound must be FittedBound, ConstantBound, ZeroBound or NoBound "
                               f"(bcfe_tools.control.bound), got {bound!r}")
@@ -98,7 +101,7 @@ class BoundedNric:
         self.robot, self.cfg, self.bound, self.compensate, self.space, self.dt = (
             robot, cfg, bound, bool(compensate), space, dt)
         self.n = n
-        self._body = RigidBody(robot)
+        self._body = RigidBody(robot) if body is None else body
         self._model, self._data, self._fid = self._body.model, self._body.data, self._body.tcp_id
         self._none = not compensate
         self._task = space == "task"

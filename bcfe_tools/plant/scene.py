@@ -103,10 +103,17 @@ class Push:
 
 @dataclass(frozen=True)
 class Scene:
-    """What surrounds the robot: an optional plate and an optional push."""
+    """What surrounds the robot: an optional plate, an optional push, and an optional
+    payload at the TCP: payload_kg [kg], a solid 3 cm sphere centred on the TCP site, welded
+    to its body and touching nothing (the controller's model does not know it)."""
 
     plate: Plate | None = None
     push: Push | None = None
+    payload_kg: float = 0.0
+
+
+#: Radius of the payload sphere [m] (its inertia 2/5 m r² about the TCP).
+PAYLOAD_RADIUS = 0.03
 
 
 def build_model(robot, scene: Scene, material, timestep: float):
@@ -116,10 +123,18 @@ def build_model(robot, scene: Scene, material, timestep: float):
     """
     import mujoco
 
-    if scene.plate is None:
+    if scene.plate is None and scene.payload_kg <= 0.0:
         model = robot.mujoco_model()
     else:
         spec = robot.mujoco_spec()  # ModelError naming the file
+        if scene.payload_kg > 0.0:
+            site = spec.site(robot.tcp_frame)
+            if site is None:
+                raise ModelError(f"{robot.path}: a payload needs a TCP site named '{robot.tcp_frame}'")
+            m, r = float(scene.payload_kg), PAYLOAD_RADIUS
+            site.parent.add_body(name="payload", pos=list(site.pos), mass=m, ipos=[0.0, 0.0, 0.0],
+                                 inertia=[0.4 * m * r * r] * 3, explicitinertial=True)
+    if scene.plate is not None:
         p = scene.plate
         spec.worldbody.add_geom(
             name=PLATE_NAME, type=mujoco.mjtGeom.mjGEOM_BOX, size=p.half_size.tolist(),
@@ -127,9 +142,10 @@ def build_model(robot, scene: Scene, material, timestep: float):
             solref=[material.timeconst, material.dampratio], solimp=[*material.solimp, 0.5, 2.0],
             friction=[material.friction, 0.005, 0.0001], rgba=[0.6, 0.8, 1.0, 0.4],
         )
+    if scene.plate is not None or scene.payload_kg > 0.0:
         try:
             model = spec.compile()
         except Exception as exc:  # noqa: BLE001 - MuJoCo raises ValueError with its message
-            raise ModelError(f"{robot.path}: MuJoCo cannot compile the model with the plate: {exc}") from None
+            raise ModelError(f"{robot.path}: MuJoCo cannot compile the model with the plate or payload: {exc}") from None
     model.opt.timestep = timestep
     return model

@@ -109,8 +109,11 @@ class Scenario:
         """Metrics of one run beyond the tracking errors (keys with SI-unit suffixes)."""
         return {}
 
-    def figures(self, setup: Setup, traces: list[Trace], ideal: Trace, out_dir: Path) -> list[Path]:
-        """Figures of the non-ideal ``traces`` written into ``out_dir`` → their paths."""
+    def figures(self, setup: Setup, traces: list[Trace], ideal: Trace, out_dir: Path,
+                bands: dict | None = None) -> list[Path]:
+        """Figures of the non-ideal ``traces`` written into ``out_dir`` → their paths.
+        ``bands``: run label → (t, err_lo, err_hi, p_lo, p_hi), the range over the plant
+        seeds (``runner.band``) to shade around the first seed's curves."""
         return []
 
     def expectations(self, entries: list[dict], fitted_is_constant: bool = False) -> list[Check]:

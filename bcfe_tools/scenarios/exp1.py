@@ -39,12 +39,14 @@ class Exp1(Scenario):
         n = self.name
         return [none_run(n), ff_run(n), *(bounded_run(n, a) for a in ALPHAS), fitted_run(n), nric_run(n)]
 
-    def figures(self, setup: Setup, traces: list[Trace], ideal: Trace, out_dir: Path) -> list[Path]:
+    def figures(self, setup: Setup, traces: list[Trace], ideal: Trace, out_dir: Path,
+                bands: dict | None = None) -> list[Path]:
         from bcfe_tools.scenarios import figures
 
         if not traces:
             return []
-        return [figures.fig6(setup, traces, ideal, out_dir / "fig6_exp1.png", width_axis=rect.WIDTH_AXIS)]
+        return [figures.fig6(setup, traces, ideal, out_dir / "fig6_exp1.png", width_axis=rect.WIDTH_AXIS,
+                             bands=bands)]
 
     def expectations(self, entries: list[dict], fitted_is_constant: bool = False) -> list[Check]:
         note = " (the config's f is constant)" if fitted_is_constant else ""

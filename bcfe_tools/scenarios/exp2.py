@@ -64,10 +64,13 @@ class Exp2(Scenario):
 
         return interaction_metrics(setup, trace, ideal)
 
-    def figures(self, setup: Setup, traces: list[Trace], ideal: Trace, out_dir: Path) -> list[Path]:
+    def figures(self, setup: Setup, traces: list[Trace], ideal: Trace, out_dir: Path,
+                bands: dict | None = None) -> list[Path]:
         from bcfe_tools.scenarios import figures
 
-        return [figures.fig7(setup, tr, out_dir / f"fig7_exp2_{tr.spec.label}.png") for tr in traces]
+        bands = bands or {}
+        return [figures.fig7(setup, tr, out_dir / f"fig7_exp2_{tr.spec.label}.png", band=bands.get(tr.spec.label))
+                for tr in traces]
 
     def expectations(self, entries: list[dict], fitted_is_constant: bool = False) -> list[Check]:
         note = " (the config's f is constant)" if fitted_is_constant else ""

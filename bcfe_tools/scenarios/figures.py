@@ -30,10 +30,11 @@ def _style(label: str, k: int) -> tuple[str, str]:
 
 
 def fig6(scenario: Setup, traces: list[Trace], ideal: Trace, out: Path, magnify: float = 20.0,
-         width_axis=(0.0, 1.0, 0.0)) -> Path:
+         width_axis=(0.0, 1.0, 0.0), bands: dict | None = None) -> Path:
     """Exp1 paths (top left), the same with the deviation from the ideal path magnified
-    ``magnify`` times (top right), and the position error against the ideal motion (bottom);
-    paths are drawn in the plane of ``width_axis`` (3,) (horizontal) and world z."""
+    ``magnify`` times (top right), and the position error against the ideal motion (bottom;
+    with ``bands`` the range over the plant seeds shaded, see ``Scenario.figures``); paths
+    are drawn in the plane of ``width_axis`` (3,) (horizontal) and world z."""
     u = np.asarray(width_axis, dtype=float)
     fig = plt.figure(figsize=(12, 9))
     gs = fig.add_gridspec(2, 2, height_ratios=[1.1, 1])
@@ -50,6 +51,9 @@ def fig6(scenario: Setup, traces: list[Trace], ideal: Trace, out: Path, magnify:
         axm.plot(mag @ u, mag[:, 2], color=c, ls=ls, lw=1.0, label=tr.spec.label)
         e = position_error(tr.p[:n], ideal.p[:n]) * 1e3
         ax1.plot(tr.t[:n], np.maximum(e, 1e-3), color=c, ls=ls, lw=1.0, label=tr.spec.label)
+        if bands and tr.spec.label in bands:
+            tb, lo, hi = bands[tr.spec.label][:3]
+            ax1.fill_between(tb, np.maximum(lo * 1e3, 1e-3), np.maximum(hi * 1e3, 1e-3), color=c, alpha=0.2, lw=0)
     for ax, title in ((ax0, "TCP path in the rectangle's plane"),
                       (axm, f"deviation from the ideal path x{magnify:g}")):
         ax.set_xlabel("y [m]")
@@ -63,7 +67,7 @@ def fig6(scenario: Setup, traces: list[Trace], ideal: Trace, out: Path, magnify:
     ax1.set_yscale("log")
     ax1.set_ylim(bottom=1e-2)
     ax1.set_xlabel("t [s]")
-    ax1.set_ylabel("position error to ideal [mm]")
+    ax1.set_ylabel("position error to ideal [mm]" + ("\n(shaded: range over the plant seeds)" if bands else ""))
     ax1.grid(True, which="both", alpha=0.3)
     ax1.legend(fontsize=8, ncol=4)
     fig.tight_layout()
@@ -88,8 +92,9 @@ def _shade(ax, windows) -> None:
         ax.axvspan(t0, t1, color="gold", alpha=0.3, lw=0)
 
 
-def fig7(scenario: Setup, tr: Trace, out: Path) -> Path:
-    """Exp2 figure for one run → ``out``."""
+def fig7(scenario: Setup, tr: Trace, out: Path, band=None) -> Path:
+    """Exp2 figure for one run → ``out``; ``band`` (t, err_lo, err_hi, p_lo, p_hi): the range
+    of the TCP position over the plant seeds, shaded in (b)."""
     windows = scenario.interaction_windows(tr.t, tr.plate_force)
     fig = plt.figure(figsize=(12, 9))
     ax = fig.add_subplot(2, 2, 1, projection="3d")
@@ -106,10 +111,12 @@ def fig7(scenario: Setup, tr: Trace, out: Path) -> Path:
         c = ("tab:red", "tab:green", "tab:blue")[k]
         ax.plot(tr.t, tr.p[:, k], color=c, lw=1.1, label=axis)
         ax.plot(tr.t, tr.p_des[:, k], color=c, lw=0.9, ls="--")
+        if band is not None:
+            ax.fill_between(band[0], band[3][:, k], band[4][:, k], color=c, alpha=0.25, lw=0)
     _shade(ax, windows)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("TCP position [m] (dashed: desired)")
-    ax.set_title("(b) position; shaded: plate contact and push")
+    ax.set_title("(b) position; gold: plate contact and push" + ("; bands: range over seeds" if band is not None else ""))
     ax.legend(fontsize=8)
     for j, pos in ((0, 3), (1, 4)):
         ax = fig.add_subplot(2, 2, pos)

@@ -77,12 +77,14 @@ _COLUMNS = [("rms_position_error_m", "RMS pos [mm]", "pos rms\n[mm]", 1e3),
             ("return_time_s", "return [s]", "return\n[s]", 1.0)]
 
 
-def _cell(e: dict, key: str, scale: float) -> str:
+def _cell(e: dict, key: str, scale: float, with_ci: bool = True) -> str:
     v = e.get(key)
     if v is None:
         pushed = e.get("push_displacement_m") is not None
         return "never" if key == "return_time_s" and pushed else "–"
-    return f"{v * scale:.3f}" if scale != 1.0 or abs(v) < 100 else f"{v:.1f}"
+    fmt = (lambda x: f"{x * scale:.3f}") if scale != 1.0 or abs(v) < 100 else (lambda x: f"{x:.1f}")
+    ci = e.get(f"{key}_ci")
+    return fmt(v) if not (ci and with_ci) else f"{fmt(v)} [{fmt(ci[0])}, {fmt(ci[1])}]"
 
 
 TRACKING = ("rms_position_error_m", "max_position_error_m", "rms_orientation_error_rad", "rms_position_error_free_m")
@@ -95,7 +97,7 @@ def table_rows(entries: list[dict], short: bool = False,
     only ``keys``); ``short``: two-line headers for a terminal."""
     cols = [c for c in _COLUMNS if any(c[0] in e for e in entries) and (keys is None or c[0] in keys)]
     header = ["run"] + [c[2] if short else c[1] for c in cols]
-    return header, [[e["run"]] + [_cell(e, c[0], c[3]) for c in cols] for e in entries]
+    return header, [[e["run"]] + [_cell(e, c[0], c[3], not short) for c in cols] for e in entries]
 
 
 def by_scenario(entries: list[dict]) -> dict[str, list[dict]]:

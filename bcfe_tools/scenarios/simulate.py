@@ -85,7 +85,8 @@ def make_target(scenario: Setup, dt: float | None = None, steps: int = 0):
 
 
 def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: int,
-             on_tick: Callable[[int, int], None] | None = None, ff_velocity: str = FF_VELOCITY) -> Trace:
+             on_tick: Callable[[int, int], None] | None = None, ff_velocity: str = FF_VELOCITY,
+             payload_kg: float = 0.0, model_error: float = 0.0) -> Trace:
     """Run ``spec`` on ``scenario`` for ``scenario.duration`` seconds at the config's rate.
 
     Args:
@@ -94,17 +95,27 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
         seed: plant noise seed (recorded in the trace).
         on_tick: called as on_tick(k, n_steps) every 500 ticks (progress).
         ff_velocity: ``nominal`` or ``measured``, passed to the controller.
+        payload_kg: unmodelled mass at the plant's TCP [kg] (not in the ideal motion).
+        model_error: the controller model's link masses × (1 + model_error) (not in the
+            ideal motion).
     """
     from bcfe_tools.control import BoundedNric
     from bcfe_tools.plant import Plant
 
     dt = 1.0 / float(cfg.control_rate_hz)
-    plant = Plant(robot, profile, seed=seed, scene=make_scene(scenario, spec.ideal), ideal=spec.ideal,
+    from bcfe_tools.dynamics import RigidBody
+    from bcfe_tools.plant import Scene
+
+    scene = make_scene(scenario, spec.ideal)
+    if payload_kg > 0 and not spec.ideal:
+        scene = Scene(plate=scene.plate, push=scene.push, payload_kg=float(payload_kg))
+    plant = Plant(robot, profile, seed=seed, scene=scene, ideal=spec.ideal,
                   rate_hz=cfg.control_rate_hz)  # one control period = a whole number of plant steps
+    body = None if (model_error == 0.0 or spec.ideal) else RigidBody(robot).with_link_masses_scaled(1.0 + model_error)
     with warnings.catch_warnings(record=True) as caught:  # kept in the trace, reported once by the runner
         warnings.simplefilter("always")
         ctrl = BoundedNric(robot, cfg, bound=arm_bound(spec.bound, robot), compensate=spec.compensate, space="task", dt=dt,
-                           ff_velocity=ff_velocity)
+                           ff_velocity=ff_velocity, body=body)
         m = plant.reset(scenario.q0)
         ctrl.reset(m.q, m.dq)
     steps = int(round(scenario.duration / dt)) + 1
