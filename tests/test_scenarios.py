@@ -69,16 +69,18 @@ def test_start_configuration_reaches_the_first_corner(robot, body):
     assert sc.start.limit_margin > 0.3 and sc.start.min_singular > 0.1
 
 
-def test_joint_speeds_stay_in_the_papers_range(robot, body):
-    """Following the rectangle by IK, the fastest joint peaks between 0.15 and 0.35 rad/s."""
-    sc = build_scenario("exp1", robot)
+@pytest.mark.parametrize("speed,lo,hi", [(None, 0.14, 0.165), (0.06, 0.28, 0.33)])
+def test_joint_speeds_are_the_papers_regime_by_default(robot, body, speed, lo, hi):
+    """Following the rectangle by IK, the fastest joint peaks at about 0.15 rad/s by default
+    (the paper's regime) and at about twice that with --speed 0.06."""
+    sc = build_scenario("exp1", robot, **({} if speed is None else {"speed": speed}))
     t = np.linspace(0.0, sc.path.t_end, 1500)
     q, qs = sc.q0, []
     for p in sc.path.sample_many(t):
         q = solve_ik(body, p, sc.R, q).q
         qs.append(q)
     peak = np.abs(np.gradient(np.array(qs), t, axis=0)).max()
-    assert 0.15 <= peak <= 0.35
+    assert lo <= peak <= hi
 
 
 def test_exp2_plate_top_is_the_intrusion_above_the_tools_lowest_point(robot, body):

@@ -35,7 +35,7 @@ def exp1_4s(env):
 def exp2_full(env):
     """The whole of Exp2 for bounded alpha = 15 and nric, and its ideal motion."""
     robot, cfg, prof = env
-    sc = build_scenario("exp2", robot)
+    sc = build_scenario("exp2", robot, speed=0.06)   # the faster setting: half the simulated time
     specs = [ideal_run("exp2"), bounded_run("exp2", 15.0), nric_run("exp2")]
     traces = {s.label: simulate(s, sc, robot, cfg, prof, seed=0) for s in specs}
     return sc, traces, {k: run_metrics(sc, tr, traces["ideal"]) for k, tr in traces.items() if k != "ideal"}

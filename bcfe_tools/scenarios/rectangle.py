@@ -1,8 +1,9 @@
 """The paper's rectangle setting (Section IV, Fig. 5), shared by Exp1 and Exp2.
 
 The TCP traces a 0.24 m × 0.18 m rectangle in the vertical y–z plane in front of the
-robot, tool pointing down, holding that orientation; mean edge speed 0.06 m/s (peak
-0.11 m/s), which keeps the joint speeds at 0.08–0.31 rad/s peak (checked by IK).
+robot, tool pointing down, holding that orientation; mean edge speed 0.03 m/s by default
+(peak 0.056 m/s TCP, peak joint speed 0.153 rad/s: the paper's "about 0.15 rad/s", checked
+by IK); ``speed=0.06`` is the earlier, twice as fast setting (peak joint speed 0.31 rad/s).
 See docs/scenarios.md.
 """
 from __future__ import annotations
@@ -33,7 +34,7 @@ class Options(NamedTuple):
     how far Exp2's path runs into the plate [m], peak push force (3,) [N] (world x y z) and
     push length including its two 0.2 s ramps [s]."""
 
-    speed: float = 0.06
+    speed: float = 0.03
     plate_intrusion: float = 0.020
     push_force: tuple[float, float, float] = (0.0, 40.0, -40.0)
     push_duration: float = 2.0
