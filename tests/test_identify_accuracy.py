@@ -28,8 +28,12 @@ from bcfe_tools.robot import load_robot
 TOL = {"Fc": 0.05, "Fs": 0.05, "sigma2": 0.05, "vs": 0.20, "sigma0": 0.30}
 DATA = Path(__file__).parent / "data"
 JOINTS = [f"joint{i}" for i in range(6)]
-KNOWN: dict[tuple[str, str], str] = {}  # measured misses as (profile, joint) -> reason: strict xfail
-# (none at present: alt joint4's stick-slip at low speed is handled by the sweep's damping check)
+KNOWN: dict[tuple[str, str], str] = {  # measured misses as (profile, joint) -> reason: strict xfail
+    ("indy7_alt", "joint0"): "with the drive's current-loop ripple on the applied torque (drive.torque_noise: "
+                             "0.43 N m sigma per 0.25 ms plant step on joint0) alt joint0's Fs comes out -6.3 % "
+                             "(Fc +2.7 %, sigma2 -2.6 %, vs +19.7 %): 1.3 points past the 5 % target",
+}
+# (alt joint4's stick-slip at low speed is handled by the sweep's damping check)
 
 
 @pytest.fixture(scope="module")

@@ -45,7 +45,7 @@ def test_aggregate_medians_intervals_faults_and_missing():
     (e,) = aggregate(per_seed, [0, 1, 2, 3, 4])
     assert e["rms"] == 3.0 and e["rms_ci"] == [1.0, 5.0]
     assert e["fault_ticks"] == 4                      # a fault in any seed shows
-    assert e["ret"] == 2.5 and e["ret_ci"] is None and e["ret_n"] == 4
+    assert e["ret"] is None and e["ret_ci"] is None and e["ret_n"] == 4   # one seed never returned
     assert e["n_seeds"] == 5 and e["seeds"] == [0, 1, 2, 3, 4] and e["wall_time_s"] == 5.0
     assert e["ci_coverage"] == pytest.approx(0.9375)
 

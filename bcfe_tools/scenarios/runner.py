@@ -122,6 +122,14 @@ class SeedResult:
     fault_note: str | None = None
 
 
+@functools.lru_cache(maxsize=2)
+def _rigid_body(path):
+    from bcfe_tools.dynamics import RigidBody
+    from bcfe_tools.robot import load_robot
+
+    return RigidBody(load_robot(path))
+
+
 _IDEALS: dict = {}  # per process: (ctx, scenario) -> ideal Trace (seed-independent)
 
 
@@ -154,6 +162,11 @@ def _one(ctx: RunContext, spec: RunSpec, seed: int, keep_trace: bool, tick=None)
                   model_error=ctx.model_error)
     ideal = _ideal(ctx, spec.scenario, robot, cfg, profile)
     entry = {**run_metrics(setup, tr, ideal), **ctx.robustness, "seed": seed}
+    if setup.plate is not None or setup.push is not None:
+        from bcfe_tools.scenarios.passivity import port_energy
+
+        entry.update(port_energy(tr.t, tr.p, tr.plate_force, setup.push, tr.q, tr.dq,
+                                 _rigid_body(robot.path).mass_matrix)._asdict())
     n = min(len(tr.t), len(ideal.t))
     step = max(1, n // BAND_SAMPLES)
     err = position_error(tr.p[:n], ideal.p[:n])[::step]

@@ -86,7 +86,7 @@ def make_target(scenario: Setup, dt: float | None = None, steps: int = 0):
 
 def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: int,
              on_tick: Callable[[int, int], None] | None = None, ff_velocity: str = FF_VELOCITY,
-             payload_kg: float = 0.0, model_error: float = 0.0) -> Trace:
+             payload_kg: float = 0.0, model_error: float = 0.0, sign_width: float | None = None) -> Trace:
     """Run ``spec`` on ``scenario`` for ``scenario.duration`` seconds at the config's rate.
 
     Args:
@@ -95,6 +95,7 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
         seed: plant noise seed (recorded in the trace).
         on_tick: called as on_tick(k, n_steps) every 500 ticks (progress).
         ff_velocity: ``nominal`` or ``measured``, passed to the controller.
+        sign_width: the feed-forward's sign smoothing width [rad/s] (None: the controller's default).
         payload_kg: unmodelled mass at the plant's TCP [kg] (not in the ideal motion).
         model_error: the controller model's link masses × (1 + model_error) (not in the
             ideal motion).
@@ -115,7 +116,8 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
     with warnings.catch_warnings(record=True) as caught:  # kept in the trace, reported once by the runner
         warnings.simplefilter("always")
         ctrl = BoundedNric(robot, cfg, bound=arm_bound(spec.bound, robot), compensate=spec.compensate, space="task", dt=dt,
-                           ff_velocity=ff_velocity, body=body)
+                           ff_velocity=ff_velocity, body=body,
+                           **({} if sign_width is None else {"sign_width": float(sign_width)}))
         m = plant.reset(scenario.q0)
         ctrl.reset(m.q, m.dq)
     steps = int(round(scenario.duration / dt)) + 1

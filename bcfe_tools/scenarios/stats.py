@@ -50,8 +50,8 @@ def aggregate(per_seed: list[list[dict]], seeds: list[int], level: float = LEVEL
     """One entry per run from ``per_seed[i]`` = the entries of seed ``seeds[i]`` (same runs,
     same order): every numeric metric → its median under its own key and ``<key>_ci`` =
     [low, high]; ``fault_ticks`` → the largest over the seeds (a fault in any seed shows);
-    a metric that is None in some seed (e.g. a return that never happened) → None with
-    ``<key>_n`` = the number of seeds where it was defined. Adds ``n_seeds``, ``seeds`` and
+    a metric that is None in some seed (e.g. a return that never happened) → None, so that
+    an outcome needing it fails, with ``<key>_n`` = the number of seeds where it was defined. Adds ``n_seeds``, ``seeds`` and
     ``ci_coverage``; wall time is summed over the seeds."""
     n = len(per_seed)
     _, cov = interval_rank(n, level)
@@ -72,9 +72,9 @@ def aggregate(per_seed: list[list[dict]], seeds: list[int], level: float = LEVEL
                 continue
             nums = [v for v in vals if isinstance(v, int | float) and not isinstance(v, bool)
                     and v is not None and math.isfinite(v)]
-            if len(nums) < n:
-                e[key] = None if not nums else float(np.median(nums))
-                e[f"{key}_ci"] = None if len(nums) < n else None
+            if len(nums) < n:   # undefined in some seed (e.g. never returned): undefined here
+                e[key] = None
+                e[f"{key}_ci"] = None
                 e[f"{key}_n"] = len(nums)
                 continue
             med, lo, hi = median_ci(nums, level)
