@@ -1,13 +1,14 @@
-"""Closed-loop real-time factor at 1 kHz: simulated plant + bounded NRIC controller, plate
-contacts on (target ≥ 15). Prints figures; asserts nothing.
+"""Closed-loop real-time factor at the config's rate (4 kHz bundled): simulated plant with its
+drive noise + bounded NRIC controller, plate contacts on (issues 5 §8 and 12; target ≥ 15).
+Prints figures; asserts nothing.
 
-Workload: the first 8 s of Exp2 with bounded α = 15 (hold, descent onto the plate, sliding
+Workload: the first 12 s of Exp2 with bounded α = 15 (hold, descent onto the plate, sliding
 along it, dropping off its edge), i.e. free-space and in-contact ticks. Baselines timed in
 the same run: a bare ``mj_step`` of the same MuJoCo model (plate included), ``Plant.step``
 alone (replaying the recorded commands) and ``BoundedNric.step`` alone (replaying the
 recorded measurements).
 
-    python benchmarks/bench_closed_loop.py [--seconds 8] [--repeats 3]
+    python benchmarks/bench_closed_loop.py [--seconds 12] [--repeats 3]
 """
 from __future__ import annotations
 
@@ -48,14 +49,14 @@ def closed_loop(plant, ctrl, target, q0, steps):
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seconds", type=float, default=8.0)
+    ap.add_argument("--seconds", type=float, default=12.0)  # the plate contact starts at ~7 s at the default speed
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
     robot, cfg, prof = load_robot("indy7"), default_config("indy7"), load_profile("indy7_default")
     sc = build_scenario("exp2", robot, duration=args.seconds)
     dt = 1.0 / cfg.control_rate_hz
     steps = int(round(args.seconds / dt))
-    plant = Plant(robot, prof, seed=0, scene=make_scene(sc, ideal=False))
+    plant = Plant(robot, prof, seed=0, scene=make_scene(sc, ideal=False), rate_hz=cfg.control_rate_hz)
     ctrl = BoundedNric(robot, cfg, bound=ConstantBound(15.0), space="task", dt=dt, ff_velocity=FF_VELOCITY)
     target = make_target(sc, dt, steps + 1)
     closed_loop(plant, ctrl, target, sc.q0, 200)  # warm-up (JIT caches, allocations)
@@ -94,7 +95,8 @@ def main() -> None:
     # the scenario runner itself (closed loop + target + recording every signal)
     tr = simulate(bounded_run("exp2", 15.0), sc, robot, cfg, prof, seed=0)
 
-    print(f"closed loop, Exp2 first {args.seconds:g} s, bounded alpha=15, 1 kHz, best of {args.repeats}:")
+    print(f"closed loop, Exp2 first {args.seconds:g} s, bounded alpha=15, {cfg.control_rate_hz:g} Hz "
+          f"(plant step {prof.dt * 1e3:g} ms, drive noise on), best of {args.repeats}:")
     print(f"  ticks: {steps} ({contact.sum()} with contacts)")
     print(f"  closed-loop tick        {loop_us:8.1f} us  (median {np.median(ns) / 1e3:.1f}, "
           f"in contact {np.median(ns[contact]) / 1e3 if contact.any() else float('nan'):.1f}, "

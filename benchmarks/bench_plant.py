@@ -1,6 +1,6 @@
 """Benchmark: one plant step (mj_step + friction + sensors) against a bare mj_step.
 
-Both run the bundled Indy7 at 1 kHz in the same run, held at the same pose by a constant
+Both run the bundled Indy7 at the profile's step (0.25 ms, 4 kHz) in the same run, held at the same pose by a constant
 gravity-compensating torque (no contacts). Prints median µs per step over repeated blocks
 and the ratio plant / bare (target: ≤ 3). Also prints the parts of the plant step.
 
@@ -63,13 +63,13 @@ def main() -> None:
         real(steps, ideal)
 
     S, P, F = plant._S, plant._P, plant._F
-    noise, out = np.zeros(plant.n), np.empty((4, plant.n))
+    noise, out, delay = np.zeros((kern.NN, plant.n)), np.empty((4, plant.n)), plant._delay
 
     def kernels_only(steps):
         plant.reset(Q0)
         for _ in range(steps):
-            kern.friction_pre(tau, P, F, S, plant._qpos, plant._qvel, plant._qfrc, plant._damp)
-            kern.friction_post(P, F, S, plant._qpos, plant._qvel, plant._qacc, noise, True, out)
+            kern.friction_pre(tau, P, F, S, plant._qpos, plant._qvel, plant._qfrc, plant._damp, noise)
+            kern.friction_post(P, F, S, plant._qpos, plant._qvel, plant._qacc, noise, delay, True, out)
 
     real(100)
     ideal_run(100)

@@ -25,8 +25,8 @@ def coarse_profile(tmp_path):
     """The default plant stepping at 0.1 s (MuJoCo went unstable on it before the dt range)."""
     p = tmp_path / "coarse.toml"
     text = plant_profile_file("indy7_default").read_text()
-    assert "\ndt = 0.001 " in text
-    p.write_text(text.replace("\ndt = 0.001 ", "\ndt = 0.1 ", 1))
+    assert "\ndt = 0.00025 " in text
+    p.write_text(text.replace("\ndt = 0.00025 ", "\ndt = 0.1 ", 1))
     return p
 
 
