@@ -51,10 +51,10 @@ def identified():
     return get
 
 
-def _cases():
+def _cases(known=KNOWN):
     for prof in ("indy7_default", "indy7_alt"):
         for j in JOINTS:
-            marks = [pytest.mark.xfail(strict=True, reason=KNOWN[(prof, j)])] if (prof, j) in KNOWN else []
+            marks = [pytest.mark.xfail(strict=True, reason=known[(prof, j)])] if (prof, j) in known else []
             yield pytest.param(prof, j, marks=marks, id=f"{prof}-{j}")
 
 
@@ -70,7 +70,7 @@ def test_lugre_parameters_within_targets(identified, profile_name, joint):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("profile_name,joint", list(_cases()))
+@pytest.mark.parametrize("profile_name,joint", list(_cases({})))  # the known misses are LuGre's
 def test_static_rms_near_best_possible(identified, profile_name, joint):
     """The static model's plateau RMS residual is at most 1.5× that of the model fitted to the true curve."""
     profile, ident = identified(profile_name)
