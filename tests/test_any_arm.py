@@ -166,8 +166,10 @@ def test_panda_end_to_end(tmp_path):
     assert run_guarded(app, ["fit-bound", str(ident), "--out", str(fb), "--no-plots"]) == 0
     for sc in ("exp1", "exp2"):
         out = tmp_path / sc
+        # exp2 at the earlier, twice as fast path (--speed 0.06 m/s) so that 3 s reach the plate
+        speed = ["--speed", "0.06"] if sc == "exp2" else []
         assert run_guarded(app, ["run", "--config", str(fb), "--scenario", sc, "--duration", "3", "--no-traces",
-                                 "--mode", "nric", "--out", str(out)]) == 0
+                                 "--mode", "nric", *speed, "--out", str(out)]) == 0
         doc = json.loads((out / "metrics.json").read_text())
         (run,) = [r for r in doc["runs"] if r["run"] == "nric"]
         assert run["fault_ticks"] == 0

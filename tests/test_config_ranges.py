@@ -14,8 +14,8 @@ CONFIG = plant_profile_file("indy7_default").parents[1] / "configs" / "indy7_def
 
 
 @pytest.mark.parametrize("pattern, value, key", [
-    (r"\ndt = 0.001 ", "\ndt = 1e-9 ", "dt"),  # never finished
-    (r"\ndt = 0.001 ", "\ndt = 0.1 ", "dt"),  # MuJoCo NaN (D6)
+    (r"\ndt = 0.00025 ", "\ndt = 1e-9 ", "dt"),  # never finished
+    (r"\ndt = 0.00025 ", "\ndt = 0.1 ", "dt"),  # MuJoCo NaN (D6)
     (r"\nsubsteps = 1 ", "\nsubsteps = 1000000000 ", "substeps"),
     (r"\ninitial = 25.0", "\ninitial = 1e300", "thermal.initial"),  # NaN torque traceback
     (r"\ncopper_loss = 0.004", "\ncopper_loss = 1e300", "joints.joint0.copper_loss"),
@@ -42,7 +42,7 @@ def test_absurd_profile_value_is_refused(tmp_path, pattern, value, key):
 
 
 @pytest.mark.parametrize("pattern, value, key", [
-    (r"\ncontrol_rate_hz = 1000.0", "\ncontrol_rate_hz = 1e12", "control_rate_hz"),  # memory error before
+    (r"\ncontrol_rate_hz = 4000.0", "\ncontrol_rate_hz = 1e12", "control_rate_hz"),  # memory error before
     (r"\nK = \[550.0,", "\nK = [1e300,", "nric.K[0]"),
     (r"\ntorque = \[431.97,", "\ntorque = [1e300,", "limits.torque[0]"),
     (r"\nK_d = \[400.0,", "\nK_d = [1e300,", "nominal.task_space.K_d[0]"),
