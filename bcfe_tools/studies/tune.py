@@ -27,7 +27,7 @@ from bcfe_tools.parallel import parallel_map
 from bcfe_tools.studies.objectives import OBJECTIVES, interval_confidence, over_seeds
 from bcfe_tools.studies.pareto import Choice, choose, dominated_by, front_mask
 
-SCENARIOS = ("exp1", "exp2")
+STUDY_SCENARIOS = ("exp1", "exp2")  # the registry scenarios the objectives come from
 FAMILIES = ("alpha", "fitted", "scaled")
 #: Refinement stops once neighbouring α values are this close [N m].
 MIN_ALPHA_GAP = 0.5
@@ -91,7 +91,7 @@ class _Runner:
 
     def evaluate(self, cands: list[cand.Candidate]) -> None:
         tasks = [RunTask(c.name, c.toml, c.mode, sc, seed, self.s.options, self.s.profile)
-                 for c in cands for sc in SCENARIOS for seed in range(self.s.seeds)
+                 for c in cands for sc in STUDY_SCENARIOS for seed in range(self.s.seeds)
                  if (c.name, sc, seed) not in self.results]
         keys = [run_key(t) for t in tasks]
         todo = []
@@ -128,7 +128,7 @@ class _Runner:
             r[key], r[f"{key}_lo"], r[f"{key}_hi"] = st.median, st.lo, st.hi
         r["push_force_10mm_censored"] = any(self.results[(c.name, "exp2", s)]["push_force_10mm_censored"]
                                             for s in range(self.s.seeds))
-        r["fault_ticks"] = max(self.results[(c.name, sc, s)]["fault_ticks"] for sc in SCENARIOS
+        r["fault_ticks"] = max(self.results[(c.name, sc, s)]["fault_ticks"] for sc in STUDY_SCENARIOS
                                for s in range(self.s.seeds))
         return r
 
