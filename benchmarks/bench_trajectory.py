@@ -5,8 +5,10 @@ perturbed by ±20 %, against the plateau sweeps of the same plant.
     python benchmarks/bench_trajectory.py [--duration 30] [--seed 0] [--sweep-dir DIR]
 
 Prints, per joint: the excited speed range (REVERSAL_SPEED to the 99th percentile of |q̇|),
-the largest relative difference of the static friction curve from the sweep's over that
-range, with the true and with the perturbed model (targets 5 % and 10 %), and the
+the largest relative difference of the static friction curve over that range, with the true
+and with the perturbed model (targets 5 % and 10 %), against three references from the same
+sweep (A: its static curve; B: its static model refitted to the plateaus inside the range;
+C: its plateau means inside the range; docs/identify.md section 6 says why), and the
 trajectory fit's inertial correction and condition number. The sweep identification is run
 once (default design, all joints) unless --sweep-dir names an existing identify folder.
 """
@@ -43,6 +45,36 @@ def curve_error(p_traj: dict, p_ref: dict, lo: float, hi: float) -> float:
     a = static_friction(v, p_traj["Fc"], p_traj["Fv1"], p_traj["Fv2"])
     b = static_friction(v, p_ref["Fc"], p_ref["Fv1"], p_ref["Fv2"])
     return float(np.max(np.abs(a - b) / np.abs(b)))
+
+
+def refit_in_range(ref: dict, lo: float, hi: float, name: str) -> dict:
+    """The sweep's static model refitted to its own plateaus with lo ≤ |q̇| ≤ hi (same model,
+    same speeds as the trajectory sees; the full sweep's curve is shaped by slower plateaus)."""
+    from bcfe_tools.identify.fit_steady import fit_static
+
+    pv = np.array([p["velocity"] for p in ref["plateaus"]])
+    pf = np.array([p["friction"] for p in ref["plateaus"]])
+    sel = (np.abs(pv) >= lo) & (np.abs(pv) <= hi)
+    return fit_static(pv[sel], pf[sel], name).params
+
+
+def plateau_error(p_traj: dict, ref: dict, lo: float, hi: float) -> float:
+    """max over the sweep's plateau speeds in [lo, hi] of |F_traj(v) − f̄(v)| / f̄(v), f̄ the
+    mean |friction| (offset removed) of every plateau at that speed (both directions, every
+    centre: averages the ripple as the sweep design does). Model-free reference."""
+    from bcfe_tools.friction import static_friction
+
+    pv = np.array([p["velocity"] for p in ref["plateaus"]])
+    pf = np.array([p["friction"] for p in ref["plateaus"]]) - ref["offset"]["value"]
+    speeds = np.unique(np.round(np.abs(pv), 4))
+    speeds = speeds[(speeds >= lo) & (speeds <= hi)]
+    err = 0.0
+    for s in speeds:
+        m = np.abs(np.round(np.abs(pv), 4) - s) < 1e-12
+        fbar = float(np.mean(np.abs(pf[m])))
+        f = float(static_friction(np.array([s]), p_traj["Fc"], p_traj["Fv1"], p_traj["Fv2"])[0])
+        err = max(err, abs(f - fbar) / fbar)
+    return err
 
 
 def main() -> None:
@@ -88,19 +120,25 @@ def main() -> None:
         for n in names:
             dq = np.abs(log.joints[n].dq)
             lo, hi = REVERSAL_SPEED, float(np.percentile(dq, 99))
-            rows.setdefault(n, {"range": (lo, hi)})[label] = (curve_error(joints[n].static.params, ref[n]["static"],
-                                                                          lo, hi), joints[n].static.params)
-    print("\nstatic friction curve vs the plateau sweeps of the same plant, max relative difference over the "
-          "excited speed range")
-    print(f"{'joint':8} {'|q̇| range [rad/s]':>20} {'true model':>11} {'±20 % model':>12}  targets 5 % / 10 %")
-    ok = True
+            pt = joints[n].static.params
+            rows.setdefault(n, {"range": (lo, hi)})[label] = (
+                curve_error(pt, ref[n]["static"], lo, hi), pt,
+                curve_error(pt, refit_in_range(ref[n], lo, hi, n), lo, hi), plateau_error(pt, ref[n], lo, hi))
+    print("\nstatic friction curve of trajectory mode vs the plateau sweeps of the same plant, max relative "
+          "difference [%] over the excited speed range (targets: 5 % true model, 10 % ±20 % model)")
+    print("  A: vs the sweep's static curve (fitted to all its plateaus, 0.005 rad/s up)")
+    print("  B: vs the sweep's static model refitted to its plateaus inside the range")
+    print("  C: vs the sweep's plateau means inside the range (model-free; mean over repeats and centres)")
+    print(f"{'joint':8} {'|q̇| range [rad/s]':>20} {'A true':>7} {'A ±20%':>7} {'B true':>7} {'B ±20%':>7} "
+          f"{'C true':>7} {'C ±20%':>7}")
+    met = {"A": True, "B": True, "C": True}
     for n in names:
         r = rows[n]
-        e_t, e_p = r["true"][0], r["perturbed"][0]
-        good = e_t <= 0.05 and e_p <= 0.10
-        ok &= good
-        print(f"{n:8} {r['range'][0]:9.3g} – {r['range'][1]:<8.3g} {100 * e_t:10.1f}% {100 * e_p:11.1f}%  "
-              f"{'met' if good else 'NOT met'}")
+        t, p = r["true"], r["perturbed"]
+        for key, k in (("A", 0), ("B", 2), ("C", 3)):
+            met[key] &= t[k] <= 0.05 and p[k] <= 0.10
+        print(f"{n:8} {r['range'][0]:9.3g} – {r['range'][1]:<8.3g} {100 * t[0]:7.1f} {100 * p[0]:7.1f} "
+              f"{100 * t[2]:7.1f} {100 * p[2]:7.1f} {100 * t[3]:7.1f} {100 * p[3]:7.1f}")
     print("\nFc, Fv1, Fv2 [N m, N m, rad/s]: sweep | trajectory (true) | trajectory (perturbed)")
     for n in names:
         f = lambda p: f"{p['Fc']:.3g}, {p['Fv1']:.3g}, {p['Fv2']:.3g}"  # noqa: E731
@@ -113,7 +151,8 @@ def main() -> None:
         print(f"  inertial correction RMS [N m]: {corr}")
         print(f"  prior model's torque error RMS [N m]: {prior}")
         print(f"  physically consistent: {not rep.problems} {'; '.join(rep.problems)}")
-    print("\nacceptance:", "met on every joint" if ok else "NOT met on every joint")
+    for key in "ABC":
+        print(f"targets against {key}:", "met on every joint" if met[key] else "NOT met on every joint")
 
 
 def _has_overwrite() -> bool:
