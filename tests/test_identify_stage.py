@@ -87,3 +87,18 @@ def test_notices_are_structured_by_kind():
         ("info", "joint1"), ("not_identified", "joint1")]
     assert all(isinstance(n, Notice) for n in got)
     assert got[-1].text == "static.Fv2 = 50: at its bound; fallback: kept"
+
+
+def test_fv2_at_upper_bound_is_said_once():
+    """Fv1 and Fv2 both flagged because Fv2 ran to its upper bound: no per-parameter lines,
+    one note naming every such joint with its slope; other verdicts still printed."""
+    up = {"identified": False, "value": 40.0, "reason": "Fv2 at its upper bound: the viscous part is linear",
+          "fallback": "kept"}
+    other = {"identified": False, "value": 1.0, "reason": "standard error too large", "fallback": "kept"}
+    joint = lambda: {"static": {"Fc": 3.0, "Fv1": 400.0, "Fv2": 40.0}, "lugre": None,  # noqa: E731
+                     "parameters": {"static": {"Fv1": up, "Fv2": up}}}
+    doc = {"joints": {"a": joint(), "b": joint()}}
+    doc["joints"]["b"]["parameters"]["lugre"] = {"Fs": other}
+    got = notices(doc)
+    assert [(n.kind, n.joint) for n in got] == [("not_identified", "b"), ("note", None)]
+    assert "a, b" in got[-1].text and "a 10, b 10 N m s/rad" in got[-1].text and "only the slope" in got[-1].text

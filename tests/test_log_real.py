@@ -213,3 +213,15 @@ def test_temperature_dependence_is_fitted_where_the_log_spans_a_range(tmp_path, 
     assert abs(tf["a_coulomb"] - 0.003) <= 3 * tf["a_coulomb_stderr"] + 2e-4
     assert abs(tf["a_viscous"] - 0.01) <= 3 * tf["a_viscous_stderr"] + 5e-4
     assert tf["a_coulomb_identified"] and tf["a_viscous_identified"]
+
+
+def test_auto_mode_scans_each_joint_once(tmp_path, capsys, monkeypatch):
+    """--method auto decides on the plateau scan and the plateau method reuses it."""
+    import bcfe_tools.identify.pipeline as pl
+
+    calls = []
+    real = pl.scan_plateaus
+    monkeypatch.setattr(pl, "scan_plateaus", lambda *a, **k: calls.append(1) or real(*a, **k))
+    code, doc, _, _ = _identify(S.sweep(), tmp_path, capsys)
+    assert code == 0 and doc["joints"]["spin"]["method"] == "plateaus"
+    assert len(calls) == 1

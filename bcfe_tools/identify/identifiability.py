@@ -24,6 +24,7 @@ import numpy as np
 
 from bcfe_tools.identify.nlp import FitResult
 
+FV2_UPPER = "Fv2 at its upper bound"  # the start of that verdict's reason (the CLI groups these)
 REL_SE_MAX = 0.5  # a standard error beyond this fraction of the value: not identified
 HUMP_SPEEDS = 2.0  # plateaus slower than this × vs see the Stribeck hump
 MIN_HUMP_POINTS = 2
@@ -65,7 +66,7 @@ def assess_static(fit: FitResult, v: np.ndarray, f: np.ndarray) -> dict[str, Par
         if k in ("Fv1", "Fv2") and fit.extra.get("Fv2_at_bound"):
             upper = fit.params["Fv2"] >= 10 * av.max()
             ok = False
-            why = ("Fv2 at its upper bound: the viscous part is linear over the data's speeds" if upper else
+            why = (f"{FV2_UPPER}: the viscous part is linear over the data's speeds" if upper else
                    "Fv2 at its lower bound: the viscous part is saturated over the data's speeds")
             fb = (f"kept at the fit; only the slope Fv1/Fv2 = {fit.params['Fv1'] / fit.params['Fv2']:.4g} N m s/rad "
                   f"is determined" if upper else f"kept at the fit; only Fc + Fv1 = "

@@ -129,7 +129,7 @@ def _read_table(path: Path):
     if path.stat().st_size == 0:
         raise LogError(f"{path}: the log file is empty")
     if suffix == ".csv":
-        _unique_header(path)  # pandas would rename a repeated 'q_j' to 'q_j.1'
+        _unique_columns(path, _csv_header(path))  # before pandas renames a repeated 'q_j' to 'q_j.1'
     try:
         if suffix == ".csv":
             frame = pd.read_csv(path)
@@ -140,17 +140,23 @@ def _read_table(path: Path):
     except Exception as exc:  # parser errors: truncated parquet, ragged CSV, ...
         first = str(exc).strip().splitlines()[0][:200] if str(exc).strip() else type(exc).__name__
         raise LogError(f"{path}: cannot read the log (truncated or corrupt file?): {first}") from None
+    if suffix != ".csv":
+        _unique_columns(path, [str(c) for c in frame.columns])
     return frame
 
 
-def _unique_header(path: Path) -> None:
+def _csv_header(path: Path) -> list[str]:
     import csv
 
     try:
         with open(path, newline="", encoding="utf-8", errors="replace") as fh:
-            header = [h.strip() for h in next(csv.reader(fh), [])]
+            return [h.strip() for h in next(csv.reader(fh), [])]
     except (OSError, csv.Error):
-        return  # the reader below reports it
+        return []  # the reader reports it
+
+
+def _unique_columns(path: Path, header: list[str]) -> None:
+    """The one duplicate-column check (CSV: the raw header; Parquet: the column names)."""
     dup = next((h for h in header if header.count(h) > 1), None)
     if dup is not None:
         raise LogError(f"{path}: column '{dup}' appears more than once")
@@ -239,9 +245,6 @@ def read_log(path: str | os.PathLike, robot=None, rate: float | None = None,
                        f"for a log sampled at a constant rate give it with --rate HZ")
     if "t" in columns and rate is not None:
         raise LogError(f"{path}: the log has a time column 't'; --rate is only for logs without one")
-    if len(set(columns)) != len(columns):
-        dup = next(c for c in columns if columns.count(c) > 1)
-        raise LogError(f"{path}: column '{dup}' appears more than once")
     names: list[str] = []
     for c in columns:
         if c == "t":

@@ -78,9 +78,10 @@ class Identification:
     inertial: object | None = None  # trajectory mode's InertialReport
 
 
-def identify_joint(joint: str, s: FrictionSamples) -> JointIdentification:
-    """Detect segments and fit both models for one joint's friction samples (plateau method)."""
-    scan = scan_plateaus(s.t, s.q, s.dq)
+def identify_joint(joint: str, s: FrictionSamples, scan: PlateauScan | None = None) -> JointIdentification:
+    """Detect segments and fit both models for one joint's friction samples (plateau method);
+    ``scan``: the plateau scan of these samples when already made (auto mode's decision)."""
+    scan = scan_plateaus(s.t, s.q, s.dq) if scan is None else scan
     plateaus = scan.plateaus
     rejected = sum(not c.accepted for c in scan.candidates)
     if not plateaus:
@@ -139,8 +140,10 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
     if method not in ("auto", "plateaus", "trajectory"):
         raise FitError(f"unknown method '{method}' (expected auto, plateaus or trajectory)")
     t0 = time.perf_counter()
-    if method == "auto":
-        method = "plateaus" if all(_enough_plateaus(log, n) for n in log.joint_names) else "trajectory"
+    scans: dict[str, PlateauScan] = {}
+    if method == "auto":  # the scans made for the decision are the plateau method's (one scan per joint)
+        scans = {n: scan_plateaus(log.t, log.joints[n].q, log.joints[n].dq) for n in log.joint_names}
+        method = "plateaus" if all(_enough_plateaus(sc) for sc in scans.values()) else "trajectory"
     if method == "trajectory":
         from bcfe_tools.identify.trajectory import identify_trajectory
 
@@ -161,7 +164,7 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
     t1 = time.perf_counter()
     names = [n for n in robot.joint_names if n in log.joints]
     try:
-        results = _identify_all(names, samples, workers)
+        results = _identify_all(names, samples, workers, scans)
     except FitError as exc:
         raise FitError(f"{log.source}: {exc}" if log.source else str(exc)) from None
     results = [_sigma1_rule(r, robot, log, pose) for r in results]
@@ -174,27 +177,29 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
                           timings={"friction_samples": t1 - t0, "fits": t2 - t1})
 
 
-def _enough_plateaus(log: Log, name: str) -> bool:
+def _enough_plateaus(scan: PlateauScan) -> bool:
     """Auto mode's rule: at least MIN_POINTS accepted plateaus whose speeds span a factor 3."""
     from bcfe_tools.identify.fit_steady import MIN_POINTS
     from bcfe_tools.identify.identifiability import MIN_SPEED_SPAN
 
-    j = log.joints[name]
-    plateaus = scan_plateaus(log.t, j.q, j.dq).plateaus
+    plateaus = scan.plateaus
     if len(plateaus) < MIN_POINTS:
         return False
     av = np.abs([p.velocity for p in plateaus])
     return bool(av.max() >= MIN_SPEED_SPAN * av.min())
 
 
-def _identify_job(job: tuple[str, FrictionSamples]) -> JointIdentification:
+def _identify_job(job: tuple[str, FrictionSamples, PlateauScan | None]) -> JointIdentification:
     return identify_joint(*job)
 
 
-def _identify_all(names: list[str], samples: dict, workers: int) -> list[JointIdentification]:
+def _identify_all(names: list[str], samples: dict, workers: int,
+                  scans: dict[str, PlateauScan] | None = None) -> list[JointIdentification]:
     from bcfe_tools.parallel import parallel_map
 
-    return parallel_map(_identify_job, [(n, samples[n]) for n in names], workers=workers, label="joint fit")
+    scans = scans or {}
+    return parallel_map(_identify_job, [(n, samples[n], scans.get(n)) for n in names], workers=workers,
+                        label="joint fit")
 
 
 def _sigma1_rule(ji: JointIdentification, robot, log: Log, pose) -> JointIdentification:

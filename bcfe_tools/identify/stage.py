@@ -103,18 +103,35 @@ def notices(doc: dict) -> list[Notice]:
                                                f"(Kd {sw['kd']:.3g} N m s/rad); the Stribeck region may be unresolved"))
     out += [Notice("note", None, n) for n in (doc.get("log") or {}).get("notes", [])]
     out += [Notice("warning", None, w) for w in (doc.get("log") or {}).get("warnings", [])]
+    from bcfe_tools.identify.identifiability import FV2_UPPER
+
+    linear: dict[str, float] = {}  # joint → viscous slope where Fv2 ran to its upper bound
     for name, j in doc["joints"].items():
         out += [Notice("warning", name, w) for w in j.get("warnings", [])]
         off = j.get("offset")
         if off:
             out.append(Notice("info", name, f"torque offset {off['value']:.4g} ± {off['stderr']:.2g} N m (fitted; "
                                             "removed from the friction)"))
+        st = (j.get("parameters") or {}).get("static") or {}
+        slope_only = all(k in st and not st[k]["identified"] and st[k]["reason"].startswith(FV2_UPPER)
+                         for k in ("Fv1", "Fv2"))
+        if slope_only:
+            linear[name] = j["static"]["Fv1"] / j["static"]["Fv2"]
         for m, reps in (j.get("parameters") or {}).items():
             for k, r in reps.items():
+                if slope_only and m == "static" and k in ("Fv1", "Fv2"):
+                    continue  # said once for every such joint below
                 if not r["identified"] and not (k in ("sigma0", "sigma1") and j["lugre"] is None):
                     value = "nan" if r["value"] is None else f"{r['value']:.4g}"
                     out.append(Notice("not_identified", name, f"{m}.{k} = {value}: {r['reason']}"
                                       + (f"; fallback: {r['fallback']}" if r["fallback"] else "")))
+    if linear:
+        slopes = ", ".join(f"{n} {v:.4g}" for n, v in linear.items())
+        out.append(Notice("note", None, f"static model, {', '.join(linear)}: the viscous part is linear over the "
+                                        f"data's speeds (Fv2 at its upper bound), so only the slope Fv1/Fv2 is "
+                                        f"determined: {slopes} N m s/rad; Fv1 and Fv2 themselves are not identified "
+                                        f"(flagged in identification.json; the curve is right within the data's "
+                                        f"speeds)"))
     return out
 
 
