@@ -213,6 +213,23 @@ def test_temperature_dependence_is_fitted_where_the_log_spans_a_range(tmp_path, 
     assert abs(tf["a_coulomb"] - 0.003) <= 3 * tf["a_coulomb_stderr"] + 2e-4
     assert abs(tf["a_viscous"] - 0.01) <= 3 * tf["a_viscous_stderr"] + 5e-4
     assert tf["a_coulomb_identified"] and tf["a_viscous_identified"]
+    # → fit-bound writes them into bcfe.toml → the feed-forward at a hot motor is closer to the truth
+    from bcfe_tools.config import load_config
+    from bcfe_tools.control.feedforward import friction_feedforward
+
+    out = next(p for p in tmp_path.rglob("identification.json")).parent
+    fb = tmp_path / "fit-bound"
+    assert run_guarded(app, ["fit-bound", str(out), "--no-plots", "--out", str(fb)]) == 0
+    cfg = load_config(fb / "bcfe.toml")
+    c = cfg.temperature["spin"]
+    assert (c.a_coulomb, c.a_viscous, c.t_ref) == (tf["a_coulomb"], tf["a_viscous"], tf["t_ref"])
+    hot, v = 45.0, np.array([0.05, 0.3, 1.0, 2.0])
+    dT = hot - 35.0
+    truth = (S.TRUTH["Fc"] * (1 + 0.003 * dT) + S.TRUTH["Fv1"] * (1 + 0.01 * dT) * (1 - np.exp(-v / S.TRUTH["Fv2"])))
+    ff = lambda temp: np.array([friction_feedforward(np.array([x]), cfg.friction, cfg.joint_names, 1e-6,  # noqa: E731
+                                                     cfg.temperature, temp)[0] for x in v])
+    err_hot, err_nominal = np.abs(ff(np.array([hot])) - truth), np.abs(ff(None) - truth)
+    assert np.all(err_hot < err_nominal) and np.max(err_hot / truth) < 0.03 < np.max(err_nominal / truth)
 
 
 def test_auto_mode_scans_each_joint_once(tmp_path, capsys, monkeypatch):

@@ -169,6 +169,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         bound[j] = table
     if const is not None:  # the constant applies to every joint, identified or not
         bound = dict(const)
+    temperature, t_notes = _temperature_coeffs(ident, residuals)
     kept = tuple(j for j in names if j not in residuals)
     prov = {"source": str(folder.resolve()), "model": model, "identify_seed": -1 if ident.seed is None else ident.seed,
             "gains_from": str(gains) if gains is not None else "bundled default"}
@@ -179,7 +180,12 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         prov.update(kind="velocity", coverage=coverage, margin=margin, confidence=confidence, bins=bins, slack=slack,
                     method=METHOD, uncertified_joints=",".join(uncert))
     prov["kept_from_gains_file"] = ",".join(kept)  # joints not identified: feed-forward (and fit bound) from the gains file
-    cfg = base.replace(friction=friction, bound=bound, provenance=prov)
+    if temperature or t_notes:
+        prov["temperature_joints"] = ",".join(temperature)
+        if t_notes:
+            prov["temperature_notes"] = "; ".join(t_notes)
+    cfg = base.replace(friction=friction, bound=bound, provenance=prov,
+                       temperature={**{j: c for j, c in base.temperature.items() if j not in residuals}, **temperature})
     held = None
     if holdout is not None:
         bins_of = {j: [(b.lo, b.hi) for b in jb.bins] for j, jb in joints.items() if jb.bins}
@@ -205,6 +211,33 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
                            v_floor=None if jb.fit is None else jb.fit.v_range[0] / 10)
                 files.append(f"bound_{j}.png")
     return FitBoundResult(cfg, joints, kept, out, tuple(files), held)
+
+
+def _temperature_coeffs(ident, residuals) -> tuple[dict, list[str]]:
+    """``[temperature.<joint>]`` entries from identification.json's temperature fits: a
+    coefficient not identified (standard error ≥ half its value) is written as 0 (no
+    temperature dependence assumed for that part); a joint with neither identified gets no
+    entry. Returns (joint → TemperatureCoeffs, notes for the provenance)."""
+    from bcfe_tools.config import TemperatureCoeffs
+
+    out, notes = {}, []
+    for j in residuals:
+        tf = ident.temperature.get(j)
+        if tf is None:
+            continue
+        ac = float(tf["a_coulomb"]) if tf["a_coulomb_identified"] else 0.0
+        av = float(tf["a_viscous"]) if tf["a_viscous_identified"] else 0.0
+        if ac == 0.0 and av == 0.0:
+            notes.append(f"{j}: temperature coefficients not identified, not exported")
+            continue
+        if max(abs(ac), abs(av)) > 0.05:
+            notes.append(f"{j}: temperature coefficient beyond 0.05 1/K, not exported")
+            continue
+        out[j] = TemperatureCoeffs(a_coulomb=ac, a_viscous=av, t_ref=float(tf["t_ref"]))
+        for part, ok in (("a_coulomb", tf["a_coulomb_identified"]), ("a_viscous", tf["a_viscous_identified"])):
+            if not ok:
+                notes.append(f"{j}: {part} not identified, written as 0")
+    return out, notes
 
 
 def _num(x: float) -> float | None:

@@ -45,12 +45,15 @@ class Identification(NamedTuple):
 
     Attributes:
         robot: robot name or model path; seed: the sweep's seed (None for a log);
-        params: joint -> {"static": StaticParams | None, "lugre": LugreParams | None}.
+        params: joint -> {"static": StaticParams | None, "lugre": LugreParams | None};
+        temperature: joint -> its ``temperature`` fit (a_coulomb, a_viscous [1/K], their
+            standard errors and identified flags, t_ref [°C]) where the log spanned a range.
     """
 
     robot: str
     seed: int | None
     params: dict[str, dict[str, StaticParams | LugreParams | None]]
+    temperature: dict[str, dict] = {}
 
 
 def _params(path: Path, joint: str, model: str, d) -> StaticParams | LugreParams | None:
@@ -77,13 +80,19 @@ def read_identification(folder: str | os.PathLike) -> Identification:
         raise RunError(f"{path}: not valid JSON: {exc}") from None
     if not isinstance(doc, dict) or not isinstance(doc.get("joints"), dict) or not isinstance(doc.get("robot"), str):
         raise RunError(f"{path}: expected an object with 'robot' (string) and 'joints' (object)")
-    params = {}
+    params, temps = {}, {}
     for joint, d in doc["joints"].items():
         if not isinstance(d, dict):
             raise RunError(f"{path}: joints.{joint} must be an object")
         params[joint] = {m: _params(path, joint, m, d.get(m)) for m in MODELS}
+        tf = d.get("temperature")
+        if tf is not None:
+            keys = ("a_coulomb", "a_viscous", "t_ref", "a_coulomb_identified", "a_viscous_identified")
+            if not isinstance(tf, dict) or any(k not in tf for k in keys):
+                raise RunError(f"{path}: joints.{joint}.temperature must hold {', '.join(keys)}")
+            temps[joint] = tf
     seed = doc.get("seed")
-    return Identification(doc["robot"], seed if isinstance(seed, int) else None, params)
+    return Identification(doc["robot"], seed if isinstance(seed, int) else None, params, temps)
 
 
 def read_residuals(folder: str | os.PathLike, model: str) -> dict[str, JointResiduals]:

@@ -19,6 +19,7 @@ from bcfe_tools.config.controller import (
     JointGains,
     NricGains,
     TaskGains,
+    TemperatureCoeffs,
     evaluate_bounds,
 )
 from bcfe_tools.config.controller_file import (
@@ -33,6 +34,6 @@ from bcfe_tools.config.profile import Profile, bundled_profiles, load_profile
 
 __all__ = [
     "BoundTable", "ControllerConfig", "FRICTION_MODELS", "FrictionParams", "JointGains", "NricGains", "Profile",
-    "SCHEMA_VERSION", "TaskGains", "bundled_profiles", "config_from_dict", "config_to_dict", "default_config",
+    "SCHEMA_VERSION", "TaskGains", "TemperatureCoeffs", "bundled_profiles", "config_from_dict", "config_to_dict", "default_config",
     "default_config_path", "evaluate_bounds", "load_config", "load_profile", "save_config",
 ]

@@ -221,6 +221,26 @@ def _friction_entry(v: Any) -> FrictionParams:
 FrictionEntry = Annotated[Any, BeforeValidator(_friction_entry)]
 
 
+class TemperatureCoeffs(_ConfigModel):
+    """``[temperature.<joint>]``: the friction feed-forward's temperature law of one joint
+    (from ``bcfe identify``'s temperature fit, :mod:`bcfe_tools.identify.temperature`):
+    Coulomb-like parameters × (1 + a_coulomb (T − t_ref)), viscous-like × (1 + a_viscous (T − t_ref)).
+
+    Attributes: a_coulomb, a_viscous [1/K] (|a| ≤ 0.05); t_ref [°C], the temperature the
+    ``[friction.<joint>]`` parameters hold at (−40 … 150).
+    """
+
+    a_coulomb: Number(ge=-0.05, le=0.05)
+    a_viscous: Number(ge=-0.05, le=0.05)
+    t_ref: Number(ge=-40.0, le=150.0)
+
+
+def _temperature_joints(robot: str, names: tuple[str, ...], d: Mapping) -> None:
+    for j in d:
+        if j not in names:
+            raise fail(("temperature", j), f"joint not in robot '{robot}' (joints: {', '.join(names)})")
+
+
 def _provenance(v: Any) -> Any:
     if not isinstance(v, (str, int, float, bool)):
         raise fail((), "expected a string, number or boolean")
@@ -270,6 +290,8 @@ class ControllerConfig(_ConfigModel):
         torque_limit: |τ| limit per joint [N m], shape (n,), > 0.
         schema_version: file format version (1).
         provenance: free scalar notes (where the bound came from, coverage, ...).
+        temperature: joint -> :class:`TemperatureCoeffs` for the joints whose feed-forward
+            follows the motor temperature (optional; others use their parameters as given).
     """
 
     _rename: ClassVar = {"joint_gains": ("nominal", "joint_space"), "task_gains": ("nominal", "task_space"),
@@ -286,11 +308,15 @@ class ControllerConfig(_ConfigModel):
     torque_limit: Vector(**TORQUE_LIMIT)
     schema_version: Integer = SCHEMA_VERSION
     provenance: Mapping[str, Annotated[Any, BeforeValidator(_provenance)]] = Field(default_factory=dict)
+    temperature: Mapping[str, TemperatureCoeffs] = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _per_joint(self) -> ControllerConfig:
         names, n = self.joint_names, len(self.joint_names)
         _joint_tables(self.robot, names, {"friction": self.friction, "bound": self.bound})
+        _temperature_joints(self.robot, names, self.temperature)
+        object.__setattr__(self, "temperature", MappingProxyType({j: self.temperature[j] for j in names
+                                                                  if j in self.temperature}))
         for section in ("friction", "bound"):
             d = getattr(self, section)
             object.__setattr__(self, section, MappingProxyType({j: d[j] for j in names}))
@@ -350,6 +376,7 @@ class ConfigFile(_ConfigModel):
     nominal: _Nominal
     limits: _Limits
     provenance: dict[str, Annotated[Any, BeforeValidator(_provenance)]] = Field(default_factory=dict)
+    temperature: dict[str, TemperatureCoeffs] = Field(default_factory=dict)
 
     @field_validator("schema_version")
     @classmethod
@@ -374,4 +401,5 @@ class ConfigFile(_ConfigModel):
         names = (info.context or {}).get("joint_names")
         if names is not None:
             _joint_tables(self.robot, names, {"friction": self.friction, "bound": self.bound})
+            _temperature_joints(self.robot, names, self.temperature)
         return self

@@ -33,7 +33,7 @@ def config_from_dict(raw: Mapping, source_name: str | os.PathLike | None = None,
                                 friction=doc.friction, bound=doc.bound, nric=doc.nric,
                                 joint_gains=doc.nominal.joint_space, task_gains=doc.nominal.task_space,
                                 torque_limit=doc.limits.torque, schema_version=doc.schema_version,
-                                provenance=doc.provenance)
+                                provenance=doc.provenance, temperature=doc.temperature)
 
 
 def _floats(a) -> list[float]:
@@ -58,6 +58,9 @@ def config_to_dict(cfg: ControllerConfig) -> dict:
                     "task_space": {k: _floats(getattr(cfg.task_gains, k)) for k in ("M_d", "K_d", "B_d")}},
         "limits": {"torque": _floats(cfg.torque_limit)},
     }
+    if cfg.temperature:
+        doc["temperature"] = {j: {k: float(getattr(c, k)) for k in ("a_coulomb", "a_viscous", "t_ref")}
+                              for j, c in cfg.temperature.items()}
     if cfg.provenance:
         doc["provenance"] = dict(cfg.provenance)
     return doc

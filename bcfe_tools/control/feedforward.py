@@ -9,8 +9,14 @@ that same steady-state curve. sign(q̇) is smoothed as tanh(q̇ / width) so the 
 continuous through zero velocity (default width 0.01 rad/s, about 13 encoder quanta per
 millisecond on an Indy7 joint; tanh(x) > 0.99 beyond 2.65 widths, i.e. 0.027 rad/s).
 
+Temperature: where the config has ``[temperature.<joint>]`` coefficients, the parameters are
+taken at the measured motor temperature T (:func:`friction_at_temperature`: Coulomb-like
+parameters × (1 + a_c (T − T_ref)), viscous-like × (1 + a_v (T − T_ref))); without a measured
+temperature they hold as written, i.e. at T_ref.
+
 This module is the numpy reference; the tick uses the same laws in
-:func:`bcfe_tools.friction.kernel.friction_ff`.
+:func:`bcfe_tools.friction.kernel.friction_ff` (on parameters re-packed by
+:meth:`~bcfe_tools.control.nric.BoundedNric.set_temperature`).
 """
 from __future__ import annotations
 
@@ -41,9 +47,30 @@ def pack_friction(friction: Mapping, joint_names: tuple[str, ...]) -> tuple[np.n
     return codes, par
 
 
+def friction_at_temperature(friction: Mapping, temperature: Mapping, temp, joint_names: tuple[str, ...]) -> dict:
+    """joint → parameters at the measured motor temperatures ``temp`` [°C] (n,) for the joints
+    with coefficients in ``temperature`` (joint → :class:`~bcfe_tools.config.TemperatureCoeffs`);
+    the others, and every joint when ``temp`` is None (no measurement: the nominal T_ref), as given."""
+    out = dict(friction)
+    if temp is None:
+        return out
+    temp = np.asarray(temp, dtype=float)
+    for i, j in enumerate(joint_names):
+        c, fp = temperature.get(j), friction[j]
+        if c is None or fp is None or not np.isfinite(temp[i]):
+            continue
+        out[j] = fp.model.at_temperature(fp, c.a_coulomb, c.a_viscous, float(temp[i]) - c.t_ref)
+    return out
+
+
 def friction_feedforward(dq, friction: Mapping, joint_names: tuple[str, ...],
-                         width: float = DEFAULT_SIGN_WIDTH) -> np.ndarray:
-    """τ̂_f [N m] (n,) at joint velocities ``dq`` [rad/s] (n,), sign smoothed over ``width`` [rad/s]."""
+                         width: float = DEFAULT_SIGN_WIDTH, temperature: Mapping | None = None,
+                         temp=None) -> np.ndarray:
+    """τ̂_f [N m] (n,) at joint velocities ``dq`` [rad/s] (n,), sign smoothed over ``width`` [rad/s];
+    with ``temperature`` (the config's coefficients) and the measured ``temp`` [°C] (n,), at
+    that temperature (:func:`friction_at_temperature`)."""
+    if temperature:
+        friction = friction_at_temperature(friction, temperature, temp, joint_names)
     dq = np.asarray(dq, dtype=float)
     out = np.zeros_like(dq)
     for i, j in enumerate(joint_names):

@@ -137,6 +137,20 @@ class BoundedNric:
         self._L = PL.limits(robot)  # plausible q range and |q̇| (3, n)
         self._warm_up()
 
+    def set_temperature(self, temp) -> None:
+        """Take the friction feed-forward at the measured motor temperatures ``temp`` [°C] (n,)
+        for the joints with ``[temperature.<joint>]`` coefficients in the config (None: back
+        to the nominal T_ref, the parameters as written). Re-packs the kernel's friction rows
+        (:func:`~bcfe_tools.control.feedforward.friction_at_temperature`); a no-op without
+        coefficients or without compensation."""
+        if not self.cfg.temperature or not self.compensate:
+            return
+        from bcfe_tools.control.feedforward import friction_at_temperature
+
+        fr = friction_at_temperature(self.cfg.friction, self.cfg.temperature, temp, self.robot.joint_names)
+        _, fpar = pack_friction(fr, self.robot.joint_names)
+        self._P[kern.P_FRICTION:kern.P_FRICTION + fpar.shape[0]] = fpar
+
     # -- life cycle ---------------------------------------------------------------------
     def _warm_up(self) -> None:
         """Compile (or load from cache) the kernel for the types the tick will pass."""

@@ -51,11 +51,11 @@ def kernel(p, v, s):
 
 MODEL = FrictionModel(
     name="asymmetric",
-    parameters=(Parameter("Fc_pos", "N m", doc="Coulomb level, q̇ > 0"),
-                Parameter("Fv1_pos", "N m", doc="exponential-viscous amplitude, q̇ > 0"),
+    parameters=(Parameter("Fc_pos", "N m", doc="Coulomb level, q̇ > 0", temperature="coulomb"),
+                Parameter("Fv1_pos", "N m", doc="exponential-viscous amplitude, q̇ > 0", temperature="viscous"),
                 Parameter("Fv2_pos", "rad/s", lower_open=True, doc="exponential-viscous velocity scale, q̇ > 0"),
-                Parameter("Fc_neg", "N m", doc="Coulomb level, q̇ < 0"),
-                Parameter("Fv1_neg", "N m", doc="exponential-viscous amplitude, q̇ < 0"),
+                Parameter("Fc_neg", "N m", doc="Coulomb level, q̇ < 0", temperature="coulomb"),
+                Parameter("Fv1_neg", "N m", doc="exponential-viscous amplitude, q̇ < 0", temperature="viscous"),
                 Parameter("Fv2_neg", "rad/s", lower_open=True, doc="exponential-viscous velocity scale, q̇ < 0")),
     params_type=AsymmetricParams, law=_law, kernel_code=3,
     doc="the static model with per-direction Fc, Fv1, Fv2")

@@ -27,6 +27,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 N_KERNEL_PARAMS = 6  # parameters per joint the tick reserves for any model
+MIN_TEMPERATURE_FACTOR = 0.1  # [-] smallest factor a temperature law applies to a friction level
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,7 @@ class Parameter:
     upper: float = math.inf
     lower_open: bool = False
     doc: str = ""
+    temperature: str = ""  # "coulomb" | "viscous": scaled by that temperature factor (:meth:`FrictionModel.at_temperature`)
 
     def admits(self, x: float) -> bool:
         """True when ``x`` is inside the range."""
@@ -141,6 +143,17 @@ class FrictionModel:
     def unflatten(self, vector: Sequence[float]):
         """The (validated) parameter object of a vector in ``parameters`` order."""
         return self.params_type(*map(float, vector))
+
+    def at_temperature(self, params, a_coulomb: float, a_viscous: float, dT: float):
+        """The parameters at a temperature ΔT = T − T_ref [K] from T_ref: every Coulomb-like
+        parameter (``temperature="coulomb"``) × (1 + a_c ΔT), every viscous-like one × (1 + a_v ΔT)
+        (factors kept ≥ ``MIN_TEMPERATURE_FACTOR``: a linear law extrapolated far must not zero
+        a level), a_c, a_v [1/K] (:mod:`bcfe_tools.identify.temperature`)."""
+        fc = max(1.0 + a_coulomb * dT, MIN_TEMPERATURE_FACTOR)
+        fv = max(1.0 + a_viscous * dT, MIN_TEMPERATURE_FACTOR)
+        vals = [float(x) * (fc if p.temperature == "coulomb" else fv if p.temperature == "viscous" else 1.0)
+                for p, x in zip(self.parameters, self.values(params))]
+        return self.unflatten(vals)
 
     def kernel_params(self, params) -> np.ndarray:
         """The (N_KERNEL_PARAMS,) numbers the tick's kernel reads (unused slots 1.0, a harmless divisor)."""

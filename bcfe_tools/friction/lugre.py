@@ -55,12 +55,12 @@ def kernel(p, v, s):
 
 MODEL = FrictionModel(
     name="lugre",
-    parameters=(Parameter("Fc", "N m", doc="Coulomb level"),
-                Parameter("Fs", "N m", lower_open=True, doc="static (breakaway) level"),
+    parameters=(Parameter("Fc", "N m", doc="Coulomb level", temperature="coulomb"),
+                Parameter("Fs", "N m", lower_open=True, doc="static (breakaway) level", temperature="coulomb"),
                 Parameter("vs", "rad/s", lower_open=True, doc="Stribeck velocity"),
                 Parameter("sigma0", "N m/rad", lower_open=True, doc="bristle stiffness"),
                 Parameter("sigma1", "N m s/rad", doc="bristle damping"),
-                Parameter("sigma2", "N m s/rad", doc="viscous coefficient")),
+                Parameter("sigma2", "N m s/rad", doc="viscous coefficient", temperature="viscous")),
     params_type=LugreParams, law=_law, kernel_code=2,
     doc="LuGre (Canudas de Wit et al. 1995); steady state sign(q̇) g(q̇) + σ2 q̇")
 

@@ -39,8 +39,8 @@ def kernel(p, v, s):
 
 MODEL = FrictionModel(
     name="static",
-    parameters=(Parameter("Fc", "N m", doc="Coulomb level"),
-                Parameter("Fv1", "N m", doc="exponential-viscous amplitude"),
+    parameters=(Parameter("Fc", "N m", doc="Coulomb level", temperature="coulomb"),
+                Parameter("Fv1", "N m", doc="exponential-viscous amplitude", temperature="viscous"),
                 Parameter("Fv2", "rad/s", lower_open=True, doc="exponential-viscous velocity scale")),
     params_type=StaticParams, law=_law, kernel_code=1,
     doc="the paper's static model (Sec. IV): sign(q̇)[Fc + Fv1(1 − exp(−|q̇|/Fv2))]")

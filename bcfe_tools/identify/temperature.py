@@ -7,8 +7,9 @@ for every Fv2 of a grid, the best kept: speed and temperature are often correlat
     τ_f = sign(q̇)[Fc (1 + a_c ΔT) + Fv1 (1 + a_v ΔT)(1 − exp(−|q̇|/Fv2))] + b,   ΔT = T − T_ref
 
 with T_ref the median plateau temperature [°C]; a_c, a_v [1/K] with standard errors from
-the linear least squares. Reported in ``identification.json`` (``temperature``); not yet
-exported to ``bcfe.toml``.
+the linear least squares. Reported in ``identification.json`` (``temperature``);
+``bcfe fit-bound`` exports the identified ones to ``bcfe.toml`` ``[temperature.<joint>]``
+(docs/config.md), where the feed-forward uses them with the measured temperature.
 """
 from __future__ import annotations
 
