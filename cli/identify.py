@@ -27,6 +27,9 @@ def identify(
     plateau_s: float = typer.Option(1.2, "--plateau-s", min=0.3, max=30.0, help="Full plateau duration at low speed [s]."),
     centres: int = typer.Option(3, min=1, max=12, help="Repeat the speed series about this many centres 2π/centres apart "
                                                "(gravity-free joints only; averages position-dependent friction)."),
+    warmup: float = typer.Option(0.0, "--warmup", min=0.0, max=3600.0,
+                                 help="Simulated sweep: run the plateau series cold, then warm the motor up by this "
+                                      "many seconds of fast oscillation and run it again hot (0: off) [s]."),
     seed: int = typer.Option(0, min=0, help="Seed of the simulated robot's sensor noise."),
     plant: Optional[str] = typer.Option(None, help="Plant profile of the simulated robot (bundled name or .toml; "
                                                   "default: the robot's bundled <robot>_default, else the generic "
@@ -64,7 +67,8 @@ def identify(
     show = err_console if as_json else console
     with rich_progress(console=show, width=40) as bar:
         res = run_identification(robot, log=log, joints=wanted, pose=pose_arr, plant=plant, seed=seed,
-                                 design=SweepDesign(n_speeds=speeds, v_min=v_min, plateau_s=plateau_s, centres=centres),
+                                 design=SweepDesign(n_speeds=speeds, v_min=v_min, plateau_s=plateau_s, centres=centres,
+                                                    warmup=warmup),
                                  method=method, asymmetric=asymmetric, rate=rate, torque_constant=torque_constant, workers=workers, out=out,
                                  overwrite=overwrite, explain=explain,
                                  progress=lambda joint, label, done, total: bar(joint, done, total, label),

@@ -8,6 +8,9 @@ presliding test: the joint is released from its position loop, gravity-compensat
 slow torque ramp 0 → +A → 0 → −A → 0 is applied, A = ``presliding_level`` × the friction
 measured on the slowest plateaus (a breakaway estimate from the run's own data).
 Before the plateaus, a damping check (:mod:`.tuning`) sets the joint's velocity gain.
+With ``warmup`` > 0 the plateau series runs twice: cold, then — after ``warmup`` seconds of
+fast oscillation that heat the motor (:func:`warmup_reference`) — hot, so the log spans a
+temperature range for the temperature fit (:mod:`.temperature`).
 """
 from __future__ import annotations
 
@@ -35,6 +38,8 @@ class SweepDesign:
             would otherwise bias the fit more than ripple); other joints use the pose only.
         probe_levels: slowest speeds run in the damping check before the sweep (0: none);
             probe_s: duration of a full probe leg [s] (:mod:`.tuning`).
+        warmup: duration [s] of the warm-up between a cold and a hot run of the plateau
+            series (0: one run, no warm-up).
     """
 
     n_speeds: int = 12
@@ -50,6 +55,7 @@ class SweepDesign:
     gravity_free: float = 0.05
     probe_levels: int = 4
     probe_s: float = 2.0
+    warmup: float = 0.0
 
     def speeds(self, v_limit: float) -> np.ndarray:
         """The plateau speeds [rad/s] (n_speeds,), ascending."""
@@ -113,6 +119,22 @@ def centre_offsets(design: SweepDesign, lower: float, upper: float, pose: float,
         offs = np.zeros(1)
         room = min(upper - pose, pose - lower) - 0.05
     return offs, float(min(design.span, 2 * room - 0.7))
+
+
+def warmup_reference(design: SweepDesign, v_limit: float, centre: float, amplitude: float, dt: float) -> Reference:
+    """The warm-up: q = centre + A sin(ω t) for ``design.warmup`` seconds [rad], peak speed
+    A ω = ``v_max_frac`` × the velocity limit (the sweep's fastest plateau), A = ``amplitude``
+    [rad]; whole periods, so it starts and ends at the centre at peak speed — entered and
+    left through a 1-s envelope ramp of A ω t. Friction and copper losses heat the motor."""
+    v = design.v_max_frac * (v_limit if np.isfinite(v_limit) else 2.0)
+    w = v / amplitude
+    periods = max(int(np.ceil(design.warmup * w / (2 * np.pi))), 1)
+    t = np.arange(int(round(periods * 2 * np.pi / w / dt))) * dt
+    env = np.clip(np.minimum(t, t[-1] - t) / 1.0, 0, 1)
+    env = env * env * (3 - 2 * env)
+    q = centre + env * amplitude * np.sin(w * t)
+    dq = np.gradient(q, dt)
+    return Reference(q=q, dq=dq, ddq=np.gradient(dq, dt), level=np.full(t.size, -1))
 
 
 def return_move(q_from: float, q_to: float, duration: float, dt: float) -> np.ndarray:

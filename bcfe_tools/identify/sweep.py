@@ -20,7 +20,7 @@ import numpy as np
 
 from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.identify.design import (Reference, SweepDesign, centre_offsets, plateau_reference, return_move,
-                                        torque_ramp)
+                                        torque_ramp, warmup_reference)
 from bcfe_tools.identify.log import JointLog, Log, concat_logs
 from bcfe_tools.identify.tuning import PlateauLoop, check_damping, probe_reference
 
@@ -103,16 +103,25 @@ def joint_reference(robot, rb: RigidBody, k: int, pose: np.ndarray, design: Swee
         if not gravity_free(robot, rb, k, pose, reach[0], reach[1], limit):
             offs, span = centre_offsets(design, lo_f, hi_f, pose[k], multi=False)
     parts, pos = [], pose[k]
-    for c in pose[k] + offs:
-        r = _plateaus_within_range(design, v_lim, dt, span, c, lo_f, hi_f)
-        start = c + r.q[0]
+
+    def move_to(start):
         if abs(start - pos) > 1e-9:
             dur = max(1.0, 1.5 * abs(start - pos))
             mv = return_move(pos, start, dur, dt)
             parts.append(Reference(q=mv, dq=np.gradient(mv, dt), ddq=np.gradient(np.gradient(mv, dt), dt),
                                    level=np.full(mv.shape[0], -1)))
-        parts.append(Reference(q=c + r.q, dq=r.dq, ddq=r.ddq, level=r.level))
-        pos = c + r.q[-1]
+
+    series = [(c, _plateaus_within_range(design, v_lim, dt, span, c, lo_f, hi_f)) for c in pose[k] + offs]
+    for run in range(2 if design.warmup > 0 else 1):  # cold, then (with a warm-up) hot
+        if run == 1:
+            amp = max(min(span / 2, hi_f - pose[k] - 0.1, pose[k] - lo_f - 0.1), 0.1)
+            move_to(pose[k])
+            pos = pose[k]
+            parts.append(warmup_reference(design, v_lim, pose[k], amp, dt))
+        for c, r in series:
+            move_to(c + r.q[0])
+            parts.append(Reference(q=c + r.q, dq=r.dq, ddq=r.ddq, level=r.level))
+            pos = c + r.q[-1]
     ref = Reference(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("q", "dq", "ddq", "level")))
     return ref, pose[k] + offs
 
