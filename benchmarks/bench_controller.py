@@ -1,7 +1,7 @@
 """Controller tick benchmark: task-space bounded NRIC tick on the 6-DOF Indy7.
 
 Prints the median tick [µs], the median of the same pinocchio calls the tick makes, timed
-alone in the same run on the same states, and their ratio (target: ≤ 2.5). Blocks of the two
+alone in the same run on the same states, and their ratio (target: ≤ 2, issue 12). Blocks of the two
 are interleaved so load from other processes hits both alike.
 
     python benchmarks/bench_controller.py [--blocks 30] [--ticks 2000] [--space task|joint] [--run bounded-fitted]
@@ -57,11 +57,10 @@ def main() -> None:
     def pin_calls(k: int) -> None:  # exactly the calls BoundedNric._call makes
         if task:
             pin.forwardKinematics(m, d, qn, dqn, z)
-            T_ = pin.updateFramePlacement(m, d, fid)
+            pin.updateFramePlacement(m, d, fid)
             pin.computeJointJacobians(m, d)
             pin.getFrameJacobian(m, d, fid, LWA)
             pin.getFrameClassicalAcceleration(m, d, fid, LWA).vector
-            T_.translation, T_.rotation
         pin.crba(m, d, qn)
         pin.nonLinearEffects(m, d, qn, dqn)
 
@@ -82,7 +81,7 @@ def main() -> None:
     print(f"space={args.space} run={args.run} blocks={args.blocks} x {T} ticks")
     print(f"median tick          : {tk:7.2f} us  (IQR {np.percentile(tick_us, 25):.2f}-{np.percentile(tick_us, 75):.2f})")
     print(f"median pinocchio only: {pc:7.2f} us  (IQR {np.percentile(pin_us, 25):.2f}-{np.percentile(pin_us, 75):.2f})")
-    print(f"ratio tick / pinocchio: {tk / pc:5.2f}  (target for the task-space tick: <= 2.5)")
+    print(f"ratio tick / pinocchio: {tk / pc:5.2f}  (target for the task-space tick: <= 2)")
     print(f"max rate at this tick: {1e6 / tk / 1e3:6.1f} kHz")
 
 

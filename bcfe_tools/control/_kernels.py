@@ -8,7 +8,7 @@ each argument of a numba call costs about 0.1 µs to dispatch.
 Packed arrays, their rows named by the constants below (one prefix per array):
   P  (N_P_ROWS, n) per-joint constants (P_...): the eq. (3) gains, the torque limit, the
              friction feed-forward's kernel code and parameters, the eq. (7) gains, the bound
-             table length m_i.
+             table length m_i, the plausibility limits of the measurement.
   B  (2n, m) bound tables f_i(|q̇|): rows 0..n−1 breakpoints [rad/s], rows n..2n−1 values [N m].
   G  (4, 6)  rows G_MD, G_KD, G_BD: task gains of eq. (8); row G_SCALARS: the SC_... entries
              dt [s], sign width [rad/s], manipulability threshold w0, μ²_max, compensate flag
@@ -24,6 +24,7 @@ import math
 import numpy as np
 from numba import njit
 
+from bcfe_tools.control import plausibility as PL
 from bcfe_tools.friction import N_KERNEL_PARAMS
 from bcfe_tools.friction.kernel import friction_ff
 
@@ -38,7 +39,8 @@ P_JOINT_KP = P_FRICTION + N_KERNEL_PARAMS  # eq. (7) k_p [1/s²]
 P_JOINT_KV = P_JOINT_KP + 1                # eq. (7) k_v [1/s]
 P_FRICTION_CODE = P_JOINT_KV + 1           # the model's kernel_code (0: no feed-forward)
 P_BOUND_ROWS = P_FRICTION_CODE + 1         # bound table length m_i
-N_P_ROWS = P_BOUND_ROWS + 1
+P_LIMITS = P_BOUND_ROWS + 1                # 3 rows: plausible q low, high [rad], |q̇| max [rad/s] (plausibility.limits)
+N_P_ROWS = P_LIMITS + 3
 # X (N_X_ROWS, n): state, diagnostics of the last tick, then work rows of one tick
 X_QN, X_DQN, X_INTEGRAL, X_Q_GOOD = range(4)                                  # q_n, q̇_n, ∫e_rn, last good q
 X_TAU, X_TAU_C, X_TAU_A, X_TO_REAL, X_TO_NOMINAL, X_BOUND, X_TAU_FF = range(4, 11)  # [N m]
@@ -48,8 +50,9 @@ N_X_ROWS = 17
 # G (4, 6): rows G_MD, G_KD, G_BD (eq. 8 diagonals), row G_SCALARS holds the SC_ entries
 G_MD, G_KD, G_BD, G_SCALARS = range(4)
 SC_DT, SC_SIGN_WIDTH, SC_MANIP_THRESHOLD, SC_MU2_MAX, SC_COMPENSATE, SC_FF_NOMINAL = range(6)
-# return codes
-OK, BAD_MEASUREMENT, NONFINITE_RESULT = range(3)
+# return codes: OK, a plausibility code (PL.NON_FINITE, PL.Q_RANGE, PL.DQ_LIMIT, PL.TARGET), or:
+OK = PL.OK
+NONFINITE_RESULT = max(PL.NON_FINITE, PL.Q_RANGE, PL.DQ_LIMIT, PL.TARGET) + 1
 
 
 @njit(cache=True)
@@ -272,12 +275,10 @@ def finish(M, b, qdd, q, dq, P, B, G, X):
     to_real = clip(τ_a, ±f(|q̇_r|)), to_nominal = τ_a − to_real; τ = sat(τ_c + τ̂_f + to_real);
     nominal plant M q̈_n + b = τ_c − to_nominal integrated by semi-implicit Euler.
     Without compensation (G[G_SCALARS, SC_COMPENSATE] = 0) τ = sat(τ_c) with τ_c from the measured state. Returns a code (OK, ...).
-    The state rows of X change only when the code is OK.
+    The state rows of X change only when the code is OK. The measurement was checked (finite,
+    plausible) by the caller.
     """
     n = q.shape[0]
-    for i in range(n):
-        if not (math.isfinite(q[i]) and math.isfinite(dq[i])):
-            return BAD_MEASUREMENT
     compensate = G[G_SCALARS, SC_COMPENSATE] != 0.0
     ff_nominal = G[G_SCALARS, SC_FF_NOMINAL] != 0.0
     dt = G[G_SCALARS, SC_DT]
@@ -343,11 +344,22 @@ def finish(M, b, qdd, q, dq, P, B, G, X):
 
 
 @njit(cache=True)
-def tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, q, dq, P, B, G, X):
+def tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, t, q, dq, P, B, G, X):
     """One task-space tick (eq. 8 then :func:`finish`); pinocchio terms at the controlled state.
 
     The controlled state is (q_n, q̇_n) = X[X_QN], X[X_DQN], or the measured (q, q̇) without compensation.
+    First the plausibility of the time t [s], the measurement and the target
+    (:mod:`~bcfe_tools.control.plausibility`, limits in the P_LIMITS rows): an implausible
+    one returns its code before anything is computed or changed.
     """
+    if not math.isfinite(t):
+        return PL.NON_FINITE
+    code = PL.measurement_code(q, dq, P[P_LIMITS:P_LIMITS + 3])
+    if code != PL.OK:
+        return code
+    code = PL.task_target_code(pd, Rd, vd, ad)
+    if code != PL.OK:
+        return code
     qdd = X[X_QDD]
     dq_c = X[X_DQN] if G[G_SCALARS, SC_COMPENSATE] != 0.0 else dq
     task_qdd(J, Jdq, p, R, dq_c, pd, Rd, vd, ad, G, G[G_SCALARS, SC_MANIP_THRESHOLD], G[G_SCALARS, SC_MU2_MAX], qdd)
@@ -357,8 +369,18 @@ def tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, q, dq, P, B, G, X):
 
 
 @njit(cache=True)
-def tick_joint(M, b, qd, dqd, ddqd, q, dq, P, B, G, X):
-    """One joint-space tick (eq. 7 then :func:`finish`)."""
+def tick_joint(M, b, qd, dqd, ddqd, t, q, dq, P, B, G, X):
+    """One joint-space tick (eq. 7 then :func:`finish`), after the plausibility checks of
+    :func:`tick_task` (the joint-space target against the measurement's range rule)."""
+    L = P[P_LIMITS:P_LIMITS + 3]
+    if not math.isfinite(t):
+        return PL.NON_FINITE
+    code = PL.measurement_code(q, dq, L)
+    if code != PL.OK:
+        return code
+    code = PL.joint_target_code(qd, dqd, ddqd, L)
+    if code != PL.OK:
+        return code
     qdd = X[X_QDD]
     if G[G_SCALARS, SC_COMPENSATE] != 0.0:
         joint_qdd(X[X_QN], X[X_DQN], qd, dqd, ddqd, P, qdd)

@@ -119,6 +119,7 @@ class BoundedNric:
         P[kern.P_FRICTION_CODE] = codes
         P[kern.P_JOINT_KP], P[kern.P_JOINT_KV] = cfg.joint_gains.kp, cfg.joint_gains.kv
         self._B, P[kern.P_BOUND_ROWS] = _pack_bounds(bound.tables(cfg, robot.joint_names))
+        P[kern.P_LIMITS:kern.P_LIMITS + 3] = PL.limits(robot)  # plausible q range and |q̇|
         self._P = P
         tg = cfg.task_gains
         G = np.zeros((kern.G_SCALARS + 1, 6))
@@ -134,7 +135,12 @@ class BoundedNric:
         self._fault = False
         self._fault_reason = None
         self._hold = np.zeros(n)
-        self._L = PL.limits(robot)  # plausible q range and |q̇| (3, n)
+        self._L = P[kern.P_LIMITS:kern.P_LIMITS + 3]  # plausible q range and |q̇| (3, n), a view
+        # live views of pinocchio's results (its Python calls return copies; these do not move)
+        d = self._data
+        self._M, self._b = d.M, d.nle
+        self._p, self._R = d.oMf[self._fid].translation, d.oMf[self._fid].rotation
+        self._call = self._make_call()
         self._warm_up()
 
     def set_temperature(self, temp) -> None:
@@ -161,9 +167,7 @@ class BoundedNric:
             target = TaskTarget(p, np.ascontiguousarray(R))
         else:
             target = JointTarget(q.copy())
-        self._call(q, q.copy(), target)
-        PL.measurement_code(q, q.copy(), self._L)
-        self._target_code(target)
+        self._call(0.0, q, q.copy(), target)
         self._X[:] = X
 
     def reset(self, q, dq=None) -> None:
@@ -200,26 +204,47 @@ class BoundedNric:
         return self.dt * self._P[kern.P_AUX_GAIN] / m_eff
 
     # -- the tick -----------------------------------------------------------------------
-    def _call(self, q, dq, target) -> int:
-        m, d = self._model, self._data
-        qs, vs = (q, dq) if self._none else (self._qn, self._dqn)
+    def _make_call(self):
+        """The tick's pinocchio calls and its one kernel call, as a closure over the arrays it
+        uses (the hot path does no attribute look-ups) → call(t, q, dq, target) → the
+        kernel's code (kern.OK, a plausibility code, or kern.NONFINITE_RESULT).
+
+        The kernel checks the plausibility of t, the measurement and the target first and
+        then computes the tick (:mod:`._kernels`); pinocchio writes M, b and the TCP pose
+        into its data, which the kernel reads through live views.
+        """
+        m, d, fid, lwa = self._model, self._data, self._fid, _LWA
+        M, b, p, R = self._M, self._b, self._p, self._R
+        P, B, G, X = self._P, self._B, self._G, self._X
+        qn, dqn, z6, zn, none = self._qn, self._dqn, self._z6, self._zn, self._none
+        crba, nle = pin.crba, pin.nonLinearEffects
         if self._task:
-            pin.forwardKinematics(m, d, qs, vs, self._zn)
-            T = pin.updateFramePlacement(m, d, self._fid)
-            pin.computeJointJacobians(m, d)
-            J = pin.getFrameJacobian(m, d, self._fid, _LWA)
-            Jdq = pin.getFrameClassicalAcceleration(m, d, self._fid, _LWA).vector  # J̇ q̇ [m/s², rad/s²]
-            M = pin.crba(m, d, qs)
-            b = pin.nonLinearEffects(m, d, qs, vs)
-            v, a = target.v, target.a
-            return kern.tick_task(M, b, J, Jdq, T.translation, T.rotation, target.p, target.R,
-                               self._z6 if v is None else v, self._z6 if a is None else a,
-                               q, dq, self._P, self._B, self._G, self._X)
-        M = pin.crba(m, d, qs)
-        b = pin.nonLinearEffects(m, d, qs, vs)
-        dqd, ddqd = target.dq, target.ddq
-        return kern.tick_joint(M, b, target.q, self._zn if dqd is None else dqd, self._zn if ddqd is None else ddqd,
-                            q, dq, self._P, self._B, self._G, self._X)
+            fk, frame, jac_all, jac, acc = (pin.forwardKinematics, pin.updateFramePlacement, pin.computeJointJacobians,
+                                            pin.getFrameJacobian, pin.getFrameClassicalAcceleration)
+            tick = kern.tick_task
+
+            def call(t, q, dq, target) -> int:
+                qs, vs = (q, dq) if none else (qn, dqn)
+                fk(m, d, qs, vs, zn)
+                frame(m, d, fid)  # → p, R
+                jac_all(m, d)
+                J = jac(m, d, fid, lwa)
+                Jdq = acc(m, d, fid, lwa).vector  # J̇ q̇ [m/s², rad/s²]
+                crba(m, d, qs)  # → M
+                nle(m, d, qs, vs)  # → b
+                pd, Rd, vd, ad = target
+                return tick(M, b, J, Jdq, p, R, pd, Rd, z6 if vd is None else vd, z6 if ad is None else ad,
+                            t, q, dq, P, B, G, X)
+        else:
+            tick = kern.tick_joint
+
+            def call(t, q, dq, target) -> int:
+                qs, vs = (q, dq) if none else (qn, dqn)
+                crba(m, d, qs)
+                nle(m, d, qs, vs)
+                qd, dqd, ddqd = target
+                return tick(M, b, qd, zn if dqd is None else dqd, zn if ddqd is None else ddqd, t, q, dq, P, B, G, X)
+        return call
 
     def step(self, t: float, q: np.ndarray, dq: np.ndarray, target: TaskTarget | JointTarget) -> np.ndarray:
         """One control tick: measured q [rad] (n,), q̇ [rad/s] (n,) at time t [s] → τ [N m] (n,).
@@ -227,9 +252,9 @@ class BoundedNric:
         Inputs are trusted to be float64 arrays of shape (n,) (checked once in :meth:`reset`).
         A non-finite or implausible measurement or target (beyond the joint range by a
         margin, faster than a multiple of the velocity limit, out of reach:
-        :mod:`~bcfe_tools.control.plausibility`), or a non-finite result, latches a fault in
-        every mode: from then on the command is the hold torque g(q_last_good) (saturated)
-        until :meth:`reset`.
+        :mod:`~bcfe_tools.control.plausibility`, checked in the tick's kernel), or a
+        non-finite result, latches a fault in every mode: from then on the command is the
+        hold torque g(q_last_good) (saturated) until :meth:`reset`.
         """
         if not self._ready:
             raise ControlError("step called before reset(q, dq): the nominal plant has no initial state")
@@ -239,23 +264,12 @@ class BoundedNric:
         if not self._checked:  # once per reset: types and shapes the kernel relies on
             check_inputs(self._task, self.n, q, dq, target)
             self._checked = True
-        code = PL.measurement_code(q, dq, self._L) if math.isfinite(t) else PL.NON_FINITE
-        if code == PL.OK:
-            code = self._target_code(target)
-        if code != PL.OK:
-            self._enter_fault(PL.describe(code, q, dq, self._L, self.robot.joint_names))
-            return self._hold.copy()
-        if self._call(q, dq, target) != kern.OK:
-            self._enter_fault("non-finite controller result")
+        code = self._call(t, q, dq, target)
+        if code != kern.OK:
+            self._enter_fault("non-finite controller result" if code == kern.NONFINITE_RESULT
+                              else PL.describe(code, q, dq, self._L, self.robot.joint_names))
             return self._hold.copy()
         return self._X[kern.X_TAU].copy()
-
-    def _target_code(self, target) -> int:
-        if self._task:
-            return PL.task_target_code(target.p, target.R, self._z6 if target.v is None else target.v,
-                                       self._z6 if target.a is None else target.a)
-        return PL.joint_target_code(target.q, self._zn if target.dq is None else target.dq,
-                                    self._zn if target.ddq is None else target.ddq, self._L)
 
     def _enter_fault(self, reason: str) -> None:
         self._fault_reason = reason
