@@ -63,13 +63,13 @@ def main() -> None:
         real(steps, ideal)
 
     S, P, F = plant._S, plant._P, plant._F
-    noise, out, delay = np.zeros((kern.NN, plant.n)), np.empty((4, plant.n)), plant._delay
+    noise, out, delay = np.zeros((1, kern.NN, plant.n)), np.empty((4, plant.n)), plant._delay
 
     def kernels_only(steps):
         plant.reset(Q0)
         for _ in range(steps):
-            kern.friction_pre(tau, P, F, S, plant._qpos, plant._qvel, plant._qfrc, plant._damp, noise)
-            kern.friction_post(P, F, S, plant._qpos, plant._qvel, plant._qacc, noise, delay, True, out)
+            kern.friction_pre(tau, P, F, S, plant._qpos, plant._qvel, plant._qfrc, plant._damp, noise, 0)
+            kern.friction_post(P, F, S, plant._qpos, plant._qvel, plant._qacc, noise, 0, delay, True, out)
 
     real(100)
     ideal_run(100)

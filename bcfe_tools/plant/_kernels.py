@@ -32,7 +32,7 @@ S_E, S_PHI, S_TAU0, S_D, S_TAUSAT, S_TAUF = 5, 6, 7, 8, 9, 10
 S_FSMAX = 11   # this step's largest Stribeck level Fs' [N m] (bound of σ0|z|)
 NS = 12
 
-# --- N rows: this tick's noise [SI units], drawn in seeded blocks by the plant ---
+# --- N rows: a tick's noise [SI units], drawn in seeded blocks (ticks, NN, n) by the plant ---
 N_DRIVE, N_TAU, N_ENC = 0, 1, 2   # applied-torque ripple [N m], torque reading [N m], encoder [rad]
 NN = 3
 
@@ -43,8 +43,8 @@ NF = 11   # F_LATENCY: delay [ticks]; F_DIDX: next slot of the delay ring buffer
 
 
 @njit(cache=True, fastmath=False)
-def friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping, noise):
-    """Saturate τ_cmd [N m], add the drive's current-loop ripple ``noise[N_DRIVE]`` [N m]
+def friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping, noise, k):
+    """Saturate τ_cmd [N m], add the drive's current-loop ripple ``noise[k, N_DRIVE]`` [N m]
     (the torque the motor really produces); linearise LuGre over the step; write
     qfrc_applied, dof_damping.
 
@@ -75,7 +75,7 @@ def friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping, noise)
             u = lim
         elif u < -lim:
             u = -lim
-        u += noise[N_DRIVE, i]
+        u += noise[k, N_DRIVE, i]
         S[S_TAUSAT, i] = u
         if F[F_FRICTION] == 0.0:
             S[S_TAU0, i] = 0.0
@@ -122,12 +122,12 @@ def friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping, noise)
 
 
 @njit(cache=True, fastmath=False)
-def friction_post(P, F, S, qpos, qvel, qacc, noise, delay, sense, out):
+def friction_post(P, F, S, qpos, qvel, qacc, noise, k, delay, sense, out):
     """Finish the step: bristle state, applied friction, load torque, temperature; then,
     if ``sense``, the measurement into ``out`` (4, n): q, dq, tau, temp.
 
-    noise: this tick's noise (NN, n): encoder noise [rad] added before quantisation, torque
-    reading noise [N m]. delay: ring buffer (L, 4, n) of the last L undelayed measurements
+    noise: the block of noise (ticks, NN, n), row k this tick's: encoder noise [rad] added
+    before quantisation, torque reading noise [N m]. delay: ring buffer (L, 4, n) of the last L undelayed measurements
     (L = F[F_LATENCY] ≥ 1; unused when the latency is 0).
     """
     n = qvel.shape[0]
@@ -156,7 +156,7 @@ def friction_post(P, F, S, qpos, qvel, qacc, noise, delay, sense, out):
     for i in range(n):
         if F[F_SENSORS] != 0.0:
             step = P[P_ENC, i]
-            qm = np.floor((qpos[i] + noise[N_ENC, i]) / step + 0.5) * step
+            qm = np.floor((qpos[i] + noise[k, N_ENC, i]) / step + 0.5) * step
             raw = (qm - S[S_QMPREV, i]) / F[F_DTC]
             S[S_QMPREV, i] = qm
             S[S_DQF, i] += F[F_BETA] * (raw - S[S_DQF, i])
@@ -164,7 +164,7 @@ def friction_post(P, F, S, qpos, qvel, qacc, noise, delay, sense, out):
             res = F[F_TRES]
             if res > 0.0:
                 tm = np.floor(tm / res + 0.5) * res
-            cur_q, cur_dq, cur_tau, cur_temp = qm, S[S_DQF, i], S[S_TAUSAT, i] + noise[N_TAU, i], tm
+            cur_q, cur_dq, cur_tau, cur_temp = qm, S[S_DQF, i], S[S_TAUSAT, i] + noise[k, N_TAU, i], tm
         else:
             cur_q, cur_dq, cur_tau, cur_temp = qpos[i], qvel[i], S[S_TAUSAT, i], S[S_T, i]
         if F[F_LATENCY] != 0.0:
@@ -212,8 +212,8 @@ def warm_up(n: int) -> None:
     P, S, F = np.ones((NP, n)), np.zeros((NS, n)), np.ones(NF)
     v = np.zeros(n)
     F[F_DIDX] = 0.0
-    noise = np.zeros((NN, n))
-    friction_pre(v, P, F, S, v.copy(), v.copy(), v.copy(), v.copy(), noise)
-    friction_post(P, F, S, v.copy(), v.copy(), v.copy(), noise, np.zeros((1, 4, n)), True, np.empty((4, n)))
+    noise = np.zeros((1, NN, n))
+    friction_pre(v, P, F, S, v.copy(), v.copy(), v.copy(), v.copy(), noise, 0)
+    friction_post(P, F, S, v.copy(), v.copy(), v.copy(), noise, 0, np.zeros((1, 4, n)), True, np.empty((4, n)))
     apply_push(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(6))
     _warm = True

@@ -8,7 +8,7 @@ through MuJoCo's joint damping), MuJoCo integrates, and the sensors produce a
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -48,9 +48,9 @@ def plant_steps_per_period(profile: Profile, rate_hz: float | None) -> int:
     return mi
 
 
-@dataclass(frozen=True)
-class Measurement:
-    """What the robot's controller reads at one tick (arrays shape (n,), model order).
+class Measurement(NamedTuple):
+    """What the robot's controller reads at one tick (arrays shape (n,), model order; a named
+    tuple: cheap to make at every tick, and immutable).
 
     Attributes:
         t: time [s].
@@ -110,6 +110,7 @@ class Plant:
             raise ProfileError(f"{robot.path}: model has {m.nv} DOF but {n} joints")
         self._substeps = profile.substeps * per
         self._shape = (n,)
+        self._out_shape = (4, n)
 
         P = np.zeros((kern.NP, n))
         fs = profile.drive.friction_scale
@@ -168,6 +169,7 @@ class Plant:
             self._site_pos = d.site_xpos[self._tcp_site]
             self._com = d.xipos[body]
             self._push_force = np.zeros(3)
+            self._push_on = False  # xfrc_applied holds a non-zero push
         kern.warm_up(n)
         self.reset(np.zeros(n))
 
@@ -212,6 +214,7 @@ class Plant:
         self.t = 0.0
         if self._push is not None:
             self._xfrc[:] = 0.0
+            self._push_on = False
         return Measurement(0.0, qm.copy(), dq0.copy(), np.zeros(n), temp)
 
     def _refill_noise(self) -> None:
@@ -225,31 +228,36 @@ class Plant:
 
         The hot path: a float64 array of shape (n,) is used as is; anything else is
         converted once (ValueError for a wrong size); a non-finite entry raises ValueError
-        after the step (that joint got 0 N m).
+        after the step (that joint got 0 N m). Per plant step, two compiled calls around
+        ``mj_step`` on preallocated arrays (:mod:`._kernels`); this tick's noise is row k of
+        the seeded block.
         """
         if tau_cmd.__class__ is not np.ndarray or tau_cmd.shape != self._shape or tau_cmd.dtype != np.float64:
             tau_cmd = self._as_command(tau_cmd)
-        if self._k_noise >= self._noise.shape[0]:
+        k = self._k_noise
+        if k >= self._noise.shape[0]:
             self._refill_noise()
-        noise = self._noise[self._k_noise]
-        self._k_noise += 1
+            k = 0
+        self._k_noise = k + 1
         if self._push is not None:
             self._apply_push()
-        out = np.empty((4, self.n))
-        P, F, S, m, d = self._P, self._F, self._S, self.model, self.data
+        out = np.empty(self._out_shape)
+        P, F, S, m, d, noise = self._P, self._F, self._S, self.model, self.data, self._noise
+        qpos, qvel = self._qpos, self._qvel
+        last = self._substeps - 1
         bad = 0
         for s in range(self._substeps):
-            bad += kern.friction_pre(tau_cmd, P, F, S, self._qpos, self._qvel, self._qfrc, self._damp, noise)
+            bad += kern.friction_pre(tau_cmd, P, F, S, qpos, qvel, self._qfrc, self._damp, noise, k)
             mujoco.mj_step(m, d)
-            kern.friction_post(P, F, S, self._qpos, self._qvel, self._qacc, noise, self._delay,
-                            s == self._substeps - 1, out)
+            kern.friction_post(P, F, S, qpos, qvel, self._qacc, noise, k, self._delay, s == last, out)
         self._tick += 1
         self.t = t = self._tick * self.dt
         if bad:
             names = [nm for nm, u in zip(self.robot.joint_names, tau_cmd) if not np.isfinite(u)]
             raise ValueError(f"non-finite torque command for {', '.join(names)} at t = {t - self.dt:g} s "
                              "(applied as 0 N m)")
-        return Measurement(t, out[0], out[1], out[2], out[3])
+        q, dq, tau, temp = out
+        return Measurement(t, q, dq, tau, temp)
 
     def _as_command(self, tau_cmd) -> np.ndarray:
         tau = np.ascontiguousarray(tau_cmd, dtype=np.float64).reshape(-1)
@@ -259,7 +267,12 @@ class Plant:
         return tau
 
     def _apply_push(self) -> None:
-        scale = self._push.scale(self.t)
+        push = self._push
+        s = self.t - push.t_start
+        if not self._push_on and (s <= 0 or s >= push.duration):
+            return  # no push now, and xfrc_applied already holds none (what scale 0 would write)
+        scale = push.scale(self.t)
+        self._push_on = scale != 0.0
         np.multiply(self._push.force, scale, out=self._push_force)
         kern.apply_push(self._push_force, self._site_pos, self._com, self._xfrc)
 
