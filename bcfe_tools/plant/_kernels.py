@@ -1,7 +1,7 @@
-"""Numba kernels of the plant's 1 kHz path: ground-truth friction, thermal state, sensors.
+"""Numba kernels of the plant's control-rate path: ground-truth friction, thermal state, sensors.
 
-Everything per step happens in two compiled calls around ``mj_step`` on preallocated
-arrays (no Python-level numpy in the loop):
+Everything per control period happens in one compiled call, :func:`plant_step`, on
+preallocated arrays (no Python-level numpy in the loop); per plant step it runs
 
 - :func:`friction_pre` linearises the friction over the coming step in the next velocity,
   τ_f = τ0 + D q̇_{k+1}, writes τ_cmd,sat − τ0 into ``qfrc_applied`` and D into
@@ -9,15 +9,24 @@ arrays (no Python-level numpy in the loop):
   (backward Euler; the bristle spring σ0 and damper σ1 are stable at any step size).
 - :func:`friction_post` completes the exact bristle update with the velocity the step
   produced, updates the temperature and the load torque, and (once per control period)
-  produces the measurement.
+  produces the measurement,
+
+around MuJoCo's C ``mj_step``, called from the kernel by its address (:func:`mj_step_address`;
+the Python binding's call is the fallback where the library cannot be located).
 
 Row layouts of the parameter array ``P`` (NP, n), the state array ``S`` (NS, n) and the
 scalar array ``F`` are fixed by the constants below and filled by :mod:`.plant`.
 """
 from __future__ import annotations
 
+import ctypes
+import glob
+import os
+
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
 # --- P rows: parameters per joint (constant during a run) ---
 P_FC, P_FS, P_VS, P_S0, P_S1, P_S2 = 0, 1, 2, 3, 4, 5
@@ -187,6 +196,60 @@ def friction_post(P, F, S, qpos, qvel, qacc, noise, k, delay, sense, out):
         F[F_DIDX] = 0.0 if j >= int(F[F_LATENCY]) else float(j)
 
 
+@intrinsic
+def _call_c(typingctx, fn, a, b):
+    """Call the C function ``void fn(void*, void*)`` at address ``fn`` with the addresses a, b."""
+    sig = types.void(types.uintp, types.uintp, types.uintp)
+
+    def codegen(context, builder, signature, args):
+        vp = ir.IntType(8).as_pointer()
+        f = builder.inttoptr(args[0], ir.FunctionType(ir.VoidType(), [vp, vp]).as_pointer())
+        builder.call(f, [builder.inttoptr(args[1], vp), builder.inttoptr(args[2], vp)])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+# --- MJ: int64 (3,): address of mj_step, of the mjModel, of the mjData ---
+MJ_STEP, MJ_MODEL, MJ_DATA = 0, 1, 2
+
+
+@njit(cache=True, fastmath=False)
+def plant_step(tau_cmd, P, F, S, qpos, qvel, qacc, qfrc_applied, dof_damping, noise, k, delay, out, MJ, substeps):
+    """One control period of ``substeps`` plant steps: :func:`friction_pre`, MuJoCo's
+    ``mj_step`` (C, at MJ[MJ_STEP] on the model and data at MJ[MJ_MODEL], MJ[MJ_DATA]),
+    :func:`friction_post`; the measurement of the last step into ``out``. The MuJoCo arrays
+    are views of that mjData. Returns the number of non-finite commands (summed over the steps).
+    """
+    bad = 0
+    for s in range(substeps):
+        bad += friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping, noise, k)
+        _call_c(MJ[MJ_STEP], MJ[MJ_MODEL], MJ[MJ_DATA])
+        friction_post(P, F, S, qpos, qvel, qacc, noise, k, delay, s == substeps - 1, out)
+    return bad
+
+
+def mj_step_address() -> int:
+    """Address of the C ``mj_step`` of the MuJoCo library the ``mujoco`` package loaded, or 0
+    where it cannot be located (the plant then calls ``mujoco.mj_step`` from Python).
+
+    Called directly, a MuJoCo *error* inside a step (mju_error, e.g. its arena out of memory)
+    ends the process as in C instead of raising ``mujoco.FatalError``; warnings (unstable
+    simulation) are counted in the data as always (Plant.sim_warnings)."""
+    import mujoco
+
+    if not (hasattr(mujoco.MjModel, "_address") and hasattr(mujoco.MjData, "_address")):
+        return 0
+    here = os.path.dirname(mujoco.__file__)
+    for pattern in ("libmujoco.so*", "libmujoco*.dylib", "mujoco.dll"):
+        for path in sorted(glob.glob(os.path.join(here, pattern))):
+            try:
+                return int(ctypes.cast(ctypes.CDLL(path).mj_step, ctypes.c_void_p).value or 0)
+            except (OSError, AttributeError):
+                continue
+    return 0
+
+
 @njit(cache=True)
 def apply_push(force, p_tcp, p_com, xfrc):
     """xfrc_applied of the TCP's body: force [N] and its moment (p_tcp − p_com) × force [N m]."""
@@ -216,4 +279,7 @@ def warm_up(n: int) -> None:
     friction_pre(v, P, F, S, v.copy(), v.copy(), v.copy(), v.copy(), noise, 0)
     friction_post(P, F, S, v.copy(), v.copy(), v.copy(), noise, 0, np.zeros((1, 4, n)), True, np.empty((4, n)))
     apply_push(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(6))
+    plant_step.compile((types.float64[::1], types.float64[:, ::1], types.float64[::1], types.float64[:, ::1])
+                       + (types.float64[::1],) * 5 + (types.float64[:, :, ::1], types.int64, types.float64[:, :, ::1],
+                                                     types.float64[:, ::1], types.int64[::1], types.int64))
     _warm = True

@@ -161,6 +161,9 @@ class Plant:
         self._plate_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, PLATE_NAME) if self.scene.plate else -1
         self._tcp_site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, robot.tcp_frame)
         self._push = self.scene.push
+        if self._tcp_site >= 0:  # live views of the TCP site's pose (tcp_pose)
+            self._site_p, self._site_R = d.site_xpos[self._tcp_site], d.site_xmat[self._tcp_site].reshape(3, 3)
+        self._f6 = np.zeros(6)
         if self._push is not None:
             if self._tcp_site < 0:
                 raise ProfileError(f"{robot.path}: a push needs a TCP site named '{robot.tcp_frame}'")
@@ -170,6 +173,8 @@ class Plant:
             self._com = d.xipos[body]
             self._push_force = np.zeros(3)
             self._push_on = False  # xfrc_applied holds a non-zero push
+        step_c = kern.mj_step_address()  # mj_step called from the kernel (None: from Python)
+        self._mj = None if not step_c else np.array([step_c, m._address, d._address], dtype=np.int64)
         kern.warm_up(n)
         self.reset(np.zeros(n))
 
@@ -228,9 +233,9 @@ class Plant:
 
         The hot path: a float64 array of shape (n,) is used as is; anything else is
         converted once (ValueError for a wrong size); a non-finite entry raises ValueError
-        after the step (that joint got 0 N m). Per plant step, two compiled calls around
-        ``mj_step`` on preallocated arrays (:mod:`._kernels`); this tick's noise is row k of
-        the seeded block.
+        after the step (that joint got 0 N m). The period is one compiled call on
+        preallocated arrays, MuJoCo's ``mj_step`` included (:func:`._kernels.plant_step`);
+        this tick's noise is row k of the seeded block.
         """
         if tau_cmd.__class__ is not np.ndarray or tau_cmd.shape != self._shape or tau_cmd.dtype != np.float64:
             tau_cmd = self._as_command(tau_cmd)
@@ -242,14 +247,17 @@ class Plant:
         if self._push is not None:
             self._apply_push()
         out = np.empty(self._out_shape)
-        P, F, S, m, d, noise = self._P, self._F, self._S, self.model, self.data, self._noise
-        qpos, qvel = self._qpos, self._qvel
-        last = self._substeps - 1
-        bad = 0
-        for s in range(self._substeps):
-            bad += kern.friction_pre(tau_cmd, P, F, S, qpos, qvel, self._qfrc, self._damp, noise, k)
-            mujoco.mj_step(m, d)
-            kern.friction_post(P, F, S, qpos, qvel, self._qacc, noise, k, self._delay, s == last, out)
+        if self._mj is not None:  # the whole period in one compiled call, mj_step included
+            bad = kern.plant_step(tau_cmd, self._P, self._F, self._S, self._qpos, self._qvel, self._qacc, self._qfrc,
+                                  self._damp, self._noise, k, self._delay, out, self._mj, self._substeps)
+        else:
+            P, F, S, m, d, noise = self._P, self._F, self._S, self.model, self.data, self._noise
+            last = self._substeps - 1
+            bad = 0
+            for s in range(self._substeps):
+                bad += kern.friction_pre(tau_cmd, P, F, S, self._qpos, self._qvel, self._qfrc, self._damp, noise, k)
+                mujoco.mj_step(m, d)
+                kern.friction_post(P, F, S, self._qpos, self._qvel, self._qacc, noise, k, self._delay, s == last, out)
         self._tick += 1
         self.t = t = self._tick * self.dt
         if bad:
@@ -320,11 +328,18 @@ class Plant:
                 out[w.name.removeprefix("mjWARN_")] = n
         return out
 
-    def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
-        """True TCP position [m] (3,) and rotation (3, 3), world frame, at the current state."""
+    def tcp_pose(self, p_out: np.ndarray | None = None, R_out: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """True TCP position [m] (3,) and rotation (3, 3), world frame, at the current state:
+        new arrays, or written into ``p_out`` (3,) and ``R_out`` (3, 3) and returned (for
+        recorders on the hot path)."""
         mujoco.mj_kinematics(self.model, self.data)
-        sid = self._tcp_site
-        return self.data.site_xpos[sid].copy(), self.data.site_xmat[sid].reshape(3, 3).copy()
+        if p_out is None or R_out is None:
+            sid = self._tcp_site
+            return self.data.site_xpos[sid].copy(), self.data.site_xmat[sid].reshape(3, 3).copy()
+        p_out[:] = self._site_p
+        R_out[:] = self._site_R
+        return p_out, R_out
 
     def plate_force(self) -> float:
         """Normal contact force on the plate [N] (sum over its contacts; 0 without a plate)."""
@@ -332,7 +347,9 @@ class Plant:
             return 0.0
         d, gid = self.data, self._plate_geom
         total = 0.0
-        f6 = np.zeros(6)
+        if not d.ncon:
+            return total
+        f6 = self._f6
         for i in range(d.ncon):
             c = d.contact[i]
             if c.geom1 == gid or c.geom2 == gid:
