@@ -304,6 +304,21 @@ class BoundedNric:
                            q_n=X[kern.X_QN].copy(), dq_n=X[kern.X_DQN].copy(),
                            saturated=np.abs(tau) >= self._P[kern.P_TORQUE_LIMIT], fault=self._fault)
 
+    _LIVE = {"tau": kern.X_TAU, "tau_c": kern.X_TAU_C, "tau_a": kern.X_TAU_A, "to_real": kern.X_TO_REAL,
+             "to_nominal": kern.X_TO_NOMINAL, "bound": kern.X_BOUND, "tau_ff": kern.X_TAU_FF,
+             "q_n": kern.X_QN, "dq_n": kern.X_DQN}
+
+    def live(self, name: str) -> np.ndarray:
+        """A read-only view of one of the last tick's quantities, updated in place by every
+        :meth:`step` (what :attr:`last` copies): ``tau``, ``tau_c``, ``tau_a``, ``to_real``,
+        ``to_nominal``, ``bound``, ``tau_ff`` [N m], ``q_n`` [rad], ``dq_n`` [rad/s], shape (n,).
+        For recorders on the hot path (no copies per tick)."""
+        if name not in self._LIVE:
+            raise KeyError(f"no live quantity '{name}' (expected one of: {', '.join(self._LIVE)})")
+        v = self._X[self._LIVE[name]].view()
+        v.flags.writeable = False
+        return v
+
     @property
     def torque_limit(self) -> np.ndarray:
         """The saturation applied to commands [N m] (n,): min of config and model limits."""

@@ -123,31 +123,34 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
     steps = int(round(scenario.duration / dt)) + 1
     target = make_target(scenario, dt, steps)
     n = robot.n
-    rec = {k: np.empty((steps, n)) for k in ("q", "dq", "tau", "tau_a", "to_real", "bound")}
+    q, dq, tau_rec, tau_a, to_real, bound = (np.empty((steps, n)) for _ in range(6))
     t = np.empty(steps)
     p = np.empty((steps, 3))
     R = np.empty((steps, 3, 3))
     p_des = np.empty((steps, 3))
     force = np.empty(steps)
     fault = np.zeros(steps, dtype=bool)
+    # the loop records into these preallocated arrays, from live views of the controller's last tick
+    live_a, live_real, live_bound = ctrl.live("tau_a"), ctrl.live("to_real"), ctrl.live("bound")
+    ctrl_step, plant_step, tcp_pose, plate_force = ctrl.step, plant.step, plant.tcp_pose, plant.plate_force
     wall = time.perf_counter()
     for k in range(steps):
-        tgt = target(m.t)
-        tau = ctrl.step(m.t, m.q, m.dq, tgt)
-        last = ctrl.last
-        t[k] = m.t
-        rec["q"][k], rec["dq"][k], rec["tau"][k] = m.q, m.dq, tau
-        rec["tau_a"][k], rec["to_real"][k], rec["bound"][k] = last.tau_a, last.to_real, last.bound
-        fault[k] = bool(last.fault)
-        p[k], R[k] = plant.tcp_pose()
+        tk = m.t
+        tgt = target(tk)
+        tau = ctrl_step(tk, m.q, m.dq, tgt)
+        t[k] = tk
+        q[k], dq[k], tau_rec[k] = m.q, m.dq, tau
+        tau_a[k], to_real[k], bound[k] = live_a, live_real, live_bound
+        fault[k] = ctrl.fault
+        tcp_pose(p[k], R[k])
         p_des[k] = tgt.p
-        force[k] = plant.plate_force()
+        force[k] = plate_force()
         if on_tick is not None and k % 500 == 0:
             on_tick(k, steps)
         if k + 1 < steps:
-            m = plant.step(tau)
+            m = plant_step(tau)
     wall = time.perf_counter() - wall
-    return Trace(spec=spec, joint_names=robot.joint_names, seed=seed, t=t, q=rec["q"], dq=rec["dq"],
-                 tau=rec["tau"], p=p, R=R, p_des=p_des, plate_force=force, tau_a=rec["tau_a"],
-                 to_real=rec["to_real"], bound=rec["bound"], fault=fault, wall_time_s=wall,
+    return Trace(spec=spec, joint_names=robot.joint_names, seed=seed, t=t, q=q, dq=dq,
+                 tau=tau_rec, p=p, R=R, p_des=p_des, plate_force=force, tau_a=tau_a,
+                 to_real=to_real, bound=bound, fault=fault, wall_time_s=wall,
                  warnings=tuple(dict.fromkeys(str(w.message) for w in caught)), sim_warnings=plant.sim_warnings())
