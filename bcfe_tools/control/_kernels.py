@@ -14,8 +14,9 @@ Packed arrays, their rows named by the constants below (one prefix per array):
              dt [s], sign width [rad/s], manipulability threshold w0, μ²_max, compensate flag
              (1: nominal plant, eq. (3) and feed-forward; 0: nominal controller on the
              measured state), feed-forward-at-nominal flag.
-  X  (N_X_ROWS, n) state, diagnostics of the last tick and work rows (X_...), and the
-             null-space posture q_post [rad] (X_POSTURE; arms with n > 6).
+  X  (N_X_ROWS + n_work_rows(n), n) state, diagnostics of the last tick and work rows (X_...),
+             the null-space posture q_post [rad] (X_POSTURE; arms with n > 6), then the
+             tick's scratch matrices (W_...).
 """
 from __future__ import annotations
 
@@ -47,6 +48,14 @@ X_TAU, X_TAU_C, X_TAU_A, X_TO_REAL, X_TO_NOMINAL, X_BOUND, X_TAU_FF = range(4, 1
 X_NEXT_TAU, X_NEXT_TO_NOMINAL, X_NEXT_QN, X_NEXT_DQN, X_QDD = range(11, 16)   # work rows
 X_POSTURE = 16        # q_post [rad] of the null-space posture task (n > 6), set at reset
 N_X_ROWS = 17
+# then n_work_rows(n) scratch rows of the tick's matrices (so the tick allocates nothing),
+# W_ offsets from X_WORK = N_X_ROWS; 6-wide blocks use the first 6 columns (task space: n ≥ 6)
+W_A, W_L, W_E, W_ACC, W_EO, W_RE, W_LN = 0, 6, 12, 13, 14, 15, 18   # 6×6, 6×6, 6, 6, 3, 3×3, n×n
+
+
+def n_work_rows(n: int) -> int:
+    """Scratch rows after X's N_X_ROWS for an n-joint arm."""
+    return W_LN + n
 # G (4, 6): rows G_MD, G_KD, G_BD (eq. 8 diagonals), row G_SCALARS holds the SC_ entries
 G_MD, G_KD, G_BD, G_SCALARS = range(4)
 SC_DT, SC_SIGN_WIDTH, SC_MANIP_THRESHOLD, SC_MU2_MAX, SC_COMPENSATE, SC_FF_NOMINAL = range(6)
@@ -141,34 +150,35 @@ def cho_solve(L, b, x):
 
 
 @njit(cache=True)
-def task_qdd(J, Jdq, p, R, dq_n, pd, Rd, vd, ad, TG, w0, mu2max, qdd):
+def task_qdd(J, Jdq, p, R, dq_n, pd, Rd, vd, ad, TG, w0, mu2max, qdd, W):
     """Eq. (8) acceleration: q̈ = J⁻¹(p̈_cmd − J̇ q̇_n), damped near singularities.
 
     p̈_cmd = a_d + M_d⁻¹(K_d e_p + B_d (v_d − ṗ_n)), e_p = (p_d − p_n, log(R_d R_nᵀ)),
     ṗ_n = J q̇_n (world-aligned linear and angular velocity). With v_d = a_d = 0 this is
     eq. (8) as printed. J⁻¹ is applied as Jᵀ (J Jᵀ + μ² I)⁻¹ with μ² = 0 when the
     manipulability w = sqrt(det J Jᵀ) ≥ w0 and μ² = μ²_max (1 − w/w0)² below it
-    (Nakamura and Hanafusa 1986). TG rows 0-2: M_d, K_d, B_d (6,). Returns μ².
+    (Nakamura and Hanafusa 1986). TG rows 0-2: M_d, K_d, B_d (6,). W: scratch rows
+    (X[N_X_ROWS:], the W_ layout). Returns μ².
     """
     n = J.shape[1]
-    e = np.empty(6)
-    Re = np.empty((3, 3))
+    e = W[W_E, :6]
+    Re = W[W_RE:W_RE + 3, :3]
     for i in range(3):
         e[i] = pd[i] - p[i]
         for j in range(3):
             Re[i, j] = Rd[i, 0] * R[j, 0] + Rd[i, 1] * R[j, 1] + Rd[i, 2] * R[j, 2]
-    eo = np.empty(3)
+    eo = W[W_EO, :3]
     log3(Re, eo)
     e[3] = eo[0]
     e[4] = eo[1]
     e[5] = eo[2]
-    acc = np.empty(6)
+    acc = W[W_ACC, :6]
     for k in range(6):
         pdot = 0.0
         for j in range(n):
             pdot += J[k, j] * dq_n[j]
         acc[k] = ad[k] + (TG[G_KD, k] * e[k] + TG[G_BD, k] * (vd[k] - pdot)) / TG[G_MD, k] - Jdq[k]
-    A = np.empty((6, 6))
+    A = W[W_A:W_A + 6, :6]
     for i in range(6):
         for k in range(i + 1):
             s = 0.0
@@ -176,7 +186,7 @@ def task_qdd(J, Jdq, p, R, dq_n, pd, Rd, vd, ad, TG, w0, mu2max, qdd):
                 s += J[i, j] * J[k, j]
             A[i, k] = s
             A[k, i] = s
-    L = np.zeros((6, 6))
+    L = W[W_L:W_L + 6, :6]  # cholesky writes the lower triangle, cho_solve reads only that
     w = cholesky(A, L)
     mu2 = 0.0
     if w < w0:
@@ -323,7 +333,7 @@ def finish(M, b, qdd, q, dq, P, B, G, X):
             X[X_Q_GOOD, i] = q[i]
         return OK
     # nominal plant, eq. (10) second line in this sign convention: q̈_n = q̈ − M⁻¹ to_nominal
-    L = np.zeros((n, n))
+    L = X[N_X_ROWS + W_LN:N_X_ROWS + W_LN + n, :n]
     if cholesky(M, L) < 0.0:
         return NONFINITE_RESULT
     cho_solve(L, tn, tn)
@@ -362,7 +372,8 @@ def tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, t, q, dq, P, B, G, X):
         return code
     qdd = X[X_QDD]
     dq_c = X[X_DQN] if G[G_SCALARS, SC_COMPENSATE] != 0.0 else dq
-    task_qdd(J, Jdq, p, R, dq_c, pd, Rd, vd, ad, G, G[G_SCALARS, SC_MANIP_THRESHOLD], G[G_SCALARS, SC_MU2_MAX], qdd)
+    task_qdd(J, Jdq, p, R, dq_c, pd, Rd, vd, ad, G, G[G_SCALARS, SC_MANIP_THRESHOLD], G[G_SCALARS, SC_MU2_MAX], qdd,
+             X[N_X_ROWS:])
     if q.shape[0] > 6:  # redundant arm: null-space posture task (6-joint arms skip it)
         null_space_qdd(M, J, X[X_QN] if G[G_SCALARS, SC_COMPENSATE] != 0.0 else q, dq_c, X[X_POSTURE], P, qdd)
     return finish(M, b, qdd, q, dq, P, B, G, X)

@@ -127,7 +127,7 @@ class BoundedNric:
         G[kern.G_SCALARS, [kern.SC_DT, kern.SC_SIGN_WIDTH, kern.SC_MANIP_THRESHOLD, kern.SC_MU2_MAX, kern.SC_COMPENSATE, kern.SC_FF_NOMINAL]] = (
             dt, sign_width, singular_threshold, singular_damping, float(self.compensate), float(self._ffn))
         self._G = G
-        self._X = np.zeros((kern.N_X_ROWS, n))
+        self._X = np.zeros((kern.N_X_ROWS + kern.n_work_rows(n), n))
         self._qn, self._dqn = self._X[kern.X_QN], self._X[kern.X_DQN]
         self._z6, self._zn = np.zeros(6), np.zeros(n)
         self._t = math.nan
