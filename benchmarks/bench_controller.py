@@ -9,6 +9,7 @@ are interleaved so load from other processes hits both alike.
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
@@ -83,6 +84,7 @@ def main() -> None:
     print(f"median pinocchio only: {pc:7.2f} us  (IQR {np.percentile(pin_us, 25):.2f}-{np.percentile(pin_us, 75):.2f})")
     print(f"ratio tick / pinocchio: {tk / pc:5.2f}  (target for the task-space tick: <= 2)")
     print(f"max rate at this tick: {1e6 / tk / 1e3:6.1f} kHz")
+    print("load average (1, 5, 15 min) at the end: {:.2f} {:.2f} {:.2f} on {} CPUs".format(*os.getloadavg(), os.cpu_count()))
 
 
 if __name__ == "__main__":
