@@ -44,6 +44,8 @@ def run(
     push_force: Annotated[tuple[float, float, float] | None, typer.Option(
         help="Exp2: peak push force at the TCP, world x y z in N (default 0 40 -40).")] = None,
     push_duration: Annotated[float | None, typer.Option(help="Exp2: push length incl. ramps in s (default 2).")] = None,
+    push_ramp: Annotated[float | None, typer.Option(help="Exp2: rise and fall time of the push in s (default 0.2; "
+                                                    "`bcfe tune` pushes with --push-ramp 2 --push-duration 4).")] = None,
     traces: Annotated[bool, typer.Option(help="Write every run's signals (first seed) to traces/*.parquet "
                                             "(~18 MB a run at 4 kHz).")] = True,
 ) -> None:
@@ -59,7 +61,8 @@ def run(
         raise RunError(f"--workers must be >= 1, got {workers}")
     prep = prepare(runs, config=config, out=out, overwrite=overwrite, profile=profile, seed=seed, duration=duration, save_traces=traces,
                    seeds=seeds, payload_kg=payload, friction_scale=friction_scale, model_error=model_error,
-                   speed=speed, plate_intrusion=plate_intrusion, push_force=push_force, push_duration=push_duration)
+                   speed=speed, plate_intrusion=plate_intrusion, push_force=push_force, push_duration=push_duration,
+                   push_ramp=push_ramp)
     index = {r.key: i for i, r in enumerate(runs)}
     with rich_progress([r.key for r in runs], console=console, width=22) as bar:
         outcome = run_prepared(prep, workers=workers, on_progress=lambda key, k, n: bar(index[key], k, n, ""))

@@ -2,7 +2,8 @@
 
 A 10 mm acrylic-like plate under the first part of the lower edge makes the desired path go
 ``plate_intrusion`` (20 mm) into it (−z); after the rectangle, at the final pose, a
-human-like push (57 N sideways and down, 2 s) acts on the TCP and is released.
+human-like push (57 N sideways and down, 2 s with 0.2 s ramps; ``push_force``,
+``push_duration``, ``push_ramp``) acts on the TCP and is released.
 Runs: bounded α = 15, bounded with the config's fitted f(q̇), nric. Figures: one Fig-7 per
 run. Expectations: α = 15 presses the plate with ≤ 0.3× nric's peak force, yields ≥ 3× as
 far to the push and returns within 2 mm; the fitted bound is as compliant as α = 15.
@@ -52,7 +53,8 @@ class Exp2(Scenario):
         R = np.array(rect.TCP_ROTATION)
         pl = rect.placement(robot, o.speed)  # the paper's plate, moved and scaled with the rectangle
         plate = rect.plate_for(robot, RigidBody(robot), path, start.q0, pl.scale, o.plate_intrusion)
-        push = Push(t_start=path.t_end + 1.0, duration=o.push_duration, force=np.array(o.push_force), ramp=0.2)
+        push = Push(t_start=path.t_end + 1.0, duration=o.push_duration, force=np.array(o.push_force),
+                    ramp=o.push_ramp)
         return Setup(self.name, path, R, start, duration=push.t_release + 3.0, plate=plate, push=push)
 
     def runs(self) -> list[RunSpec]:

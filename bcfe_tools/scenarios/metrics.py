@@ -133,3 +133,42 @@ def push_metrics(t: np.ndarray, p: np.ndarray, p_ideal: np.ndarray, t_on: float,
     else:
         ret = float(t[np.flatnonzero(outside)[-1] + 1] - t_release)
     return PushMetrics(disp, ret, float(e[-1]))
+
+
+#: Displacement [m] at which the push-yield force is read (`push_force_10mm_n`).
+PUSH_YIELD_M = 0.010
+
+
+class PushYield(NamedTuple):
+    """push_force_10mm_n: the push force [N] at the moment the TCP had moved ``PUSH_YIELD_M``
+    (relative to the ideal motion, from where it was at push onset) on the push's rising
+    ramp. push_force_10mm_censored: True when that did not happen on the ramp; the force is
+    then the push's peak, a lower bound of the force needed (the TCP may still have moved
+    10 mm later, at the held peak, as it does under a short ramp)."""
+
+    push_force_10mm_n: float
+    push_force_10mm_censored: bool
+
+
+def push_yield(t: np.ndarray, p: np.ndarray, p_ideal: np.ndarray, t_on: float, ramp: float, peak_n: float,
+               displacement: float = PUSH_YIELD_M) -> PushYield:
+    """The push-yield force: the push force [N] when |e(t) − e(t_on)| first reaches
+    ``displacement`` [m] on the rising ramp [t_on, t_on + ramp] [s] of a push of peak
+    magnitude ``peak_n`` [N], e = p − p_ideal; t (T,) [s], p and p_ideal (T, 3) [m].
+
+    Read off a slow ramp (e.g. `bcfe run --push-ramp 2 --push-duration 4`, what `bcfe tune`
+    uses) this is the quasi-static force that displaces the TCP by 10 mm; off the default
+    0.2 s ramp it is mostly censored at the peak.
+    """
+    t = np.asarray(t, dtype=float)
+    e = np.asarray(p, dtype=float) - np.asarray(p_ideal, dtype=float)
+    k_on = int(np.searchsorted(t, t_on))
+    rise = (t >= t_on) & (t <= t_on + ramp)
+    if k_on >= len(t) or not rise.any():
+        return PushYield(float(peak_n), True)
+    d = np.linalg.norm(e - e[k_on], axis=1)
+    hit = np.flatnonzero(rise & (d >= displacement))
+    if hit.size == 0:
+        return PushYield(float(peak_n), True)
+    frac = (t[hit[0]] - t_on) / ramp if ramp > 0 else 1.0
+    return PushYield(float(peak_n) * min(1.0, float(frac)), False)

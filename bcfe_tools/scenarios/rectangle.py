@@ -32,12 +32,13 @@ MAX_PUSH_S = 60.0  # [s]
 class Options(NamedTuple):
     """The rectangle scenarios' parameters (``bcfe run`` options): mean edge speed [m/s],
     how far Exp2's path runs into the plate [m], peak push force (3,) [N] (world x y z) and
-    push length including its two 0.2 s ramps [s]."""
+    push length including its two ramps [s] and the rise (and fall) time of each ramp [s]."""
 
     speed: float = 0.03
     plate_intrusion: float = 0.020
     push_force: tuple[float, float, float] = (0.0, 40.0, -40.0)
     push_duration: float = 2.0
+    push_ramp: float = 0.2
 
 
 def options(robot: Robot, **given) -> Options:
@@ -56,8 +57,11 @@ def options(robot: Robot, **given) -> Options:
         raise RunError(f"--speed must be in (0, 0.5] m/s, got {o.speed}")
     if not (0.0 <= o.plate_intrusion <= 0.1):
         raise RunError(f"--plate-intrusion must be in [0, 0.1] m, got {o.plate_intrusion}")
-    if not (0.4 < o.push_duration <= MAX_PUSH_S):
-        raise RunError(f"--push-duration must be in (0.4, {MAX_PUSH_S:g}] s (two 0.2 s ramps), got {o.push_duration}")
+    if not (0.01 <= o.push_ramp <= MAX_PUSH_S / 2):
+        raise RunError(f"--push-ramp must be in [0.01, {MAX_PUSH_S / 2:g}] s, got {o.push_ramp}")
+    if not (2.0 * o.push_ramp <= o.push_duration <= MAX_PUSH_S):
+        raise RunError(f"--push-duration must be in [{2.0 * o.push_ramp:g}, {MAX_PUSH_S:g}] s (two "
+                       f"{o.push_ramp:g} s ramps; equal to two ramps: a triangle), got {o.push_duration}")
     if len(tuple(o.push_force)) != 3 or not np.all(np.abs(np.asarray(o.push_force, dtype=float)) <= MAX_PUSH_N):
         raise RunError(f"--push-force must be three finite numbers within ±{MAX_PUSH_N:g} N (world x y z), "
                        f"got {o.push_force}")

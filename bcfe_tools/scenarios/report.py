@@ -26,7 +26,8 @@ def free_motion_mask(setup: Setup, t: np.ndarray, plate_force: np.ndarray) -> np
 
 def interaction_metrics(setup: Setup, tr: Trace, ideal: Trace) -> dict:
     """Free-motion RMS error [m] (outside plate contact and push), plate-force metrics and
-    push metrics (None when the run ends before the push or the setup has none)."""
+    push metrics, the push-yield force included (:func:`.metrics.push_yield`; None when the
+    run ends before the push or the setup has none)."""
     T = min(len(tr.t), len(ideal.t))
     free = free_motion_mask(setup, tr.t[:T], tr.plate_force[:T])
     e = {"rms_position_error_free_m": mt.tracking_metrics(
@@ -35,8 +36,11 @@ def interaction_metrics(setup: Setup, tr: Trace, ideal: Trace) -> dict:
     ps = setup.push
     if ps is not None and ps.t_start < tr.t[-1]:
         e.update(mt.push_metrics(tr.t[:T], tr.p[:T], ideal.p[:T], ps.t_start, ps.t_release)._asdict())
+        e.update(mt.push_yield(tr.t[:T], tr.p[:T], ideal.p[:T], ps.t_start, ps.ramp,
+                               float(np.linalg.norm(ps.force)))._asdict())
     else:
-        e.update(push_displacement_m=None, return_time_s=None, final_offset_m=None)
+        e.update(push_displacement_m=None, return_time_s=None, final_offset_m=None, push_force_10mm_n=None,
+                 push_force_10mm_censored=None)
     return e
 
 

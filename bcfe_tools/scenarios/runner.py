@@ -37,7 +37,7 @@ class RunContext:
     profile name or path; seed: the first plant seed, n_seeds: how many (seeds seed,
     seed + 1, …; every run uses the same seeds); duration: override [s];
     scenario_options: keyword arguments of :func:`build_scenario` as (name, value) pairs
-    (speed, plate_intrusion, push_force, push_duration); payload_kg: unmodelled mass at
+    (speed, plate_intrusion, push_force, push_duration, push_ramp); payload_kg: unmodelled mass at
     the TCP of the plant [kg]; friction_scale: the plant's friction × this [-];
     model_error: the controller model's link masses and inertias × (1 + this) [-].
     """
