@@ -37,7 +37,19 @@ def tune(
         "0.95:1,0.99:1,0.99:1.2,0.999:1.5",
     speed: Annotated[float | None, typer.Option(help="Mean TCP speed along each edge in m/s (as `bcfe run --speed`; "
                                                 "default: the scenarios' own).")] = None,
+    push_force: Annotated[tuple[float, float, float], typer.Option(
+        help="Exp2: peak push force at the TCP, world x y z in N (as `bcfe run --push-force`).")] = (0.0, 80.0, -80.0),
+    push_duration: Annotated[float, typer.Option(help="Exp2: push length incl. ramps in s.")] = 4.0,
+    push_ramp: Annotated[float, typer.Option(help="Exp2: rise and fall time of the push in s (the push force for "
+                                             "10 mm is read off the rising ramp).")] = 2.0,
     profile: Annotated[str, typer.Option(help="Plant profile: bundled name or .toml path.")] = "indy7_default",
+    payload: Annotated[str, typer.Option(help="Variations: unmodelled payloads at the TCP in kg, comma-separated "
+                                         "(as `bcfe run --payload`), e.g. 0,3.5,7.")] = "0",
+    friction_scale: Annotated[str, typer.Option(help="Variations: the plant's friction x these, comma-separated "
+                                                "(as `bcfe run --friction-scale`), e.g. 0.7,1,1.5.")] = "1",
+    model_error: Annotated[str, typer.Option(help="Variations: the model's link masses x (1 + these), "
+                                             "comma-separated (as `bcfe run --model-error`), e.g. 0,0.2. Every "
+                                             "candidate runs every combination at every seed.")] = "0",
     cache: Annotated[bool, typer.Option(help="Reuse finished runs from the run cache (and store new ones).")] = True,
     cache_dir: Annotated[Path | None, typer.Option(help="Run cache folder (default: runs/cache/tune).")] = None,
     all_rows: Annotated[bool, typer.Option("--all", help="Print every candidate, not only the front and the marked "
@@ -48,11 +60,15 @@ def tune(
     from bcfe_tools.studies.report import HEADER, row_cells, selected_rows
     from bcfe_tools.studies.tune import StudySettings, run_study, seeds_note
 
-    from bcfe_tools.studies.tune import parse_fit_settings
+    from bcfe_tools.studies.tune import parse_fit_settings, parse_list, reproduce_commands, variation_grid
 
+    variations = variation_grid(parse_list(payload, "--payload"), parse_list(friction_scale, "--friction-scale"),
+                                parse_list(model_error, "--model-error"))
     settings = StudySettings(seeds=seeds, n_alpha=n_alpha, refine=refine, fit_settings=parse_fit_settings(fit_settings),
                              families=tuple(f.strip() for f in families.split(",") if f.strip()),
-                             options=StudyScenarios(speed=speed), profile=profile)
+                             options=StudyScenarios(speed=speed, push_force=tuple(push_force), push_duration=push_duration,
+                                                    push_ramp=push_ramp),
+                             profile=profile, variations=variations)
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[note]}"),
                   TimeElapsedColumn(), console=console, transient=False) as bar:
         task = bar.add_task("runs", total=None, note="")
@@ -78,5 +94,7 @@ def tune(
                   "largest |τ_a,i|/w_i)", highlight=False)
     console.print(f"[bold]chosen:[/] {escape(chosen.candidate)} — {chosen.tracking_rms_m * 1e3:.3f} mm, "
                   f"{chosen.peak_plate_force_n:.1f} N: {escape(study.choice.reason)}", highlight=False)
+    for cmd in reproduce_commands(study, study.out):
+        console.print(f"reproduce: {escape(cmd)}", highlight=False, soft_wrap=True)
     console.print(f"wrote {study.out}/bcfe.toml, pareto.parquet, pareto.png, table.md, study.json, candidates/",
                   highlight=False, soft_wrap=True)

@@ -11,7 +11,8 @@ from bcfe_tools.studies import pareto
 from bcfe_tools.studies.adapter import RunTask, StudyScenarios
 from bcfe_tools.studies.cache import RunCache, run_key
 from bcfe_tools.parallel import parallel_map
-from bcfe_tools.studies.objectives import interval_confidence, over_seeds, push_yield_force
+from bcfe_tools.scenarios.metrics import push_yield
+from bcfe_tools.studies.objectives import interval_confidence, over_seeds
 
 
 def test_front_mask_keeps_only_non_dominated_points():
@@ -56,10 +57,51 @@ def test_push_yield_force_reads_the_ramp_at_10_mm():
     F = 50.0 * np.clip((t - 1.0) / 2.0, 0.0, 1.0)
     p = np.zeros((len(t), 3))
     p[:, 1] = 1e-3 * F
-    y = push_yield_force(t, p, np.zeros_like(p), push)
-    assert not y.censored and y.force_n == pytest.approx(10.0, abs=0.05)
-    stiff = push_yield_force(t, p * 0.1, np.zeros_like(p), push)  # 5 mm at the peak
-    assert stiff.censored and stiff.force_n == pytest.approx(50.0)
+    y = push_yield(t, p, np.zeros_like(p), push.t_start, push.ramp, float(np.linalg.norm(push.force)))
+    assert not y.push_force_10mm_censored and y.push_force_10mm_n == pytest.approx(10.0, abs=0.05)
+    stiff = push_yield(t, p * 0.1, np.zeros_like(p), push.t_start, push.ramp, 50.0)  # 5 mm at the peak
+    assert stiff.push_force_10mm_censored and stiff.push_force_10mm_n == pytest.approx(50.0)
+
+
+def test_variations_grid_labels_and_checks():
+    """Every combination once; the nominal plant has no pairs (its cache key is the one without
+    variations); `bcfe run`'s range checks refuse a bad value naming the option."""
+    from bcfe_tools.studies.adapter import NOMINAL, Variation
+    from bcfe_tools.studies.tune import parse_list, variation_grid
+
+    g = variation_grid(parse_list("0,3.5", "--payload"), (1.0, 1.5), (0.0,))
+    assert len(g) == 4 and g[0] == NOMINAL and NOMINAL.pairs == () and NOMINAL.label == "nominal"
+    v = Variation(3.5, 1.5, 0.0)
+    assert v in g and v.pairs == (("payload_kg", 3.5), ("friction_scale", 1.5)) and v.label == "p3.5-f1.5-e0"
+    assert v.run_options() == ["--payload", "3.5", "--friction-scale", "1.5"]
+    assert run_key(_task(variation=v.pairs)) != run_key(_task()) == run_key(_task(variation=NOMINAL.pairs))
+    with pytest.raises(RunError, match="--friction-scale"):
+        variation_grid((0.0,), (0.0,), (0.0,))
+    with pytest.raises(RunError, match="--payload 'x'"):
+        parse_list("x", "--payload")
+
+
+def test_code_version_leaves_out_only_modules_a_run_does_not_import():
+    """No module outside NOT_IN_A_RUN imports one inside it, so a run's code is all in the code version."""
+    import ast
+    from pathlib import Path
+
+    import bcfe_tools
+    from bcfe_tools.studies.cache import NOT_IN_A_RUN
+
+    root = Path(bcfe_tools.__file__).parent
+    excluded = {"bcfe_tools." + m[:-3].replace("/", ".") for m in NOT_IN_A_RUN}
+    excluded.discard("bcfe_tools.studies.__init__")
+    assert all((root / m).is_file() for m in NOT_IN_A_RUN)
+    for p in root.rglob("*.py"):
+        if p.relative_to(root).as_posix() in NOT_IN_A_RUN:
+            continue
+        for node in ast.walk(ast.parse(p.read_text())):
+            names = [node.module or ""] if isinstance(node, ast.ImportFrom) else (
+                [a.name for a in node.names] if isinstance(node, ast.Import) else [])
+            if isinstance(node, ast.ImportFrom) and node.module == "bcfe_tools.studies":
+                names += [f"bcfe_tools.studies.{a.name}" for a in node.names]
+            assert not excluded & set(names), f"{p} imports {excluded & set(names)}"
 
 
 def test_seed_statistics_median_and_range():
@@ -80,7 +122,7 @@ def test_run_key_changes_with_every_part_of_a_run():
     assert run_key(_task()) == k
     assert run_key(_task(config_toml='robot = "indy7"\n[bound]\n[provenance]\nx = 1\n')) == k
     for other in (_task(seed=1), _task(scenario="exp2"), _task(mode="nric"), _task(options=StudyScenarios(speed=0.1)),
-                  _task(variation=(("payload", 1.0),)), _task(config_toml='robot = "indy7"\n[bound]\nx = 1\n')):
+                  _task(variation=(("payload_kg", 1.0),)), _task(config_toml='robot = "indy7"\n[bound]\nx = 1\n')):
         assert run_key(other) != k
 
 
@@ -112,3 +154,35 @@ def test_parallel_map_rejects_address_without_ray():
     """--address with the local engine is refused with the option named."""
     with pytest.raises(RunError, match="--address"):
         parallel_map(_square, [1], address="x:1")
+
+
+def _table(rows):
+    import pandas as pd
+
+    cols = ["candidate", "family", "alpha", "coverage", "margin", "scale_base", "scale_wrist", "on_front"]
+    return pd.DataFrame([dict(zip(cols, r)) for r in rows])
+
+
+def test_refinement_adds_midpoints_next_to_front_points_of_every_family():
+    """α, fitted coverage/margin and group scales each get the midpoints between a front point and
+    its neighbours on each axis (coverage in −log10(1 − c), scales in log2); off-front points and
+    gaps below the smallest one get none."""
+    from bcfe_tools.studies import refine
+
+    nan = float("nan")
+    t = _table([
+        ("a0", "alpha", 0.0, nan, nan, nan, nan, False), ("a4", "alpha", 4.0, nan, nan, nan, nan, True),
+        ("a8", "alpha", 8.0, nan, nan, nan, nan, False), ("a8.3", "alpha", 8.3, nan, nan, nan, nan, True),
+        ("a20", "alpha", 20.0, nan, nan, nan, nan, False),
+        ("f1", "fitted", nan, 0.95, 1.0, nan, nan, True), ("f2", "fitted", nan, 0.99, 1.2, nan, nan, False),
+        ("f3", "fitted", nan, 0.999, 1.5, nan, nan, False),
+        ("f2-b0.5-w1", "scaled", nan, 0.99, 1.2, 0.5, 1.0, True), ("f2-b2-w2", "scaled", nan, 0.99, 1.2, 2.0, 2.0, False),
+        ("f2-b1-w0.5", "scaled", nan, 0.99, 1.2, 1.0, 0.5, False)])
+    # a4: 2 and 6; a8.3: 8.3-8 < 0.5 (none below), 14.15 above
+    assert refine.refine_alpha(t) == [2.0, 6.0, 14.15]
+    # f1 (0.95, 1): coverage midpoint to 0.99 in -log10(1-c): 1 - 10**-1.6505 = 0.9776; margin 1 -> 1.1
+    assert refine.refine_fitted(t) == [(0.95, 1.1), (0.9776, 1.0)]
+    # the front point (0.5, 1): base scale midpoint to 1 (the fitted bound f2 itself) is 2**-0.5; wrist 0.5..1..2
+    assert refine.refine_scaled(t, "f2") == [(0.5, 0.707), (0.5, 1.414), (0.707, 1.0)]
+    t.loc[:, "on_front"] = False
+    assert refine.refine_alpha(t) == [] and refine.refine_fitted(t) == [] and refine.refine_scaled(t, "f2") == []

@@ -17,12 +17,14 @@ from bcfe_tools.studies.adapter import StudyScenarios
 from bcfe_tools.studies.cache import RunCache
 from bcfe_tools.studies.tune import StudySettings, run_study
 
-SPEED = 0.3  # m/s: the rectangle in ~3 s instead of 14.5 s
+SPEED = 0.3  # m/s: the rectangle in ~3 s instead of 28 s
+#: A short push (a 0.5 s ramp rather than 2 s) to keep the tests short.
+OPTIONS = StudyScenarios(speed=SPEED, push_duration=1.0, push_ramp=0.5)
 CLI = ["--seeds", "2", "--n-alpha", "2", "--refine", "1", "--families", "alpha,fitted", "--fit-settings", "0.99:1.2",
-       "--speed", str(SPEED)]
+       "--speed", str(SPEED), "--push-duration", "1", "--push-ramp", "0.5"]
 
 #: The α family alone, no refinement: nric, α = 0, the grid's top and 15 (16 runs), all part of the CLI study.
-SMALL = StudySettings(seeds=2, n_alpha=2, refine=0, families=("alpha",), options=StudyScenarios(speed=SPEED))
+SMALL = StudySettings(seeds=2, n_alpha=2, refine=0, families=("alpha",), options=OPTIONS)
 
 
 @pytest.fixture(scope="module")
@@ -63,19 +65,79 @@ def test_tune_writes_front_figure_and_chosen_config(study):
 
 
 def test_bcfe_run_reproduces_the_chosen_point(study, tmp_path):
-    """`bcfe run --config <chosen>` gives the chosen front point's tracking and plate force within its interval."""
+    """`bcfe run --config <chosen>` with the study's options and seeds (study.json's reproduce
+    command) gives the chosen front point's objectives, the push force for 10 mm included: the
+    same medians, within the intervals."""
+    from bcfe_tools.scenarios.runner import run_experiments
+    from bcfe_tools.scenarios.trace import fitted_run, ideal_run
+
     out, _ = study
     t = pd.read_parquet(out / "pareto.parquet")
     c = t[t.chosen].iloc[0]
-    code = run_guarded(app, ["run", "--config", str(out), "--mode", "bounded", "--speed", str(SPEED),
-                             "--no-traces", "--out", str(tmp_path / "run")])
+    (cmd,) = json.loads((out / "study.json").read_text())["reproduce"]
+    args = cmd.split()[1:]
+    assert args[:3] == ["run", "--config", str(out)] and "--push-ramp" in args and "--seeds" in args
+    # Exp2 from the command line as printed (--mode bounded: alpha = 15 and the config's bound)
+    code = run_guarded(app, args + ["--scenario", "exp2", "--no-traces", "--out", str(tmp_path / "exp2")])
     assert code == 0
-    runs = json.loads((tmp_path / "run" / "metrics.json").read_text())["runs"]
-    got = {e["scenario"]: e for e in runs if e["run"] == "bounded-fitted"}
-    for key, metric, scen in (("tracking_rms_m", "rms_position_error_m", "exp1"),
-                              ("peak_plate_force_n", "peak_plate_force_n", "exp2")):
+    got = {e["run"]: e for e in json.loads((tmp_path / "exp2" / "metrics.json").read_text())["runs"]}["bounded-fitted"]
+    # Exp1: the same call for the config's bound only (--mode bounded would add four constant bounds)
+    exp1 = run_experiments([ideal_run("exp1"), fitted_run("exp1")], config=out, out=tmp_path / "exp1", seeds=2,
+                           save_traces=False, speed=SPEED)
+    got["rms_position_error_m"] = next(e for e in exp1.entries if e["run"] == "bounded-fitted")["rms_position_error_m"]
+    for key, metric in (("tracking_rms_m", "rms_position_error_m"), ("peak_plate_force_n", "peak_plate_force_n"),
+                        ("push_force_10mm_n", "push_force_10mm_n"), ("free_rms_m", "rms_position_error_free_m")):
         tol = 1e-9 * max(1.0, abs(c[key]))
-        assert c[f"{key}_lo"] - tol <= got[scen][metric] <= c[f"{key}_hi"] + tol, key
+        assert got[metric] == pytest.approx(c[key], rel=1e-9), key
+        assert c[f"{key}_lo"] - tol <= got[metric] <= c[f"{key}_hi"] + tol, key
+    assert bool(got["push_force_10mm_censored"]) == bool(c["push_force_10mm_censored"])
+
+
+def test_variations_are_bcfe_runs_robustness_options(fb, tmp_path):
+    """A study run under --friction-scale 1.5 is `bcfe run --friction-scale 1.5`'s run (same number)
+    and differs from the nominal one; a variation's runs are cached under their own keys."""
+    from bcfe_tools.config import load_config
+    from bcfe_tools.scenarios.runner import run_experiments
+    from bcfe_tools.scenarios.trace import fitted_run, ideal_run
+    from bcfe_tools.studies.adapter import RunTask, Variation, run_scenario
+    from bcfe_tools.studies.candidates import config_text
+    from bcfe_tools.studies.cache import run_key
+
+    toml = config_text(load_config(fb / "bcfe.toml"))
+    v = Variation(friction_scale=1.5)
+    task = RunTask("fb", toml, "bounded", "exp1", 1, OPTIONS, variation=v.pairs)
+    nominal = RunTask("fb", toml, "bounded", "exp1", 1, OPTIONS)
+    assert run_key(task) != run_key(nominal)
+    got = run_scenario(task)["tracking_rms_m"]
+    assert got != run_scenario(nominal)["tracking_rms_m"]
+    ref = run_experiments([ideal_run("exp1"), fitted_run("exp1")], config=fb, out=tmp_path / "run", seed=1, seeds=1,
+                          save_traces=False, speed=SPEED, friction_scale=1.5)
+    assert got == pytest.approx(ref.entries[0]["rms_position_error_m"], rel=1e-12)
+
+
+def test_objectives_are_over_seeds_and_variations(fb):
+    """A row's objective is the median and range over every seed and variation; each variation's
+    median over seeds is in its own column."""
+    from bcfe_tools.studies.adapter import NOMINAL, Variation
+    from bcfe_tools.studies.candidates import alpha_candidate
+    from bcfe_tools.config import load_config
+
+    v = Variation(payload_kg=2.0)
+    s = StudySettings(seeds=3, variations=(NOMINAL, v))
+    runner = tune_mod._Runner(s, RunCache(None), 1, "local", None, None)
+    c = alpha_candidate(load_config(fb / "bcfe.toml"), 15.0)
+    vals = {NOMINAL: [1.0, 2.0, 3.0], v: [10.0, 20.0, 40.0]}
+    for var, xs in vals.items():
+        for seed, x in enumerate(xs):
+            runner.results[(c.name, "exp1", seed, var)] = {"tracking_rms_m": x, "fault_ticks": 0}
+            runner.results[(c.name, "exp2", seed, var)] = {"peak_plate_force_n": 100 + x, "free_rms_m": x,
+                                                           "push_force_10mm_n": x, "push_force_10mm_censored": seed == 2,
+                                                           "fault_ticks": int(x == 40.0)}
+    r = runner.row(c)
+    assert (r["tracking_rms_m"], r["tracking_rms_m_lo"], r["tracking_rms_m_hi"]) == (6.5, 1.0, 40.0)
+    assert (r["tracking_rms_m@nominal"], r["tracking_rms_m@p2-f1-e0_hi"]) == (2.0, 40.0)
+    assert r["peak_plate_force_n@p2-f1-e0"] == 120.0 and r["push_force_10mm_censored"] and r["fault_ticks"] == 1
+    assert r["n_seeds"] == 3 and r["n_variations"] == 2
 
 
 def test_tune_resumes_after_an_interruption(fb, study, tmp_path, monkeypatch):
@@ -128,3 +190,31 @@ def test_tune_bad_requirement_is_one_line(fb, study, tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and "no candidate meets peak plate force <= 0.001 N" in err and "Traceback" not in err
     assert not (tmp_path / "x").exists()
+
+
+def _fake_run(task):
+    """A stand-in for a run: a strict trade-off in the bound's mean level L (tracking 1/(1+L),
+    force L), so every candidate is on the front and every family gets refined."""
+    import tomllib
+
+    doc = tomllib.loads(task.config_toml)
+    vals = [v for b in doc["bound"].values() for v in b["value"]]
+    L = 1e3 if task.mode == "nric" else float(np.mean(vals)) + 1e-3 * float(np.ptp(vals))
+    if task.scenario == "exp1":
+        return {"tracking_rms_m": 1e-3 / (1.0 + L), "fault_ticks": 0, "peak_abs_tau_a_n_m": [20.0] * 6}
+    return {"peak_plate_force_n": 100.0 + L, "free_rms_m": 1e-3, "push_force_10mm_n": L,
+            "push_force_10mm_censored": False, "fault_ticks": 0}
+
+
+def test_refinement_reaches_every_family(fb, tmp_path, monkeypatch):
+    """With every family on the front, one refinement round adds constant, fitted (new coverage or
+    margin) and scaled (new group scales) candidates, each marked with its round."""
+    monkeypatch.setattr(tune_mod, "run_scenario", _fake_run)
+    s = StudySettings(seeds=1, n_alpha=3, refine=1, fit_settings=((0.95, 1.0), (0.99, 1.2)), options=OPTIONS)
+    t = run_study(fb, tmp_path / "t", s, cache=None).table
+    new = t[t.refine_round == 1]
+    assert set(new.family) == {"alpha", "fitted", "scaled"}
+    fitted = new[new.family == "fitted"]
+    assert not set(zip(fitted.coverage, fitted.margin)) & {(0.95, 1.0), (0.99, 1.2)}
+    scaled = new[new.family == "scaled"]
+    assert (~scaled.scale_base.isin([0.5, 1.0, 2.0]) | ~scaled.scale_wrist.isin([0.5, 1.0, 2.0])).all()

@@ -3,14 +3,16 @@
 A :class:`RunTask` is self-contained and picklable (the config travels as TOML text, so a
 Ray worker on another node needs bcfe installed but no shared file system). Everything that
 changes when the scenario layer's API changes (registry, seeds, robustness options) changes
-here only.
+here only. A run here is `bcfe run`'s run of the same scenario options, seed and variation:
+the same setup, simulate call and metrics (``run_metrics``), so `bcfe run` reproduces it.
 """
 from __future__ import annotations
 
 import functools
 import hashlib
 import json
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -23,31 +25,78 @@ MODES = ("bounded", "nric")
 
 @dataclass(frozen=True)
 class StudyScenarios:
-    """How the study's scenarios differ from `bcfe run`'s defaults.
+    """The scenario options of the study's runs: `bcfe run`'s Exp1 and Exp2 with these options.
 
-    speed: mean TCP edge speed [m/s] (both experiments; None: the scenarios' default); push_peak: peak push force at the
-    TCP, world x y z [N]; push_ramp: rise time of the push [s] — the study's push is a
-    triangle (rise ``push_ramp``, fall ``push_ramp``) so the force at which the TCP has moved
-    10 mm is read off a slow, nearly quasi-static ramp; recovery: time [s] after the push.
-    Exp1 and the plate part of Exp2 are exactly `bcfe run`'s at the same speed.
+    speed: mean TCP edge speed [m/s] (both experiments; None: the scenarios' default);
+    push_force: peak push force at the TCP, world x y z [N]; push_duration: push length [s];
+    push_ramp: rise and fall time [s]. The default push is a triangle rising in 2 s to
+    (0, 80, −80) N and falling in 2 s, so the force at which the TCP has moved 10 mm
+    (`push_force_10mm_n`) is read off a slow, nearly quasi-static ramp. Every run is
+    exactly `bcfe run`'s with the same options (:meth:`run_options`), so `bcfe run
+    --push-force 0 80 -80 --push-duration 4 --push-ramp 2` reproduces every objective.
     """
 
     speed: float | None = None
-    push_peak: tuple[float, float, float] = (0.0, 80.0, -80.0)
+    push_force: tuple[float, float, float] = (0.0, 80.0, -80.0)
+    push_duration: float = 4.0
     push_ramp: float = 2.0
-    recovery: float = 1.0
 
     def as_dict(self) -> dict:
-        return {"speed": self.speed, "push_peak": list(self.push_peak), "push_ramp": self.push_ramp,
-                "recovery": self.recovery}
+        return {"speed": self.speed, "push_force": list(self.push_force), "push_duration": self.push_duration,
+                "push_ramp": self.push_ramp}
+
+    def scenario_options(self) -> dict:
+        """Keyword arguments of :func:`bcfe_tools.scenarios.build_scenario` (`bcfe run`'s options)."""
+        out = {"push_force": tuple(map(float, self.push_force)), "push_duration": float(self.push_duration),
+               "push_ramp": float(self.push_ramp)}
+        return out if self.speed is None else {"speed": float(self.speed), **out}
+
+    def run_options(self) -> list[str]:
+        """The `bcfe run` command-line options that make the same scenarios."""
+        out = [] if self.speed is None else ["--speed", f"{self.speed:g}"]
+        return out + ["--push-force", *(f"{f:g}" for f in self.push_force), "--push-duration",
+                      f"{self.push_duration:g}", "--push-ramp", f"{self.push_ramp:g}"]
+
+
+class Variation(NamedTuple):
+    """One robustness condition of the plant and model, as `bcfe run`'s options:
+    payload_kg (``--payload``, unmodelled mass at the plant's TCP [kg]), friction_scale
+    (``--friction-scale``, the plant's friction × this [-]), model_error (``--model-error``,
+    the controller model's link masses × (1 + this) [-])."""
+
+    payload_kg: float = 0.0
+    friction_scale: float = 1.0
+    model_error: float = 0.0
+
+    @property
+    def pairs(self) -> tuple:
+        """The non-nominal parts as (name, value) pairs (``()`` for the nominal plant): what a
+        run's cache key holds, so a nominal run is the same cache entry with or without variations."""
+        return tuple((k, float(v)) for k, v, d in zip(self._fields, self, Variation()) if float(v) != d)
+
+    @property
+    def label(self) -> str:
+        """``nominal`` or e.g. ``p3.5-f1.5-e0.2`` (payload, friction scale, model error)."""
+        return "nominal" if not self.pairs else f"p{self.payload_kg:g}-f{self.friction_scale:g}-e{self.model_error:g}"
+
+    def run_options(self) -> list[str]:
+        """The `bcfe run` options of this variation."""
+        flags = {"payload_kg": "--payload", "friction_scale": "--friction-scale", "model_error": "--model-error"}
+        return [x for k, v in self.pairs for x in (flags[k], f"{v:g}")]
+
+    @classmethod
+    def from_pairs(cls, pairs) -> "Variation":
+        return cls(**{k: float(v) for k, v in pairs})
+
+
+NOMINAL = Variation()
 
 
 @dataclass(frozen=True)
 class RunTask:
     """One run of a study: a candidate's config (TOML text), mode, scenario, seed, variation.
 
-    variation: (name, value) pairs of a robustness variation (empty: the nominal plant; the
-    plant options that would carry them are not in bcfe yet, see docs/tune.md).
+    variation: the non-nominal (name, value) pairs of a :class:`Variation` (empty: the nominal plant).
     """
 
     candidate: str
@@ -71,7 +120,8 @@ def config_hash(config_toml: str) -> str:
 
 
 @functools.lru_cache(maxsize=32)
-def _loaded(config_toml: str, profile: str):
+def _loaded(config_toml: str, profile: str, friction_scale: float = 1.0):
+    """(robot, config, plant profile), the profile's friction × ``friction_scale`` as `bcfe run` does."""
     import tomllib
 
     from bcfe_tools.config import config_from_dict
@@ -79,32 +129,33 @@ def _loaded(config_toml: str, profile: str):
     from bcfe_tools.robot import load_robot
 
     cfg = config_from_dict(tomllib.loads(config_toml))
-    return load_robot(cfg.robot), cfg, load_profile(profile)
+    prof = load_profile(profile)
+    if friction_scale != 1.0:
+        prof = prof.with_drive(friction_scale=prof.drive.friction_scale * friction_scale)
+    return load_robot(cfg.robot), cfg, prof
 
 
 def _scenario(name: str, robot, options: StudyScenarios):
-    """The registered scenario ``name`` (its :class:`~bcfe_tools.scenarios.base.Setup`), with
-    the study's push in place of the scenario's own when it has one."""
-    from bcfe_tools.plant.scene import Push
+    """The registered scenario ``name`` (its :class:`~bcfe_tools.scenarios.base.Setup`) with the study's options."""
     from bcfe_tools.scenarios import build_scenario
 
-    sc = build_scenario(name, robot, **({} if options.speed is None else {"speed": options.speed}))
-    if sc.push is None:
-        return sc
-    push = Push(t_start=sc.push.t_start, duration=2.0 * options.push_ramp,
-                force=np.array(options.push_peak, dtype=float), ramp=options.push_ramp)
-    return replace(sc, push=push, duration=push.t_release + options.recovery)
+    return build_scenario(name, robot, **options.scenario_options())
+
+
+#: Plant seed of the ideal motion (noise-free, so any seed; `bcfe run` makes it once with its first seed, 0).
+IDEAL_SEED = 0
 
 
 @functools.lru_cache(maxsize=8)
-def _ideal(config_toml: str, profile: str, scenario: str, options: StudyScenarios, seed: int):
+def _ideal(config_toml: str, profile: str, scenario: str, options: StudyScenarios, friction_scale: float):
     """The ideal motion (friction-free plant, perfect sensors) of a scenario. Does not depend
-    on the bound (the ideal run is not compensated), so one per worker process and gains set."""
+    on the bound (the ideal run is not compensated), the seed or the variation (payload and
+    model error are left out of it, as in `bcfe run`), so one per worker process and gains set."""
     from bcfe_tools.scenarios.simulate import simulate
     from bcfe_tools.scenarios.trace import ideal_run
 
-    robot, cfg, prof = _loaded(config_toml, profile)
-    return simulate(ideal_run(scenario), _scenario(scenario, robot, options), robot, cfg, prof, seed)
+    robot, cfg, prof = _loaded(config_toml, profile, friction_scale)
+    return simulate(ideal_run(scenario), _scenario(scenario, robot, options), robot, cfg, prof, IDEAL_SEED)
 
 
 def _gains_only(config_toml: str) -> str:
@@ -120,7 +171,8 @@ def _gains_only(config_toml: str) -> str:
 
 
 def run_scenario(task: RunTask) -> dict:
-    """Simulate ``task`` and its ideal motion and return the run's objectives (SI units).
+    """Simulate ``task`` and its ideal motion — `bcfe run`'s run of the same scenario, options,
+    seed and variation — and return the run's objectives (SI units).
 
     Keys: see :func:`bcfe_tools.studies.objectives.run_objectives`; plus ``peak_abs_tau_a_n_m``
     (n,) — the largest |τ_a| per joint over the run (eq. (3)), from which the study finds the
@@ -133,14 +185,16 @@ def run_scenario(task: RunTask) -> dict:
 
     if task.mode not in MODES:
         raise RunError(f"{task.candidate}: unknown mode '{task.mode}' (expected one of: {', '.join(MODES)})")
-    if task.variation:
-        raise RunError(f"{task.candidate}: variations {dict(task.variation)} need plant options bcfe does not "
-                       "have yet; only the nominal plant can be run")
-    robot, cfg, prof = _loaded(task.config_toml, task.profile)
+    try:
+        v = Variation.from_pairs(task.variation)
+    except TypeError:
+        raise RunError(f"{task.candidate}: unknown variation {task.variation!r} (expected names: "
+                       f"{', '.join(Variation._fields)})") from None
+    robot, cfg, prof = _loaded(task.config_toml, task.profile, v.friction_scale)
     sc = _scenario(task.scenario, robot, task.options)
     spec = fitted_run(task.scenario) if task.mode == "bounded" else nric_run(task.scenario)
-    tr = simulate(spec, sc, robot, cfg, prof, task.seed)
-    ideal = _ideal(_gains_only(task.config_toml), task.profile, task.scenario, task.options, task.seed)
+    tr = simulate(spec, sc, robot, cfg, prof, task.seed, payload_kg=v.payload_kg, model_error=v.model_error)
+    ideal = _ideal(_gains_only(task.config_toml), task.profile, task.scenario, task.options, v.friction_scale)
     out = run_objectives(sc, tr, ideal, run_metrics(sc, tr, ideal))
     out["peak_abs_tau_a_n_m"] = np.abs(tr.tau_a).max(axis=0).tolist()
     out["warnings"] = list(tr.warnings)

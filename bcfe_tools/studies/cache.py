@@ -4,8 +4,12 @@ A run's key is the sha256 of (config hash, mode, scenario, seed, variation, scen
 plant profile, code version); its result is one JSON file ``<root>/<key[:2]>/<key>.json``,
 written to a temporary name and renamed when complete, as soon as the run finishes — so an
 interruption loses at most the runs still in flight, and a half-written file is never read.
-The code version is bcfe's version plus a hash of every ``bcfe_tools`` source file: any code
-change starts a fresh cache rather than mixing results of two programs.
+The code version is bcfe's version plus a hash of every ``bcfe_tools`` source file a run
+executes: every module except the study's own bookkeeping (:data:`NOT_IN_A_RUN`: candidates,
+refinement, front, choice, cache, figure, report, none of which is imported by
+:func:`~bcfe_tools.studies.adapter.run_scenario`; a candidate's config is in the key by its
+content). A change to anything a run does starts a fresh cache rather than mixing results
+of two programs; a change to how the study picks or reports candidates reuses the runs.
 """
 from __future__ import annotations
 
@@ -18,14 +22,21 @@ from pathlib import Path
 from bcfe_tools.studies.adapter import RunTask, config_hash
 
 
+#: Study modules a run does not execute (relative to ``bcfe_tools``), left out of the code version.
+NOT_IN_A_RUN = tuple(f"studies/{m}.py" for m in ("__init__", "cache", "candidates", "figure", "pareto", "refine",
+                                                 "report", "tune"))
+
+
 @functools.lru_cache(maxsize=1)
 def code_version() -> str:
-    """``<version>+<sha256 of the bcfe_tools sources, 12 hex>``."""
+    """``<version>+<sha256 of the bcfe_tools sources a run executes, 12 hex>``."""
     import bcfe_tools
 
     root = Path(bcfe_tools.__file__).parent
     h = hashlib.sha256()
     for p in sorted(root.rglob("*.py")):
+        if p.relative_to(root).as_posix() in NOT_IN_A_RUN:
+            continue
         h.update(str(p.relative_to(root)).encode())
         h.update(p.read_bytes())
     try:

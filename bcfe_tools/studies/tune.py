@@ -21,7 +21,8 @@ from bcfe_tools.config.controller import PAPER_WEIGHTS
 from bcfe_tools.errors import RunError
 from bcfe_tools.runs import default_out, latest_stage, runs_root, staged_output
 from bcfe_tools.studies import candidates as cand
-from bcfe_tools.studies.adapter import RunTask, StudyScenarios, config_hash, run_scenario
+from bcfe_tools.studies import refine
+from bcfe_tools.studies.adapter import NOMINAL, RunTask, StudyScenarios, Variation, config_hash, run_scenario
 from bcfe_tools.studies.cache import RunCache, code_version, run_key
 from bcfe_tools.parallel import parallel_map
 from bcfe_tools.studies.objectives import OBJECTIVES, interval_confidence, over_seeds
@@ -29,8 +30,6 @@ from bcfe_tools.studies.pareto import Choice, choose, dominated_by, front_mask
 
 STUDY_SCENARIOS = ("exp1", "exp2")  # the registry scenarios the objectives come from
 FAMILIES = ("alpha", "fitted", "scaled")
-#: Refinement stops once neighbouring α values are this close [N m].
-MIN_ALPHA_GAP = 0.5
 
 Progress = Callable[[int, int, int], None]  # (finished, total, of which from the cache)
 
@@ -38,8 +37,10 @@ Progress = Callable[[int, int, int], None]  # (finished, total, of which from th
 @dataclass(frozen=True)
 class StudySettings:
     """What to run. seeds: seeds 0..seeds-1; n_alpha: coarse α grid size; refine: rounds of
-    α refinement near the front; families: of :data:`FAMILIES`; fit_settings: (coverage,
-    margin) pairs; scales: per-group scales; options: the scenarios; profile: plant profile."""
+    refinement near the front; families: of :data:`FAMILIES`; fit_settings: (coverage,
+    margin) pairs; scales: per-group scales; options: the scenarios; profile: plant profile;
+    variations: the robustness conditions every candidate runs under (each at every seed;
+    default the nominal plant only, see :func:`variation_grid`)."""
 
     seeds: int = 3
     n_alpha: int = 8
@@ -49,6 +50,12 @@ class StudySettings:
     scales: tuple = cand.GROUP_SCALES
     options: StudyScenarios = field(default_factory=StudyScenarios)
     profile: str = "indy7_default"
+    variations: tuple[Variation, ...] = (NOMINAL,)
+
+    @property
+    def runs_per_objective(self) -> int:
+        """Runs behind each objective of a candidate: seeds × variations."""
+        return self.seeds * len(self.variations)
 
     def check(self) -> None:
         if self.seeds < 1:
@@ -60,6 +67,8 @@ class StudySettings:
         bad = [f for f in self.families if f not in FAMILIES]
         if bad:
             raise RunError(f"--families: unknown family '{bad[0]}' (expected some of: {', '.join(FAMILIES)})")
+        if not self.variations or len(set(self.variations)) != len(self.variations):
+            raise RunError("variations: expected at least one, each once")
 
 
 @dataclass
@@ -86,21 +95,21 @@ class _Runner:
                  on_progress: Progress | None):
         self.s, self.cache, self.workers, self.engine, self.address = settings, cache, workers, engine, address
         self.on_progress = on_progress
-        self.results: dict[tuple[str, str, int], dict] = {}
+        self.results: dict[tuple[str, str, int, Variation], dict] = {}  # (candidate, scenario, seed, variation)
         self.n_runs = self.n_cached = 0
 
     def evaluate(self, cands: list[cand.Candidate]) -> None:
-        tasks = [RunTask(c.name, c.toml, c.mode, sc, seed, self.s.options, self.s.profile)
-                 for c in cands for sc in STUDY_SCENARIOS for seed in range(self.s.seeds)
-                 if (c.name, sc, seed) not in self.results]
-        keys = [run_key(t) for t in tasks]
+        tasks = [(RunTask(c.name, c.toml, c.mode, sc, seed, self.s.options, self.s.profile, v.pairs), v)
+                 for c in cands for sc in STUDY_SCENARIOS for v in self.s.variations for seed in range(self.s.seeds)
+                 if (c.name, sc, seed, v) not in self.results]
+        keys = [run_key(t) for t, _ in tasks]
         todo = []
-        for t, k in zip(tasks, keys):
+        for (t, v), k in zip(tasks, keys):
             hit = self.cache.get(k)
             if hit is None:
-                todo.append((t, k))
+                todo.append((t, v, k))
             else:
-                self.results[(t.candidate, t.scenario, t.seed)] = hit
+                self.results[(t.candidate, t.scenario, t.seed, v)] = hit
                 self.n_cached += 1
         self.n_runs += len(tasks)
         done = len(tasks) - len(todo)
@@ -109,28 +118,60 @@ class _Runner:
         finished = [done]
 
         def store(i: int, res: dict) -> None:  # at once: an interruption loses only the runs in flight
-            t, k = todo[i]
+            t, v, k = todo[i]
             self.cache.put(k, res)
-            self.results[(t.candidate, t.scenario, t.seed)] = res
+            self.results[(t.candidate, t.scenario, t.seed, v)] = res
             finished[0] += 1
             if self.on_progress:
                 self.on_progress(finished[0], len(tasks), len(tasks) - len(todo))
 
         if todo:
-            parallel_map(run_scenario, [t for t, _ in todo], workers=self.workers, label="run", engine=self.engine,
+            parallel_map(run_scenario, [t for t, _, _ in todo], workers=self.workers, label="run", engine=self.engine,
                          address=self.address, on_result=store)
 
+    def _runs(self, name: str, scenario: str, variations=None) -> list[dict]:
+        return [self.results[(name, scenario, seed, v)] for v in (variations or self.s.variations)
+                for seed in range(self.s.seeds)]
+
     def row(self, c: cand.Candidate) -> dict:
+        """The candidate's table row: every objective's median and range over seeds × variations
+        and, with variations, per variation (``<objective>@<label>``, ``_lo``, ``_hi`` over seeds)."""
         r = {"candidate": c.name, "family": c.family, "mode": c.mode, **c.params(), "n_seeds": self.s.seeds,
-             "config_sha256": config_hash(c.toml)}
+             "n_variations": len(self.s.variations), "config_sha256": config_hash(c.toml)}
         for key, (sc, *_rest) in OBJECTIVES.items():
-            st = over_seeds(self.results[(c.name, sc, s)][key] for s in range(self.s.seeds))
+            st = over_seeds(x[key] for x in self._runs(c.name, sc))
             r[key], r[f"{key}_lo"], r[f"{key}_hi"] = st.median, st.lo, st.hi
-        r["push_force_10mm_censored"] = any(self.results[(c.name, "exp2", s)]["push_force_10mm_censored"]
-                                            for s in range(self.s.seeds))
-        r["fault_ticks"] = max(self.results[(c.name, sc, s)]["fault_ticks"] for sc in STUDY_SCENARIOS
-                               for s in range(self.s.seeds))
+        r["push_force_10mm_censored"] = any(x["push_force_10mm_censored"] for x in self._runs(c.name, "exp2"))
+        r["fault_ticks"] = max(x["fault_ticks"] for sc in STUDY_SCENARIOS for x in self._runs(c.name, sc))
+        if self.s.variations != (NOMINAL,):
+            for v in self.s.variations:
+                for key, (sc, *_rest) in OBJECTIVES.items():
+                    st = over_seeds(x[key] for x in self._runs(c.name, sc, (v,)))
+                    r[f"{key}@{v.label}"], r[f"{key}@{v.label}_lo"], r[f"{key}@{v.label}_hi"] = st.median, st.lo, st.hi
         return r
+
+
+def parse_list(text: str, option: str) -> tuple[float, ...]:
+    """``"0,3.5,7"`` -> (0.0, 3.5, 7.0); RunError naming ``option`` otherwise."""
+    try:
+        vals = tuple(float(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise RunError(f"{option} '{text}': expected comma-separated numbers, e.g. 0,3.5,7") from None
+    if not vals:
+        raise RunError(f"{option} '{text}': expected at least one number")
+    return vals
+
+
+def variation_grid(payload=(0.0,), friction_scale=(1.0,), model_error=(0.0,)) -> tuple[Variation, ...]:
+    """Every combination of the given payloads [kg], friction scales [-] and model errors [-]
+    (`bcfe run`'s --payload, --friction-scale, --model-error ranges, checked here)."""
+    from bcfe_tools.scenarios.runner import _check_robustness  # `bcfe run`'s own range checks
+
+    grid = tuple(dict.fromkeys(Variation(float(p_), float(f_), float(e_)) for p_ in payload for f_ in friction_scale
+                               for e_ in model_error))
+    for v in grid:
+        _check_robustness(1, *v)
+    return grid
 
 
 def parse_fit_settings(text: str) -> tuple[tuple[float, float], ...]:
@@ -164,21 +205,25 @@ def _source(fit_bound) -> tuple[Path, object, Path, str]:
     return path.parent, cfg, Path(str(src)), str(cfg.provenance.get("model", "static"))
 
 
-def alpha_free(results: dict, seeds: int, weights=PAPER_WEIGHTS) -> float:
-    """The α [N m] above which α·w never binds in unbounded NRIC's Exp1 runs: max_i |τ_a,i|/w_i."""
-    peaks = np.array([results[("nric", "exp1", s)]["peak_abs_tau_a_n_m"] for s in range(seeds)]).max(axis=0)
+def alpha_free(runs: list[dict], weights=PAPER_WEIGHTS) -> float:
+    """The α [N m] above which α·w never binds in unbounded NRIC's Exp1 ``runs`` (every seed
+    and variation): max_i |τ_a,i|/w_i."""
+    peaks = np.array([r["peak_abs_tau_a_n_m"] for r in runs]).max(axis=0)
     w = np.asarray(weights, dtype=float)
     return float(np.max(peaks[w > 0] / w[w > 0]))
 
 
-def _refine(alphas: list[float], table) -> list[float]:
-    """Midpoints between neighbouring α values of which at least one is on the front."""
-    sub = table[table.family == "alpha"].set_index("alpha")
-    on = {float(a) for a, f in sub.on_front.items() if f}
-    out = []
-    for a, b in zip(alphas, alphas[1:]):
-        if (a in on or b in on) and b - a > MIN_ALPHA_GAP:
-            out.append(round((a + b) / 2.0, 2))
+def _refinements(table, base, mine: cand.Candidate, families, fit) -> list[cand.Candidate]:
+    """One round of refinement (:mod:`.refine`): new candidates next to the front points of every
+    family in ``families``; ``fit(settings)`` makes fitted candidates at (coverage, margin) settings."""
+    out: list[cand.Candidate] = []
+    if "alpha" in families:
+        out += [cand.alpha_candidate(base, a) for a in refine.refine_alpha(table)]
+    if "fitted" in families:
+        settings = refine.refine_fitted(table)
+        out += fit(settings) if settings else []
+    if "scaled" in families:
+        out += [cand.scaled_candidate(mine, b, w) for b, w in refine.refine_scaled(table, mine.name)]
     return out
 
 
@@ -232,12 +277,16 @@ def run_study(fit_bound=None, out=None, settings: StudySettings | None = None, w
     if workers < 1:
         raise RunError(f"--workers must be >= 1, got {workers}")
     folder, base, identify, model = _source(fit_bound)
+    from bcfe_tools.robot import load_robot
+    from bcfe_tools.scenarios.rectangle import options as scenario_options
+
+    scenario_options(load_robot(base.robot), **s.options.scenario_options())  # a bad option fails before any run
     store = RunCache(runs_root() / "cache" / "tune" if cache is True else (cache or None))
     runner = _Runner(s, store, workers, engine, address, on_progress)
 
     nric = cand.nric_candidate(base)
     runner.evaluate([nric])
-    a_free = alpha_free(runner.results, s.seeds)
+    a_free = alpha_free(runner._runs("nric", "exp1"))
     cands: list[cand.Candidate] = [nric]
     alphas = cand.alpha_grid(a_free, s.n_alpha) if "alpha" in s.families else []
     cands += [cand.alpha_candidate(base, a) for a in alphas]
@@ -258,16 +307,21 @@ def run_study(fit_bound=None, out=None, settings: StudySettings | None = None, w
     runner.evaluate(cands)
     table = pd.DataFrame([runner.row(c) for c in cands])
     _annotate(table)
-    for _ in range(s.refine):
-        new = [a for a in _refine(alphas, table) if a not in alphas]
-        if not new:
+    rounds = {c.name: 0 for c in cands}
+
+    def fit(settings):
+        return cand.fitted_candidates(identify, folder / "bcfe.toml", model, settings)
+
+    for k in range(1, s.refine + 1):
+        extra = [c for c in _refinements(table, base, mine, s.families, fit) if c.name not in rounds]
+        if not extra:
             break
-        extra = [cand.alpha_candidate(base, a) for a in new]
         runner.evaluate(extra)
         cands += extra
-        alphas = sorted(alphas + new)
+        rounds.update((c.name, k) for c in extra)
         table = pd.DataFrame([runner.row(c) for c in cands])
         _annotate(table)
+    table["refine_round"] = [rounds[n] for n in table.candidate]
     table["fit_bound"] = table.candidate == mine.name
     table["paper_alpha"] = (table.family == "alpha") & (table.alpha == cand.PAPER_ALPHA)
     P, U, mask, choosable = _front(table, max_force, max_tracking)
@@ -286,13 +340,23 @@ def run_study(fit_bound=None, out=None, settings: StudySettings | None = None, w
 
 def seeds_note(study: Study) -> str:
     """What the intervals mean, and whether seeds changed anything."""
-    n = study.settings.seeds
+    n, vs = study.settings.seeds, study.settings.variations
+    if vs != (NOMINAL,):
+        return (f"medians and intervals over {n} seeds x {len(vs)} variations ({', '.join(v.label for v in vs)}): "
+                "the interval is the range over all of them, the objective's spread over the conditions (its top "
+                "the worst case), not a confidence interval; per variation in pareto.parquet (<objective>@<label>)")
     if not study.seeds_vary:
-        return (f"the {n} seeds gave identical results for every candidate: the plant's seeded noise does not reach "
-                "the closed loop (the bundled profile's only noise is in the reported torque, which the controller "
-                "does not read), so every interval has zero width")
+        return f"the {n} seeds gave identical results for every candidate: every interval has zero width"
     return (f"intervals: the range over {n} seeds, a {interval_confidence(n):.0%} distribution-free confidence "
             "interval for the median")
+
+
+def reproduce_commands(study: Study, folder: str | os.PathLike) -> list[str]:
+    """`bcfe run` commands that reproduce the chosen config's objectives (one per variation):
+    the same scenarios, options, seeds and variation, the config from ``folder``."""
+    base = ["bcfe", "run", "--config", str(folder), "--mode", "bounded", "--seeds", str(study.settings.seeds),
+            *study.settings.options.run_options()]
+    return [" ".join(base + v.run_options()) for v in study.settings.variations]
 
 
 def _write(study: Study, by_name: dict, max_force, max_tracking) -> None:
@@ -316,6 +380,7 @@ def _write(study: Study, by_name: dict, max_force, max_tracking) -> None:
                "alpha_free_n_m": study.alpha_free, "runs": study.n_runs, "runs_from_cache": study.n_cached,
                "requirement": {"max_force_n": max_force, "max_tracking_error_m": max_tracking},
                "chosen": chosen.candidate, "reason": study.choice.reason, "seeds_note": seeds_note(study),
-               "variations": "none (the plant has no robustness options yet)"}
+               "variations": [v._asdict() | {"label": v.label} for v in study.settings.variations],
+               "reproduce": reproduce_commands(study, study.out)}
         (tmp / "study.json").write_text(json.dumps(doc, indent=2) + "\n")
         (tmp / "table.md").write_text(markdown_table(t) + "\n" + seeds_note(study) + "\n")
