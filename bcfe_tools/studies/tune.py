@@ -52,11 +52,6 @@ class StudySettings:
     profile: str = "indy7_default"
     variations: tuple[Variation, ...] = (NOMINAL,)
 
-    @property
-    def runs_per_objective(self) -> int:
-        """Runs behind each objective of a candidate: seeds × variations."""
-        return self.seeds * len(self.variations)
-
     def check(self) -> None:
         if self.seeds < 1:
             raise RunError(f"--seeds must be >= 1, got {self.seeds}")
