@@ -8,6 +8,10 @@ without a torque offset: a constant difference between the directions (a gravity
 joint, a sensor bias) is part of the per-direction levels here, so the residuals are those
 of the raw friction. Where a direction has fewer plateaus than a static fit needs, or none,
 the symmetric static fit is used for both directions, with a warning.
+
+Trajectory mode (:func:`fit_asymmetric_samples`): each side is the weighted static fit of
+that direction's friction samples τ − Y_B β (the base parameters β of the symmetric fit, the
+same weights), its verdicts judged on that direction's binned points.
 """
 from __future__ import annotations
 
@@ -29,7 +33,6 @@ def fit_asymmetric(ji):
     verdicts in ``parameters["asymmetric"]``."""
     v = np.array([p.velocity for p in ji.points])
     f = np.array([p.friction for p in ji.points])
-    params, stderr, reports, warnings = {}, {}, {}, list(ji.warnings)
     fits = {}
     for side, sg in SIDES:
         sel = np.sign(v) == sg
@@ -38,8 +41,33 @@ def fit_asymmetric(ji):
                 fits[side] = fit_static(v[sel], f[sel], ji.joint, offset=False)
             except FitError:
                 pass
+    return _with_fits(ji, fits, v, f, "plateaus")
+
+
+def fit_asymmetric_samples(ji, v: np.ndarray, f: np.ndarray, w: np.ndarray):
+    """Trajectory mode: ``ji`` with ``asymmetric`` set from the friction samples ``f`` [N m]
+    (offset included) at velocities ``v`` [rad/s] with weights ``w`` (the samples the
+    symmetric fit used); a side with fewer than 10 × MIN_POINTS weighted samples falls back
+    to the symmetric fit, with a warning."""
+    fits = {}
+    for side, sg in SIDES:
+        sel = (np.sign(v) == sg) & (w > 0)
+        if sel.sum() >= 10 * MIN_POINTS:
+            try:
+                fits[side] = fit_static(v[sel], f[sel], ji.joint, offset=False, weights=w[sel])
+            except FitError:
+                pass
+    pv = np.array([p.velocity for p in ji.points])
+    pf = np.array([p.friction for p in ji.points])
+    return _with_fits(ji, fits, pv, pf, "samples")
+
+
+def _with_fits(ji, fits: dict, v: np.ndarray, f: np.ndarray, what: str):
+    """The per-direction result from each side's static fit (``fits``: side → FitResult),
+    judged on the points ``v``, ``f``; the symmetric fit for both sides when one is missing."""
+    params, stderr, reports, warnings = {}, {}, {}, list(ji.warnings)
     if len(fits) < 2:
-        warnings.append(f"--asymmetric: fewer than {MIN_POINTS} plateaus in one direction; the symmetric "
+        warnings.append(f"--asymmetric: too few {what} in one direction; the symmetric "
                         f"static fit is used for both directions")
         fits = {"pos": ji.static, "neg": ji.static}
     res2 = []

@@ -129,7 +129,8 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
     ``method``: "plateaus" (constant-velocity plateaus), "trajectory" (:mod:`.trajectory`:
     any motion, base inertial parameters identified with friction) or "auto" (plateaus for
     every joint that has enough of them over a wide enough speed range, else trajectory).
-    ``asymmetric``: also fit the per-direction static model (plateau method only).
+    ``asymmetric``: also fit the per-direction static model (plateau points, or in trajectory
+    mode the friction samples of each direction).
 
     Raises LogError for a log that does not fit the model and FitError (naming joint and
     model) for a fit that fails or lacks data.
@@ -148,16 +149,10 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
         from bcfe_tools.identify.trajectory import identify_trajectory
 
         try:
-            joints, report = identify_trajectory(log, robot, pose)
+            joints, report = identify_trajectory(log, robot, pose, asymmetric=asymmetric)
         except FitError as exc:
             raise FitError(f"{log.source}: {exc}" if log.source else str(exc)) from None
         t1 = time.perf_counter()
-        if asymmetric:
-            import dataclasses
-
-            joints = {n: dataclasses.replace(ji, warnings=ji.warnings + (
-                "--asymmetric is not supported in trajectory mode: the symmetric model was fitted",))
-                for n, ji in joints.items()}
         return Identification(robot=robot.name, joints=joints, timings={"fits": t1 - t0}, method="trajectory",
                               inertial=report)
     samples = friction_samples(log, robot, pose)

@@ -21,7 +21,9 @@ torque row of eq. (1) with friction, τ = Y(q, q̇, q̈) φ + τ_f(q̇) + b, is 
 5. standard errors of every parameter from the joint Jacobian [Y_B, ∂τ_f/∂θ] at the end;
    the inertial correction Y_B(β − β_prior) reported per joint as an RMS torque, and the
    standard parameters nearest the prior with those base parameters checked for physical
-   consistency (:func:`.regressor.physical_consistency`).
+   consistency (:func:`.regressor.physical_consistency`);
+6. with ``asymmetric``, the per-direction static model fitted to each direction's samples
+   τ − Y_B β with the same weights (:func:`.asymmetric.fit_asymmetric_samples`).
 
 The plant is never used: q, q̇, τ of the log and the robot model (the prior) only.
 """
@@ -168,7 +170,7 @@ def _static_torque(v: np.ndarray, p: dict, b: float) -> np.ndarray:
     return MODELS["static"].steady_state(v, p) + b
 
 
-def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=None):
+def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=None, asymmetric: bool = False):
     """Identify friction of every logged joint and the base inertial parameters from ``log``.
 
     Args:
@@ -177,6 +179,8 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
         pose: [rad] of model joints the log does not hold.
         model: a pinocchio model to use as the prior instead of the robot's (e.g. a model
             with wrong inertias, to measure what the identification corrects).
+        asymmetric: also fit the per-direction static model to each joint's friction
+            samples (:func:`.asymmetric.fit_asymmetric_samples`).
 
     Returns (joints: name → JointIdentification, report: :class:`InertialReport`).
     """
@@ -261,6 +265,11 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
         static = FitResult("static", f0.params, {"Fc": float(s4[0]), "Fv1": float(s4[1]), "Fv2": float(s4[2])},
                            fit_rms[nm], int(sel.sum()), f0.status, f0.iterations, extra=extra)
         joints[nm] = _joint_result(JointIdentification, nm, P, i, m, y, YB, beta, static, w, robot)
+        if asymmetric:
+            from bcfe_tools.identify.asymmetric import fit_asymmetric_samples
+
+            f_i = (y - YB @ beta)[i::m]
+            joints[nm] = fit_asymmetric_samples(joints[nm], v_rows[i::m][sel], f_i[sel], w[i::m][sel])
     phi = reg.consistent_completion(phi0, base.full_map(phi0.size), beta, reg.parameter_scale(phi0, n))
     report = InertialReport(n_standard=int(phi0.size), n_base=int(nb), condition=cond, correction_rms=corr_rms,
                             prior_rms=prior_rms, fit_rms=fit_rms,
