@@ -150,7 +150,13 @@ def main() -> None:
               f"{rep.condition:.3g}, relative base-parameter correction {rep.relative_correction:.3g}, fit {secs:.1f} s")
         print(f"  inertial correction RMS [N m]: {corr}")
         print(f"  prior model's torque error RMS [N m]: {prior}")
-        print(f"  physically consistent: {not rep.problems} {'; '.join(rep.problems)}")
+        print(f"  physically consistent: {not rep.problems} {'; '.join(rep.problems)} (enforced: {rep.enforced}, "
+              f"IPOPT {rep.consistency_status or '-'})")
+        if rep.enforced:
+            print(f"  unconstrained base parameters' completion: {'; '.join(rep.unconstrained_problems) or 'consistent'}")
+            print("  weighted fit RMS [N m], unconstrained → consistent: " + ", ".join(
+                f"{k} {rep.fit_rms_unconstrained[k]:.4g} → {rep.fit_rms[k]:.4g} "
+                f"({100 * (rep.fit_rms[k] / rep.fit_rms_unconstrained[k] - 1):+.1f} %)" for k in rep.fit_rms))
     for key in "ABC":
         print(f"targets against {key}:", "met on every joint" if met[key] else "NOT met on every joint")
 

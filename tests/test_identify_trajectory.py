@@ -41,3 +41,4 @@ def test_perturbed_model_gives_the_plant_friction(robot, profile, excitation):
         assert all(np.isfinite(list(ji.static.stderr.values())))
     assert rep.n_base < rep.n_standard and np.isfinite(rep.condition) and rep.condition < 1e4
     assert max(rep.correction_rms.values()) > 0.1  # the 20 % error in the prior is corrected
+    assert rep.enforced and not rep.problems  # physically consistent inertial parameters (enforced)

@@ -127,3 +127,103 @@ def physical_consistency(phi: np.ndarray, n: int) -> list[str]:
     for i in np.flatnonzero(arm < 0):
         out.append(f"joint {i + 1}: armature {arm[i]:.3g} kg m² < 0")
     return out
+
+
+#: ρ [N m] of :func:`consistent_parameters`: a change of every standard parameter by its own
+#: scale (100 %) costs as much as this RMS increase of the weighted torque residual
+PRIOR_RHO = 0.01
+PD_MARGIN = 1e-6  # pseudo-inertias kept ⪰ this × their prior's largest eigenvalue × I
+
+
+def _pseudo_inertia(p):
+    """Pseudo-inertia J = [[½ tr(I) 1 − I, h], [hᵀ, m]] (4, 4) of one link's 10 parameters
+    (numpy)."""
+    m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = p
+    I = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    S = 0.5 * np.trace(I) * np.eye(3) - I
+    return np.block([[S, np.array([[hx], [hy], [hz]])], [np.array([[hx, hy, hz, m]])]])
+
+
+def _log_cholesky_start(p) -> np.ndarray:
+    """θ (10,) with U(θ) U(θ)ᵀ = J(p), U upper triangular with diagonal exp(θ_0..3) (J made
+    positive definite first where the prior is not)."""
+    J = _pseudo_inertia(p)
+    w, V = np.linalg.eigh(J)
+    floor = max(PD_MARGIN * max(w.max(), 1e-6), 1e-9)
+    J = (V * np.maximum(w, floor)) @ V.T
+    P = np.eye(4)[::-1]
+    U = P @ np.linalg.cholesky(P @ J @ P) @ P
+    return np.array([np.log(U[0, 0]), np.log(U[1, 1]), np.log(U[2, 2]), np.log(U[3, 3]),
+                     U[0, 1], U[0, 2], U[0, 3], U[1, 2], U[1, 3], U[2, 3]])
+
+
+def _link_from_theta(t):
+    """The 10 standard parameters of a link from its log-Cholesky θ (casadi): J = U Uᵀ,
+    m = J33, h = J[:3, 3], I = tr(Σ) 1 − Σ with Σ = J[:3, :3] (Rucker and Wensing 2022)."""
+    import casadi as ca
+
+    U = ca.SX.zeros(4, 4)
+    for i in range(4):
+        U[i, i] = ca.exp(t[i])
+    U[0, 1], U[0, 2], U[0, 3], U[1, 2], U[1, 3], U[2, 3] = t[4], t[5], t[6], t[7], t[8], t[9]
+    J = U @ U.T
+    S = J[:3, :3]
+    tr = S[0, 0] + S[1, 1] + S[2, 2]
+    return ca.vertcat(J[3, 3], J[0, 3], J[1, 3], J[2, 3], tr - S[0, 0], -S[0, 1], tr - S[1, 1], -S[0, 2],
+                      -S[1, 2], tr - S[2, 2])
+
+
+@dataclass(frozen=True)
+class ConsistentFit:
+    """Physically consistent standard parameters near the identified base parameters.
+
+    Attributes: phi: standard parameters (consistent by construction); beta: their base
+    parameters G φ; cost_data: (Gφ − β)ᵀ H (Gφ − β) / Σw [N m²], the increase of the weighted
+    mean-square torque residual over the unconstrained β; cost_prior: ρ² mean(((φ − φ0)/s)²)
+    [N m²]; status: IPOPT's return status.
+    """
+
+    phi: np.ndarray
+    beta: np.ndarray
+    cost_data: float
+    cost_prior: float
+    status: str
+
+
+def consistent_parameters(phi0: np.ndarray, G: np.ndarray, beta: np.ndarray, H: np.ndarray, wsum: float,
+                          n: int, scale: np.ndarray | None = None, rho: float = PRIOR_RHO) -> ConsistentFit:
+    """The physically consistent standard parameters whose base parameters fit the data best,
+    regularised toward the prior ``phi0`` (the model's, e.g. the URDF's):
+
+        min_θ  (G φ(θ) − β)ᵀ H (G φ(θ) − β) / Σw + ρ² mean(((φ(θ) − φ0) / s)²)
+
+    with H = Y_Bᵀ W Y_B (the weighted Gram matrix of the base regressor: the first term is
+    exactly how much the weighted mean-square torque residual grows when β is replaced by
+    G φ) and φ(θ) the log-Cholesky parametrisation of every link's pseudo-inertia (Wensing
+    et al. 2017; Rucker and Wensing 2022: J = U Uᵀ is positive definite for every θ, so any
+    θ is a physically consistent link — positive mass, COM inside the inertia ellipsoid,
+    triangle inequalities) and armatures a_i = θ_a,i² ≥ 0. The prior term picks, among the
+    parameters the data cannot tell apart, those nearest the prior (ρ = :data:`PRIOR_RHO`:
+    a 100 % change of every parameter weighs like a 0.01 N m RMS residual). casadi + IPOPT,
+    started from the prior."""
+    import casadi as ca
+
+    from bcfe_tools.identify.nlp import IPOPT_OPTS
+
+    s = parameter_scale(phi0, n) if scale is None else scale
+    na = phi0.size - 10 * n
+    th = ca.SX.sym("theta", 10 * n + na)
+    parts = [_link_from_theta(th[10 * i: 10 * i + 10]) for i in range(n)]
+    parts.append(th[10 * n:] ** 2)
+    phi = ca.vertcat(*parts)
+    d = ca.mtimes(ca.DM(G), phi) - ca.DM(beta)
+    data = ca.mtimes([d.T, ca.DM(H), d]) / wsum
+    prior = rho ** 2 * ca.sumsqr((phi - ca.DM(phi0)) / ca.DM(s)) / phi0.size
+    th0 = np.concatenate([_log_cholesky_start(phi0[10 * i: 10 * i + 10]) for i in range(n)]
+                         + [np.sqrt(np.maximum(phi0[10 * n:], 0.0))])
+    solver = ca.nlpsol("consistent", "ipopt", {"x": th, "f": data + prior}, dict(IPOPT_OPTS, **{"ipopt.max_iter": 1000}))
+    sol = solver(x0=th0)
+    status = solver.stats()["return_status"]
+    f = ca.Function("f", [th], [phi, data, prior])
+    p, cd, cp = (np.asarray(x, float).ravel() for x in f(sol["x"]))
+    return ConsistentFit(p, G @ p, float(cd[0]), float(cp[0]), status)

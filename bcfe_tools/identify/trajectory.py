@@ -18,11 +18,17 @@ torque row of eq. (1) with friction, τ = Y(q, q̇, q̈) φ + τ_f(q̇) + b, is 
 4. the nonlinear static model (Fc, Fv1, Fv2, offset b per joint) refitted with casadi/IPOPT
    on τ − Y_B β, then β re-solved with that friction removed; ``ITERATIONS`` times (both
    steps lower the same weighted cost);
-5. standard errors of every parameter from the joint Jacobian [Y_B, ∂τ_f/∂θ] at the end;
+5. physical consistency enforced: the standard parameters φ of a log-Cholesky
+   parametrisation (every link's pseudo-inertia U Uᵀ, Wensing et al. 2017, Rucker and
+   Wensing 2022: consistent for any value) minimising the growth of the weighted torque
+   residual, (G φ − β)ᵀ Y_Bᵀ W Y_B (G φ − β), plus a small pull toward the prior
+   (:func:`.regressor.consistent_parameters`); β := G φ and the friction refitted with it
+   (``consistent=False``: skipped, only checked);
+6. standard errors of every parameter from the joint Jacobian [Y_B, ∂τ_f/∂θ] at the end;
    the inertial correction Y_B(β − β_prior) reported per joint as an RMS torque, and the
    standard parameters nearest the prior with those base parameters checked for physical
    consistency (:func:`.regressor.physical_consistency`);
-6. with ``asymmetric``, the per-direction static model fitted to each direction's samples
+7. with ``asymmetric``, the per-direction static model fitted to each direction's samples
    τ − Y_B β with the same weights (:func:`.asymmetric.fit_asymmetric_samples`).
 
 The plant is never used: q, q̇, τ of the log and the robot model (the prior) only.
@@ -62,7 +68,11 @@ class InertialReport:
             model's torque was wrong by); prior_rms: joint → RMS of τ − RNEA_prior − τ_f [N m];
         fit_rms: joint → weighted RMS residual of the final fit [N m];
         relative_correction: ‖β − β_prior‖ / ‖β_prior‖; problems: physical-consistency
-        problems of the completed standard parameters (empty: consistent).
+        problems of the standard parameters used (empty: consistent); enforced: whether
+        consistency was enforced (stage 6); unconstrained_problems: those of the
+        unconstrained β's completion; fit_rms_unconstrained: joint → the weighted RMS residual
+        [N m] with the unconstrained β (compare ``fit_rms``: the cost of consistency);
+        consistency_status: IPOPT's status of the consistent fit.
     """
 
     n_standard: int
@@ -73,13 +83,20 @@ class InertialReport:
     fit_rms: dict[str, float]
     relative_correction: float
     problems: list[str] = field(default_factory=list)
+    enforced: bool = False
+    unconstrained_problems: list[str] = field(default_factory=list)
+    fit_rms_unconstrained: dict[str, float] = field(default_factory=dict)
+    consistency_status: str = ""
 
     def as_dict(self) -> dict:
         return {"n_standard_parameters": self.n_standard, "n_base_parameters": self.n_base,
                 "condition_number": self.condition, "inertial_correction_rms": self.correction_rms,
                 "prior_model_rms": self.prior_rms, "fit_rms": self.fit_rms,
                 "relative_base_parameter_correction": self.relative_correction,
-                "physically_consistent": not self.problems, "consistency_problems": list(self.problems)}
+                "physically_consistent": not self.problems, "consistency_problems": list(self.problems),
+                "consistency_enforced": self.enforced, "consistency_solver_status": self.consistency_status,
+                "unconstrained_consistency_problems": list(self.unconstrained_problems),
+                "fit_rms_unconstrained": self.fit_rms_unconstrained}
 
 
 @dataclass(frozen=True)
@@ -170,7 +187,8 @@ def _static_torque(v: np.ndarray, p: dict, b: float) -> np.ndarray:
     return MODELS["static"].steady_state(v, p) + b
 
 
-def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=None, asymmetric: bool = False):
+def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=None, asymmetric: bool = False,
+                        consistent: bool = True):
     """Identify friction of every logged joint and the base inertial parameters from ``log``.
 
     Args:
@@ -181,6 +199,8 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
             with wrong inertias, to measure what the identification corrects).
         asymmetric: also fit the per-direction static model to each joint's friction
             samples (:func:`.asymmetric.fit_asymmetric_samples`).
+        consistent: enforce physical consistency (stage 5 of the module docstring); False:
+            the unconstrained base parameters, only checked.
 
     Returns (joints: name → JointIdentification, report: :class:`InertialReport`).
     """
@@ -226,7 +246,8 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
     cond = float(np.linalg.cond(A * np.sqrt(w)[:, None] / np.where(scale > 0, scale, 1.0)))
     beta = x[: YB.shape[1]]
     fits: dict[str, FitResult] = {}
-    for _ in range(ITERATIONS):
+
+    def friction_fits(beta):
         resid = y - YB @ beta  # friction + offset samples of every joint
         fr = np.zeros(T * m)
         for i, nm in enumerate(names):
@@ -234,7 +255,24 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
             fit = fit_static(v_rows[i::m][sel], resid[i::m][sel], nm, offset=True, weights=w[i::m][sel])
             fits[nm] = fit
             fr[i::m] = _static_torque(v_rows[i::m], fit.params, fit.extra.get("offset", 0.0))
+        return fr
+
+    for _ in range(ITERATIONS):
+        fr = friction_fits(beta)
         beta = _wls(YB, y - fr, w)
+    G = base.full_map(phi0.size)
+    pscale = reg.parameter_scale(phi0, n)
+    phi_free = reg.consistent_completion(phi0, G, beta, pscale)
+    free_problems = reg.physical_consistency(phi_free, n)
+    cons = None
+    if consistent:  # stage 5: the nearest physically consistent parameters, friction refitted with them
+        wrms = lambda b, f: {nm: float(np.sqrt(np.sum(w[i::m] * (y - YB @ b - f)[i::m] ** 2)  # noqa: E731
+                                               / max(np.sum(w[i::m]), 1e-300))) for i, nm in enumerate(names)}
+        rms_free = wrms(beta, friction_fits(beta))
+        H = (YB * w[:, None]).T @ YB
+        cons = reg.consistent_parameters(phi0, G, beta, H, float(np.sum(w)), n, pscale)
+        beta = cons.beta
+        fr = friction_fits(beta)
     # standard errors of everything from the joint Jacobian
     cols = [YB]
     for i, nm in enumerate(names):
@@ -270,11 +308,14 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
 
             f_i = (y - YB @ beta)[i::m]
             joints[nm] = fit_asymmetric_samples(joints[nm], v_rows[i::m][sel], f_i[sel], w[i::m][sel])
-    phi = reg.consistent_completion(phi0, base.full_map(phi0.size), beta, reg.parameter_scale(phi0, n))
+    phi = cons.phi if cons is not None else phi_free
     report = InertialReport(n_standard=int(phi0.size), n_base=int(nb), condition=cond, correction_rms=corr_rms,
                             prior_rms=prior_rms, fit_rms=fit_rms,
                             relative_correction=float(np.linalg.norm(beta - beta0) / max(np.linalg.norm(beta0), 1e-300)),
-                            problems=reg.physical_consistency(phi, n))
+                            problems=reg.physical_consistency(phi, n), enforced=cons is not None,
+                            unconstrained_problems=free_problems,
+                            fit_rms_unconstrained=rms_free if cons is not None else dict(fit_rms),
+                            consistency_status="" if cons is None else cons.status)
     return joints, report
 
 
