@@ -46,6 +46,9 @@ def run(
     push_duration: Annotated[float | None, typer.Option(help="Exp2: push length incl. ramps in s (default 2).")] = None,
     push_ramp: Annotated[float | None, typer.Option(help="Exp2: rise and fall time of the push in s (default 0.2; "
                                                     "`bcfe tune` pushes with --push-ramp 2 --push-duration 4).")] = None,
+    tcp: Annotated[str | None, typer.Option(help="TCP frame (a link or site of the model) the scenarios place, "
+                                            "control and measure; default: the config's tcp, else a 'tcp' site "
+                                            "or link, a link ending in 'tcp', else the last link.")] = None,
     traces: Annotated[bool, typer.Option(help="Write every run's signals (first seed) to traces/*.parquet "
                                             "(~18 MB a run at 4 kHz).")] = True,
 ) -> None:
@@ -61,7 +64,7 @@ def run(
         raise RunError(f"--workers must be >= 1, got {workers}")
     prep = prepare(runs, config=config, out=out, overwrite=overwrite, profile=profile, seed=seed, duration=duration, save_traces=traces,
                    seeds=seeds, payload_kg=payload, friction_scale=friction_scale, model_error=model_error,
-                   speed=speed, plate_intrusion=plate_intrusion, push_force=push_force, push_duration=push_duration,
+                   tcp=tcp, speed=speed, plate_intrusion=plate_intrusion, push_force=push_force, push_duration=push_duration,
                    push_ramp=push_ramp)
     index = {r.key: i for i, r in enumerate(runs)}
     with rich_progress([r.key for r in runs], console=console, width=22) as bar:

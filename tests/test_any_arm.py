@@ -131,6 +131,32 @@ def test_run_on_a_small_urdf_is_one_line(tmp_path, capsys):
     assert code == 2 and "at least 6 joints" in err and "Traceback" not in err
 
 
+def test_tcp_is_carried_from_init_robot_through_fit_bound_to_run(tmp_path, capsys, monkeypatch):
+    """`init-robot --tcp` writes the frame into bcfe.toml, a config derived from it keeps it,
+    `run` places and measures at it (`--tcp` overrides), and an unknown frame is one line."""
+    from bcfe_tools.config import save_config
+    from bcfe_tools.scenarios.plan import plan_runs
+    from bcfe_tools.scenarios.runner import prepare
+
+    monkeypatch.setenv("BCFE_RUNS", str(tmp_path / "runs"))
+    assert run_guarded(app, ["init-robot", "panda", "--tcp", "panda_hand", "--out", str(tmp_path / "c")]) == 0
+    cfg = load_config(tmp_path / "c" / "bcfe.toml")
+    assert cfg.tcp == "panda_hand"
+    save_config(cfg.replace(provenance={"note": "as fit-bound writes it"}), tmp_path / "fb.toml")
+    assert load_config(tmp_path / "fb.toml").tcp == "panda_hand"
+    runs = plan_runs("exp1", "nric")
+    a = prepare(runs, config=tmp_path / "fb.toml", out=tmp_path / "r1")
+    b = prepare(runs, config=tmp_path / "fb.toml", out=tmp_path / "r2", tcp="panda_hand_tcp")
+    assert (a.ctx.tcp, b.ctx.tcp) == ("panda_hand", "panda_hand_tcp")
+    # panda_hand_tcp is 103.4 mm beyond panda_hand: another start pose for the path
+    assert not np.allclose(a.scenarios["exp1"].q0, b.scenarios["exp1"].q0, atol=1e-3)
+    code = run_guarded(app, ["run", "--config", str(tmp_path / "fb.toml"), "--tcp", "flange", "--scenario", "exp1",
+                             "--duration", "0.1", "--out", str(tmp_path / "r3")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "'flange' is no link or site" in err and "\n" not in err and "Traceback" not in err
+    assert not (tmp_path / "r3").exists()
+
+
 @pytest.mark.slow
 def test_ur5_end_to_end(tmp_path):
     """identify (two joints, few speeds) → fit-bound (no --gains) → run exp1 and exp2 shortened

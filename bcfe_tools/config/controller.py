@@ -292,6 +292,8 @@ class ControllerConfig(_ConfigModel):
         provenance: free scalar notes (where the bound came from, coverage, ...).
         temperature: joint -> :class:`TemperatureCoeffs` for the joints whose feed-forward
             follows the motor temperature (optional; others use their parameters as given).
+        tcp: the TCP frame of the model (a link or site; None: the model's default,
+            :mod:`bcfe_tools.robots.tcp`); `bcfe run --tcp` overrides it.
     """
 
     _rename: ClassVar = {"joint_gains": ("nominal", "joint_space"), "task_gains": ("nominal", "task_space"),
@@ -309,6 +311,7 @@ class ControllerConfig(_ConfigModel):
     schema_version: Integer = SCHEMA_VERSION
     provenance: Mapping[str, Annotated[Any, BeforeValidator(_provenance)]] = Field(default_factory=dict)
     temperature: Mapping[str, TemperatureCoeffs] = Field(default_factory=dict)
+    tcp: String | None = None
 
     @model_validator(mode="after")
     def _per_joint(self) -> ControllerConfig:
@@ -377,6 +380,7 @@ class ConfigFile(_ConfigModel):
     limits: _Limits
     provenance: dict[str, Annotated[Any, BeforeValidator(_provenance)]] = Field(default_factory=dict)
     temperature: dict[str, TemperatureCoeffs] = Field(default_factory=dict)
+    tcp: String | None = None
 
     @field_validator("schema_version")
     @classmethod

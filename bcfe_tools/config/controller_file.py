@@ -33,7 +33,7 @@ def config_from_dict(raw: Mapping, source_name: str | os.PathLike | None = None,
                                 friction=doc.friction, bound=doc.bound, nric=doc.nric,
                                 joint_gains=doc.nominal.joint_space, task_gains=doc.nominal.task_space,
                                 torque_limit=doc.limits.torque, schema_version=doc.schema_version,
-                                provenance=doc.provenance, temperature=doc.temperature)
+                                provenance=doc.provenance, temperature=doc.temperature, tcp=doc.tcp)
 
 
 def _floats(a) -> list[float]:
@@ -49,6 +49,7 @@ def config_to_dict(cfg: ControllerConfig) -> dict:
     doc = {
         "schema_version": int(cfg.schema_version),
         "robot": cfg.robot,
+        **({"tcp": cfg.tcp} if cfg.tcp is not None else {}),
         "control_rate_hz": float(cfg.control_rate_hz),
         "friction": friction,
         "bound": {j: {"velocity": _floats(cfg.bound[j].velocity), "value": _floats(cfg.bound[j].value)}

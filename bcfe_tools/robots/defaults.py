@@ -125,7 +125,8 @@ def config_doc(robot, rate_hz: float = CONTROL_RATE_HZ, robot_ref: str | None = 
     eff = _finite(robot.effort_limit, 100.0)
     f = lambda a: [float(round(x, 6)) for x in a]  # noqa: E731
     return {
-        "schema_version": 1, "robot": robot_ref or robot.name, "control_rate_hz": float(rate_hz),
+        "schema_version": 1, "robot": robot_ref or robot.name, "tcp": robot.tcp_frame,
+        "control_rate_hz": float(rate_hz),
         "friction": {j: {"model": "none"} for j in robot.joint_names},
         "bound": {j: {"velocity": [0.0], "value": [float(round(0.06 * eff[i], 4))]}
                   for i, j in enumerate(robot.joint_names)},

@@ -39,7 +39,8 @@ class RunContext:
     scenario_options: keyword arguments of :func:`build_scenario` as (name, value) pairs
     (speed, plate_intrusion, push_force, push_duration, push_ramp); payload_kg: unmodelled mass at
     the TCP of the plant [kg]; friction_scale: the plant's friction × this [-];
-    model_error: the controller model's link masses and inertias × (1 + this) [-].
+    model_error: the controller model's link masses and inertias × (1 + this) [-];
+    tcp: the TCP frame (None: the model's default, :mod:`bcfe_tools.robots.tcp`).
     """
 
     robot: str
@@ -52,6 +53,7 @@ class RunContext:
     payload_kg: float = 0.0
     friction_scale: float = 1.0
     model_error: float = 0.0
+    tcp: str | None = None
 
     @property
     def seeds(self) -> tuple[int, ...]:
@@ -96,7 +98,7 @@ def _load(ctx: RunContext):
     from bcfe_tools.plant import load_profile
     from bcfe_tools.robot import load_robot
 
-    robot = load_robot(ctx.robot)
+    robot = load_robot(ctx.robot, tcp=ctx.tcp)
     cfg = default_config(ctx.robot) if ctx.config_path is None else load_config(ctx.config_path)
     profile = load_profile(ctx.profile)
     if ctx.friction_scale != 1.0:
@@ -273,7 +275,7 @@ def write_outputs(out_dir: Path, ctx: RunContext, scenarios: dict[str, Setup],
         for res in results.values():
             tr = res[0].trace
             tr.to_frame().to_parquet(out_dir / "traces" / f"{tr.spec.scenario}_{tr.spec.label}.parquet")
-    doc = {"robot": ctx.robot, "config": config_label, "control_rate_hz": float(cfg.control_rate_hz),
+    doc = {"robot": ctx.robot, **({"tcp": ctx.tcp} if ctx.tcp is not None else {}), "config": config_label, "control_rate_hz": float(cfg.control_rate_hz),
            "plant_profile": ctx.profile, "seed": ctx.seed, "seeds": list(ctx.seeds), "n_seeds": ctx.n_seeds,
            "interval": "95 % order-statistic interval of the median over the seeds "
                        "(exact coverage in each run's ci_coverage; [min, max] below 6 seeds)",
@@ -345,13 +347,15 @@ def _check_robustness(seeds: int, payload_kg: float, friction_scale: float, mode
 def prepare(runs: list[RunSpec], config=None, out=None, profile: str | None = None, seed: int = 0,
             duration: float | None = None, root=None, save_traces: bool = True, overwrite: bool = False,
             seeds: int = 1, payload_kg: float = 0.0, friction_scale: float = 1.0, model_error: float = 0.0,
-            **scenario_options) -> Prepared:
+            tcp: str | None = None, **scenario_options) -> Prepared:
     """Resolve the config and output folder and build the scenarios, raising any BcfeError
     (bad config, profile, option, output folder: :func:`~bcfe_tools.runs.check_output`)
     before anything is simulated. ``scenario_options`` go to :func:`build_scenario` (None
     values are dropped); ``overwrite`` lets ``out`` replace a previous run output;
     ``seeds``: how many plant seeds (``seed``, ``seed`` + 1, …); ``payload_kg``,
-    ``friction_scale``, ``model_error``: see :class:`RunContext`."""
+    ``friction_scale``, ``model_error``: see :class:`RunContext`; ``tcp``: the TCP frame
+    (default: the config's ``tcp``, else the model's default; ModelError, one line, when
+    the model has no such link or site)."""
     _check_robustness(seeds, float(payload_kg), float(friction_scale), float(model_error))
     cfg, cfg_path = resolve_config(config, root)
     if profile is None:  # the robot's bundled profile, else the generic one (docs/robots.md)
@@ -363,10 +367,10 @@ def prepare(runs: list[RunSpec], config=None, out=None, profile: str | None = No
                      scenario_options=tuple((k, tuple(v) if isinstance(v, list) else v)
                                             for k, v in scenario_options.items() if v is not None),
                      n_seeds=int(seeds), payload_kg=float(payload_kg), friction_scale=float(friction_scale),
-                     model_error=float(model_error))
+                     model_error=float(model_error), tcp=tcp if tcp is not None else cfg.tcp)
     from bcfe_tools.robot import load_robot
 
-    robot = load_robot(ctx.robot)
+    robot = load_robot(ctx.robot, tcp=ctx.tcp)
     scenarios = {n: ctx.scenario(n, robot) for n in dict.fromkeys(r.scenario for r in runs)}
     _load.cache_clear()
     from bcfe_tools.plant.plant import plant_steps_per_period

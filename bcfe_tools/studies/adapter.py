@@ -132,7 +132,7 @@ def _loaded(config_toml: str, profile: str, friction_scale: float = 1.0):
     prof = load_profile(profile)
     if friction_scale != 1.0:
         prof = prof.with_drive(friction_scale=prof.drive.friction_scale * friction_scale)
-    return load_robot(cfg.robot), cfg, prof
+    return load_robot(cfg.robot, tcp=cfg.tcp), cfg, prof
 
 
 def _scenario(name: str, robot, options: StudyScenarios):
