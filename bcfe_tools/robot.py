@@ -112,7 +112,10 @@ def _raw_spec(path: Path):
         if _is_urdf(path):
             from bcfe_tools.robots.urdf import prepare_urdf
 
-            spec = mujoco.MjSpec.from_string(prepare_urdf(path).mujoco_xml)
+            prep = prepare_urdf(path)
+            spec = mujoco.MjSpec.from_string(prep.mujoco_xml)
+            for j in spec.joints:  # the generic rotor inertia (robots.urdf), as an MJCF's armature
+                j.armature = prep.armature.get(j.name, 0.0)
             # as the bundled MJCF: implicit joint damping (the plant's friction), robot geoms
             # touch the scene (plate) but not each other
             spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
@@ -159,8 +162,11 @@ def _load_pinocchio(path: Path):
             if _is_urdf(path):
                 from bcfe_tools.robots.urdf import prepare_urdf
 
-                xml = prepare_urdf(path).pinocchio_xml
-                return pin.buildModelFromXML(xml)
+                prep = prepare_urdf(path)
+                model = pin.buildModelFromXML(prep.pinocchio_xml)
+                for name, a in prep.armature.items():  # the same rotor inertia MuJoCo gets
+                    model.armature[model.joints[model.getJointId(name)].idx_v] = a
+                return model
             return pin.buildModelFromMJCF(str(path))
     except ModelError:
         raise

@@ -130,8 +130,9 @@ def test_tcp_frame_choice_and_errors(tmp_path):
 
 @pytest.mark.parametrize("name, n, tcp", [("ur5", 6, "tool0"), ("panda", 7, "panda_hand_tcp")])
 def test_bundled_urdf_arms_agree_between_mujoco_and_pinocchio(name, n, tcp):
-    """UR5 and Panda from example-robot-data: M, C q̇ + g, the TCP Jacobian and position agree
-    to 1e-8 relative at 100 seeded random states; limits come from the URDF."""
+    """UR5 and Panda from example-robot-data: M (rotor inertia included), C q̇ + g, the TCP
+    Jacobian and position agree to 1e-8 relative at 100 seeded random states; limits come
+    from the URDF; both models carry the same generic armature."""
     robot = load_robot(name)
     assert robot.n == n and robot.tcp_frame == tcp
     assert np.all(np.isfinite(robot.velocity_limit)) and np.all(np.isfinite(robot.effort_limit))
@@ -154,6 +155,13 @@ def test_bundled_urdf_arms_agree_between_mujoco_and_pinocchio(name, n, tcp):
                      (rb.tcp_jacobian(q), np.vstack([jp, jr])), (rb.tcp_pose(q)[0], data.site_xpos[site])):
             worst = max(worst, np.abs(a - b).max() / max(np.abs(b).max(), 1e-12))
     assert worst < 1e-8
+    # the generic rotor inertia (robots.urdf) is in both models, so M above includes it
+    from bcfe_tools.robots.urdf import generic_armature
+
+    arm = [generic_armature(e, g) for e, g in zip(robot.effort_limit, robot.gear_ratio)]
+    np.testing.assert_allclose(model.dof_armature, arm, rtol=1e-12)
+    np.testing.assert_allclose(rb.model.armature, arm, rtol=1e-12)
+    assert min(arm) > 0.02
 
 
 def test_panda_fingers_are_locked_with_a_note():

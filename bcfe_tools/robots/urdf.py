@@ -11,6 +11,14 @@ transmissions read.
   agree on one angle per joint; pinocchio would otherwise use a (cos, sin) pair).
 - The gear ratio of each joint is the ``<mechanicalReduction>`` of the ``<transmission>``
   naming it (ROS 1 and ROS 2 layouts); 1 when none is given.
+- **Rotor inertia** (armature): a URDF has no field for it, so each hinge gets the reflected
+  inertia of a generic geared drive, N² J_rotor with J_rotor = ROTOR_INERTIA_PER_TORQUE ×
+  the motor's peak torque τ_max/N, i.e. armature = ROTOR_INERTIA_PER_TORQUE · N · τ_max
+  [kg m²] (τ_max the effort limit, N the stated gear ratio, or :data:`ASSUMED_GEAR` where
+  the file states none above 1). The constant is fitted to the Indy7's MJCF (1.0, 0.5,
+  0.1 kg m² at 432, 197, 80 N m and 121:1, 101:1: this rule gives 0.89, 0.41, 0.14).
+  MuJoCo (``dof_armature``) and pinocchio (``model.armature``) get the same values, so the
+  plant and the controller's nominal model agree, as with an MJCF's ``armature``.
 """
 from __future__ import annotations
 
@@ -25,6 +33,17 @@ from bcfe_tools.errors import ModelError
 from bcfe_tools.robots.packages import resolve_mesh
 
 CONTINUOUS_RANGE = 4 * np.pi  # [rad]
+#: Reducer ratio assumed where a URDF states none above 1 (a ROS placeholder or no transmission).
+ASSUMED_GEAR = 100.0
+#: Generic rotor inertia per N m of motor peak torque [kg m² / (N m)] (module docstring).
+ROTOR_INERTIA_PER_TORQUE = 1.7e-5
+
+
+def generic_armature(effort: float, gear: float) -> float:
+    """Reflected rotor inertia [kg m²] of a generic geared drive with joint peak torque
+    ``effort`` [N m] and ratio ``gear`` (:data:`ASSUMED_GEAR` when ≤ 1.5); 0 without an effort limit."""
+    n = gear if gear > 1.5 else ASSUMED_GEAR
+    return ROTOR_INERTIA_PER_TORQUE * n * effort if np.isfinite(effort) and effort > 0 else 0.0
 
 
 @dataclass(frozen=True)
@@ -39,6 +58,7 @@ class PreparedUrdf:
         gear: gear ratio motor:joint per hinge joint name (1 where the file gives none).
         gear_declared: names of the joints whose ratio the file states.
         locked: joint name → the position it is locked at [rad or m].
+        armature: generic reflected rotor inertia per hinge joint name [kg m²] (module docstring).
         notes: one human-readable line per lock or conversion.
     """
 
@@ -49,6 +69,7 @@ class PreparedUrdf:
     gear_declared: tuple
     locked: dict
     notes: tuple
+    armature: dict = field(default_factory=dict)
 
 
 def _rpy_matrix(rpy: np.ndarray) -> np.ndarray:
@@ -130,6 +151,12 @@ def _prepare(path_str: str, mtime: float) -> PreparedUrdf:
         else:
             _lock(j, notes, locked, path)
     gear, declared = _gears(root, hinge)
+    effort = {}
+    for j in root.findall("joint"):
+        if j.get("name") in gear:
+            lim = j.find("limit")
+            effort[j.get("name")] = float(lim.get("effort", 0.0)) if lim is not None else 0.0
+    armature = {n: generic_armature(effort.get(n, 0.0), gear[n]) for n in hinge}
     for e in list(root):
         if e.tag in ("transmission", "gazebo", "mujoco"):
             root.remove(e)
@@ -145,7 +172,7 @@ def _prepare(path_str: str, mtime: float) -> PreparedUrdf:
     root.insert(0, mj)
     mj_xml = ET.tostring(root, encoding="unicode")
     return PreparedUrdf(path=path, pinocchio_xml=pin_xml, mujoco_xml=mj_xml, gear=gear, gear_declared=declared,
-                        locked=locked, notes=tuple(notes))
+                        locked=locked, notes=tuple(notes), armature=armature)
 
 
 def prepare_urdf(path: Path) -> PreparedUrdf:
