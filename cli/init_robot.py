@@ -14,6 +14,8 @@ def init_robot(
     out: Annotated[Path, typer.Option(help="Folder to write plant.toml and bcfe.toml into.")] = Path("."),
     tcp: Annotated[str | None, typer.Option(help="TCP frame (a link or site); default: a 'tcp' site or link, "
                                             "a link ending in 'tcp', else the last link.")] = None,
+    rate: Annotated[float, typer.Option(help="Control rate in Hz: the config's control_rate_hz, its NRIC gains "
+                                        "(control.checks.default_nric_gains) and the plant step 1/rate.")] = 4000.0,
     force: Annotated[bool, typer.Option(help="Overwrite existing files.")] = False,
 ) -> None:
     """Write OUT/plant.toml (a generic geared cobot's friction and sensors, scaled from the
@@ -25,13 +27,17 @@ def init_robot(
     from bcfe_tools.robot import load_robot
     from bcfe_tools.robots.defaults import write_robot_files
 
+    import math
+
+    if not (math.isfinite(rate) and 100.0 <= rate <= 20000.0):
+        raise RunError(f"--rate must be in 100 … 20000 Hz, got {rate:g}")
     rob = load_robot(model, tcp=tcp)
     out = out.expanduser()
     for f in ("plant.toml", "bcfe.toml"):
         if (out / f).exists() and not force:
             raise RunError(f"{out / f}: exists (pass --force to overwrite)")
     ref = model if model in bundled_robots() else str(rob.path)
-    plant, cfg = write_robot_files(rob, out, robot_ref=ref)
+    plant, cfg = write_robot_files(rob, out, robot_ref=ref, rate_hz=rate)
     for note in rob.notes:
         console.print(f"note: {note}", highlight=False)
     console.print(f"{rob.name}: {rob.n} joints ({', '.join(rob.joint_names)}), TCP '{rob.tcp_frame}'", highlight=False)

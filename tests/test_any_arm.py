@@ -48,6 +48,35 @@ def test_init_robot_writes_loadable_files_with_model_gains(tmp_path, name):
     assert run_guarded(app, ["init-robot", name, "--out", str(tmp_path)]) == 2  # no silent overwrite
 
 
+@pytest.mark.parametrize("rate", [1000.0, 4000.0])
+def test_init_robot_gains_for_a_rate_come_from_control_checks(tmp_path, rate):
+    """init-robot --rate: K, γ are control.checks.default_nric_gains at that rate (the limit
+    gains_for_rate enforces, at sampling ratio 0.5), the plant steps at 1/rate, and the
+    Panda's controller resets at the Exp1 start pose without a sampled-loop warning."""
+    import warnings
+
+    from bcfe_tools.control import BoundedNric
+    from bcfe_tools.control.checks import default_nric_gains, gains_for_rate
+    from bcfe_tools.robots.defaults import RATIO, effective_inertia
+    from bcfe_tools.scenarios.registry import build_scenario
+
+    assert run_guarded(app, ["init-robot", "panda", "--rate", str(rate), "--out", str(tmp_path)]) == 0
+    cfg, robot = load_config(tmp_path / "bcfe.toml"), load_robot("panda")
+    assert cfg.control_rate_hz == rate and load_profile(tmp_path / "plant.toml").dt == pytest.approx(1 / rate)
+    m_eff = effective_inertia(robot)
+    K, gamma = default_nric_gains(m_eff, rate, ratio=RATIO)
+    np.testing.assert_allclose(cfg.nric.K, K, rtol=1e-5)
+    np.testing.assert_allclose(cfg.nric.gamma, gamma, rtol=1e-5)
+    np.testing.assert_allclose(gains_for_rate(cfg.nric.K, cfg.nric.gamma, m_eff, rate, ratio=RATIO), cfg.nric.K,
+                               rtol=1e-5)
+    ctrl = BoundedNric(robot, cfg, space="task")
+    q0 = build_scenario("exp1", robot).q0
+    assert ctrl.sampling_ratio(q0).max() <= RATIO
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ctrl.reset(q0, np.zeros(robot.n))
+
+
 def test_every_plant_key_is_documented():
     """Every key init-robot writes is in docs/plant.md."""
     from pathlib import Path
@@ -163,18 +192,22 @@ def test_ur5_end_to_end(tmp_path):
     on the UR5 from example-robot-data, with no hand-written file; the fitted Coulomb levels
     are within 10 % of the generic profile's truth and the fitted bound tracks within 1.5× of
     nric (α = 15 is checked on the full chain, docs/robots.md)."""
-    ident, fb = tmp_path / "id", tmp_path / "fb"
+    ident, fb, gen = tmp_path / "id", tmp_path / "fb", tmp_path / "gen"
+    # init-robot's files at 1 kHz (the bundled ones are 4 kHz) keep this test short
+    assert run_guarded(app, ["init-robot", "ur5", "--rate", "1000", "--out", str(gen)]) == 0
     assert run_guarded(app, ["identify", "--robot", "ur5", "--joints", "shoulder_pan_joint,wrist_1_joint",
+                             "--plant", str(gen / "plant.toml"),
                              "--speeds", "6", "--plateau-s", "0.6", "--centres", "1", "--out", str(ident)]) == 0
     doc = json.loads((ident / "identification.json").read_text())
     truth = load_profile("ur5_default").joints
     for j in ("shoulder_pan_joint", "wrist_1_joint"):
         assert doc["joints"][j]["lugre"]["Fc"] == pytest.approx(truth[j].Fc, rel=0.1)
-    assert run_guarded(app, ["fit-bound", str(ident), "--out", str(fb), "--no-plots"]) == 0
+    assert run_guarded(app, ["fit-bound", str(ident), "--gains", str(gen / "bcfe.toml"), "--out", str(fb),
+                             "--no-plots"]) == 0
     for sc in ("exp1", "exp2"):
         out = tmp_path / sc
-        assert run_guarded(app, ["run", "--config", str(fb), "--scenario", sc, "--duration", "3", "--no-traces",
-                                 "--out", str(out)]) == 0
+        assert run_guarded(app, ["run", "--config", str(fb), "--profile", str(gen / "plant.toml"), "--scenario", sc,
+                                 "--duration", "3", "--no-traces", "--out", str(out)]) == 0
         runs = {r["run"]: r for r in json.loads((out / "metrics.json").read_text())["runs"]}
         if sc == "exp1":  # two joints identified: the fitted bound (and nric) carry the others' friction
             assert runs["bounded-fitted"]["rms_position_error_m"] <= 1.5 * runs["nric"]["rms_position_error_m"]
@@ -186,16 +219,19 @@ def test_panda_end_to_end(tmp_path):
     """The 7-joint Panda: identify (two joints, few speeds) → fit-bound → run exp1 and exp2
     shortened, in task space with the null-space posture task (issue 11, failure 7: a 7-joint
     arm was refused): no controller fault, exp1 within 10 mm, exp2 reaches the plate."""
-    ident, fb = tmp_path / "id", tmp_path / "fb"
+    ident, fb, gen = tmp_path / "id", tmp_path / "fb", tmp_path / "gen"
+    assert run_guarded(app, ["init-robot", "panda", "--rate", "1000", "--out", str(gen)]) == 0  # short: 1 kHz
     assert run_guarded(app, ["identify", "--robot", "panda", "--joints", "panda_joint1,panda_joint7",
+                             "--plant", str(gen / "plant.toml"),
                              "--speeds", "6", "--plateau-s", "0.6", "--centres", "1", "--out", str(ident)]) == 0
-    assert run_guarded(app, ["fit-bound", str(ident), "--out", str(fb), "--no-plots"]) == 0
+    assert run_guarded(app, ["fit-bound", str(ident), "--gains", str(gen / "bcfe.toml"), "--out", str(fb),
+                             "--no-plots"]) == 0
     for sc in ("exp1", "exp2"):
         out = tmp_path / sc
         # exp2 at the earlier, twice as fast path (--speed 0.06 m/s) so that 3 s reach the plate
         speed = ["--speed", "0.06"] if sc == "exp2" else []
-        assert run_guarded(app, ["run", "--config", str(fb), "--scenario", sc, "--duration", "3", "--no-traces",
-                                 "--mode", "nric", *speed, "--out", str(out)]) == 0
+        assert run_guarded(app, ["run", "--config", str(fb), "--profile", str(gen / "plant.toml"), "--scenario", sc,
+                                 "--duration", "3", "--no-traces", "--mode", "nric", *speed, "--out", str(out)]) == 0
         doc = json.loads((out / "metrics.json").read_text())
         (run,) = [r for r in doc["runs"] if r["run"] == "nric"]
         assert run["fault_ticks"] == 0

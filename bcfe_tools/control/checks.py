@@ -85,11 +85,24 @@ def gains_for_rate(K, gamma, m_eff, rate_hz: float, ratio: float = TARGET_SAMPLI
     return np.minimum(K, k_max)
 
 
+def default_nric_gains(m_eff, rate_hz: float, ratio: float = TARGET_SAMPLING_RATIO,
+                       gamma_share: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+    """NRIC (K [N m s/rad], γ) (n,) for an arm without tuned gains (`bcfe init-robot`):
+    1/γ² = ``gamma_share``·K and K from :func:`gains_for_rate`, so that
+    dt·(K + 1/γ²)/m_eff = ``ratio`` exactly at the lightest pose (``m_eff`` [kg m²] (n,)
+    from :func:`smallest_effective_inertia`, ``rate_hz`` [Hz])."""
+    m_eff = np.asarray(m_eff, dtype=float)
+    kc = ratio * m_eff * float(rate_hz)
+    gamma = np.sqrt((1.0 + gamma_share) / (gamma_share * kc))
+    return gains_for_rate(np.full_like(m_eff, np.inf), gamma, m_eff, rate_hz, ratio), gamma
+
+
 def smallest_effective_inertia(body, q_lo, q_hi, samples: int = 64, seed: int = 0) -> np.ndarray:
     """Smallest m_eff = 1/(M⁻¹)_ii [kg m²] (n,) over q = 0 and ``samples`` seeded uniform poses
-    in [q_lo, q_hi] [rad] of a :class:`~bcfe_tools.dynamics.RigidBody`."""
-    lo = np.where(np.isfinite(q_lo), q_lo, -np.pi)
-    hi = np.where(np.isfinite(q_hi), q_hi, np.pi)
+    in [q_lo, q_hi] [rad] of a :class:`~bcfe_tools.dynamics.RigidBody` (q = 0 clipped into
+    the range; infinite or wider-than-±π limits sampled within ±π)."""
+    lo = np.maximum(np.where(np.isfinite(q_lo), q_lo, -np.pi), -np.pi)
+    hi = np.minimum(np.where(np.isfinite(q_hi), q_hi, np.pi), np.pi)
     rng = np.random.default_rng(seed)
-    poses = np.vstack([np.zeros_like(lo), rng.uniform(lo, hi, size=(samples, lo.shape[0]))])
+    poses = np.vstack([np.clip(np.zeros_like(lo), lo, hi), rng.uniform(lo, hi, size=(samples, lo.shape[0]))])
     return np.min([1.0 / np.diag(np.linalg.inv(body.mass_matrix(q))) for q in poses], axis=0)

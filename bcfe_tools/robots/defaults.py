@@ -17,11 +17,15 @@ profile's ``encoder_counts`` is 65536 × 100 / (smallest stated ratio) — witho
 joint-side resolution is the bare motor's (96 µrad) and slow plateaus stick-slip on
 quantisation. Every key is documented in docs/plant.md.
 
-**Controller config** (docs/config.md). m_eff,j = min over seeded poses of 1/(M⁻¹)_jj:
+**Controller config** (docs/config.md), at ``rate_hz`` (default 4 kHz, as the Indy7's).
+m_eff,j = min over seeded poses of 1/(M⁻¹)_jj (armature included;
+:func:`bcfe_tools.control.checks.smallest_effective_inertia`):
 
     K + 1/γ² = Kc = RATIO m_eff / dt, 1/γ² = 0.1 K     (the sampled-loop check of
         BoundedNric.reset, dt·Kc/m_eff, is RATIO = 0.5 at the lightest pose: 4× inside
-        the instability at 2, 2× inside the warning at 1)
+        the instability at 2, 2× inside the warning at 1;
+        :func:`bcfe_tools.control.checks.default_nric_gains`, which shares the limit of
+        :func:`~bcfe_tools.control.checks.gains_for_rate` for any rate)
     Kp = clip(Kc/m_eff / 10, 1, 25) [1/s], KI = Kp/4 [1/s²]  (Kp² > 2 KI for Kp ≥ 1)
     joint space, eq. (7): kp = ω_j², kv = 2 ζ ω_j with ω_j = 7 rad/s, ζ = 0.7 (eqs. (7)
         and (8) are computed-torque laws: the model's M(q) supplies the inertia)
@@ -36,10 +40,10 @@ from pathlib import Path
 import numpy as np
 
 from bcfe_tools.dynamics import RigidBody
+from bcfe_tools.robots.urdf import ASSUMED_GEAR
 
-CONTROL_RATE_HZ = 1000.0
+CONTROL_RATE_HZ = 4000.0  # as the bundled Indy7 config (the real controller's rate)
 RATIO = 0.5
-ASSUMED_GEAR = 100.0
 MOTOR_COUNTS = 65536
 OMEGA_JOINT, ZETA_JOINT = 7.0, 0.7
 OMEGA_TASK = 20.0
@@ -55,13 +59,12 @@ def home_pose(robot) -> np.ndarray:
 
 
 def effective_inertia(robot, rb: RigidBody | None = None, samples: int = 64, seed: int = 0) -> np.ndarray:
-    """Smallest m_eff = 1/(M⁻¹)_jj [kg m²] (n,) over q = 0 and ``samples`` seeded poses in the ranges."""
+    """Smallest m_eff = 1/(M⁻¹)_jj [kg m²] (n,) over q = 0 (clipped) and ``samples`` seeded
+    poses in the ranges, armature included (:func:`bcfe_tools.control.checks.smallest_effective_inertia`)."""
+    from bcfe_tools.control.checks import smallest_effective_inertia
+
     rb = RigidBody(robot) if rb is None else rb
-    lo = np.maximum(_finite(robot.lower, -np.pi), -np.pi)
-    hi = np.minimum(_finite(robot.upper, np.pi), np.pi)
-    rng = np.random.default_rng(seed)
-    poses = [home_pose(robot)] + [rng.uniform(lo, hi) for _ in range(samples)]
-    return np.min([1.0 / np.diag(np.linalg.inv(rb.mass_matrix(q))) for q in poses], axis=0)
+    return smallest_effective_inertia(rb, robot.lower, robot.upper, samples, seed)
 
 
 def encoder_counts(robot) -> int:
@@ -115,12 +118,10 @@ def default_weights(robot) -> tuple[float, ...]:
 def config_doc(robot, rate_hz: float = CONTROL_RATE_HZ, robot_ref: str | None = None) -> dict:
     """The default controller config (a TOML document as a dict) for ``robot``;
     ``robot_ref`` is what its ``robot`` key says (default: the robot's name)."""
-    dt = 1.0 / rate_hz
-    m_eff = effective_inertia(robot)
-    kc = RATIO * m_eff / dt
-    K = kc / 1.1
-    gamma = np.sqrt(10.0 / K)
-    kp = np.clip(kc / m_eff / 10.0, 1.0, 25.0)
+    from bcfe_tools.control.checks import default_nric_gains
+
+    K, gamma = default_nric_gains(effective_inertia(robot), rate_hz, ratio=RATIO, gamma_share=0.1)
+    kp = np.full(robot.n, np.clip(RATIO * rate_hz / 10.0, 1.0, 25.0))  # Kc/(10 m_eff)
     ki = kp / 4.0
     eff = _finite(robot.effort_limit, 100.0)
     f = lambda a: [float(round(x, 6)) for x in a]  # noqa: E731
@@ -151,8 +152,10 @@ zeta 0.7; task space K_d = 400, B_d = 40 (M_d = 1). No friction feed-forward (id
 fit-bound fill it); bound 0.06 x effort limit. Rules: bcfe_tools/robots/defaults.py."""
 
 
-def write_robot_files(robot, out: Path, robot_ref: str | None = None) -> tuple[Path, Path]:
-    """Write ``out/plant.toml`` and ``out/bcfe.toml`` (atomically each) → their paths."""
+def write_robot_files(robot, out: Path, robot_ref: str | None = None,
+                      rate_hz: float = CONTROL_RATE_HZ) -> tuple[Path, Path]:
+    """Write ``out/plant.toml`` (plant step 1/``rate_hz``) and ``out/bcfe.toml`` (gains for
+    ``rate_hz`` [Hz]) atomically each → their paths."""
     import os
 
     import tomli_w
@@ -166,9 +169,9 @@ def write_robot_files(robot, out: Path, robot_ref: str | None = None) -> tuple[P
         else str(robot.path)
     docs = {
         "plant.toml": (PROFILE_HEADER.format(name=robot.name, path=src, counts=encoder_counts(robot), gear=gear),
-                       profile_doc(robot)),
-        "bcfe.toml": (CONFIG_HEADER.format(name=robot.name, path=src, ratio=RATIO, rate=CONTROL_RATE_HZ),
-                      config_doc(robot, robot_ref=robot_ref)),
+                       profile_doc(robot, dt=1.0 / rate_hz)),
+        "bcfe.toml": (CONFIG_HEADER.format(name=robot.name, path=src, ratio=RATIO, rate=rate_hz),
+                      config_doc(robot, rate_hz=rate_hz, robot_ref=robot_ref)),
     }
     paths = []
     for fname, (header, doc) in docs.items():
