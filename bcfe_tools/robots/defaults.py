@@ -191,7 +191,12 @@ def generic_files(robot) -> tuple[Path, Path]:
     import hashlib
     import tempfile
 
-    key = hashlib.sha256(f"{robot.path}|{robot.tcp_frame}".encode()).hexdigest()[:12]
+    from bcfe_tools.robots.urdf import ROTOR_INERTIA_PER_TORQUE
+
+    # the rules' constants and the model's mtime are part of the key: files written by an
+    # earlier version of these rules (or for an edited model) are never reused
+    rules = (CONTROL_RATE_HZ, RATIO, ROTOR_INERTIA_PER_TORQUE, ASSUMED_GEAR, robot.path.stat().st_mtime)
+    key = hashlib.sha256(f"{robot.path}|{robot.tcp_frame}|{rules}".encode()).hexdigest()[:12]
     out = Path(tempfile.gettempdir()) / "bcfe-init-robot" / f"{robot.name}-{key}"
     plant, cfg = out / "plant.toml", out / "bcfe.toml"
     if not (plant.is_file() and cfg.is_file()):
