@@ -220,6 +220,9 @@ class Plant:
         if self._push is not None:
             self._xfrc[:] = 0.0
             self._push_on = False
+            self._push_force[:] = 0.0
+        self._port_v = dq0.copy()   # true velocity at the start of the next step (port_power)
+        self._port_tick = 0
         return Measurement(0.0, qm.copy(), dq0.copy(), np.zeros(n), temp)
 
     def _refill_noise(self) -> None:
@@ -340,6 +343,54 @@ class Plant:
         p_out[:] = self._site_p
         R_out[:] = self._site_R
         return p_out, R_out
+
+    def port_power(self) -> tuple[float, float, float]:
+        """Power the environment delivered to the robot in the last step [W]:
+        (plate, plate's tangential part, push), all 0 without contact or push.
+
+        Plate: Σ over the plate's contacts of f·v, f the full contact force on the robot's
+        geom (normal and friction, :func:`mujoco.mj_contactForce` rotated from the contact
+        frame to the world) and v the velocity of the robot body's material point at the
+        contact position (its Jacobian × q̇). Push: the push force · the TCP site's velocity
+        (the point it is applied at). The forces are those MuJoCo applied in the last step
+        and q̇ is the step's mean true velocity (start + end)/2, so power × dt summed over
+        the steps balances the robot's kinetic + potential energy against the actuators'
+        work (to ~1e-6 J on an ideal arm hitting the plate, tests/test_passivity.py).
+        Call it once after every :meth:`step` (it keeps the step's end velocity as the next
+        step's start; a missed step falls back to the end velocity). Ground truth, for
+        metrics; a controller never reads it.
+        """
+        m, d = self.model, self.data
+        v_end = d.qvel
+        v = 0.5 * (self._port_v + v_end) if self._port_tick == self._tick - 1 else v_end.copy()
+        self._port_v[:] = v_end
+        self._port_tick = self._tick
+        plate = tangential = push = 0.0
+        gid = self._plate_geom
+        if gid >= 0 and d.ncon:
+            f6 = np.zeros(6)
+            jac = np.zeros((3, m.nv))
+            for i in range(d.ncon):
+                c = d.contact[i]
+                if c.geom1 == gid:
+                    other, sign = c.geom2, 1.0    # the contact force acts on geom2 along +normal
+                elif c.geom2 == gid:
+                    other, sign = c.geom1, -1.0
+                else:
+                    continue
+                mujoco.mj_contactForce(m, d, i, f6)
+                frame = c.frame.reshape(3, 3)     # rows: normal, two tangents (world)
+                mujoco.mj_jac(m, d, jac, None, c.pos, int(m.geom_bodyid[other]))
+                vp = jac @ v
+                vn = float(frame[0] @ vp)
+                pw = sign * float(f6[:3] @ (frame @ vp))
+                plate += pw
+                tangential += pw - sign * float(f6[0]) * vn
+        if self._push is not None and self._push_force.any():
+            jac = np.zeros((3, m.nv))
+            mujoco.mj_jacSite(m, d, jac, None, self._tcp_site)
+            push = float(self._push_force @ (jac @ v))
+        return plate, tangential, push
 
     def plate_force(self) -> float:
         """Normal contact force on the plate [N] (sum over its contacts; 0 without a plate)."""

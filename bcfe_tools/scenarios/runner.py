@@ -165,10 +165,11 @@ def _one(ctx: RunContext, spec: RunSpec, seed: int, keep_trace: bool, tick=None)
     ideal = _ideal(ctx, spec.scenario, robot, cfg, profile)
     entry = {**run_metrics(setup, tr, ideal), **ctx.robustness, "seed": seed}
     if setup.plate is not None or setup.push is not None:
-        from bcfe_tools.scenarios.passivity import port_energy
+        from bcfe_tools.scenarios.passivity import port_energy, storage
 
-        entry.update(port_energy(tr.t, tr.p, tr.plate_force, setup.push, tr.q, tr.dq,
-                                 _rigid_body(robot.path).mass_matrix)._asdict())
+        tg = cfg.task_gains
+        S = storage(_rigid_body(robot.path), np.asarray(tg.K_d) / np.asarray(tg.M_d), tr.q, tr.dq, tr.p, tr.R, tr.p_des, setup.R)
+        entry.update(port_energy(tr.t, tr.port_power, S)._asdict())
     n = min(len(tr.t), len(ideal.t))
     step = max(1, n // BAND_SAMPLES)
     err = position_error(tr.p[:n], ideal.p[:n])[::step]

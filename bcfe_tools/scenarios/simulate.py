@@ -94,7 +94,7 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
         profile: the plant profile (``bcfe_tools.plant.load_profile``).
         seed: plant noise seed (recorded in the trace).
         on_tick: called as on_tick(k, n_steps) every 500 ticks (progress).
-        ff_velocity: ``nominal`` or ``measured``, passed to the controller.
+        ff_velocity: ``nominal``, ``measured`` or ``reference``, passed to the controller.
         sign_width: the feed-forward's sign smoothing width [rad/s] (None: the controller's default).
         payload_kg: unmodelled mass at the plant's TCP [kg] (not in the ideal motion).
         model_error: the controller model's link masses × (1 + model_error) (not in the
@@ -133,6 +133,7 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
     # the loop records into these preallocated arrays, from live views of the controller's last tick
     live_a, live_real, live_bound = ctrl.live("tau_a"), ctrl.live("to_real"), ctrl.live("bound")
     ctrl_step, plant_step, tcp_pose, plate_force = ctrl.step, plant.step, plant.tcp_pose, plant.plate_force
+    port = np.zeros((steps, 3)) if (scene.plate is not None or scene.push is not None) else None
     wall = time.perf_counter()
     for k in range(steps):
         tk = m.t
@@ -145,6 +146,8 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
         tcp_pose(p[k], R[k])
         p_des[k] = tgt.p
         force[k] = plate_force()
+        if port is not None and k:
+            port[k] = plant.port_power()  # ground truth at the port (passivity metrics)
         if on_tick is not None and k % 500 == 0:
             on_tick(k, steps)
         if k + 1 < steps:
@@ -152,5 +155,5 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
     wall = time.perf_counter() - wall
     return Trace(spec=spec, joint_names=robot.joint_names, seed=seed, t=t, q=q, dq=dq,
                  tau=tau_rec, p=p, R=R, p_des=p_des, plate_force=force, tau_a=tau_a,
-                 to_real=to_real, bound=bound, fault=fault, wall_time_s=wall,
+                 to_real=to_real, bound=bound, fault=fault, wall_time_s=wall, port_power=port,
                  warnings=tuple(dict.fromkeys(str(w.message) for w in caught)), sim_warnings=plant.sim_warnings())

@@ -109,7 +109,10 @@ class Trace:
     TCP position [m]; plate_force (T,) [N]; tau_a, to_real, bound (T, n) [N m] (the
     auxiliary input of eq. (3), its share sent to the real plant, eq. (10), and the bound
     f(q̇)); fault (T,) bool; wall_time_s [s] of the loop; warnings the controller raised;
-    sim_warnings: MuJoCo's instability warnings over the run ({name: count}, e.g. BADQACC).
+    sim_warnings: MuJoCo's instability warnings over the run ({name: count}, e.g. BADQACC);
+    port_power (T, 3) [W] or None (no plate, no push): the power the plate (all, its
+    tangential part) and the push delivered to the robot over the step ending at t[k]
+    (:meth:`bcfe_tools.plant.Plant.port_power`, ground truth; row 0 is 0).
     """
 
     spec: RunSpec
@@ -130,6 +133,7 @@ class Trace:
     wall_time_s: float = 0.0
     warnings: tuple[str, ...] = ()
     sim_warnings: dict = field(default_factory=dict)
+    port_power: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def dt(self) -> float:
@@ -149,5 +153,8 @@ class Trace:
             cols[f"p_{ax}"] = self.p[:, k]
             cols[f"p_des_{ax}"] = self.p_des[:, k]
         cols["plate_force"] = self.plate_force
+        if self.port_power is not None:
+            for k, name in enumerate(("plate", "plate_tangential", "push")):
+                cols[f"port_power_{name}"] = self.port_power[:, k]
         cols["fault"] = self.fault
         return pd.DataFrame(cols)
