@@ -326,6 +326,28 @@ def test_feedforward_at_the_nominal_velocity_when_asked(setup):
                                    rtol=1e-12)
 
 
+def test_feedforward_at_the_reference_velocity_when_asked(setup):
+    """With ff_velocity='reference', τ̂_f is evaluated at the desired joint velocity: a joint
+    target's q̇_d, and for a task target J(q_n)⁻¹ v_d."""
+    robot, cfg, body = setup
+    ctrl = BoundedNric(robot, cfg, bound=ConstantBound(15.0), space="joint", dt=DT, ff_velocity="reference")
+    ctrl.reset(Q0, DQ0)
+    dqd = np.array([0.1, -0.05, 0.02, 0.0, -0.2, 0.3])
+    for k in range(3):
+        ctrl.step(k * DT, Q0, -DQ0, JointTarget(Q0, dqd))
+        np.testing.assert_allclose(ctrl.last.tau_ff, friction_feedforward(dqd, cfg.friction, robot.joint_names),
+                                   rtol=1e-12)
+    task = BoundedNric(robot, cfg, bound=ConstantBound(15.0), space="task", dt=DT, ff_velocity="reference")
+    task.reset(Q0, DQ0)
+    tg = _task_target(body, Q0)
+    v = np.array([0.02, -0.01, 0.03, 0.0, 0.0, 0.0])
+    q_n = task.last.q_n
+    task.step(0.0, Q0, -DQ0, tg._replace(v=v))
+    want = np.linalg.solve(body.tcp_jacobian(q_n), v)
+    np.testing.assert_allclose(task.last.tau_ff, friction_feedforward(want, cfg.friction, robot.joint_names),
+                               rtol=1e-9)
+
+
 @pytest.mark.parametrize("space, bad, match", [
     ("task", lambda tg: JointTarget(Q0), "expects a TaskTarget"),
     ("task", lambda tg: tg._replace(R=tg.R[:2]), r"TaskTarget.R must be a float64 numpy array of shape \(3, 3\)"),

@@ -47,7 +47,8 @@ X_QN, X_DQN, X_INTEGRAL, X_Q_GOOD = range(4)                                  # 
 X_TAU, X_TAU_C, X_TAU_A, X_TO_REAL, X_TO_NOMINAL, X_BOUND, X_TAU_FF = range(4, 11)  # [N m]
 X_NEXT_TAU, X_NEXT_TO_NOMINAL, X_NEXT_QN, X_NEXT_DQN, X_QDD = range(11, 16)   # work rows
 X_POSTURE = 16        # q_post [rad] of the null-space posture task (n > 6), set at reset
-N_X_ROWS = 17
+X_DQ_REF = 17         # reference joint velocity q̇_d [rad/s] of the tick (feed-forward mode 2), set by the caller
+N_X_ROWS = 18
 # then n_work_rows(n) scratch rows of the tick's matrices (so the tick allocates nothing),
 # W_ offsets from X_WORK = N_X_ROWS; 6-wide blocks use the first 6 columns (task space: n ≥ 6)
 W_A, W_L, W_E, W_ACC, W_EO, W_RE, W_LN = 0, 6, 12, 13, 14, 15, 18   # 6×6, 6×6, 6, 6, 3, 3×3, n×n
@@ -290,7 +291,7 @@ def finish(M, b, qdd, q, dq, P, B, G, X):
     """
     n = q.shape[0]
     compensate = G[G_SCALARS, SC_COMPENSATE] != 0.0
-    ff_nominal = G[G_SCALARS, SC_FF_NOMINAL] != 0.0
+    ff_mode = G[G_SCALARS, SC_FF_NOMINAL]  # feed-forward velocity: 0 measured, 1 nominal q̇_n, 2 reference q̇_d
     dt = G[G_SCALARS, SC_DT]
     width = G[G_SCALARS, SC_SIGN_WIDTH]
     tau = X[X_NEXT_TAU]
@@ -310,7 +311,7 @@ def finish(M, b, qdd, q, dq, P, B, G, X):
         ta = P[P_AUX_GAIN, i] * (de + P[P_NRIC_KP, i] * e + P[P_NRIC_KI, i] * integ)  # eq. (3)
         f = interp_bound(B, int(P[P_BOUND_ROWS, i]), i, abs(dq[i]))
         tr = min(max(ta, -f), f)  # λ law: |to_real| ≤ f
-        v_ff = X[X_DQN, i] if ff_nominal else dq[i]
+        v_ff = dq[i] if ff_mode == 0.0 else (X[X_DQN, i] if ff_mode == 1.0 else X[X_DQ_REF, i])
         ff = friction_ff(int(P[P_FRICTION_CODE, i]), P[P_FRICTION:P_FRICTION + N_KERNEL_PARAMS, i], v_ff, width)
         tau[i] = tc + ff + tr
         tn[i] = ta - tr

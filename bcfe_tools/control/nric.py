@@ -31,6 +31,9 @@ from bcfe_tools.control.targets import Diagnostics, JointTarget, TaskTarget
 from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.errors import ConfigError
 
+#: Velocities the friction feed-forward can be evaluated at (``ff_velocity``), in kernel code order.
+FF_VELOCITIES = ("measured", "nominal", "reference")
+
 SPACES = ("task", "joint")
 _LWA = pin.LOCAL_WORLD_ALIGNED
 
@@ -61,7 +64,9 @@ class BoundedNric:
         space: ``task`` (eq. 8; needs ≥ 6 joints, with a null-space posture task above 6) or ``joint`` (eq. 7).
         dt: control period [s]; None: 1 / cfg.control_rate_hz.
         sign_width: feed-forward sign smoothing tanh(q̇/width) [rad/s].
-        ff_velocity: velocity the feed-forward is evaluated at: ``measured`` q̇_r or ``nominal`` q̇_n.
+        ff_velocity: velocity the feed-forward is evaluated at: ``measured`` q̇_r, ``nominal``
+            q̇_n, or ``reference`` q̇_d, the desired trajectory's joint velocity (a joint
+            target's q̇_d; for a task target J(q_n)⁻¹ v_d, least squares for n ≠ 6).
         singular_threshold: manipulability sqrt(det J Jᵀ) below which eq. (8) is damped.
         singular_damping: μ²_max of the damping at zero manipulability [m² | 1].
         body: the rigid-body model the controller uses (default ``RigidBody(robot)``; e.g.
@@ -93,8 +98,8 @@ class BoundedNric:
             raise ConfigError(f"control period dt must be a positive number of seconds, got {dt}")
         if not (sign_width > 0 and math.isfinite(sign_width)):
             raise ConfigError(f"sign_width must be > 0 [rad/s], got {sign_width}")
-        if ff_velocity not in ("measured", "nominal"):
-            raise ConfigError(f"ff_velocity '{ff_velocity}' unknown (expected 'measured' or 'nominal')")
+        if ff_velocity not in FF_VELOCITIES:
+            raise ConfigError(f"ff_velocity '{ff_velocity}' unknown (expected one of: {', '.join(FF_VELOCITIES)})")
         if not (singular_threshold > 0 and singular_damping >= 0):
             raise ConfigError("singular_threshold must be > 0 and singular_damping ≥ 0")
 
@@ -105,7 +110,8 @@ class BoundedNric:
         self._model, self._data, self._fid = self._body.model, self._body.data, self._body.tcp_id
         self._none = not compensate
         self._task = space == "task"
-        self._ffn = ff_velocity == "nominal"
+        self._ffn = float(FF_VELOCITIES.index(ff_velocity))  # the kernel's SC_FF_NOMINAL code
+        self._ffr = ff_velocity == "reference"
 
         nr = cfg.nric
         P = np.zeros((kern.N_P_ROWS, n))
@@ -125,7 +131,7 @@ class BoundedNric:
         G = np.zeros((kern.G_SCALARS + 1, 6))
         G[kern.G_MD], G[kern.G_KD], G[kern.G_BD] = tg.M_d, tg.K_d, tg.B_d
         G[kern.G_SCALARS, [kern.SC_DT, kern.SC_SIGN_WIDTH, kern.SC_MANIP_THRESHOLD, kern.SC_MU2_MAX, kern.SC_COMPENSATE, kern.SC_FF_NOMINAL]] = (
-            dt, sign_width, singular_threshold, singular_damping, float(self.compensate), float(self._ffn))
+            dt, sign_width, singular_threshold, singular_damping, float(self.compensate), self._ffn)
         self._G = G
         self._X = np.zeros((kern.N_X_ROWS + kern.n_work_rows(n), n))
         self._qn, self._dqn = self._X[kern.X_QN], self._X[kern.X_DQN]
@@ -218,6 +224,7 @@ class BoundedNric:
         P, B, G, X = self._P, self._B, self._G, self._X
         qn, dqn, z6, zn, none = self._qn, self._dqn, self._z6, self._zn, self._none
         crba, nle = pin.crba, pin.nonLinearEffects
+        ffr, dq_ref = self._ffr, kern.X_DQ_REF
         if self._task:
             fk, frame, jac_all, jac, acc = (pin.forwardKinematics, pin.updateFramePlacement, pin.computeJointJacobians,
                                             pin.getFrameJacobian, pin.getFrameClassicalAcceleration)
@@ -233,6 +240,9 @@ class BoundedNric:
                 crba(m, d, qs)  # → M
                 nle(m, d, qs, vs)  # → b
                 pd, Rd, vd, ad = target
+                if ffr:  # the reference joint velocity J(q_n)⁻¹ v_d for the feed-forward
+                    X[dq_ref] = 0.0 if vd is None else (
+                        np.linalg.solve(J, vd) if J.shape[1] == 6 else np.linalg.lstsq(J, vd, rcond=None)[0])
                 return tick(M, b, J, Jdq, p, R, pd, Rd, z6 if vd is None else vd, z6 if ad is None else ad,
                             t, q, dq, P, B, G, X)
         else:
@@ -243,6 +253,8 @@ class BoundedNric:
                 crba(m, d, qs)
                 nle(m, d, qs, vs)
                 qd, dqd, ddqd = target
+                if ffr:
+                    X[dq_ref] = 0.0 if dqd is None else dqd
                 return tick(M, b, qd, zn if dqd is None else dqd, zn if ddqd is None else ddqd, t, q, dq, P, B, G, X)
         return call
 
