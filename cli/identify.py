@@ -47,6 +47,9 @@ def identify(
                                                          "or τ − RNEA along any motion with the base inertial "
                                                          "parameters identified too (auto: plateaus where enough)."),
     rate: Optional[float] = typer.Option(None, "--rate", min=1e-6, help="Sample rate [Hz] of a --log without a 't' column."),
+    control_rate: Optional[float] = typer.Option(
+        None, "--control-rate", min=1e-6, help="Control (and log) rate [Hz] of the simulated sweep: the plant's step "
+        "rate divided by a whole number (default: the plant's step rate, 4 kHz on the bundled Indy7)."),
     asymmetric: bool = typer.Option(False, "--asymmetric", help="Also fit the static model with its own parameters "
                                                                 "per direction (for fit-bound --model asymmetric)."),
     torque_constant: Optional[str] = typer.Option(
@@ -69,7 +72,7 @@ def identify(
         res = run_identification(robot, log=log, joints=wanted, pose=pose_arr, plant=plant, seed=seed,
                                  design=SweepDesign(n_speeds=speeds, v_min=v_min, plateau_s=plateau_s, centres=centres,
                                                     warmup=warmup),
-                                 method=method, asymmetric=asymmetric, rate=rate, torque_constant=torque_constant, workers=workers, out=out,
+                                 method=method, asymmetric=asymmetric, rate=rate, control_rate=control_rate, torque_constant=torque_constant, workers=workers, out=out,
                                  overwrite=overwrite, explain=explain,
                                  progress=lambda joint, label, done, total: bar(joint, done, total, label),
                                  status=show.status)

@@ -92,3 +92,32 @@ def test_gains_for_rate_pass_the_check(robot, rb, rate):
         warnings.simplefilter("error")
         for q in np.random.default_rng(1).uniform(-2, 2, (16, 6)):
             BoundedNric(robot, new, space="task").reset(q, np.zeros(6))
+
+
+def test_identify_control_rate_is_checked_and_kept_apart_from_the_log_rate(tmp_path, capsys):
+    """`identify --control-rate` must divide the plant's step rate (3 kHz on the 4 kHz plant: one
+    line, exit 2, nothing written) and is refused with --log (whose rate is --rate)."""
+    out = tmp_path / "id"
+    code = run_guarded(app, ["identify", "--joints", "joint5", "--control-rate", "3000", "--out", str(out)])
+    err = capsys.readouterr()
+    assert code == 2 and "control_rate_hz = 3000 Hz" in err.err + err.out and "Traceback" not in err.err + err.out
+    assert not out.exists()
+    log = tmp_path / "log.csv"
+    log.write_text("q_joint5,dq_joint5,tau_joint5\n0,0,0\n")
+    code = run_guarded(app, ["identify", "--log", str(log), "--control-rate", "2000", "--out", str(out)])
+    err = capsys.readouterr()
+    assert code == 2 and "--control-rate is for the simulated sweep" in err.err + err.out
+    assert not out.exists()
+
+
+def test_identify_sweep_runs_at_the_control_rate(robot):
+    """The sweep's loop and log run at the asked rate (2 kHz: 0.5 ms samples) with gains that
+    pass the sampled-damper rule at that rate."""
+    from bcfe_tools.identify.design import SweepDesign
+    from bcfe_tools.identify.sweep import run_sweeps
+
+    log = run_sweeps(robot, load_profile("indy7_default"), ["joint5"],
+                     SweepDesign(n_speeds=2, plateau_s=0.3, centres=1), seed=0, workers=1, rate_hz=2000.0)
+    assert np.allclose(np.diff(log.t[:100]), 5e-4)
+    K = gains_for_rate(np.array([1e4]), np.inf, np.array([0.1]), 250.0)
+    assert K[0] * (1 / 250.0) / 0.1 == pytest.approx(0.8)

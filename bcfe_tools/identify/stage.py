@@ -160,7 +160,7 @@ def parse_torque_constants(text: str | None, rob) -> dict[str, tuple[float, str]
 def run_identification(robot: str = "indy7", *, log: str | Path | None = None, joints: Sequence[str] | None = None,
                        pose=None, plant: str | None = None, design: SweepDesign | None = None, seed: int = 0,
                        method: str = "auto", asymmetric: bool = False, rate: float | None = None,
-                       torque_constant: str | None = None,
+                       control_rate: float | None = None, torque_constant: str | None = None,
                        workers: int = 2,
                        out: str | Path | None = None, overwrite: bool = False, explain: bool = False, root=None,
                        progress: SweepProgress | None = None, status: Status | None = None) -> IdentifyResult:
@@ -177,6 +177,9 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
         method: ``auto``, ``plateaus`` or ``trajectory`` (:func:`~.pipeline.identify_log`).
         asymmetric: also fit the per-direction static model (``fit-bound --model asymmetric``).
         rate: sample rate [Hz] of a log without a ``t`` column.
+        control_rate: the simulated sweep's control (and log) rate [Hz]: the plant steps a
+            whole number of its ``dt`` per period (ConfigError otherwise); None: the plant's
+            own step rate (4 kHz on the bundled Indy7 profiles).
         torque_constant: for ``i_<joint>`` current columns, "K_t" or "joint=K_t[:motor|:joint],…"
             [N m/A] (:func:`parse_torque_constants`).
         workers: processes for the sweeps and fits (≥ 1).
@@ -208,6 +211,9 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
     if log is not None:
         from bcfe_tools.identify.log import read_log
 
+        if control_rate is not None:
+            raise RunError("--control-rate is for the simulated sweep; a --log is fitted at its own sample rate "
+                           "(its 't' column, or --rate)")
         data = read_log(log, rob, rate=rate, torque_constant=parse_torque_constants(torque_constant, rob))
         if wanted is not None:
             missing = [j for j in wanted if j not in data.joints]
@@ -217,7 +223,7 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
         source, run_seed = "log", None
     else:
         if rate is not None:
-            raise RunError("--rate is for a --log without a 't' column")
+            raise RunError("--rate is for a --log without a 't' column (the simulated sweep's rate is --control-rate)")
         from bcfe_tools.identify.sweep import run_sweeps
         from bcfe_tools.plant import load_profile
 
@@ -228,7 +234,7 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
         names = [n for n in rob.joint_names if wanted is None or n in wanted]
         t0 = time.perf_counter()
         data = run_sweeps(rob, profile, names, design or SweepDesign(), seed, workers=workers, pose=pose_arr,
-                          progress=progress)
+                          progress=progress, rate_hz=control_rate)
         timings["simulation"] = time.perf_counter() - t0
         source, run_seed = "sim", seed
     fit_log = data if wanted is None else Log(t=data.t, joints={j: data.joints[j] for j in wanted}, source=data.source)

@@ -18,6 +18,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from bcfe_tools.control.checks import gains_for_rate
 from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.identify.design import (Reference, SweepDesign, centre_offsets, plateau_reference, return_move,
                                         torque_ramp, warmup_reference)
@@ -185,6 +186,9 @@ def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np
     # the floor stops at KD_FLOOR_DT J/dt, inside the sampled loop's limit 2 J/dt (URDF arms
     # without rotor inertia: the Panda's last joint has J = 0.007 kg m²)
     kd = np.maximum(3 * J * w, np.minimum(3 * KD_INERTIA_FLOOR * w, KD_FLOOR_DT * J / dt))
+    # a slow control rate caps the damper: dt·Kd/J ≤ 0.8 keeps its sampled pole real and
+    # positive (the NRIC rule, with 1/γ² = 0); unchanged at ≥ 1 kHz with the default bandwidth
+    kd = gains_for_rate(kd, np.inf, J, 1.0 / dt)
     kd_base = kd[k]
     ki = J[k] * w ** 3
     ref, centres = joint_reference(robot, rb, k, pose, design, dt)
