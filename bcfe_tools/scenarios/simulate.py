@@ -21,9 +21,9 @@ from bcfe_tools.scenarios.base import Setup
 from bcfe_tools.scenarios.trace import RunSpec, Trace
 
 #: Velocity the friction feed-forward is evaluated at. "nominal" (q̇_n of the nominal plant)
-#: rather than the controller's default "measured": with the differenced, filtered encoder
-#: velocity the smoothed Coulomb term flips sign on velocity noise at rest and drives a
-#: ~15 Hz, ±12 N m limit cycle of joint0 in these scenarios (docs/scenarios.md).
+#: rather than the controller's default "measured": chosen when the measured velocity made
+#: joint0 hunt on the noise-free 1 kHz plant; at 4 kHz with drive noise it keeps the lower
+#: Exp2 plate force and the smoother command (measured, reference: docs/control.md).
 FF_VELOCITY = "nominal"
 
 
