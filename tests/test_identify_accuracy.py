@@ -29,9 +29,11 @@ TOL = {"Fc": 0.05, "Fs": 0.05, "sigma2": 0.05, "vs": 0.20, "sigma0": 0.30}
 DATA = Path(__file__).parent / "data"
 JOINTS = [f"joint{i}" for i in range(6)]
 KNOWN: dict[tuple[str, str], str] = {  # measured misses as (profile, joint) -> reason: strict xfail
-    ("indy7_alt", "joint0"): "with the drive's current-loop ripple on the applied torque (drive.torque_noise: "
-                             "0.43 N m sigma per 0.25 ms plant step on joint0) alt joint0's Fs comes out -6.3 % "
-                             "(Fc +2.7 %, sigma2 -2.6 %, vs +19.7 %): 1.3 points past the 5 % target",
+    ("indy7_alt", "joint0"): "the default 1.2 s low-speed plateaus are too short for alt joint0 (J 1.4 kg m^2, "
+                             "sigma2 120 N m s/rad): its Stribeck hump comes out flattened, Fs -6.0/-7.2 % and vs "
+                             "+19/+24 % (joint0 alone, seeds 1/0), -4.8 % without the drive noise; with --plateau-s "
+                             "3.6 Fs is -3.4/-2.8 % and vs +8/+5 % (docs/identify.md); the default plateau is kept "
+                             "for the sweep's run time",
 }
 # (alt joint4's stick-slip at low speed is handled by the sweep's damping check)
 
