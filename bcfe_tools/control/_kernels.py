@@ -363,9 +363,7 @@ def tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, t, q, dq, P, B, G, X):
     (:mod:`~bcfe_tools.control.plausibility`, limits in the P_LIMITS rows): an implausible
     one returns its code before anything is computed or changed.
     """
-    if not math.isfinite(t):
-        return PL.NON_FINITE
-    code = PL.measurement_code(q, dq, P[P_LIMITS:P_LIMITS + 3])
+    code = PL.tick_input_code(t, q, dq, P[P_LIMITS:P_LIMITS + 3])
     if code != PL.OK:
         return code
     code = PL.task_target_code(pd, Rd, vd, ad)
@@ -385,9 +383,7 @@ def tick_joint(M, b, qd, dqd, ddqd, t, q, dq, P, B, G, X):
     """One joint-space tick (eq. 7 then :func:`finish`), after the plausibility checks of
     :func:`tick_task` (the joint-space target against the measurement's range rule)."""
     L = P[P_LIMITS:P_LIMITS + 3]
-    if not math.isfinite(t):
-        return PL.NON_FINITE
-    code = PL.measurement_code(q, dq, L)
+    code = PL.tick_input_code(t, q, dq, L)
     if code != PL.OK:
         return code
     code = PL.joint_target_code(qd, dqd, ddqd, L)

@@ -51,6 +51,15 @@ def measurement_code(q, dq, L):
 
 
 @njit(cache=True)
+def tick_input_code(t, q, dq, L):
+    """OK or the code of an implausible tick input: time t [s] not finite (NON_FINITE), else
+    :func:`measurement_code` of q [rad], q̇ [rad/s]."""
+    if not math.isfinite(t):
+        return NON_FINITE
+    return measurement_code(q, dq, L)
+
+
+@njit(cache=True)
 def task_target_code(p, R, v, a):
     """OK or TARGET for a task-space target p [m] (3,), R (3, 3), v [m/s, rad/s] (6,), a (6,)."""
     s = 0.0

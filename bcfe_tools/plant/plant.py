@@ -164,6 +164,7 @@ class Plant:
         if self._tcp_site >= 0:  # live views of the TCP site's pose (tcp_pose)
             self._site_p, self._site_R = d.site_xpos[self._tcp_site], d.site_xmat[self._tcp_site].reshape(3, 3)
         self._f6 = np.zeros(6)
+        self._jac3 = np.zeros((3, self.model.nv))  # point Jacobian buffer (port_power)
         if self._push is not None:
             if self._tcp_site < 0:
                 raise ProfileError(f"{robot.path}: a push needs a TCP site named '{robot.tcp_frame}'")
@@ -367,9 +368,8 @@ class Plant:
         self._port_tick = self._tick
         plate = tangential = push = 0.0
         gid = self._plate_geom
+        f6, jac = self._f6, self._jac3
         if gid >= 0 and d.ncon:
-            f6 = np.zeros(6)
-            jac = np.zeros((3, m.nv))
             for i in range(d.ncon):
                 c = d.contact[i]
                 if c.geom1 == gid:
@@ -387,7 +387,6 @@ class Plant:
                 plate += pw
                 tangential += pw - sign * float(f6[0]) * vn
         if self._push is not None and self._push_force.any():
-            jac = np.zeros((3, m.nv))
             mujoco.mj_jacSite(m, d, jac, None, self._tcp_site)
             push = float(self._push_force @ (jac @ v))
         return plate, tangential, push
