@@ -2,10 +2,14 @@
 plant profile. Session-scoped: each is built once (they are read-only in tests)."""
 from __future__ import annotations
 
-import pytest
+import blas_kernels
 
-from bcfe_tools.dynamics import RigidBody
-from bcfe_tools.robot import load_robot
+blas_kernels.pin()  # before numpy loads: the same OpenBLAS kernels on every CPU (tests/blas_kernels.py)
+
+import pytest  # noqa: E402
+
+from bcfe_tools.dynamics import RigidBody  # noqa: E402
+from bcfe_tools.robot import load_robot  # noqa: E402
 
 
 @pytest.fixture(scope="session")

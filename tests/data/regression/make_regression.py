@@ -17,6 +17,10 @@ import tempfile
 from pathlib import Path
 
 EXPECTED = Path(__file__).with_name("expected.json")
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # tests/: blas_kernels
+import blas_kernels  # noqa: E402
+
+blas_kernels.pin()  # the same OpenBLAS kernels on every CPU, before numpy loads
 
 IDENTIFY = ["--joints", "joint3,joint5", "--speeds", "6", "--plateau-s", "0.6", "--centres", "1",
             "--workers", "1", "--seed", "1"]
@@ -81,7 +85,7 @@ def chain() -> dict:
     """Run the whole chain in a temporary folder; the numbers, without wall-clock figures."""
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        doc = {"identify": identify(tmp / "identify")}
+        doc = {"blas_cores": blas_kernels.core_names(), "identify": identify(tmp / "identify")}
         doc["fit_bound"] = fit_bound(tmp / "identify", tmp / "fit-bound")
         doc["run"] = {name: run(tmp / "fit-bound" / "bcfe.toml", scenario, options, tmp / f"run-{name}")
                       for name, scenario, options in RUNS}
