@@ -8,9 +8,13 @@ Prints, per joint: the excited speed range (REVERSAL_SPEED to the 99th percentil
 the largest relative difference of the static friction curve over that range, with the true
 and with the perturbed model (targets 5 % and 10 %), against three references from the same
 sweep (A: its static curve; B: its static model refitted to the plateaus inside the range;
-C: its plateau means inside the range; docs/identify.md section 6 says why), and the
-trajectory fit's inertial correction and condition number. The sweep identification is run
-once (default design, all joints) unless --sweep-dir names an existing identify folder.
+C: its plateau means inside the range; D: its LuGre steady-state curve, the Stribeck curve
+plus viscous that fits its plateaus best; docs/identify.md section 6 says why), the floor
+of D (the smallest such difference any curve of the static model can have to D over the
+range: what the static model's shape allows), and the trajectory fit's inertial correction
+and condition number. The sweep identification is run once (default design, all joints)
+unless --sweep-dir names an existing identify folder; --plant runs both experiments on
+another profile (e.g. one with effects switched off).
 """
 from __future__ import annotations
 
@@ -20,6 +24,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from bcfe_tools.identify.trajectory import LOAD_SPAN
 
 
 def perturbed_model(robot, rel: float, seed: int):
@@ -45,6 +51,45 @@ def curve_error(p_traj: dict, p_ref: dict, lo: float, hi: float) -> float:
     a = static_friction(v, p_traj["Fc"], p_traj["Fv1"], p_traj["Fv2"])
     b = static_friction(v, p_ref["Fc"], p_ref["Fv1"], p_ref["Fv2"])
     return float(np.max(np.abs(a - b) / np.abs(b)))
+
+
+def lugre_steady_curve(p: dict, v: np.ndarray) -> np.ndarray:
+    """The LuGre steady state sign(v)[Fc + (Fs − Fc) exp(−(v/vs)²)] + σ2 v [N m] at v [rad/s]."""
+    return np.sign(v) * (p["Fc"] + (p["Fs"] - p["Fc"]) * np.exp(-(v / p["vs"]) ** 2)) + p["sigma2"] * v
+
+
+def curve_error_d(p_traj: dict, p_lugre: dict, lo: float, hi: float) -> float:
+    """max over |q̇| in [lo, hi] of |F_traj − D| / D, D the sweep's LuGre steady-state curve."""
+    from bcfe_tools.friction import static_friction
+
+    v = np.geomspace(lo, hi, 200)
+    d = lugre_steady_curve(p_lugre, v)
+    return float(np.max(np.abs(static_friction(v, p_traj["Fc"], p_traj["Fv1"], p_traj["Fv2"]) - d) / d))
+
+
+def static_floor(p_lugre: dict, lo: float, hi: float) -> float:
+    """min over the static model's parameters of max over [lo, hi] of |F_static − D| / D: how
+    close any curve Fc + Fv1 (1 − exp(−v/Fv2)) can come to D (Chebyshev fit: a linear program
+    in Fc, Fv1 for each Fv2 of a grid, refined around the best)."""
+    from scipy.optimize import linprog
+
+    v = np.geomspace(lo, hi, 200)
+    d = lugre_steady_curve(p_lugre, v)
+
+    def minimax(fv2: float) -> float:
+        e = 1 - np.exp(-v / fv2)
+        # variables Fc, Fv1, t: minimise t with |Fc + Fv1 e − d| ≤ t d
+        a = np.column_stack([np.ones_like(v), e, -d])
+        b = np.column_stack([-np.ones_like(v), -e, -d])
+        r = linprog([0, 0, 1], A_ub=np.vstack([a, b]), b_ub=np.concatenate([d, -d]),
+                    bounds=[(None, None), (0, None), (0, None)], method="highs")
+        return float(r.fun) if r.status == 0 else np.inf
+
+    grid = np.geomspace(0.2 * lo, 1e3 * hi, 60)
+    vals = [minimax(f) for f in grid]
+    k = int(np.argmin(vals))
+    fine = np.geomspace(grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)], 40)
+    return float(min(vals[k], *(minimax(f) for f in fine)))
 
 
 def refit_in_range(ref: dict, lo: float, hi: float, name: str) -> dict:
@@ -83,6 +128,11 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--sweep-dir", type=Path, default=None)
     ap.add_argument("--joints", default=None, help="comma-separated subset (default: all)")
+    ap.add_argument("--no-load-variant", action="store_true",
+                    help="skip the variant with the load-dependent Coulomb term (half the fits)")
+    ap.add_argument("--plant", default="indy7_default",
+                    help="plant profile of both experiments (bundled name or .toml; e.g. one with effects switched "
+                         "off, to measure what they contribute)")
     args = ap.parse_args()
 
     from bcfe_cli._common import run_guarded
@@ -94,15 +144,15 @@ def main() -> None:
     from bcfe_tools.robot import load_robot
 
     robot = load_robot("indy7")
-    profile = load_profile("indy7_default")
+    profile = load_profile(args.plant)
     names = list(robot.joint_names) if args.joints is None else args.joints.split(",")
     sweep_dir = args.sweep_dir
     if sweep_dir is None or not (sweep_dir / "identification.json").is_file():
         sweep_dir = sweep_dir or Path("runs") / "bench_trajectory" / "sweep"
         t0 = time.perf_counter()
-        code = run_guarded(app, ["identify", "--seed", str(args.seed), "--joints", ",".join(names),
-                                 "--out", str(sweep_dir), "--overwrite"] if _has_overwrite() else
-                           ["identify", "--seed", str(args.seed), "--joints", ",".join(names), "--out", str(sweep_dir)])
+        cmd = ["identify", "--seed", str(args.seed), "--joints", ",".join(names), "--plant", args.plant,
+               "--out", str(sweep_dir)]
+        code = run_guarded(app, cmd + ["--overwrite"] if _has_overwrite() else cmd)
         if code != 0:
             raise SystemExit(f"sweep identification failed ({code})")
         print(f"sweeps: {time.perf_counter() - t0:.0f} s")
@@ -111,34 +161,55 @@ def main() -> None:
     log = run_excitation(robot, profile, Excitation(duration=args.duration, seed=args.seed), seed=args.seed)
     log = Log(t=log.t, joints={n: log.joints[n] for n in names})
     print(f"excitation: {args.duration:g} s simulated in {time.perf_counter() - t0:.0f} s")
-    rows = {}
-    reports = {}
-    for label, model in (("true", None), ("perturbed", perturbed_model(robot, 0.2, args.seed))):
-        t0 = time.perf_counter()
-        joints, rep = identify_trajectory(log, robot, model=model)
-        reports[label] = (rep, time.perf_counter() - t0)
-        for n in names:
-            dq = np.abs(log.joints[n].dq)
-            lo, hi = REVERSAL_SPEED, float(np.percentile(dq, 99))
-            pt = joints[n].static.params
-            rows.setdefault(n, {"range": (lo, hi)})[label] = (
-                curve_error(pt, ref[n]["static"], lo, hi), pt,
-                curve_error(pt, refit_in_range(ref[n], lo, hi, n), lo, hi), plateau_error(pt, ref[n], lo, hi))
-    print("\nstatic friction curve of trajectory mode vs the plateau sweeps of the same plant, max relative "
+    perturbed = perturbed_model(robot, 0.2, args.seed)
+    variants = [(False, "without a load term (the default)")]
+    if not args.no_load_variant:
+        variants.append((True, "with the load-dependent Coulomb term (load_coulomb=True: static model at zero load)"))
+    verdicts = []
+    for load, title in variants:
+        rows = {}
+        reports = {}
+        for label, model in (("true", None), ("perturbed", perturbed)):
+            t0 = time.perf_counter()
+            joints, rep = identify_trajectory(log, robot, model=model, load_coulomb=load)
+            reports[label] = (rep, time.perf_counter() - t0)
+            for n in names:
+                dq = np.abs(log.joints[n].dq)
+                lo, hi = REVERSAL_SPEED, float(np.percentile(dq, 99))
+                pt = joints[n].static.params
+                rows.setdefault(n, {"range": (lo, hi)})[label] = (
+                    curve_error(pt, ref[n]["static"], lo, hi), pt,
+                    curve_error(pt, refit_in_range(ref[n], lo, hi, n), lo, hi), plateau_error(pt, ref[n], lo, hi),
+                    curve_error_d(pt, ref[n]["lugre_steady"], lo, hi))
+                rows[n].setdefault("floor", static_floor(ref[n]["lugre_steady"], lo, hi))
+        verdicts.append((title, print_table(title, names, rows, ref, reports)))
+    print()
+    for title, met in verdicts:
+        for key in "ABCD":
+            print(f"{title}: targets against {key}:", "met on every joint" if met[key] else "NOT met on every joint")
+
+
+def print_table(title: str, names: list[str], rows: dict, ref: dict, reports: dict) -> dict[str, bool]:
+    """Print one variant's table, parameters and fit reports; return reference → targets met."""
+    print(f"\n=== trajectory mode {title}")
+    print("static friction curve of trajectory mode vs the plateau sweeps of the same plant, max relative "
           "difference [%] over the excited speed range (targets: 5 % true model, 10 % ±20 % model)")
     print("  A: vs the sweep's static curve (fitted to all its plateaus, 0.005 rad/s up)")
     print("  B: vs the sweep's static model refitted to its plateaus inside the range")
     print("  C: vs the sweep's plateau means inside the range (model-free; mean over repeats and centres)")
+    print("  D: vs the sweep's LuGre steady-state curve (Stribeck + viscous, fitted to all its plateaus)")
+    print("  floor D: the smallest difference to D any static-model curve has over the range")
     print(f"{'joint':8} {'|q̇| range [rad/s]':>20} {'A true':>7} {'A ±20%':>7} {'B true':>7} {'B ±20%':>7} "
-          f"{'C true':>7} {'C ±20%':>7}")
-    met = {"A": True, "B": True, "C": True}
+          f"{'C true':>7} {'C ±20%':>7} {'D true':>7} {'D ±20%':>7} {'floor D':>8}")
+    met = {"A": True, "B": True, "C": True, "D": True}
     for n in names:
         r = rows[n]
         t, p = r["true"], r["perturbed"]
-        for key, k in (("A", 0), ("B", 2), ("C", 3)):
+        for key, k in (("A", 0), ("B", 2), ("C", 3), ("D", 4)):
             met[key] &= t[k] <= 0.05 and p[k] <= 0.10
         print(f"{n:8} {r['range'][0]:9.3g} – {r['range'][1]:<8.3g} {100 * t[0]:7.1f} {100 * p[0]:7.1f} "
-              f"{100 * t[2]:7.1f} {100 * p[2]:7.1f} {100 * t[3]:7.1f} {100 * p[3]:7.1f}")
+              f"{100 * t[2]:7.1f} {100 * p[2]:7.1f} {100 * t[3]:7.1f} {100 * p[3]:7.1f} "
+              f"{100 * t[4]:7.1f} {100 * p[4]:7.1f} {100 * r['floor']:8.1f}")
     print("\nFc, Fv1, Fv2 [N m, N m, rad/s]: sweep | trajectory (true) | trajectory (perturbed)")
     for n in names:
         f = lambda p: f"{p['Fc']:.3g}, {p['Fv1']:.3g}, {p['Fv2']:.3g}"  # noqa: E731
@@ -157,8 +228,12 @@ def main() -> None:
             print("  weighted fit RMS [N m], unconstrained → consistent: " + ", ".join(
                 f"{k} {rep.fit_rms_unconstrained[k]:.4g} → {rep.fit_rms[k]:.4g} "
                 f"({100 * (rep.fit_rms[k] / rep.fit_rms_unconstrained[k] - 1):+.1f} %)" for k in rep.fit_rms))
-    for key in "ABC":
-        print(f"targets against {key}:", "met on every joint" if met[key] else "NOT met on every joint")
+        if rep.load_coulomb:
+            print("  load-dependent Coulomb k [-] (± standard error): " + (", ".join(
+                f"{k} {v:.4f} ± {rep.load_coeff_stderr[k]:.4f}" for k, v in rep.load_coeff.items()) or "none fitted")
+                  + f"; not fitted (|τ_L| spans < {LOAD_SPAN:g} N m): "
+                  + (", ".join(k for k in rep.fit_rms if k not in rep.load_coeff) or "none"))
+    return met
 
 
 def _has_overwrite() -> bool:

@@ -42,3 +42,43 @@ def test_perturbed_model_gives_the_plant_friction(robot, profile, excitation):
     assert rep.n_base < rep.n_standard and np.isfinite(rep.condition) and rep.condition < 1e4
     assert max(rep.correction_rms.values()) > 0.1  # the 20 % error in the prior is corrected
     assert rep.enforced and not rep.problems  # physically consistent inertial parameters (enforced)
+
+
+def test_load_start_recovers_a_load_coefficient():
+    """The linear start of the load-dependent Coulomb term (stage 8) recovers k from samples
+    of a static model plus k sign(v)|τ_L| + b with noise, and clips a negative k to 0."""
+    from bcfe_tools.identify.trajectory import _load_start
+
+    rng = np.random.default_rng(3)
+    v = rng.uniform(0.03, 1.0, 4000) * rng.choice([-1, 1], 4000)
+    tl = 30 * np.abs(np.sin(np.linspace(0, 40, 4000)))  # [N m] a varying load
+    lc = np.sign(v) * tl
+    base = static_friction(v, 10.0, 200.0, 20.0) + 0.1
+    w = np.ones_like(v)
+    f = base + 0.02 * lc + rng.normal(0, 0.05, v.size)
+    assert _load_start(v, f, lc, w) == pytest.approx(0.02, abs=0.002)
+    assert _load_start(v, base - 0.01 * lc, lc, w) == 0.0
+
+
+def test_load_coulomb_fits_loaded_joints_at_zero_load(robot, profile, excitation):
+    """load_coulomb=True: k is fitted (≥ 0, finite standard error, in the report and in
+    static.extra) for the joints whose link-side load varies (not for joint5, which carries
+    almost none); the gravity-loaded joint1's zero-load Coulomb level is below the default
+    fit's, and every static curve stays within 15 % of the plant's nominal friction."""
+    from bcfe_tools.identify.trajectory import REVERSAL_SPEED, identify_trajectory
+
+    plain, _ = identify_trajectory(excitation, robot)
+    joints, rep = identify_trajectory(excitation, robot, load_coulomb=True)
+    assert rep.load_coulomb and "joint1" in rep.load_coeff and "joint5" not in rep.load_coeff
+    for name, k in rep.load_coeff.items():
+        assert k >= 0 and np.isfinite(rep.load_coeff_stderr[name])
+        assert joints[name].static.extra["load_coeff"] == k
+    assert rep.as_dict()["load_dependent_coulomb"]["coeff"] == rep.load_coeff
+    assert rep.load_coeff["joint1"] > 0
+    assert joints["joint1"].static.params["Fc"] < plain["joint1"].static.params["Fc"]
+    for name, ji in joints.items():
+        tr = profile.joints[name]
+        v = np.geomspace(REVERSAL_SPEED, float(np.percentile(np.abs(excitation.joints[name].dq), 99)), 50)
+        want = lugre_steady_state(v, tr.Fc, tr.Fs, tr.vs, tr.sigma2)
+        got = static_friction(v, **ji.static.params)
+        assert np.max(np.abs(got - want) / want) < 0.15, name

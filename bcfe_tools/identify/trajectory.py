@@ -29,7 +29,14 @@ torque row of eq. (1) with friction, τ = Y(q, q̇, q̈) φ + τ_f(q̇) + b, is 
    standard parameters nearest the prior with those base parameters checked for physical
    consistency (:func:`.regressor.physical_consistency`);
 7. with ``asymmetric``, the per-direction static model fitted to each direction's samples
-   τ − Y_B β with the same weights (:func:`.asymmetric.fit_asymmetric_samples`).
+   τ − Y_B β with the same weights (:func:`.asymmetric.fit_asymmetric_samples`);
+8. with ``load_coulomb``, a load-dependent Coulomb term k sign(q̇) |τ_L| per joint in every
+   friction fit (Coulomb friction of a reducer grows with the torque it transmits), τ_L the
+   link-side rigid-body torque of the prior model along the filtered motion (Y φ_prior
+   without the armatures), for joints whose |τ_L| spans at least ``LOAD_SPAN`` over the
+   used samples; k ≥ 0 is fitted with the static model (a weighted linear least squares
+   on a log grid of Fv2 for its start, then alternated with the static fit), and the
+   static model is the friction at zero load (the condition of the upright plateau sweeps).
 
 The plant is never used: q, q̇, τ of the log and the robot model (the prior) only.
 """
@@ -55,6 +62,8 @@ REVERSAL_SPEED = 0.03  # [rad/s] slower samples carry no weight
 ITERATIONS = 2
 N_BINS = 12  # velocity bins per direction for the curve's points (plots, LuGre's steady fit)
 MIN_SAMPLES = 200  # weighted samples per joint
+LOAD_SPAN = 1.0  # [N m] |τ_L| must span this (5th to 95th percentile) for the load-dependent Coulomb term
+LOAD_ALTERNATIONS = 2  # static fit ↔ load coefficient, after the linear start
 
 
 @dataclass(frozen=True)
@@ -73,6 +82,9 @@ class InertialReport:
         unconstrained β's completion; fit_rms_unconstrained: joint → the weighted RMS residual
         [N m] with the unconstrained β (compare ``fit_rms``: the cost of consistency);
         consistency_status: IPOPT's status of the consistent fit.
+        load_coeff, load_coeff_stderr: joint → the load-dependent Coulomb coefficient k [-]
+            and its standard error, for the joints it was fitted for (``load_coulomb``);
+            load_coulomb: whether it was asked for.
     """
 
     n_standard: int
@@ -87,6 +99,9 @@ class InertialReport:
     unconstrained_problems: list[str] = field(default_factory=list)
     fit_rms_unconstrained: dict[str, float] = field(default_factory=dict)
     consistency_status: str = ""
+    load_coulomb: bool = False
+    load_coeff: dict[str, float] = field(default_factory=dict)
+    load_coeff_stderr: dict[str, float] = field(default_factory=dict)
 
     def as_dict(self) -> dict:
         return {"n_standard_parameters": self.n_standard, "n_base_parameters": self.n_base,
@@ -96,7 +111,11 @@ class InertialReport:
                 "physically_consistent": not self.problems, "consistency_problems": list(self.problems),
                 "consistency_enforced": self.enforced, "consistency_solver_status": self.consistency_status,
                 "unconstrained_consistency_problems": list(self.unconstrained_problems),
-                "fit_rms_unconstrained": self.fit_rms_unconstrained}
+                "fit_rms_unconstrained": self.fit_rms_unconstrained,
+                "load_dependent_coulomb": {"fitted": self.load_coulomb, "coeff": self.load_coeff,
+                                           "stderr": self.load_coeff_stderr,
+                                           "law": "Fc + k |tau_L|, tau_L the link-side rigid-body torque; "
+                                                  "static parameters at zero load"}}
 
 
 @dataclass(frozen=True)
@@ -187,8 +206,23 @@ def _static_torque(v: np.ndarray, p: dict, b: float) -> np.ndarray:
     return MODELS["static"].steady_state(v, p) + b
 
 
+def _load_start(v: np.ndarray, r: np.ndarray, lc: np.ndarray, w: np.ndarray) -> float:
+    """k ≥ 0 of the weighted linear least squares r ≈ Fc sign(v) + Fv1 sign(v)(1 − e^{−|v|/Fv2}) + b + k lc
+    over a log grid of Fv2 (the best kept): the start of the load coefficient."""
+    sw = np.sqrt(w)
+    sg, av = np.sign(v), np.abs(v)
+    best = (np.inf, 0.0)
+    for fv2 in np.geomspace(0.2 * av.min(), 20 * av.max(), 60):
+        A = np.column_stack([sg, sg * -np.expm1(-av / fv2), np.ones_like(v), lc]) * sw[:, None]
+        x, *_ = np.linalg.lstsq(A, r * sw, rcond=None)
+        rr = float(np.sum((A @ x - r * sw) ** 2))
+        if rr < best[0]:
+            best = (rr, float(x[3]))
+    return max(best[1], 0.0)
+
+
 def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=None, asymmetric: bool = False,
-                        consistent: bool = True):
+                        consistent: bool = True, load_coulomb: bool = False):
     """Identify friction of every logged joint and the base inertial parameters from ``log``.
 
     Args:
@@ -201,6 +235,8 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
             samples (:func:`.asymmetric.fit_asymmetric_samples`).
         consistent: enforce physical consistency (stage 5 of the module docstring); False:
             the unconstrained base parameters, only checked.
+        load_coulomb: fit a load-dependent Coulomb term (stage 8); the static models are
+            then the friction at zero load, k in the report and in ``static.extra``.
 
     Returns (joints: name → JointIdentification, report: :class:`InertialReport`).
     """
@@ -230,7 +266,21 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
             raise FitError(f"joint '{nm}', trajectory mode: only {int(moving[i::m].sum())} samples faster than "
                            f"{REVERSAL_SPEED:g} rad/s at {RATE_HZ:g} Hz (at least {MIN_SAMPLES}); move the joint more")
     spread = P.ddq_spread[:, P.logged].reshape(T * m)
+    # stage 8: sign(q̇)|τ_L| per joint, τ_L the prior model's link-side torque (no armatures)
+    load_cols: dict[str, np.ndarray] = {}
+    if load_coulomb:
+        tau_link = Y[:, : 10 * n] @ phi0[: 10 * n]
+        for i, nm in enumerate(names):
+            a = np.abs(tau_link[i::m])[moving[i::m]]
+            if float(np.percentile(a, 95) - np.percentile(a, 5)) >= LOAD_SPAN:
+                load_cols[nm] = np.sign(v_rows[i::m]) * np.abs(tau_link[i::m])
     F = _friction_columns(P.dq, P.logged)
+    if load_cols:
+        extra_cols = np.zeros((T * m, len(load_cols)))
+        for c, nm in enumerate(load_cols):
+            i = names.index(nm)
+            extra_cols[i::m, c] = load_cols[nm]
+        F = np.hstack([F, extra_cols])
     sigma = np.full(m, 1.0)
     w = moving.astype(float)
     A = np.hstack([YB, F])
@@ -246,15 +296,30 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
     cond = float(np.linalg.cond(A * np.sqrt(w)[:, None] / np.where(scale > 0, scale, 1.0)))
     beta = x[: YB.shape[1]]
     fits: dict[str, FitResult] = {}
+    loadk: dict[str, float] = {}
+
+    def load_part(i: int, nm: str) -> np.ndarray:
+        """k sign(q̇)|τ_L| of joint i over the log (zero without the term)."""
+        return loadk[nm] * load_cols[nm] if nm in load_cols else np.zeros(T)
 
     def friction_fits(beta):
         resid = y - YB @ beta  # friction + offset samples of every joint
         fr = np.zeros(T * m)
         for i, nm in enumerate(names):
             sel = moving[i::m]
-            fit = fit_static(v_rows[i::m][sel], resid[i::m][sel], nm, offset=True, weights=w[i::m][sel])
+            vi, ri, wi = v_rows[i::m][sel], resid[i::m][sel], w[i::m][sel]
+            if nm in load_cols:
+                lc = load_cols[nm][sel]
+                k = _load_start(vi, ri, lc, wi)
+                for _ in range(LOAD_ALTERNATIONS):
+                    fit = fit_static(vi, ri - k * lc, nm, offset=True, weights=wi)
+                    rest = ri - _static_torque(vi, fit.params, fit.extra.get("offset", 0.0))
+                    k = max(float(np.sum(wi * lc * rest) / max(np.sum(wi * lc * lc), 1e-300)), 0.0)
+                loadk[nm] = k
+                ri = ri - k * lc
+            fit = fit_static(vi, ri, nm, offset=True, weights=wi)
             fits[nm] = fit
-            fr[i::m] = _static_torque(v_rows[i::m], fit.params, fit.extra.get("offset", 0.0))
+            fr[i::m] = _static_torque(v_rows[i::m], fit.params, fit.extra.get("offset", 0.0)) + load_part(i, nm)
         return fr
 
     for _ in range(ITERATIONS):
@@ -275,14 +340,20 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
         fr = friction_fits(beta)
     # standard errors of everything from the joint Jacobian
     cols = [YB]
+    first = {}  # joint → its first column in J
+    at = YB.shape[1]
     for i, nm in enumerate(names):
-        D = np.zeros((T * m, 4))
-        D[i::m] = _static_columns(v_rows[i::m], fits[nm].params)
+        D = np.zeros((T * m, 5 if nm in load_cols else 4))
+        D[i::m, :4] = _static_columns(v_rows[i::m], fits[nm].params)
+        if nm in load_cols:
+            D[i::m, 4] = load_cols[nm]
         cols.append(D)
+        first[nm] = at
+        at += D.shape[1]
     J = np.hstack(cols) * np.sqrt(w)[:, None]
     fr = np.zeros(T * m)
     for i, nm in enumerate(names):
-        fr[i::m] = _static_torque(v_rows[i::m], fits[nm].params, fits[nm].extra.get("offset", 0.0))
+        fr[i::m] = _static_torque(v_rows[i::m], fits[nm].params, fits[nm].extra.get("offset", 0.0)) + load_part(i, nm)
     res = (y - YB @ beta - fr) * np.sqrt(w)
     se = propagated_stderr(covariance(J, res, dof=int(np.sum(w > 0)) - J.shape[1]))
     nb = YB.shape[1]
@@ -297,16 +368,19 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
         fit_rms[nm] = float(np.sqrt(np.sum(ri ** 2) / max(np.sum(wi), 1e-300)))
         corr_rms[nm] = float(np.sqrt(np.mean(corr[i::m][sel] ** 2)))
         prior_rms[nm] = float(np.sqrt(np.mean(prior_res[i::m][sel] ** 2)))
-        s4 = se[nb + 4 * i: nb + 4 * i + 4]
+        s4 = se[first[nm]: first[nm] + 4]
         f0 = fits[nm]
         extra = dict(f0.extra, offset_stderr=float(s4[3]), Fv2_at_bound=f0.extra.get("Fv2_at_bound", 0.0))
+        if nm in load_cols:
+            extra.update(load_coeff=loadk[nm], load_coeff_stderr=float(se[first[nm] + 4]))
         static = FitResult("static", f0.params, {"Fc": float(s4[0]), "Fv1": float(s4[1]), "Fv2": float(s4[2])},
                            fit_rms[nm], int(sel.sum()), f0.status, f0.iterations, extra=extra)
-        joints[nm] = _joint_result(JointIdentification, nm, P, i, m, y, YB, beta, static, w, robot)
+        joints[nm] = _joint_result(JointIdentification, nm, P, i, m, y, YB, beta, static, w, robot,
+                                   load_part(i, nm))
         if asymmetric:
             from bcfe_tools.identify.asymmetric import fit_asymmetric_samples
 
-            f_i = (y - YB @ beta)[i::m]
+            f_i = (y - YB @ beta)[i::m] - load_part(i, nm)
             joints[nm] = fit_asymmetric_samples(joints[nm], v_rows[i::m][sel], f_i[sel], w[i::m][sel])
     phi = cons.phi if cons is not None else phi_free
     report = InertialReport(n_standard=int(phi0.size), n_base=int(nb), condition=cond, correction_rms=corr_rms,
@@ -315,7 +389,9 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
                             problems=reg.physical_consistency(phi, n), enforced=cons is not None,
                             unconstrained_problems=free_problems,
                             fit_rms_unconstrained=rms_free if cons is not None else dict(fit_rms),
-                            consistency_status="" if cons is None else cons.status)
+                            consistency_status="" if cons is None else cons.status, load_coulomb=load_coulomb,
+                            load_coeff={nm: loadk[nm] for nm in load_cols},
+                            load_coeff_stderr={nm: float(se[first[nm] + 4]) for nm in load_cols})
     return joints, report
 
 
@@ -337,10 +413,13 @@ def _binned_points(v: np.ndarray, f: np.ndarray, w: np.ndarray) -> list[PlateauP
     return sorted(pts, key=lambda p: p.velocity)
 
 
-def _joint_result(JointIdentification, nm, P: Prepared, i, m, y, YB, beta, static: FitResult, w, robot):
+def _joint_result(JointIdentification, nm, P: Prepared, i, m, y, YB, beta, static: FitResult, w, robot,
+                  load: np.ndarray | None = None):
     k = P.logged[i]
     v = P.dq[:, k]
     f = y[i::m] - (YB @ beta)[i::m]  # friction + offset samples with the identified inertia
+    if load is not None:
+        f = f - load  # the load-dependent Coulomb part (stage 8): samples at zero load
     wi = w[i::m]
     b = float(static.extra.get("offset", 0.0))
     samples = FrictionSamples(t=P.t, q=P.q[:, k], dq=v, friction=f, temp=None)
