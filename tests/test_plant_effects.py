@@ -79,6 +79,48 @@ def test_coulomb_grows_with_load_torque(robot, rb):
     assert min(abs(x) for x in want) > jt.Fc + 0.5 * jt.load_coeff * 30  # the load is really there
 
 
+@pytest.mark.parametrize("arm, j, q0", [("ur5", 0, np.zeros(6)), ("indy7", 1, Q0)], ids=["ur5-base", "indy7-joint1"])
+def test_load_dependent_coulomb_stays_smooth_at_speed(arm, j, q0):
+    """At 0.8 × the velocity limit the load-dependent Coulomb adds only what the load asks for:
+    sliding friction within 0.1 N m of the same run without load dependence + k_load |g(q)| (the
+    link-side load at constant speed: gravity, none on the UR5's base), and no chatter.
+
+    Issue 11: fed back unlagged from the previous step, the friction → load → friction loop
+    limit-cycled at the 0.25 ms step (UR5 base at 2.5 rad/s: friction ±400 N m every 3 steps,
+    mean |τ_load| ~170 N m, sliding friction +3 N m, which the identification duly measured;
+    Indy7 joint1 at 2.1 rad/s: friction std 21 N m)."""
+    from bcfe_tools.dynamics import RigidBody
+    from bcfe_tools.robot import load_robot
+
+    robot = load_robot(arm)
+    rb = RigidBody(robot)
+    v = 0.8 * robot.velocity_limit[j]
+    J = rb.mass_matrix(q0).diagonal()
+    kp, kd = 400 * J, 40 * J
+    stats = []
+    for on in (True, False):
+        prof = load_profile(f"{arm}_default").with_effects(load_dependent_coulomb=on, ripple=False, thermal=False)
+        jt = prof.joints[robot.joint_names[j]]
+        plant = Plant(robot, prof, seed=0)
+        plant.reset(q0, np.where(np.arange(robot.n) == j, v, 0.0))
+        target, integ, f, load = q0.copy(), 0.0, [], []
+        for k in range(2000):                    # 0.5 s; the second half measured
+            q, dq = plant.true_q, plant.true_dq
+            g = rb.gravity(q)
+            target[j] = q0[j] + v * k * plant.dt
+            integ += (target[j] - q[j]) * plant.dt
+            tau = g + kp * (target - q) - kd * dq
+            tau[j] += jt.Fc + jt.sigma2 * v + kd[j] * v + 4000 * J[j] * integ
+            plant.step(tau)
+            if k >= 1000:
+                f.append(plant.friction_torque[j])
+                load.append(jt.load_coeff * abs(g[j]))
+        stats.append((np.mean(f), np.std(f), np.mean(load)))
+    (mean_on, std_on, extra), (mean_off, _, _) = stats
+    assert abs(mean_on - mean_off - extra) < 0.1
+    assert std_on < 1.0
+
+
 def test_motor_heats_to_the_thermal_steady_state(robot, rb):
     """Holding against gravity, the motor temperature rises to T_amb + R · c_cu · τ² (±2 %)."""
     prof = _only(thermal=True).with_joint("joint1", thermal_time_constant=1.0)

@@ -33,7 +33,8 @@ P_FC, P_FS, P_VS, P_S0, P_S1, P_S2 = 0, 1, 2, 3, 4, 5
 P_KLOAD, P_R1, P_PH1, P_R2, P_PH2 = 6, 7, 8, 9, 10
 P_ATC, P_ATV, P_TREF, P_RTH, P_ETH, P_CU, P_TAMB = 11, 12, 13, 14, 15, 16, 17
 P_EFF, P_ENC, P_ARM = 18, 19, 20
-NP = 21
+P_LOADB = 21   # per-step weight 1 − exp(−h/τ_lag) of the load torque's first-order lag [-]
+NP = 22
 
 # --- S rows: state per joint ---
 S_Z, S_T, S_LOAD, S_QMPREV, S_DQF = 0, 1, 2, 3, 4
@@ -153,8 +154,10 @@ def friction_post(P, F, S, qpos, qvel, qacc, noise, k, delay, sense, out):
             elif z < -zmax:
                 z = -zmax
             S[S_Z, i] = z
-            # link-side load carried by the reducer: τ_cmd − τ_f − J_rotor q̈ [N m]
-            S[S_LOAD, i] = S[S_TAUSAT, i] - tauf - P[P_ARM, i] * qacc[i]
+            # link-side load carried by the reducer, τ_cmd − τ_f − J_rotor q̈ [N m], through a
+            # first-order lag (exact update): the load-dependent Coulomb feeds back on the load it
+            # takes from the previous step, and unlagged that loop limit-cycles (issue 11)
+            S[S_LOAD, i] += P[P_LOADB, i] * (S[S_TAUSAT, i] - tauf - P[P_ARM, i] * qacc[i] - S[S_LOAD, i])
             if F[F_THERMAL] != 0.0:
                 u = S[S_TAUSAT, i]
                 power = abs(tauf * v1) + P[P_CU, i] * u * u                     # [W]

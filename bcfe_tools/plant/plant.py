@@ -20,6 +20,16 @@ from bcfe_tools.plant.scene import PLATE_NAME, Scene, build_model
 
 _NOISE_BLOCK = 4096  # control ticks of noise drawn at once
 
+#: time constant [s] of the first-order lag through which the load-dependent Coulomb sees the
+#: link-side load τ_load. Friction and load form a loop (τ_load = τ_sat − τ_f − J_rotor q̈, and
+#: τ_f grows with |τ_load|, through σ1 ż by up to k σ1/(σ0 h) per N m at high speed); fed back
+#: unlagged from the previous step it limit-cycled at the 0.25 ms step (UR5 base at 2.5 rad/s:
+#: ±400 N m of friction chatter every 3 steps, mean |τ_load| 160–200 N m instead of < 1, the
+#: sliding friction +3.3 N m; issue 11). With the lag the loop is stable while
+#: k σ1/(σ0 τ_lag) stays below ~4 (measured onset on that joint), so each joint's lag is the
+#: longer of this and 2 k σ1/σ0 (≤ 0.5 there).
+LOAD_LAG_S = 1e-3
+
 
 def plant_steps_per_period(profile: Profile, rate_hz: float | None) -> int:
     """Plant steps (profile ``dt`` each) in one control period of a ``rate_hz`` [Hz] loop.
@@ -123,6 +133,8 @@ class Plant:
             P[kern.P_ATC, i], P[kern.P_ATV, i] = jt.temp_coeff_coulomb, jt.temp_coeff_viscous
             P[kern.P_RTH, i], P[kern.P_CU, i] = jt.thermal_resistance, jt.copper_loss
             P[kern.P_ETH, i] = np.exp(-h / jt.thermal_time_constant)
+            lag = max(LOAD_LAG_S, 2.0 * P[kern.P_KLOAD, i] * jt.sigma1 / jt.sigma0)
+            P[kern.P_LOADB, i] = -np.expm1(-h / lag)
         P[kern.P_TREF] = profile.thermal.reference
         P[kern.P_TAMB] = profile.thermal.ambient
         P[kern.P_EFF] = robot.effort_limit
