@@ -9,7 +9,8 @@ truth (this script, like the accuracy tests, may read the profile):
   same model fitted (same code) to the noise-free true steady-state curve at the same
   plateau velocities (target ratio ≤ 1.5).
 
-    python benchmarks/bench_identify.py [--plant indy7_default] [--workers 2] [--seed 0]
+    python benchmarks/bench_identify.py [--robot indy7] [--plant indy7_default] [--workers 2] [--seed 0]
+    python benchmarks/bench_identify.py --robot ur5 --from DIR   # the table of an existing identify output
 """
 from __future__ import annotations
 
@@ -97,14 +98,24 @@ def print_table(rows: list[dict], title: str) -> bool:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--plant", default="indy7_default")
+    ap.add_argument("--robot", default="indy7")
+    ap.add_argument("--plant", default=None, help="plant profile (default: <robot>_default)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--from", dest="src", type=Path, default=None,
+                    help="compare this identify output folder's identification.json instead of running identify")
     args = ap.parse_args()
+    plant = args.plant or f"{args.robot}_default"
+    if args.src is not None:
+        doc = json.loads((args.src / "identification.json").read_text())
+        ok = print_table(accuracy(doc, load_profile(plant)), f"accuracy of {args.src} against {plant}")
+        print("plateaus: " + ", ".join(f"{n} {j['n_plateaus']}" for n, j in doc["joints"].items()))
+        print("all targets met" if ok else "some targets missed")
+        return
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "identify"
         t0 = time.perf_counter()
-        code = run_guarded(app, ["identify", "--plant", args.plant, "--workers", str(args.workers),
+        code = run_guarded(app, ["identify", "--robot", args.robot, "--plant", plant, "--workers", str(args.workers),
                                  "--seed", str(args.seed), "--out", str(out)])
         wall = time.perf_counter() - t0
         if code != 0:
@@ -112,7 +123,7 @@ def main() -> None:
         doc = json.loads((out / "identification.json").read_text())
         fit_times = time_fits(out / "log.parquet", doc)
     t = doc["timings_s"]
-    print(f"bcfe identify --plant {args.plant} --workers {args.workers}: wall {wall:.1f} s "
+    print(f"bcfe identify --robot {args.robot} --plant {plant} --workers {args.workers}: wall {wall:.1f} s "
           f"(simulation {t['simulation']:.1f} s, fitting {t['fitting']:.1f} s of which friction samples "
           f"{t['friction_samples']:.1f} s; targets: total ≤ 60 s, fitting ≤ 10 s)")
     print("per-joint fit times (median of 3 calls, this machine): " + "; ".join(
@@ -120,7 +131,7 @@ def main() -> None:
     print("sweep damping check (gain on the swept joint's PID, Kd [N m s/rad], probe trials): " + "; ".join(
         f"{j} x{sw['gain']:.3g} Kd {sw['kd']:.3g} ({len(sw['damping_trials'])}"
         f"{'' if sw['damping_accepted'] else ', not accepted'})" for j, sw in doc.get("sweep", {}).items()))
-    ok = print_table(accuracy(doc, load_profile(args.plant)), f"accuracy against {args.plant}")
+    ok = print_table(accuracy(doc, load_profile(plant)), f"accuracy against {plant}")
     print("all targets met" if ok else "some targets missed")
 
 
