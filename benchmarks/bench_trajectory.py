@@ -2,19 +2,22 @@
 plant, identified with the true model and with a model whose link masses and COMs are
 perturbed by ±20 %, against the plateau sweeps of the same plant.
 
-    python benchmarks/bench_trajectory.py [--duration 30] [--seed 0] [--sweep-dir DIR]
+    python benchmarks/bench_trajectory.py [--duration 30] [--seed 0] [--sweep-dir DIR] [--plant P] [--no-load-variant]
 
 Prints, per joint: the excited speed range (REVERSAL_SPEED to the 99th percentile of |q̇|),
 the largest relative difference of the static friction curve over that range, with the true
-and with the perturbed model (targets 5 % and 10 %), against three references from the same
+and with the perturbed model (targets 5 % and 10 %), against four references from the same
 sweep (A: its static curve; B: its static model refitted to the plateaus inside the range;
 C: its plateau means inside the range; D: its LuGre steady-state curve, the Stribeck curve
 plus viscous that fits its plateaus best; docs/identify.md section 6 says why), the floor
 of D (the smallest such difference any curve of the static model can have to D over the
-range: what the static model's shape allows), and the trajectory fit's inertial correction
+range: what the static model's shape allows), A against D (the sweep's two models against
+each other), and the trajectory fit's inertial correction
 and condition number. The sweep identification is run once (default design, all joints)
 unless --sweep-dir names an existing identify folder; --plant runs both experiments on
-another profile (e.g. one with effects switched off).
+another profile (e.g. one with effects switched off). Everything is printed for trajectory
+mode as it is by default and with its load-dependent Coulomb term (``load_coulomb=True``:
+the static model at zero load, the plateau sweeps' condition; --no-load-variant skips it).
 """
 from __future__ import annotations
 
@@ -182,6 +185,7 @@ def main() -> None:
                     curve_error(pt, refit_in_range(ref[n], lo, hi, n), lo, hi), plateau_error(pt, ref[n], lo, hi),
                     curve_error_d(pt, ref[n]["lugre_steady"], lo, hi))
                 rows[n].setdefault("floor", static_floor(ref[n]["lugre_steady"], lo, hi))
+                rows[n].setdefault("a_vs_d", curve_error_d(ref[n]["static"], ref[n]["lugre_steady"], lo, hi))
         verdicts.append((title, print_table(title, names, rows, ref, reports)))
     print()
     for title, met in verdicts:
@@ -199,8 +203,9 @@ def print_table(title: str, names: list[str], rows: dict, ref: dict, reports: di
     print("  C: vs the sweep's plateau means inside the range (model-free; mean over repeats and centres)")
     print("  D: vs the sweep's LuGre steady-state curve (Stribeck + viscous, fitted to all its plateaus)")
     print("  floor D: the smallest difference to D any static-model curve has over the range")
+    print("  A vs D: the sweep's own static curve against its own LuGre curve over the range")
     print(f"{'joint':8} {'|q̇| range [rad/s]':>20} {'A true':>7} {'A ±20%':>7} {'B true':>7} {'B ±20%':>7} "
-          f"{'C true':>7} {'C ±20%':>7} {'D true':>7} {'D ±20%':>7} {'floor D':>8}")
+          f"{'C true':>7} {'C ±20%':>7} {'D true':>7} {'D ±20%':>7} {'floor D':>8} {'A vs D':>7}")
     met = {"A": True, "B": True, "C": True, "D": True}
     for n in names:
         r = rows[n]
@@ -209,7 +214,7 @@ def print_table(title: str, names: list[str], rows: dict, ref: dict, reports: di
             met[key] &= t[k] <= 0.05 and p[k] <= 0.10
         print(f"{n:8} {r['range'][0]:9.3g} – {r['range'][1]:<8.3g} {100 * t[0]:7.1f} {100 * p[0]:7.1f} "
               f"{100 * t[2]:7.1f} {100 * p[2]:7.1f} {100 * t[3]:7.1f} {100 * p[3]:7.1f} "
-              f"{100 * t[4]:7.1f} {100 * p[4]:7.1f} {100 * r['floor']:8.1f}")
+              f"{100 * t[4]:7.1f} {100 * p[4]:7.1f} {100 * r['floor']:8.1f} {100 * r['a_vs_d']:7.1f}")
     print("\nFc, Fv1, Fv2 [N m, N m, rad/s]: sweep | trajectory (true) | trajectory (perturbed)")
     for n in names:
         f = lambda p: f"{p['Fc']:.3g}, {p['Fv1']:.3g}, {p['Fv2']:.3g}"  # noqa: E731

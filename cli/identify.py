@@ -52,6 +52,9 @@ def identify(
         "rate divided by a whole number (default: the plant's step rate, 4 kHz on the bundled Indy7)."),
     asymmetric: bool = typer.Option(False, "--asymmetric", help="Also fit the static model with its own parameters "
                                                                 "per direction (for fit-bound --model asymmetric)."),
+    load_coulomb: bool = typer.Option(False, "--load-coulomb", help="--method trajectory: also fit a load-dependent "
+                                      "Coulomb term k sign(q̇)|τ_L| per joint (τ_L the link-side rigid-body "
+                                      "torque); the static model is then the friction at zero load."),
     torque_constant: Optional[str] = typer.Option(
         None, "--torque-constant", help="For i_<joint> motor-current columns [A]: K_t [N m/A], one value for every "
         "joint or joint=value, each optionally :motor (default; × the model's gear ratio) or :joint."),
@@ -72,7 +75,7 @@ def identify(
         res = run_identification(robot, log=log, joints=wanted, pose=pose_arr, plant=plant, seed=seed,
                                  design=SweepDesign(n_speeds=speeds, v_min=v_min, plateau_s=plateau_s, centres=centres,
                                                     warmup=warmup),
-                                 method=method, asymmetric=asymmetric, rate=rate, control_rate=control_rate, torque_constant=torque_constant, workers=workers, out=out,
+                                 method=method, asymmetric=asymmetric, load_coulomb=load_coulomb, rate=rate, control_rate=control_rate, torque_constant=torque_constant, workers=workers, out=out,
                                  overwrite=overwrite, explain=explain,
                                  progress=lambda joint, label, done, total: bar(joint, done, total, label),
                                  status=show.status)

@@ -51,6 +51,7 @@ def test_sigma1_flag_matches_the_document(result):
     ({"pose": [0.0, 1.0]}, RunError, "--pose needs 6 values"),
     ({"joints": ["elbow"]}, ModelError, "elbow"),
     ({"workers": 0}, RunError, "--workers must be >= 1"),
+    ({"load_coulomb": True}, RunError, "--load-coulomb is for --method trajectory"),
 ])
 def test_bad_options_are_refused_before_anything_runs(tmp_path, kwargs, error, match):
     """A bad option raises its BcfeError naming it, and no output folder appears."""

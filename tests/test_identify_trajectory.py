@@ -76,6 +76,8 @@ def test_load_coulomb_fits_loaded_joints_at_zero_load(robot, profile, excitation
     assert rep.as_dict()["load_dependent_coulomb"]["coeff"] == rep.load_coeff
     assert rep.load_coeff["joint1"] > 0
     assert joints["joint1"].static.params["Fc"] < plain["joint1"].static.params["Fc"]
+    assert any("load-dependent Coulomb" in w for w in joints["joint1"].warnings)
+    assert not any("load-dependent Coulomb" in w for w in joints["joint5"].warnings)
     for name, ji in joints.items():
         tr = profile.joints[name]
         v = np.geomspace(REVERSAL_SPEED, float(np.percentile(np.abs(excitation.joints[name].dq), 99)), 50)

@@ -169,6 +169,20 @@ def test_fourier_excitation_in_auto_mode_uses_the_trajectory_method(tmp_path, ca
     assert tr["n_base_parameters"] == 1 and tr["condition_number"] < 100 and tr["physically_consistent"]
 
 
+def test_load_coulomb_is_asked_for_through_the_cli(tmp_path, capsys):
+    """--method trajectory --load-coulomb: identification.json's trajectory section says it was
+    requested; the wheel's link-side load (its inertia torque) spans less than LOAD_SPAN, so
+    no k is fitted and the static truth is found as without it. Refused with other methods."""
+    code, doc, _, _ = _identify(S.fourier(duration=20.0), tmp_path, capsys, "--method", "trajectory",
+                                "--load-coulomb")
+    assert code == 0
+    lc = doc["trajectory"]["load_dependent_coulomb"]
+    assert lc["requested"] and lc["coeff"] == {}
+    _static_close(doc["joints"]["spin"], rel=0.01)
+    code, _, err, out = _identify(S.fourier(duration=20.0), tmp_path, capsys, "--load-coulomb")
+    assert code == 2 and "--load-coulomb is for --method trajectory" in err and not out.exists()
+
+
 def test_trajectory_mode_corrects_a_wrong_inertia():
     """With a prior whose inertia is 30 % too large, trajectory mode reports the correction
     (the prior's torque error) and still finds the friction."""

@@ -123,14 +123,16 @@ def identify_joint(joint: str, s: FrictionSamples, scan: PlateauScan | None = No
 
 
 def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int = 1,
-                 method: str = "auto", asymmetric: bool = False) -> Identification:
+                 method: str = "auto", asymmetric: bool = False, load_coulomb: bool = False) -> Identification:
     """Identify every joint held in ``log`` against ``robot``'s rigid-body model.
 
     ``method``: "plateaus" (constant-velocity plateaus), "trajectory" (:mod:`.trajectory`:
     any motion, base inertial parameters identified with friction) or "auto" (plateaus for
     every joint that has enough of them over a wide enough speed range, else trajectory).
     ``asymmetric``: also fit the per-direction static model (plateau points, or in trajectory
-    mode the friction samples of each direction).
+    mode the friction samples of each direction). ``load_coulomb``: trajectory mode's
+    load-dependent Coulomb term (:func:`.trajectory.identify_trajectory`; ignored by the
+    plateau method).
 
     Raises LogError for a log that does not fit the model and FitError (naming joint and
     model) for a fit that fails or lacks data.
@@ -149,7 +151,7 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
         from bcfe_tools.identify.trajectory import identify_trajectory
 
         try:
-            joints, report = identify_trajectory(log, robot, pose, asymmetric=asymmetric)
+            joints, report = identify_trajectory(log, robot, pose, asymmetric=asymmetric, load_coulomb=load_coulomb)
         except FitError as exc:
             raise FitError(f"{log.source}: {exc}" if log.source else str(exc)) from None
         t1 = time.perf_counter()

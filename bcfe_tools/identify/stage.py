@@ -159,7 +159,8 @@ def parse_torque_constants(text: str | None, rob) -> dict[str, tuple[float, str]
 
 def run_identification(robot: str = "indy7", *, log: str | Path | None = None, joints: Sequence[str] | None = None,
                        pose=None, plant: str | None = None, design: SweepDesign | None = None, seed: int = 0,
-                       method: str = "auto", asymmetric: bool = False, rate: float | None = None,
+                       method: str = "auto", asymmetric: bool = False, load_coulomb: bool = False,
+                       rate: float | None = None,
                        control_rate: float | None = None, torque_constant: str | None = None,
                        workers: int = 2,
                        out: str | Path | None = None, overwrite: bool = False, explain: bool = False, root=None,
@@ -176,6 +177,8 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
         design: the sweep protocol (default :class:`SweepDesign()`); seed: sensor-noise seed.
         method: ``auto``, ``plateaus`` or ``trajectory`` (:func:`~.pipeline.identify_log`).
         asymmetric: also fit the per-direction static model (``fit-bound --model asymmetric``).
+        load_coulomb: with ``method="trajectory"`` only: a load-dependent Coulomb term
+            (:func:`~.trajectory.identify_trajectory`; the static model at zero load).
         rate: sample rate [Hz] of a log without a ``t`` column.
         control_rate: the simulated sweep's control (and log) rate [Hz]: the plant steps a
             whole number of its ``dt`` per period (ConfigError otherwise); None: the plant's
@@ -201,6 +204,9 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
     t_start = time.perf_counter()
     if method not in METHODS:
         raise RunError(f"--method must be one of {', '.join(METHODS)}; got '{method}'")
+    if load_coulomb and method != "trajectory":
+        raise RunError(f"--load-coulomb is for --method trajectory (got --method {method}): the plateau sweeps "
+                       "hold the load constant")
     if not (isinstance(workers, int) and workers >= 1):
         raise RunError(f"--workers must be >= 1, got {workers}")
     out_dir = check_output(out if out is not None else default_out("identify", root=root), "identify", overwrite)
@@ -240,7 +246,8 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
     fit_log = data if wanted is None else Log(t=data.t, joints={j: data.joints[j] for j in wanted}, source=data.source)
     t0 = time.perf_counter()
     with (status or (lambda _text: contextlib.nullcontext()))("fitting friction models (casadi/IPOPT)…"):
-        ident = identify_log(fit_log, rob, pose_arr, workers=workers, method=method, asymmetric=asymmetric)
+        ident = identify_log(fit_log, rob, pose_arr, workers=workers, method=method, asymmetric=asymmetric,
+                             load_coulomb=load_coulomb)
     timings["fitting"] = time.perf_counter() - t0
     extra = {"robot_model": str(rob.path), "plant_profile": plant if source == "sim" else None,
              "log_file": str(log) if log is not None else None}

@@ -112,7 +112,7 @@ class InertialReport:
                 "consistency_enforced": self.enforced, "consistency_solver_status": self.consistency_status,
                 "unconstrained_consistency_problems": list(self.unconstrained_problems),
                 "fit_rms_unconstrained": self.fit_rms_unconstrained,
-                "load_dependent_coulomb": {"fitted": self.load_coulomb, "coeff": self.load_coeff,
+                "load_dependent_coulomb": {"requested": self.load_coulomb, "coeff": self.load_coeff,
                                            "stderr": self.load_coeff_stderr,
                                            "law": "Fc + k |tau_L|, tau_L the link-side rigid-body torque; "
                                                   "static parameters at zero load"}}
@@ -376,7 +376,7 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
         static = FitResult("static", f0.params, {"Fc": float(s4[0]), "Fv1": float(s4[1]), "Fv2": float(s4[2])},
                            fit_rms[nm], int(sel.sum()), f0.status, f0.iterations, extra=extra)
         joints[nm] = _joint_result(JointIdentification, nm, P, i, m, y, YB, beta, static, w, robot,
-                                   load_part(i, nm))
+                                   load_part(i, nm) if nm in load_cols else None)
         if asymmetric:
             from bcfe_tools.identify.asymmetric import fit_asymmetric_samples
 
@@ -432,6 +432,10 @@ def _joint_result(JointIdentification, nm, P: Prepared, i, m, y, YB, beta, stati
                 f"{REVERSAL_SPEED:g} rad/s (reversals) are not used, so the Stribeck region is not seen"]
     if not (np.any(pv > 0) and np.any(pv < 0)):
         warnings.append("motion in one direction only: the symmetric model is assumed")
+    if "load_coeff" in static.extra:
+        warnings.append(f"load-dependent Coulomb k = {static.extra['load_coeff']:.3g} ± "
+                        f"{static.extra['load_coeff_stderr']:.2g} per N m of link-side load fitted: the static "
+                        "model is the friction at zero load (a feed-forward from it adds no load term)")
     steady = fit_lugre_steady(pv, pf - b, nm)
     ok, why = stribeck_resolved(steady, pv)
     if not ok:
