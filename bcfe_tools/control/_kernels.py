@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from bcfe_tools.control import plausibility as PL
+from bcfe_tools.control._rigid import rigid_body
 from bcfe_tools.friction import N_KERNEL_PARAMS
 from bcfe_tools.friction.kernel import friction_ff
 
@@ -52,11 +53,23 @@ N_X_ROWS = 18
 # then n_work_rows(n) scratch rows of the tick's matrices (so the tick allocates nothing),
 # W_ offsets from X_WORK = N_X_ROWS; 6-wide blocks use the first 6 columns (task space: n ≥ 6)
 W_A, W_L, W_E, W_ACC, W_EO, W_RE, W_LN = 0, 6, 12, 13, 14, 15, 18   # 6×6, 6×6, 6, 6, 3, 3×3, n×n
+# then the rigid-body terms the *_rb ticks compute (:mod:`._rigid`), from W_LN + n: M (n rows),
+# then at these offsets after M: b (1 row), J (6), J̇q̇ (1, 6 wide), p (1, 3 wide), R (3 rows, 3 wide)
+DYN_B, DYN_J, DYN_JDQ, DYN_P, DYN_R, N_DYN = 0, 1, 7, 8, 9, 12
 
 
 def n_work_rows(n: int) -> int:
     """Scratch rows after X's N_X_ROWS for an n-joint arm."""
-    return W_LN + n
+    return W_LN + n + n + N_DYN
+
+
+@njit(cache=True)
+def _dyn_rows(X, n):
+    """Views of the rigid-body rows of X: M (n, n), b (n,), J (6, n), J̇q̇ (6,), p (3,), R (3, 3)."""
+    r0 = N_X_ROWS + W_LN + n
+    r = r0 + n
+    return (X[r0:r, :n], X[r + DYN_B], X[r + DYN_J:r + DYN_J + 6], X[r + DYN_JDQ, :6], X[r + DYN_P, :3],
+            X[r + DYN_R:r + DYN_R + 3, :3])
 # G (4, 6): rows G_MD, G_KD, G_BD (eq. 8 diagonals), row G_SCALARS holds the SC_ entries
 G_MD, G_KD, G_BD, G_SCALARS = range(4)
 SC_DT, SC_SIGN_WIDTH, SC_MANIP_THRESHOLD, SC_MU2_MAX, SC_COMPENSATE, SC_FF_NOMINAL = range(6)
@@ -395,3 +408,29 @@ def tick_joint(M, b, qd, dqd, ddqd, t, q, dq, P, B, G, X):
     else:
         joint_qdd(q, dq, qd, dqd, ddqd, P, qdd)
     return finish(M, b, qdd, q, dq, P, B, G, X)
+
+
+@njit(cache=True)
+def tick_task_rb(RB, pd, Rd, vd, ad, t, q, dq, P, B, G, X):
+    """:func:`tick_task` with its rigid-body terms computed here (:func:`._rigid.rigid_body`
+    on the model array RB, at the controlled state) instead of passed in from pinocchio:
+    one compiled call per tick. The terms land in X's rigid-body rows (:func:`_dyn_rows`)."""
+    n = q.shape[0]
+    M, b, J, Jdq, p, R = _dyn_rows(X, n)
+    if G[G_SCALARS, SC_COMPENSATE] != 0.0:
+        rigid_body(RB, X[X_QN], X[X_DQN], True, M, b, J, Jdq, p, R)
+    else:
+        rigid_body(RB, q, dq, True, M, b, J, Jdq, p, R)
+    return tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, t, q, dq, P, B, G, X)
+
+
+@njit(cache=True)
+def tick_joint_rb(RB, qd, dqd, ddqd, t, q, dq, P, B, G, X):
+    """:func:`tick_joint` with its M and b computed here (see :func:`tick_task_rb`)."""
+    n = q.shape[0]
+    M, b, J, Jdq, p, R = _dyn_rows(X, n)
+    if G[G_SCALARS, SC_COMPENSATE] != 0.0:
+        rigid_body(RB, X[X_QN], X[X_DQN], False, M, b, J, Jdq, p, R)
+    else:
+        rigid_body(RB, q, dq, False, M, b, J, Jdq, p, R)
+    return tick_joint(M, b, qd, dqd, ddqd, t, q, dq, P, B, G, X)

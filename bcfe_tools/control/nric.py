@@ -23,6 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from bcfe_tools.control import _kernels as kern
+from bcfe_tools.control import _rigid
 from bcfe_tools.control import plausibility as PL
 from bcfe_tools.control.bound import Bound, FittedBound
 from bcfe_tools.control.checks import ControlError, check_inputs, check_sampling
@@ -35,6 +36,10 @@ from bcfe_tools.errors import ConfigError
 FF_VELOCITIES = ("measured", "nominal", "reference")
 
 SPACES = ("task", "joint")
+#: Where the tick's rigid-body terms come from (``dynamics``): ``numba`` (:mod:`._rigid`, inside
+#: the tick's compiled call; pinocchio where the model is outside its scope or the feed-forward
+#: takes the reference velocity) or ``pinocchio`` (seven Python calls per tick; the reference).
+DYNAMICS = ("numba", "pinocchio")
 _LWA = pin.LOCAL_WORLD_ALIGNED
 
 
@@ -71,6 +76,12 @@ class BoundedNric:
         singular_damping: μ²_max of the damping at zero manipulability [m² | 1].
         body: the rigid-body model the controller uses (default ``RigidBody(robot)``; e.g.
             ``RigidBody(robot).with_link_masses_scaled(1.1)`` for a model error).
+        dynamics: ``numba`` (default): M, C q̇ + g, the TCP pose, Jacobian and J̇ q̇ computed
+            inside the tick's one compiled call from the same pinocchio model's parameters
+            (:mod:`~bcfe_tools.control._rigid`; equal to pinocchio's to rounding), falling back
+            to pinocchio for a model outside its scope or with ``ff_velocity='reference'``;
+            ``pinocchio``: pinocchio's calls from Python (the reference). :attr:`dynamics` says
+            which one runs.
 
     Raises:
         ConfigError: not a bound, unknown space, joints of ``cfg`` and ``robot`` differ, bad dt.
@@ -80,7 +91,7 @@ class BoundedNric:
                  space: str = "task", dt: float | None = None, *,
                  sign_width: float = DEFAULT_SIGN_WIDTH, ff_velocity: str = "measured",
                  singular_threshold: float = 1e-3, singular_damping: float = 1e-2,
-                 body: RigidBody | None = None) -> None:
+                 body: RigidBody | None = None, dynamics: str = "numba") -> None:
         if not isinstance(bound, Bound):
             raise ConfigError(f"controller bound must be FittedBound, ConstantBound, ZeroBound or NoBound "
                               f"(bcfe_tools.control.bound), got {bound!r}")
@@ -102,6 +113,8 @@ class BoundedNric:
             raise ConfigError(f"ff_velocity '{ff_velocity}' unknown (expected one of: {', '.join(FF_VELOCITIES)})")
         if not (singular_threshold > 0 and singular_damping >= 0):
             raise ConfigError("singular_threshold must be > 0 and singular_damping ≥ 0")
+        if dynamics not in DYNAMICS:
+            raise ConfigError(f"dynamics '{dynamics}' unknown (expected one of: {', '.join(DYNAMICS)})")
 
         self.robot, self.cfg, self.bound, self.compensate, self.space, self.dt = (
             robot, cfg, bound, bool(compensate), space, dt)
@@ -112,6 +125,11 @@ class BoundedNric:
         self._task = space == "task"
         self._ffn = float(FF_VELOCITIES.index(ff_velocity))  # the kernel's SC_FF_NOMINAL code
         self._ffr = ff_velocity == "reference"
+        self._RB = None
+        if dynamics == "numba" and not self._ffr and _rigid.supported(self._model) is None:
+            self._RB = _rigid.pack(self._model, self._fid)
+        #: where the tick's rigid-body terms come from: ``numba`` or ``pinocchio`` (see ``dynamics``)
+        self.dynamics = "numba" if self._RB is not None else "pinocchio"
 
         nr = cfg.nric
         P = np.zeros((kern.N_P_ROWS, n))
@@ -223,6 +241,21 @@ class BoundedNric:
         M, b, p, R = self._M, self._b, self._p, self._R
         P, B, G, X = self._P, self._B, self._G, self._X
         qn, dqn, z6, zn, none = self._qn, self._dqn, self._z6, self._zn, self._none
+        RB = self._RB
+        if RB is not None:  # the rigid-body terms inside the kernel: one compiled call per tick
+            if self._task:
+                tick_rb = kern.tick_task_rb
+
+                def call(t, q, dq, target) -> int:
+                    pd, Rd, vd, ad = target
+                    return tick_rb(RB, pd, Rd, z6 if vd is None else vd, z6 if ad is None else ad, t, q, dq, P, B, G, X)
+            else:
+                tick_rb = kern.tick_joint_rb
+
+                def call(t, q, dq, target) -> int:
+                    qd, dqd, ddqd = target
+                    return tick_rb(RB, qd, zn if dqd is None else dqd, zn if ddqd is None else ddqd, t, q, dq, P, B, G, X)
+            return call
         crba, nle = pin.crba, pin.nonLinearEffects
         ffr, dq_ref = self._ffr, kern.X_DQ_REF
         if self._task:
