@@ -25,7 +25,7 @@ import os
 
 import numpy as np
 from llvmlite import ir
-from numba import njit, types
+from numba import carray, njit, types
 from numba.extending import intrinsic
 
 # --- P rows: parameters per joint (constant during a run) ---
@@ -213,17 +213,53 @@ def _call_c(typingctx, fn, a, b):
     return sig, codegen
 
 
-# --- MJ: int64 (3,): address of mj_step, of the mjModel, of the mjData ---
-MJ_STEP, MJ_MODEL, MJ_DATA = 0, 1, 2
+@intrinsic
+def _f64_ptr(typingctx, addr):
+    """The address ``addr`` (an integer) as a float64 pointer, for :func:`numba.carray`."""
+    sig = types.CPointer(types.float64)(types.int64)
+
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], ir.DoubleType().as_pointer())
+
+    return sig, codegen
+
+
+# --- MJ: int64 (MJ_LEN,): the address of mj_step, of the mjModel, of the mjData, then of the
+# mjData/mjModel buffers the kernels use (each n float64: qpos, qvel, qacc, qfrc_applied,
+# dof_damping; valid for the life of that mjData/mjModel), the joint count n and the plant
+# steps per control period. One int64 array instead of seven arguments: each argument of a
+# numba call costs ~0.06-0.1 µs to dispatch.
+MJ_STEP, MJ_MODEL, MJ_DATA, MJ_QPOS, MJ_QVEL, MJ_QACC, MJ_QFRC, MJ_DAMP, MJ_N, MJ_SUBSTEPS = range(10)
+MJ_LEN = 10
+
+
+def mj_pack(step_address: int, model, data, substeps: int) -> np.ndarray:
+    """The MJ array of a MuJoCo model/data pair (see MJ_...); the buffers must be C-contiguous
+    float64 of length nv (hinge joints only: nq = nv)."""
+    bufs = (data.qpos, data.qvel, data.qacc, data.qfrc_applied, model.dof_damping)
+    n = model.nv
+    for b in bufs:
+        if b.dtype != np.float64 or not b.flags.c_contiguous or b.shape != (n,):
+            raise ValueError("MuJoCo buffer layout unexpected for the fused plant step")
+    return np.array([step_address, model._address, data._address, *(b.ctypes.data for b in bufs), n, substeps],
+                    dtype=np.int64)
 
 
 @njit(cache=True, fastmath=False)
-def plant_step(tau_cmd, P, F, S, qpos, qvel, qacc, qfrc_applied, dof_damping, noise, k, delay, out, MJ, substeps):
-    """One control period of ``substeps`` plant steps: :func:`friction_pre`, MuJoCo's
+def plant_step(tau_cmd, P, F, S, noise, k, delay, out, MJ):
+    """One control period of MJ[MJ_SUBSTEPS] plant steps: :func:`friction_pre`, MuJoCo's
     ``mj_step`` (C, at MJ[MJ_STEP] on the model and data at MJ[MJ_MODEL], MJ[MJ_DATA]),
     :func:`friction_post`; the measurement of the last step into ``out``. The MuJoCo arrays
-    are views of that mjData. Returns the number of non-finite commands (summed over the steps).
+    are that mjData's (and mjModel's) buffers at the MJ addresses. Returns the number of
+    non-finite commands (summed over the steps).
     """
+    n = MJ[MJ_N]
+    qpos = carray(_f64_ptr(MJ[MJ_QPOS]), n)
+    qvel = carray(_f64_ptr(MJ[MJ_QVEL]), n)
+    qacc = carray(_f64_ptr(MJ[MJ_QACC]), n)
+    qfrc_applied = carray(_f64_ptr(MJ[MJ_QFRC]), n)
+    dof_damping = carray(_f64_ptr(MJ[MJ_DAMP]), n)
+    substeps = MJ[MJ_SUBSTEPS]
     bad = 0
     for s in range(substeps):
         bad += friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping, noise, k)
@@ -282,7 +318,7 @@ def warm_up(n: int) -> None:
     friction_pre(v, P, F, S, v.copy(), v.copy(), v.copy(), v.copy(), noise, 0)
     friction_post(P, F, S, v.copy(), v.copy(), v.copy(), noise, 0, np.zeros((1, 4, n)), True, np.empty((4, n)))
     apply_push(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(6))
-    plant_step.compile((types.float64[::1], types.float64[:, ::1], types.float64[::1], types.float64[:, ::1])
-                       + (types.float64[::1],) * 5 + (types.float64[:, :, ::1], types.int64, types.float64[:, :, ::1],
-                                                     types.float64[:, ::1], types.int64[::1], types.int64))
+    plant_step.compile((types.float64[::1], types.float64[:, ::1], types.float64[::1], types.float64[:, ::1],
+                        types.float64[:, :, ::1], types.int64, types.float64[:, :, ::1], types.float64[:, ::1],
+                        types.int64[::1]))
     _warm = True

@@ -18,6 +18,8 @@ from bcfe_tools.plant import _kernels as kern
 from bcfe_tools.config.profile import Profile
 from bcfe_tools.plant.scene import PLATE_NAME, Scene, build_model
 
+_F64 = np.dtype(np.float64)  # builtin dtypes are singletons: the hot path compares with `is`
+
 _NOISE_BLOCK = 4096  # control ticks of noise drawn at once
 
 #: time constant [s] of the first-order lag through which the load-dependent Coulomb sees the
@@ -186,8 +188,12 @@ class Plant:
             self._com = d.xipos[body]
             self._push_force = np.zeros(3)
             self._push_on = False  # xfrc_applied holds a non-zero push
+            # a window [s] around the push's (t_start, t_start + duration): step() calls
+            # _apply_push (the exact test) only inside it
+            self._push_t0 = self._push.t_start - 1e-6
+            self._push_t1 = self._push.t_start + self._push.duration + 1e-6
         step_c = kern.mj_step_address()  # mj_step called from the kernel (None: from Python)
-        self._mj = None if not step_c else np.array([step_c, m._address, d._address], dtype=np.int64)
+        self._mj = None if not step_c else kern.mj_pack(step_c, m, d, self._substeps)
         kern.warm_up(n)
         self.reset(np.zeros(n))
 
@@ -253,19 +259,18 @@ class Plant:
         preallocated arrays, MuJoCo's ``mj_step`` included (:func:`._kernels.plant_step`);
         this tick's noise is row k of the seeded block.
         """
-        if tau_cmd.__class__ is not np.ndarray or tau_cmd.shape != self._shape or tau_cmd.dtype != np.float64:
+        if tau_cmd.__class__ is not np.ndarray or tau_cmd.dtype is not _F64 or tau_cmd.shape != self._shape:
             tau_cmd = self._as_command(tau_cmd)
         k = self._k_noise
         if k >= self._noise.shape[0]:
             self._refill_noise()
             k = 0
         self._k_noise = k + 1
-        if self._push is not None:
+        if self._push is not None and (self._push_on or self._push_t0 < self.t < self._push_t1):
             self._apply_push()
         out = np.empty(self._out_shape)
         if self._mj is not None:  # the whole period in one compiled call, mj_step included
-            bad = kern.plant_step(tau_cmd, self._P, self._F, self._S, self._qpos, self._qvel, self._qacc, self._qfrc,
-                                  self._damp, self._noise, k, self._delay, out, self._mj, self._substeps)
+            bad = kern.plant_step(tau_cmd, self._P, self._F, self._S, self._noise, k, self._delay, out, self._mj)
         else:
             P, F, S, m, d, noise = self._P, self._F, self._S, self.model, self.data, self._noise
             last = self._substeps - 1
