@@ -1,8 +1,10 @@
 """Controller tick benchmark: task-space bounded NRIC tick on the 6-DOF Indy7.
 
-Prints the median tick [µs], the median of the same pinocchio calls the tick makes, timed
-alone in the same run on the same states, and their ratio (target: ≤ 2, issue 12). Blocks of the two
-are interleaved so load from other processes hits both alike.
+Prints the median tick [µs] of the default controller (rigid-body terms in numba, inside the
+tick's compiled call), the median of the pinocchio calls that give the same terms (what the
+tick made before, and still makes with ``dynamics='pinocchio'``), timed alone in the same run
+on the same states, and their ratio (target: ≤ 2, issue 12); and the pinocchio-path tick for
+reference. Blocks of the three are interleaved so load from other processes hits all alike.
 
     python benchmarks/bench_controller.py [--blocks 30] [--ticks 2000] [--space task|joint] [--run bounded-fitted]
 """
@@ -36,6 +38,7 @@ def main() -> None:
 
     robot, cfg = load_robot("indy7"), default_config("indy7")
     ctrl = BoundedNric(robot, cfg, **RUNS[args.run], space=args.space, dt=1e-3)
+    ref = BoundedNric(robot, cfg, **RUNS[args.run], space=args.space, dt=1e-3, dynamics="pinocchio")
     body = RigidBody(robot)
     q0 = np.array([0.0, -0.5, 1.5, 0.0, 1.0, 0.0])
     p0, R0 = body.tcp_pose(q0)
@@ -55,7 +58,7 @@ def main() -> None:
     qn, dqn, z = ctrl._qn, ctrl._dqn, np.zeros(6)
     task = args.space == "task"
 
-    def pin_calls(k: int) -> None:  # exactly the calls BoundedNric._call makes
+    def pin_calls(k: int) -> None:  # exactly the calls the pinocchio path of BoundedNric._call makes
         if task:
             pin.forwardKinematics(m, d, qn, dqn, z)
             pin.updateFramePlacement(m, d, fid)
@@ -65,8 +68,14 @@ def main() -> None:
         pin.crba(m, d, qn)
         pin.nonLinearEffects(m, d, qn, dqn)
 
-    tick_us, pin_us = [], []
+    tick_us, pin_us, ref_us = [], [], []
     for _ in range(args.blocks):
+        ref.reset(qs[0], dqs[0])
+        step = ref.step
+        t0 = time.perf_counter()
+        for k in range(T):
+            step(t[k], qs[k], dqs[k], targets[k])
+        ref_us.append((time.perf_counter() - t0) / T * 1e6)
         ctrl.reset(qs[0], dqs[0])
         step = ctrl.step
         t0 = time.perf_counter()
@@ -77,12 +86,15 @@ def main() -> None:
         for k in range(T):
             pin_calls(k)
         pin_us.append((time.perf_counter() - t0) / T * 1e6)
-    assert not ctrl.fault
-    tk, pc = float(np.median(tick_us)), float(np.median(pin_us))
+    assert not ctrl.fault and not ref.fault
+    assert ctrl.dynamics == "numba" and ref.dynamics == "pinocchio"
+    tk, pc, rf = float(np.median(tick_us)), float(np.median(pin_us)), float(np.median(ref_us))
     print(f"space={args.space} run={args.run} blocks={args.blocks} x {T} ticks")
-    print(f"median tick          : {tk:7.2f} us  (IQR {np.percentile(tick_us, 25):.2f}-{np.percentile(tick_us, 75):.2f})")
-    print(f"median pinocchio only: {pc:7.2f} us  (IQR {np.percentile(pin_us, 25):.2f}-{np.percentile(pin_us, 75):.2f})")
-    print(f"ratio tick / pinocchio: {tk / pc:5.2f}  (target for the task-space tick: <= 2)")
+    print(f"median tick (numba rigid-body terms) : {tk:7.2f} us  (IQR {np.percentile(tick_us, 25):.2f}-{np.percentile(tick_us, 75):.2f})")
+    print(f"median pinocchio calls of those terms: {pc:7.2f} us  (IQR {np.percentile(pin_us, 25):.2f}-{np.percentile(pin_us, 75):.2f})")
+    print(f"median tick, dynamics='pinocchio'    : {rf:7.2f} us  (IQR {np.percentile(ref_us, 25):.2f}-{np.percentile(ref_us, 75):.2f})")
+    print(f"ratio tick / pinocchio calls: {tk / pc:5.2f}  (target for the task-space tick: <= 2; "
+          f"the pinocchio-path tick: {rf / pc:.2f})")
     print(f"max rate at this tick: {1e6 / tk / 1e3:6.1f} kHz")
     print("load average (1, 5, 15 min) at the end: {:.2f} {:.2f} {:.2f} on {} CPUs".format(*os.getloadavg(), os.cpu_count()))
 

@@ -58,3 +58,28 @@ def test_feedforward_follows_the_measured_temperature():
     assert ctrl._P[rows, k] == pytest.approx([want["Fc"], want["Fv1"], p["Fv2"]], rel=1e-12)
     ctrl.set_temperature(None)
     assert np.array_equal(ctrl._P[rows, k], before)
+
+
+def test_scenario_loop_takes_the_feedforward_to_the_measured_temperature(robot, profile, monkeypatch):
+    """simulate() applies the config's temperature law at the motor temperature the plant
+    reports (issue 10 D): a run with coefficients (t_ref 20 K below the plant's motors)
+    gives exactly the commands of a run whose friction parameters were written at that
+    temperature, and differs from the run at the nominal parameters."""
+    from bcfe_tools.plant import Plant
+    import bcfe_tools.scenarios.simulate as sim
+    from bcfe_tools.scenarios import build_scenario
+    from bcfe_tools.scenarios.trace import bounded_run
+
+    monkeypatch.setattr(sim, "TEMPERATURE_PERIOD_S", 100.0)  # one update, at t = 0
+    simulate = sim.simulate
+    cfg = default_config("indy7")
+    sc = build_scenario("exp1", robot, duration=1.0)
+    temp0 = Plant(robot, profile, seed=0, rate_hz=cfg.control_rate_hz).reset(sc.q0).temp
+    coeffs = {j: TemperatureCoeffs(a_coulomb=-0.003, a_viscous=-0.01, t_ref=float(temp0[i]) - 20.0)
+              for i, j in enumerate(cfg.joint_names)}
+    hot = cfg.replace(temperature=coeffs)
+    at_temp = cfg.replace(friction=friction_at_temperature(cfg.friction, coeffs, temp0, cfg.joint_names))
+    spec = bounded_run("exp1", 15.0)
+    runs = [simulate(spec, sc, robot, c, profile, seed=0).tau for c in (hot, at_temp, cfg)]
+    assert np.array_equal(runs[0], runs[1])
+    assert not np.allclose(runs[0], runs[2], rtol=0, atol=1e-2)

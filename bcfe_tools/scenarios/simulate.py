@@ -50,6 +50,11 @@ def make_scene(scenario: Setup, ideal: bool):
     return Scene(plate=None, push=None) if ideal else Scene(plate=scenario.plate, push=scenario.push)
 
 
+#: How often [s] the scenario loop takes the feed-forward to the measured motor temperature
+#: (configs with [temperature.<joint>] coefficients only).
+TEMPERATURE_PERIOD_S = 0.1
+
+
 def make_target(scenario: Setup, dt: float | None = None, steps: int = 0):
     """A function t [s] → the controller's task-space target at t (constant orientation).
 
@@ -134,9 +139,16 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
     live_a, live_real, live_bound = ctrl.live("tau_a"), ctrl.live("to_real"), ctrl.live("bound")
     ctrl_step, plant_step, tcp_pose, plate_force = ctrl.step, plant.step, plant.tcp_pose, plant.plate_force
     port = np.zeros((steps, 3)) if (scene.plate is not None or scene.push is not None) else None
+    # the feed-forward at the measured motor temperature, where the config has [temperature.*]
+    # coefficients (issue 10 D): re-packed every TEMPERATURE_PERIOD_S (the motors' thermal
+    # time constant is minutes; re-packing is Python, not for every tick)
+    temp_every = (max(1, int(round(TEMPERATURE_PERIOD_S / dt)))
+                  if cfg.temperature and spec.compensate and not spec.ideal else 0)
     wall = time.perf_counter()
     for k in range(steps):
         tk = m.t
+        if temp_every and k % temp_every == 0:
+            ctrl.set_temperature(m.temp)
         tgt = target(tk)
         tau = ctrl_step(tk, m.q, m.dq, tgt)
         t[k] = tk
