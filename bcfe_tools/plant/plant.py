@@ -353,7 +353,10 @@ class Plant:
                  ) -> tuple[np.ndarray, np.ndarray]:
         """True TCP position [m] (3,) and rotation (3, 3), world frame, at the current state:
         new arrays, or written into ``p_out`` (3,) and ``R_out`` (3, 3) and returned (for
-        recorders on the hot path)."""
+        recorders on the hot path). ValueError when the model has no TCP site."""
+        if self._tcp_site < 0:
+            raise ValueError(f"{self.robot.path}: no MuJoCo site named '{self.robot.tcp_frame}' (the TCP frame) "
+                             "in the plant model")
         mujoco.mj_kinematics(self.model, self.data)
         if p_out is None or R_out is None:
             sid = self._tcp_site
