@@ -246,10 +246,11 @@ def mj_pack(step_address: int, model, data, substeps: int) -> np.ndarray:
 
 
 @njit(cache=True, fastmath=False)
-def plant_step(tau_cmd, P, F, S, noise, k, delay, out, MJ):
+def plant_step(tau_cmd, P, F, S, noise, k, delay, outs, j, MJ):
     """One control period of MJ[MJ_SUBSTEPS] plant steps: :func:`friction_pre`, MuJoCo's
     ``mj_step`` (C, at MJ[MJ_STEP] on the model and data at MJ[MJ_MODEL], MJ[MJ_DATA]),
-    :func:`friction_post`; the measurement of the last step into ``out``. The MuJoCo arrays
+    :func:`friction_post`; the measurement of the last step into ``outs[j]`` (4, n) (a block
+    of measurements the plant hands out row by row). The MuJoCo arrays
     are that mjData's (and mjModel's) buffers at the MJ addresses. Returns the number of
     non-finite commands (summed over the steps).
     """
@@ -260,6 +261,7 @@ def plant_step(tau_cmd, P, F, S, noise, k, delay, out, MJ):
     qfrc_applied = carray(_f64_ptr(MJ[MJ_QFRC]), n)
     dof_damping = carray(_f64_ptr(MJ[MJ_DAMP]), n)
     substeps = MJ[MJ_SUBSTEPS]
+    out = outs[j]
     bad = 0
     for s in range(substeps):
         bad += friction_pre(tau_cmd, P, F, S, qpos, qvel, qfrc_applied, dof_damping, noise, k)
@@ -319,6 +321,6 @@ def warm_up(n: int) -> None:
     friction_post(P, F, S, v.copy(), v.copy(), v.copy(), noise, 0, np.zeros((1, 4, n)), True, np.empty((4, n)))
     apply_push(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(6))
     plant_step.compile((types.float64[::1], types.float64[:, ::1], types.float64[::1], types.float64[:, ::1],
-                        types.float64[:, :, ::1], types.int64, types.float64[:, :, ::1], types.float64[:, ::1],
-                        types.int64[::1]))
+                        types.float64[:, :, ::1], types.int64, types.float64[:, :, ::1], types.float64[:, :, ::1],
+                        types.int64, types.int64[::1]))
     _warm = True

@@ -21,6 +21,8 @@ from bcfe_tools.plant.scene import PLATE_NAME, Scene, build_model
 _F64 = np.dtype(np.float64)  # builtin dtypes are singletons: the hot path compares with `is`
 
 _NOISE_BLOCK = 4096  # control ticks of noise drawn at once
+_OUT_BLOCK = 1024    # measurements allocated at once: one (B, 4, n) array and its 4 B row views,
+                     # made in one C loop (row views one by one in Python cost ~4x more per tick)
 
 #: time constant [s] of the first-order lag through which the load-dependent Coulomb sees the
 #: link-side load τ_load. Friction and load form a loop (τ_load = τ_sat − τ_f − J_rotor q̈, and
@@ -234,6 +236,7 @@ class Plant:
         self._rng = np.random.default_rng(self.seed if seed is None else seed)
         self._noise = np.zeros((_NOISE_BLOCK if not self._noisy else 0, kern.NN, n))
         self._k_noise = 0
+        self._out_block, self._out_views, self._k_out = None, [], _OUT_BLOCK  # the first step allocates
         self._tick = 0
         self.t = 0.0
         if self._push is not None:
@@ -268,10 +271,17 @@ class Plant:
         self._k_noise = k + 1
         if self._push is not None and (self._push_on or self._push_t0 < self.t < self._push_t1):
             self._apply_push()
-        out = np.empty(self._out_shape)
+        j = self._k_out
+        if j >= _OUT_BLOCK:  # a new block (the old one lives on in the measurements handed out)
+            self._out_block = np.empty((_OUT_BLOCK,) + self._out_shape)
+            self._out_views = list(self._out_block.reshape(_OUT_BLOCK * self._out_shape[0], self.n))
+            j = 0
+        self._k_out = j + 1
         if self._mj is not None:  # the whole period in one compiled call, mj_step included
-            bad = kern.plant_step(tau_cmd, self._P, self._F, self._S, self._noise, k, self._delay, out, self._mj)
+            bad = kern.plant_step(tau_cmd, self._P, self._F, self._S, self._noise, k, self._delay, self._out_block, j,
+                                  self._mj)
         else:
+            out = self._out_block[j]
             P, F, S, m, d, noise = self._P, self._F, self._S, self.model, self.data, self._noise
             last = self._substeps - 1
             bad = 0
@@ -285,7 +295,7 @@ class Plant:
             names = [nm for nm, u in zip(self.robot.joint_names, tau_cmd) if not np.isfinite(u)]
             raise ValueError(f"non-finite torque command for {', '.join(names)} at t = {t - self.dt:g} s "
                              "(applied as 0 N m)")
-        q, dq, tau, temp = out
+        q, dq, tau, temp = self._out_views[4 * j:4 * j + 4]
         return Measurement(t, q, dq, tau, temp)
 
     def _as_command(self, tau_cmd) -> np.ndarray:
