@@ -68,20 +68,18 @@ def main() -> None:
         pin.crba(m, d, qn)
         pin.nonLinearEffects(m, d, qn, dqn)
 
+    def ticks_us(c) -> float:  # one block of T ticks of controller c [µs per tick]
+        c.reset(qs[0], dqs[0])
+        step = c.step
+        t0 = time.perf_counter()
+        for k in range(T):
+            step(t[k], qs[k], dqs[k], targets[k])
+        return (time.perf_counter() - t0) / T * 1e6
+
     tick_us, pin_us, ref_us = [], [], []
     for _ in range(args.blocks):
-        ref.reset(qs[0], dqs[0])
-        step = ref.step
-        t0 = time.perf_counter()
-        for k in range(T):
-            step(t[k], qs[k], dqs[k], targets[k])
-        ref_us.append((time.perf_counter() - t0) / T * 1e6)
-        ctrl.reset(qs[0], dqs[0])
-        step = ctrl.step
-        t0 = time.perf_counter()
-        for k in range(T):
-            step(t[k], qs[k], dqs[k], targets[k])
-        tick_us.append((time.perf_counter() - t0) / T * 1e6)
+        ref_us.append(ticks_us(ref))
+        tick_us.append(ticks_us(ctrl))
         t0 = time.perf_counter()
         for k in range(T):
             pin_calls(k)

@@ -411,26 +411,27 @@ def tick_joint(M, b, qd, dqd, ddqd, t, q, dq, P, B, G, X):
 
 
 @njit(cache=True)
-def tick_task_rb(RB, pd, Rd, vd, ad, t, q, dq, P, B, G, X):
-    """:func:`tick_task` with its rigid-body terms computed here (:func:`._rigid.rigid_body`
-    on the model array RB, at the controlled state) instead of passed in from pinocchio:
-    one compiled call per tick. The terms land in X's rigid-body rows (:func:`_dyn_rows`)."""
-    n = q.shape[0]
-    M, b, J, Jdq, p, R = _dyn_rows(X, n)
+def rigid_terms(RB, q, dq, G, X, frame):
+    """:func:`._rigid.rigid_body` at the controlled state (q_n, q̇_n), or the measured (q, q̇)
+    without compensation, into X's rigid-body rows (:func:`_dyn_rows`) → their views."""
+    M, b, J, Jdq, p, R = _dyn_rows(X, q.shape[0])
     if G[G_SCALARS, SC_COMPENSATE] != 0.0:
-        rigid_body(RB, X[X_QN], X[X_DQN], True, M, b, J, Jdq, p, R)
+        rigid_body(RB, X[X_QN], X[X_DQN], frame, M, b, J, Jdq, p, R)
     else:
-        rigid_body(RB, q, dq, True, M, b, J, Jdq, p, R)
+        rigid_body(RB, q, dq, frame, M, b, J, Jdq, p, R)
+    return M, b, J, Jdq, p, R
+
+
+@njit(cache=True)
+def tick_task_rb(RB, pd, Rd, vd, ad, t, q, dq, P, B, G, X):
+    """:func:`tick_task` with its rigid-body terms computed here (:func:`rigid_terms`, on the
+    model array RB) instead of passed in from pinocchio: one compiled call per tick."""
+    M, b, J, Jdq, p, R = rigid_terms(RB, q, dq, G, X, True)
     return tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, t, q, dq, P, B, G, X)
 
 
 @njit(cache=True)
 def tick_joint_rb(RB, qd, dqd, ddqd, t, q, dq, P, B, G, X):
     """:func:`tick_joint` with its M and b computed here (see :func:`tick_task_rb`)."""
-    n = q.shape[0]
-    M, b, J, Jdq, p, R = _dyn_rows(X, n)
-    if G[G_SCALARS, SC_COMPENSATE] != 0.0:
-        rigid_body(RB, X[X_QN], X[X_DQN], False, M, b, J, Jdq, p, R)
-    else:
-        rigid_body(RB, q, dq, False, M, b, J, Jdq, p, R)
+    M, b, _, _, _, _ = rigid_terms(RB, q, dq, G, X, False)
     return tick_joint(M, b, qd, dqd, ddqd, t, q, dq, P, B, G, X)
