@@ -84,3 +84,18 @@ def test_load_coulomb_fits_loaded_joints_at_zero_load(robot, profile, excitation
         want = lugre_steady_state(v, tr.Fc, tr.Fs, tr.vs, tr.sigma2)
         got = static_friction(v, **ji.static.params)
         assert np.max(np.abs(got - want) / want) < 0.15, name
+
+
+def test_truth_benchmark_steady_law(profile):
+    """benchmarks/trajectory_friction_truth.py's steady law: the nominal LuGre steady state with
+    its effects off; the load adds load_coeff |τ_L| to the Coulomb level, heat lowers it."""
+    from trajectory_friction_truth import steady_law
+
+    jt = profile.joints["joint3"]
+    v = np.array([-0.5, -0.05, 0.05, 0.5])
+    q, temp, load = np.zeros(4), np.full(4, 35.0), np.full(4, 10.0)
+    nom = steady_law(jt, q, v, temp, load, 25.0, thermal=False, load_on=False, ripple=False)
+    assert np.allclose(nom, lugre_steady_state(v, jt.Fc, jt.Fs, jt.vs, jt.sigma2))
+    loaded = steady_law(jt, q, v, temp, load, 25.0, thermal=False, ripple=False)
+    assert np.allclose(loaded - nom, np.sign(v) * jt.load_coeff * 10.0)
+    assert np.all(np.abs(steady_law(jt, q, v, temp, load, 25.0, load_on=False, ripple=False)) < np.abs(nom))
