@@ -22,8 +22,14 @@ from bcfe_tools.robot import load_robot
 @pytest.mark.parametrize("name", ["ur5", "panda"])
 def test_init_robot_writes_loadable_files_with_model_gains(tmp_path, name):
     """Failure 4: init-robot writes a plant profile and a config for any arm; the config's
-    NRIC loop passes the sampled-loop check with margin (≤ 0.5 at the lightest of 64 poses
-    and at the scenario start), Kp² > 2 KI, and the bundled copies are these files."""
+    NRIC loop passes the sampled-loop check with margin (≤ generic_ratio(4 kHz) = 0.2 at the
+    lightest of 64 poses and at the scenario start), Kp² > 2 KI, and the bundled copies are
+    these files."""
+    from bcfe_tools.robots.defaults import generic_ratio
+
+    RATIO = generic_ratio(4000.0)
+    assert RATIO == pytest.approx(0.2)
+
     assert run_guarded(app, ["init-robot", name, "--out", str(tmp_path)]) == 0
     robot = load_robot(name)
     prof = load_profile(tmp_path / "plant.toml")
@@ -38,7 +44,7 @@ def test_init_robot_writes_loadable_files_with_model_gains(tmp_path, name):
     for _ in range(20):
         q = rng.uniform(np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi))
         m_eff = 1 / np.diag(np.linalg.inv(rb.mass_matrix(q)))
-        assert np.all(kc / cfg.control_rate_hz / m_eff <= 0.5 * 1.05)
+        assert np.all(kc / cfg.control_rate_hz / m_eff <= RATIO * 1.05)
     bundled = tomllib.loads((tmp_path / "bcfe.toml").read_text())
     from bcfe_tools.paths import data_dir
 
@@ -51,13 +57,16 @@ def test_init_robot_writes_loadable_files_with_model_gains(tmp_path, name):
 @pytest.mark.parametrize("rate", [1000.0, 4000.0])
 def test_init_robot_gains_for_a_rate_come_from_control_checks(tmp_path, rate):
     """init-robot --rate: K, γ are control.checks.default_nric_gains at that rate (the limit
-    gains_for_rate enforces, at sampling ratio 0.5), the plant steps at 1/rate, and the
+    gains_for_rate enforces, at the generic sampling ratio: 0.5 at 1 kHz, 0.2 at 4 kHz), the plant steps at 1/rate, and the
     Panda's controller resets at the Exp1 start pose without a sampled-loop warning."""
     import warnings
 
     from bcfe_tools.control import BoundedNric
     from bcfe_tools.control.checks import default_nric_gains, gains_for_rate
-    from bcfe_tools.robots.defaults import RATIO, effective_inertia
+    from bcfe_tools.robots.defaults import effective_inertia, generic_ratio
+
+    RATIO = generic_ratio(rate)
+    assert RATIO == pytest.approx({1000.0: 0.5, 4000.0: 0.2}[rate])
     from bcfe_tools.scenarios.registry import build_scenario
 
     assert run_guarded(app, ["init-robot", "panda", "--rate", str(rate), "--out", str(tmp_path)]) == 0
@@ -75,6 +84,24 @@ def test_init_robot_gains_for_a_rate_come_from_control_checks(tmp_path, rate):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         ctrl.reset(q0, np.zeros(robot.n))
+
+
+def test_generic_bandwidth_is_the_indy7_vendor_gains_geometric_mean():
+    """BANDWIDTH (the generic NRIC gains' (K + 1/γ²)/m_eff at the lightest pose) is the
+    geometric mean over joints of the bundled Indy7 config's at each joint's lightest pose (the
+    real robot's 4 kHz gains), as a sampling ratio at 4 kHz to the one digit it is written with."""
+    from bcfe_tools.config import default_config
+    from bcfe_tools.control.checks import smallest_effective_inertia
+    from bcfe_tools.robots.defaults import BANDWIDTH
+
+    RATIO = BANDWIDTH / 4000.0
+
+    robot, cfg = load_robot("indy7"), default_config("indy7")
+    m_eff = smallest_effective_inertia(RigidBody(robot), robot.lower, robot.upper)
+    kc = np.asarray(cfg.nric.K) + 1 / np.asarray(cfg.nric.gamma) ** 2
+    ratio = kc / cfg.control_rate_hz / m_eff
+    assert ratio.max() < 0.5  # the vendor gains sit below the old generic 0.5 on every joint
+    assert float(np.exp(np.mean(np.log(ratio)))) == pytest.approx(RATIO, abs=0.01)
 
 
 def test_every_plant_key_is_documented():

@@ -21,9 +21,11 @@ quantisation. Every key is documented in docs/plant.md.
 m_eff,j = min over seeded poses of 1/(M⁻¹)_jj (armature included;
 :func:`bcfe_tools.control.checks.smallest_effective_inertia`):
 
-    K + 1/γ² = Kc = RATIO m_eff / dt, 1/γ² = 0.1 K     (the sampled-loop check of
-        BoundedNric.reset, dt·Kc/m_eff, is RATIO = 0.5 at the lightest pose: 4× inside
-        the instability at 2, 2× inside the warning at 1;
+    K + 1/γ² = Kc = r m_eff / dt, 1/γ² = 0.1 K, r = generic_ratio(rate) = min(BANDWIDTH dt,
+        MAX_RATIO): a bandwidth Kc/m_eff of 800 rad/s at the lightest pose, the Indy7
+        vendor gains' geometric mean (below), unless the rate limits it to a sampling ratio
+        of 0.5 (the sampled-loop check of BoundedNric.reset, dt·Kc/m_eff, warns at 1 and
+        refuses at 2; r = 0.2 at 4 kHz, 0.5 at 1 kHz;
         :func:`bcfe_tools.control.checks.default_nric_gains`, which shares the limit of
         :func:`~bcfe_tools.control.checks.gains_for_rate` for any rate)
     Kp = clip(Kc/m_eff / 10, 1, 25) [1/s], KI = Kp/4 [1/s²]  (Kp² > 2 KI for Kp ≥ 1)
@@ -43,7 +45,25 @@ from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.robots.urdf import ASSUMED_GEAR
 
 CONTROL_RATE_HZ = 4000.0  # as the bundled Indy7 config (the real controller's rate)
-RATIO = 0.5
+#: Bandwidth (K + 1/γ²)/m_eff [rad/s] of the generic NRIC gains at the lightest pose: 800, the
+#: geometric mean of the bundled Indy7 config's — the real robot's vendor gains at 4 kHz, the
+#: only tuned NRIC gains of a real arm bcfe has — at each joint's lightest pose (sampling
+#: ratios 0.107, 0.057, 0.140, 0.365, 0.432, 0.435 at 4 kHz, geometric mean 0.20;
+#: tests/test_any_arm.py recomputes it). Until issue 11's second pass the rule was "sampling
+#: ratio 0.5 at any rate" (2000 rad/s at 4 kHz), above the vendor's value on every joint: on the
+#: UR5 that made nric a 5× stronger friction rejector than on the Indy7 (Exp1 0.078 mm against
+#: 0.41), stiffer than any real tuning bcfe knows of (the plant models no joint elasticity,
+#: which is what bounds a real DOB's bandwidth), and α = 15 (bound-limited) 2.2–2.4× nric.
+BANDWIDTH = 800.0
+#: Largest sampling ratio dt·(K + 1/γ²)/m_eff of the generic gains (the earlier rule): where
+#: the rate, not the mechanics, limits the bandwidth (below 1600 Hz).
+MAX_RATIO = 0.5
+
+
+def generic_ratio(rate_hz: float) -> float:
+    """Sampling ratio dt·(K + 1/γ²)/m_eff of the generic NRIC gains at the lightest pose at
+    ``rate_hz`` [Hz]: BANDWIDTH/rate, at most MAX_RATIO (0.2 at 4 kHz, 0.5 at 1 kHz)."""
+    return min(BANDWIDTH / float(rate_hz), MAX_RATIO)
 MOTOR_COUNTS = 65536
 OMEGA_JOINT, ZETA_JOINT = 7.0, 0.7
 OMEGA_TASK = 20.0
@@ -120,8 +140,9 @@ def config_doc(robot, rate_hz: float = CONTROL_RATE_HZ, robot_ref: str | None = 
     ``robot_ref`` is what its ``robot`` key says (default: the robot's name)."""
     from bcfe_tools.control.checks import default_nric_gains
 
-    K, gamma = default_nric_gains(effective_inertia(robot), rate_hz, ratio=RATIO, gamma_share=0.1)
-    kp = np.full(robot.n, np.clip(RATIO * rate_hz / 10.0, 1.0, 25.0))  # Kc/(10 m_eff)
+    ratio = generic_ratio(rate_hz)
+    K, gamma = default_nric_gains(effective_inertia(robot), rate_hz, ratio=ratio, gamma_share=0.1)
+    kp = np.full(robot.n, np.clip(ratio * rate_hz / 10.0, 1.0, 25.0))  # Kc/(10 m_eff)
     ki = kp / 4.0
     eff = _finite(robot.effort_limit, 100.0)
     f = lambda a: [float(round(x, 6)) for x in a]  # noqa: E731
@@ -170,7 +191,7 @@ def write_robot_files(robot, out: Path, robot_ref: str | None = None,
     docs = {
         "plant.toml": (PROFILE_HEADER.format(name=robot.name, path=src, counts=encoder_counts(robot), gear=gear),
                        profile_doc(robot, dt=1.0 / rate_hz)),
-        "bcfe.toml": (CONFIG_HEADER.format(name=robot.name, path=src, ratio=RATIO, rate=rate_hz),
+        "bcfe.toml": (CONFIG_HEADER.format(name=robot.name, path=src, ratio=f"{generic_ratio(rate_hz):g}", rate=rate_hz),
                       config_doc(robot, rate_hz=rate_hz, robot_ref=robot_ref)),
     }
     paths = []
@@ -195,7 +216,7 @@ def generic_files(robot) -> tuple[Path, Path]:
 
     # the rules' constants and the model's mtime are part of the key: files written by an
     # earlier version of these rules (or for an edited model) are never reused
-    rules = (CONTROL_RATE_HZ, RATIO, ROTOR_INERTIA_PER_TORQUE, ASSUMED_GEAR, robot.path.stat().st_mtime)
+    rules = (CONTROL_RATE_HZ, BANDWIDTH, MAX_RATIO, ROTOR_INERTIA_PER_TORQUE, ASSUMED_GEAR, robot.path.stat().st_mtime)
     key = hashlib.sha256(f"{robot.path}|{robot.tcp_frame}|{rules}".encode()).hexdigest()[:12]
     out = Path(tempfile.gettempdir()) / "bcfe-init-robot" / f"{robot.name}-{key}"
     plant, cfg = out / "plant.toml", out / "bcfe.toml"
