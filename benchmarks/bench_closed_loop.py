@@ -33,10 +33,14 @@ from bcfe_tools.scenarios.trace import bounded_run
 
 
 def closed_loop(plant, ctrl, target, q0, steps, clock=time.perf_counter_ns):
-    """One closed-loop pass; per-tick wall time [ns] (steps,), contact flag, commands, measurements."""
+    """One closed-loop pass; per-tick wall time [ns] (steps,), contact flag, commands (steps, n)
+    and measurements (t (steps,), q, dq (steps, n)). The record is copied into preallocated
+    arrays outside the timed part, so the loop keeps no per-tick objects alive (as the
+    scenario runner; a growing heap of them would cost the garbage collector more)."""
+    n = plant.n
     ns = np.empty(steps, dtype=np.int64)
     contact = np.zeros(steps, dtype=bool)
-    taus, meas = [], []
+    taus, ts, qs, dqs = np.empty((steps, n)), np.empty(steps), np.empty((steps, n)), np.empty((steps, n))
     m = plant.reset(q0)
     ctrl.reset(m.q, m.dq)
     for k in range(steps):
@@ -45,10 +49,9 @@ def closed_loop(plant, ctrl, target, q0, steps, clock=time.perf_counter_ns):
         m_next = plant.step(tau)
         ns[k] = clock() - t0
         contact[k] = plant.data.ncon > 0
-        taus.append(tau)
-        meas.append(m)
+        taus[k], ts[k], qs[k], dqs[k] = tau, m.t, m.q, m.dq
         m = m_next
-    return ns, contact, taus, meas
+    return ns, contact, taus, (ts, qs, dqs)
 
 
 def main() -> None:
@@ -86,17 +89,20 @@ def main() -> None:
 
     # baseline 2: the plant alone, replaying the recorded commands
     plant.reset(sc.q0)
+    commands = list(taus)
     t0 = clock()
-    for tau in taus:
+    for tau in commands:
         plant.step(tau)
     plant_us = (clock() - t0) / steps / 1e3
 
     # baseline 3: the controller alone, replaying the recorded measurements and targets
-    tg = [target(m.t) for m in meas]
-    ctrl.reset(meas[0].q, meas[0].dq)
+    ts, qs, dqs = meas
+    tg = [target(tk) for tk in ts]
+    rows = list(zip(ts.tolist(), list(qs), list(dqs), tg))
+    ctrl.reset(qs[0], dqs[0])
     t0 = clock()
-    for m, g in zip(meas, tg):
-        ctrl.step(m.t, m.q, m.dq, g)
+    for tk, q, dq, g in rows:
+        ctrl.step(tk, q, dq, g)
     ctrl_us = (clock() - t0) / steps / 1e3
 
     # the scenario runner itself (closed loop + target + recording every signal)
