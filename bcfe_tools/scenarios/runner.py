@@ -332,7 +332,10 @@ class Prepared:
     overwrite: bool = False
 
 
-def _check_robustness(seeds: int, payload_kg: float, friction_scale: float, model_error: float) -> None:
+def check_robustness(seeds: int, payload_kg: float, friction_scale: float, model_error: float) -> None:
+    """The ranges `bcfe run` accepts for --seeds (1 … 100) and the robustness variations
+    (payload [kg], friction scale [-], model error [-]); RunError naming the option otherwise.
+    Shared with `bcfe tune` (:mod:`bcfe_tools.studies.tune`)."""
     import math
 
     if isinstance(seeds, bool) or not isinstance(seeds, int) or not 1 <= seeds <= 100:
@@ -357,7 +360,7 @@ def prepare(runs: list[RunSpec], config=None, out=None, profile: str | None = No
     ``friction_scale``, ``model_error``: see :class:`RunContext`; ``tcp``: the TCP frame
     (default: the config's ``tcp``, else the model's default; ModelError, one line, when
     the model has no such link or site)."""
-    _check_robustness(seeds, float(payload_kg), float(friction_scale), float(model_error))
+    check_robustness(seeds, float(payload_kg), float(friction_scale), float(model_error))
     cfg, cfg_path = resolve_config(config, root)
     if profile is None:  # the robot's bundled profile, else the generic one (docs/robots.md)
         from bcfe_tools.robots.defaults import profile_for

@@ -160,12 +160,12 @@ def parse_list(text: str, option: str) -> tuple[float, ...]:
 def variation_grid(payload=(0.0,), friction_scale=(1.0,), model_error=(0.0,)) -> tuple[Variation, ...]:
     """Every combination of the given payloads [kg], friction scales [-] and model errors [-]
     (`bcfe run`'s --payload, --friction-scale, --model-error ranges, checked here)."""
-    from bcfe_tools.scenarios.runner import _check_robustness  # `bcfe run`'s own range checks
+    from bcfe_tools.scenarios.runner import check_robustness  # `bcfe run`'s own range checks
 
     grid = tuple(dict.fromkeys(Variation(float(p_), float(f_), float(e_)) for p_ in payload for f_ in friction_scale
                                for e_ in model_error))
     for v in grid:
-        _check_robustness(1, *v)
+        check_robustness(1, *v)
     return grid
 
 
