@@ -34,7 +34,9 @@ from __future__ import annotations
 
 import contextlib
 import multiprocessing
+import os
 import signal
+import sys
 import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -76,9 +78,29 @@ def _in_process(fn: Callable, items: list, workers: int, label: str, emit: Progr
 _QUEUE = None
 
 
-def _init_worker(q) -> None:
-    """Worker start: ignore Ctrl-C (the parent handles it and terminates us), keep the queue."""
+def _die_with_parent(parent_pid: int) -> None:
+    """Linux: have the kernel send this process SIGTERM when its parent dies (prctl
+    PR_SET_PDEATHSIG), so a killed `bcfe identify`/`run`/`tune` leaves no worker running on
+    (the parent's own clean-up covers Ctrl-C and errors, not SIGKILL or SIGTERM). Elsewhere:
+    nothing."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+        if os.getppid() != parent_pid:  # the parent died before the call: follow it now
+            os._exit(1)
+    except (OSError, AttributeError):
+        pass
+
+
+def _init_worker(q, parent_pid: int) -> None:
+    """Worker start: die with the parent (pid ``parent_pid``), ignore Ctrl-C (the parent
+    handles it and terminates us), keep the queue."""
     global _QUEUE
+    _die_with_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _QUEUE = q
 
@@ -125,7 +147,7 @@ def _processes(fn: Callable, items: list, workers: int, label: str, emit: Progre
     # all readable here once its future is done (an mp.Queue's feeder thread may lag behind)
     q = ctx.SimpleQueue()
     pool = ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=ctx,
-                               initializer=_init_worker, initargs=(q,))
+                               initializer=_init_worker, initargs=(q, os.getpid()))
     out: dict[int, Any] = {}
     try:
         with _sigint_ignored():  # workers start ignoring Ctrl-C, not only after their imports

@@ -34,7 +34,17 @@ def sleep_long(x: int) -> int:
     return x
 
 
-if __name__ == "__main__":  # the Ctrl-C test's child: two sleeping workers
+def announce_pid_then_sleep(x: int) -> int:
+    """Write 'worker <x> <pid>' on stdout, then sleep 60 s (to be killed with the parent)."""
+    sys.stdout.write(f"worker {x} {os.getpid()}\n")
+    sys.stdout.flush()
+    time.sleep(60)
+    return x
+
+
+if __name__ == "__main__" and sys.argv[1:] == ["orphans"]:  # the parent-killed test's child
+    parallel_map(announce_pid_then_sleep, [1, 2], workers=2)
+elif __name__ == "__main__":  # the Ctrl-C test's child: two sleeping workers
     try:
         parallel_map(sleep_long, [1, 2], workers=2)
     except KeyboardInterrupt:

@@ -88,3 +88,40 @@ def test_ctrl_c_stops_the_workers_without_their_tracebacks():
     assert time.monotonic() - t0 < 20  # the workers' 60 s sleeps did not run out
     assert "interrupted" in out and child.returncode == 130
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux-only")
+def test_killing_the_parent_ends_its_workers():
+    """SIGKILL to the parent alone (a killed `bcfe identify`, no clean-up of its own) ends both
+    workers within seconds instead of leaving them to finish their 60 s jobs."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]))
+    child = subprocess.Popen([sys.executable, "-W", "ignore", str(Path(jobs.__file__)), "orphans"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                             start_new_session=True)
+    pids = []
+    try:
+        while len(pids) < 2:
+            line = child.stdout.readline()
+            assert line, "the child ended before both workers started"
+            if line.startswith("worker "):
+                pids.append(int(line.split()[2]))
+        os.kill(child.pid, signal.SIGKILL)
+        child.wait(timeout=10)
+
+        def alive(pid):
+            try:
+                os.kill(pid, 0)
+            except ProcessLookupError:
+                return False
+            return True
+
+        deadline = time.monotonic() + 15
+        while any(alive(p) for p in pids) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        left = [p for p in pids if alive(p)]
+    finally:
+        try:
+            os.killpg(child.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    assert not left, f"workers {left} outlived their killed parent"
