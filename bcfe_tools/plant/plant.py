@@ -393,32 +393,39 @@ class Plant:
         """
         m, d = self.model, self.data
         v_end = d.qvel
-        v = 0.5 * (self._port_v + v_end) if self._port_tick == self._tick - 1 else v_end.copy()
-        self._port_v[:] = v_end
-        self._port_tick = self._tick
+        mean = self._port_tick == self._tick - 1  # q̇ of the step: (start + end)/2, else its end
+        v = None  # computed when a contact or the push needs it
         plate = tangential = push = 0.0
         gid = self._plate_geom
         f6, jac = self._f6, self._jac3
-        if gid >= 0 and d.ncon:
-            for i in range(d.ncon):
-                c = d.contact[i]
-                if c.geom1 == gid:
-                    other, sign = c.geom2, 1.0    # the contact force acts on geom2 along +normal
-                elif c.geom2 == gid:
-                    other, sign = c.geom1, -1.0
+        ncon = d.ncon
+        if gid >= 0 and ncon:
+            con = d.contact  # field arrays over the ncon contacts (one wrapper each, not one per contact)
+            g1, g2, frames, pos = con.geom1, con.geom2, con.frame, con.pos
+            for i in range(ncon):
+                if g1[i] == gid:
+                    other, sign = g2[i], 1.0    # the contact force acts on geom2 along +normal
+                elif g2[i] == gid:
+                    other, sign = g1[i], -1.0
                 else:
                     continue
+                if v is None:
+                    v = 0.5 * (self._port_v + v_end) if mean else v_end.copy()
                 mujoco.mj_contactForce(m, d, i, f6)
-                frame = c.frame.reshape(3, 3)     # rows: normal, two tangents (world)
-                mujoco.mj_jac(m, d, jac, None, c.pos, int(m.geom_bodyid[other]))
+                frame = frames[i].reshape(3, 3)     # rows: normal, two tangents (world)
+                mujoco.mj_jac(m, d, jac, None, pos[i], int(m.geom_bodyid[other]))
                 vp = jac @ v
                 vn = float(frame[0] @ vp)
                 pw = sign * float(f6[:3] @ (frame @ vp))
                 plate += pw
                 tangential += pw - sign * float(f6[0]) * vn
-        if self._push is not None and self._push_force.any():
+        if self._push is not None and self._push_on and self._push_force.any():
+            if v is None:
+                v = 0.5 * (self._port_v + v_end) if mean else v_end.copy()
             mujoco.mj_jacSite(m, d, jac, None, self._tcp_site)
             push = float(self._push_force @ (jac @ v))
+        self._port_v[:] = v_end
+        self._port_tick = self._tick
         return plate, tangential, push
 
     def plate_force(self) -> float:
@@ -430,9 +437,10 @@ class Plant:
         if not d.ncon:
             return total
         f6 = self._f6
+        con = d.contact
+        g1, g2 = con.geom1, con.geom2
         for i in range(d.ncon):
-            c = d.contact[i]
-            if c.geom1 == gid or c.geom2 == gid:
+            if g1[i] == gid or g2[i] == gid:
                 mujoco.mj_contactForce(self.model, d, i, f6)
                 total += f6[0]
         return float(total)
