@@ -97,6 +97,32 @@ def test_controller_numba_equals_pinocchio(space):
     assert not any(c.fault for c in ctrls)
 
 
+def test_controller_numba_equals_pinocchio_on_a_redundant_arm():
+    """The Panda (7 joints: task space with the null-space posture task, X's work rows at n = 7)
+    and the UR5: the numba path's commands equal the pinocchio path's to 1e-9 N m over 300 ticks
+    of a moving task-space target from the Exp1 start pose."""
+    from bcfe_tools.scenarios import build_scenario
+
+    for name in ("panda", "ur5"):
+        robot, cfg = load_robot(name), default_config(name)
+        ctrls = [BoundedNric(robot, cfg, bound=ConstantBound(5.0), space="task", ff_velocity="nominal", dynamics=d)
+                 for d in ("numba", "pinocchio")]
+        assert [c.dynamics for c in ctrls] == ["numba", "pinocchio"]
+        q0 = build_scenario("exp1", robot).q0
+        p0, R0 = RigidBody(robot).tcp_pose(q0)
+        n = robot.n
+        for c in ctrls:
+            c.reset(q0, np.zeros(n))
+        for k in range(300):
+            t = k * ctrls[0].dt
+            q = q0 + 0.005 * np.sin(30 * t) * np.linspace(1, 0.3, n)
+            dq = 0.15 * np.cos(30 * t) * np.linspace(1, 0.3, n)
+            tg = TaskTarget(p0 + np.array([0.0, 0.03 * t, 0.0]), R0, np.array([0, 0.03, 0, 0, 0, 0.0]), None)
+            taus = [c.step(t, q, dq, tg) for c in ctrls]
+            np.testing.assert_allclose(taus[0], taus[1], rtol=0, atol=1e-9, err_msg=f"{name} tick {k}")
+        assert not any(c.fault for c in ctrls)
+
+
 def test_reference_feedforward_keeps_pinocchio():
     """ff_velocity='reference' needs J before the kernel: that mode keeps the pinocchio path."""
     robot, cfg = load_robot("indy7"), default_config("indy7")
