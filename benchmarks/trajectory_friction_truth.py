@@ -43,35 +43,19 @@ def steady_law(jt, q, v, temp, load, t_ref, thermal=True, load_on=True, ripple=T
 
 
 def run_with_truth(robot, profile, design, seed):
-    """run_excitation's loop with every step's ground truth recorded: (log, truth (T, 6, n))."""
-    from bcfe_tools.dynamics import RigidBody
-    from bcfe_tools.identify.excitation import reference
-    from bcfe_tools.identify.log import JointLog, Log
-    from bcfe_tools.plant import Plant
+    """run_excitation with every step's ground truth recorded: (log, truth (T, 6, n)), the rows
+    true q, true q̇, friction, temperature, link-side load, applied torque."""
+    from bcfe_tools.identify.excitation import run_excitation
 
-    plant = Plant(robot, profile, seed=seed)
-    n = robot.n
-    pose = np.clip(np.zeros(n), robot.lower, robot.upper)
-    t, q_ref, dq_ref, ddq_ref = reference(design, pose, robot.lower, robot.upper, plant.dt)
-    rb = RigidBody(robot)
-    J = rb.mass_matrix(pose).diagonal()
-    w = design.bandwidth
-    kp, kd = 3 * J * w ** 2, 3 * np.maximum(J, 0.2) * w
-    T = t.size
-    Q, DQ, TAU, TEMP = (np.empty((T, n)) for _ in range(4))
-    times = np.empty(T)
-    truth = np.empty((T, 6, n))
-    arm = np.asarray(plant.model.dof_armature, float)
-    m = plant.reset(q_ref[0])
-    for i in range(T):
-        tau = rb.inverse_dynamics(m.q, dq_ref[i], ddq_ref[i]) + kp * (q_ref[i] - m.q) + kd * (dq_ref[i] - m.dq)
-        m = plant.step(tau)
-        times[i], Q[i], DQ[i], TAU[i], TEMP[i] = m.t, m.q, m.dq, m.tau, m.temp
+    rows = []
+
+    def record(i, plant):
+        arm = np.asarray(plant.model.dof_armature, float)
         tf, ta = plant.friction_torque, plant.applied_torque
-        truth[i] = (plant.true_q, plant.true_dq, tf, plant.temperature, ta - tf - arm * plant.data.qacc, ta)
-    joints = {nm: JointLog(q=Q[:, j], dq=DQ[:, j], tau=TAU[:, j], temp=TEMP[:, j])
-              for j, nm in enumerate(robot.joint_names)}
-    return Log(t=times, joints=joints), truth
+        rows.append((plant.true_q, plant.true_dq, tf, plant.temperature, ta - tf - arm * plant.data.qacc, ta))
+
+    log = run_excitation(robot, profile, design, seed=seed, on_step=record)
+    return log, np.array(rows)
 
 
 def main() -> None:

@@ -23,21 +23,28 @@ def excitation(robot, profile):
     return run_excitation(robot, profile, Excitation(duration=12.0, period=6.0), seed=1)
 
 
+def _curve_error(ji, truth, dq) -> float:
+    """Largest relative difference of a joint's identified static curve from the plant's nominal
+    steady-state friction (``truth``: its profile joint) over REVERSAL_SPEED … the 99th
+    percentile of the excitation's |q̇| [rad/s] ``dq``."""
+    from bcfe_tools.identify.trajectory import REVERSAL_SPEED
+
+    v = np.geomspace(REVERSAL_SPEED, float(np.percentile(np.abs(dq), 99)), 50)
+    want = lugre_steady_state(v, truth.Fc, truth.Fs, truth.vs, truth.sigma2)
+    return float(np.max(np.abs(static_friction(v, **ji.static.params) - want) / want))
+
+
 def test_perturbed_model_gives_the_plant_friction(robot, profile, excitation):
     """With masses and COMs ±20 % off, every joint's static curve is within 15 % of the plant's
     nominal steady-state friction over the excited speeds (the plant's load-dependent Coulomb
     and ripple make up most of the difference), and the inertial correction is reported."""
     from bench_trajectory import perturbed_model
 
-    from bcfe_tools.identify.trajectory import REVERSAL_SPEED, identify_trajectory
+    from bcfe_tools.identify.trajectory import identify_trajectory
 
     joints, rep = identify_trajectory(excitation, robot, model=perturbed_model(robot, 0.2, 1))
     for name, ji in joints.items():
-        tr = profile.joints[name]
-        v = np.geomspace(REVERSAL_SPEED, float(np.percentile(np.abs(excitation.joints[name].dq), 99)), 50)
-        want = lugre_steady_state(v, tr.Fc, tr.Fs, tr.vs, tr.sigma2)
-        got = static_friction(v, **ji.static.params)
-        assert np.max(np.abs(got - want) / want) < 0.15, name
+        assert _curve_error(ji, profile.joints[name], excitation.joints[name].dq) < 0.15, name
         assert all(np.isfinite(list(ji.static.stderr.values())))
     assert rep.n_base < rep.n_standard and np.isfinite(rep.condition) and rep.condition < 1e4
     assert max(rep.correction_rms.values()) > 0.1  # the 20 % error in the prior is corrected
@@ -65,7 +72,7 @@ def test_load_coulomb_fits_loaded_joints_at_zero_load(robot, profile, excitation
     static.extra) for the joints whose link-side load varies (not for joint5, which carries
     almost none); the gravity-loaded joint1's zero-load Coulomb level is below the default
     fit's, and every static curve stays within 15 % of the plant's nominal friction."""
-    from bcfe_tools.identify.trajectory import REVERSAL_SPEED, identify_trajectory
+    from bcfe_tools.identify.trajectory import identify_trajectory
 
     plain, _ = identify_trajectory(excitation, robot)
     joints, rep = identify_trajectory(excitation, robot, load_coulomb=True)
@@ -79,11 +86,7 @@ def test_load_coulomb_fits_loaded_joints_at_zero_load(robot, profile, excitation
     assert any("load-dependent Coulomb" in w for w in joints["joint1"].warnings)
     assert not any("load-dependent Coulomb" in w for w in joints["joint5"].warnings)
     for name, ji in joints.items():
-        tr = profile.joints[name]
-        v = np.geomspace(REVERSAL_SPEED, float(np.percentile(np.abs(excitation.joints[name].dq), 99)), 50)
-        want = lugre_steady_state(v, tr.Fc, tr.Fs, tr.vs, tr.sigma2)
-        got = static_friction(v, **ji.static.params)
-        assert np.max(np.abs(got - want) / want) < 0.15, name
+        assert _curve_error(ji, profile.joints[name], excitation.joints[name].dq) < 0.15, name
 
 
 def test_truth_benchmark_steady_law(profile):

@@ -229,19 +229,17 @@ class BoundedNric:
 
     # -- the tick -----------------------------------------------------------------------
     def _make_call(self):
-        """The tick's pinocchio calls and its one kernel call, as a closure over the arrays it
-        uses (the hot path does no attribute look-ups) → call(t, q, dq, target) → the
-        kernel's code (kern.OK, a plausibility code, or kern.NONFINITE_RESULT).
+        """The tick as a closure over the arrays it uses (the hot path does no attribute
+        look-ups) → call(t, q, dq, target) → the kernel's code (kern.OK, a plausibility code,
+        or kern.NONFINITE_RESULT).
 
-        The kernel checks the plausibility of t, the measurement and the target first and
-        then computes the tick (:mod:`._kernels`); pinocchio writes M, b and the TCP pose
-        into its data, which the kernel reads through live views.
+        With numba dynamics it is one kernel call that computes the rigid-body terms itself
+        (:func:`._kernels.tick_task_rb`); otherwise pinocchio writes M, b and the TCP pose into
+        its data, which the kernel reads through live views. Either kernel checks the
+        plausibility of t, the measurement and the target first (:mod:`._kernels`).
         """
-        m, d, fid, lwa = self._model, self._data, self._fid, _LWA
-        M, b, p, R = self._M, self._b, self._p, self._R
         P, B, G, X = self._P, self._B, self._G, self._X
-        qn, dqn, z6, zn, none = self._qn, self._dqn, self._z6, self._zn, self._none
-        RB = self._RB
+        z6, zn, RB = self._z6, self._zn, self._RB
         if RB is not None:  # the rigid-body terms inside the kernel: one compiled call per tick
             if self._task:
                 tick_rb = kern.tick_task_rb
@@ -256,6 +254,10 @@ class BoundedNric:
                     qd, dqd, ddqd = target
                     return tick_rb(RB, qd, zn if dqd is None else dqd, zn if ddqd is None else ddqd, t, q, dq, P, B, G, X)
             return call
+        # the pinocchio path: seven calls writing M, b and the TCP pose into its data
+        m, d, fid, lwa = self._model, self._data, self._fid, _LWA
+        M, b, p, R = self._M, self._b, self._p, self._R
+        qn, dqn, none = self._qn, self._dqn, self._none
         crba, nle = pin.crba, pin.nonLinearEffects
         ffr, dq_ref = self._ffr, kern.X_DQ_REF
         if self._task:

@@ -59,9 +59,12 @@ def reference(design: Excitation, pose: np.ndarray, lower: np.ndarray, upper: np
     return t, q, dq, ddq
 
 
-def run_excitation(robot, profile, design: Excitation, seed: int = 0, pose: np.ndarray | None = None) -> Log:
+def run_excitation(robot, profile, design: Excitation, seed: int = 0, pose: np.ndarray | None = None,
+                   on_step=None) -> Log:
     """Run the excitation on a fresh :class:`~bcfe_tools.plant.Plant` (sensor noise seed
-    ``seed``) and return its log (every joint; t, q, dq, tau, temp)."""
+    ``seed``) and return its log (every joint; t, q, dq, tau, temp). ``on_step(i, plant)``,
+    if given, is called after every plant step (e.g. to record the plant's ground truth in a
+    benchmark; identification never sees it)."""
     from bcfe_tools.plant import Plant  # the simulated robot: the only place a profile is used
 
     plant = Plant(robot, profile, seed=seed)
@@ -80,6 +83,8 @@ def run_excitation(robot, profile, design: Excitation, seed: int = 0, pose: np.n
         tau = rb.inverse_dynamics(m.q, dq_ref[i], ddq_ref[i]) + kp * (q_ref[i] - m.q) + kd * (dq_ref[i] - m.dq)
         m = plant.step(tau)
         times[i], Q[i], DQ[i], TAU[i], TEMP[i] = m.t, m.q, m.dq, m.tau, m.temp
+        if on_step is not None:
+            on_step(i, plant)
     joints = {nm: JointLog(q=Q[:, j], dq=DQ[:, j], tau=TAU[:, j], temp=TEMP[:, j])
               for j, nm in enumerate(robot.joint_names)}
     return Log(t=times, joints=joints)

@@ -393,13 +393,15 @@ class Plant:
         """
         m, d = self.model, self.data
         v_end = d.qvel
-        mean = self._port_tick == self._tick - 1  # q̇ of the step: (start + end)/2, else its end
-        v = None  # computed when a contact or the push needs it
-        plate = tangential = push = 0.0
         gid = self._plate_geom
+        ncon = d.ncon if gid >= 0 else 0
+        pushing = self._push is not None and self._push_on and self._push_force.any()
+        v = None  # q̇ of the step, (start + end)/2 (else its end): only when a contact or the push needs it
+        if ncon or pushing:
+            v = 0.5 * (self._port_v + v_end) if self._port_tick == self._tick - 1 else v_end.copy()
+        plate = tangential = push = 0.0
         f6, jac = self._f6, self._jac3
-        ncon = d.ncon
-        if gid >= 0 and ncon:
+        if ncon:
             con = d.contact  # field arrays over the ncon contacts (one wrapper each, not one per contact)
             g1, g2, frames, pos = con.geom1, con.geom2, con.frame, con.pos
             for i in range(ncon):
@@ -409,8 +411,6 @@ class Plant:
                     other, sign = g1[i], -1.0
                 else:
                     continue
-                if v is None:
-                    v = 0.5 * (self._port_v + v_end) if mean else v_end.copy()
                 mujoco.mj_contactForce(m, d, i, f6)
                 frame = frames[i].reshape(3, 3)     # rows: normal, two tangents (world)
                 mujoco.mj_jac(m, d, jac, None, pos[i], int(m.geom_bodyid[other]))
@@ -419,9 +419,7 @@ class Plant:
                 pw = sign * float(f6[:3] @ (frame @ vp))
                 plate += pw
                 tangential += pw - sign * float(f6[0]) * vn
-        if self._push is not None and self._push_on and self._push_force.any():
-            if v is None:
-                v = 0.5 * (self._port_v + v_end) if mean else v_end.copy()
+        if pushing:
             mujoco.mj_jacSite(m, d, jac, None, self._tcp_site)
             push = float(self._push_force @ (jac @ v))
         self._port_v[:] = v_end
