@@ -4,20 +4,24 @@ perturbed by ±20 %, against the plateau sweeps of the same plant.
 
     python benchmarks/bench_trajectory.py [--duration 30] [--seed 0] [--sweep-dir DIR] [--plant P] [--no-load-variant]
 
-Prints, per joint: the excited speed range (REVERSAL_SPEED to the 99th percentile of |q̇|),
-the largest relative difference of the static friction curve over that range, with the true
-and with the perturbed model (targets 5 % and 10 %), against four references from the same
-sweep (A: its static curve; B: its static model refitted to the plateaus inside the range;
-C: its plateau means inside the range; D: its LuGre steady-state curve, the Stribeck curve
-plus viscous that fits its plateaus best; docs/identify.md section 6 says why), the floor
-of D (the smallest such difference any curve of the static model can have to D over the
-range: what the static model's shape allows), A against D (the sweep's two models against
-each other), and the trajectory fit's inertial correction
-and condition number. The sweep identification is run once (default design, all joints)
-unless --sweep-dir names an existing identify folder; --plant runs both experiments on
-another profile (e.g. one with effects switched off). Everything is printed for trajectory
-mode as it is by default and with its load-dependent Coulomb term (``load_coulomb=True``:
-the static model at zero load, the plateau sweeps' condition; --no-load-variant skips it).
+Prints, per joint: the excited speed range (the 1st to 99th percentile of |q̇| over the
+samples trajectory mode used: faster than REVERSAL_SPEED and REVERSAL_TRAVEL past a
+reversal), the largest relative difference over that range of trajectory mode's friction
+curves, with the true and with the perturbed model (targets 5 % and 10 %), against the
+sweep of the same plant: its paper's static model (Fc, Fv1, Fv2) against A: the sweep's
+static curve; B: the sweep's static model refitted to its plateaus inside the range; C: the
+sweep's plateau means inside the range (model-free); and its LuGre steady-state curve
+(Stribeck + viscous) against L: the sweep's LuGre steady-state curve, the same model on both
+sides (also over REVERSAL_SPEED … the 99th percentile of every |q̇|, "L @cut"). From the
+sweep alone: A vs C (how far the sweep's own static curve is from its own plateau means
+over the range) and floor D (the smallest difference any static-model curve can have to
+the sweep's LuGre curve over the range: what the static model's shape allows); docs/identify.md
+section 6 says why both matter. Also the trajectory fit's inertial correction and condition
+number. The sweep identification is run once (default design, all joints) unless
+--sweep-dir names an existing identify folder; --plant runs both experiments on another
+profile (e.g. one with effects switched off). Everything is printed for trajectory mode as it
+is by default and with its load-dependent Coulomb term (``load_coulomb=True``: the static
+model at zero load, the plateau sweeps' condition; --no-load-variant skips it).
 """
 from __future__ import annotations
 
@@ -28,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bcfe_tools.identify.trajectory import LOAD_SPAN
+from bcfe_tools.identify.trajectory import LOAD_SPAN, REVERSAL_SPEED
 
 
 def perturbed_model(robot, rel: float, seed: int):
@@ -61,13 +65,21 @@ def lugre_steady_curve(p: dict, v: np.ndarray) -> np.ndarray:
     return np.sign(v) * (p["Fc"] + (p["Fs"] - p["Fc"]) * np.exp(-(v / p["vs"]) ** 2)) + p["sigma2"] * v
 
 
-def curve_error_d(p_traj: dict, p_lugre: dict, lo: float, hi: float) -> float:
-    """max over |q̇| in [lo, hi] of |F_traj − D| / D, D the sweep's LuGre steady-state curve."""
-    from bcfe_tools.friction import static_friction
-
+def lugre_error(p_traj: dict, p_ref: dict, lo: float, hi: float) -> float:
+    """max over |q̇| in [lo, hi] of |L_traj − L_ref| / L_ref (LuGre steady-state curves)."""
     v = np.geomspace(lo, hi, 200)
-    d = lugre_steady_curve(p_lugre, v)
-    return float(np.max(np.abs(static_friction(v, p_traj["Fc"], p_traj["Fv1"], p_traj["Fv2"]) - d) / d))
+    d = lugre_steady_curve(p_ref, v)
+    return float(np.max(np.abs(lugre_steady_curve(p_traj, v) - d) / d))
+
+
+def excited_range(joint) -> tuple[float, float]:
+    """(1st, 99th) percentile of |q̇| [rad/s] over the samples trajectory mode used for ``joint``
+    (a JointIdentification): the speeds its curves rest on."""
+    from bcfe_tools.identify.trajectory import used_mask
+
+    s = joint.samples
+    lo, hi = np.percentile(np.abs(s.dq[used_mask(s.q, s.dq)]), [1, 99])
+    return float(lo), float(hi)
 
 
 def static_floor(p_lugre: dict, lo: float, hi: float) -> float:
@@ -142,7 +154,7 @@ def main() -> None:
     from bcfe_cli.main import app
     from bcfe_tools.identify.excitation import Excitation, run_excitation
     from bcfe_tools.identify.log import Log
-    from bcfe_tools.identify.trajectory import REVERSAL_SPEED, identify_trajectory
+    from bcfe_tools.identify.trajectory import identify_trajectory
     from bcfe_tools.plant import load_profile
     from bcfe_tools.robot import load_robot
 
@@ -177,48 +189,69 @@ def main() -> None:
             joints, rep = identify_trajectory(log, robot, model=model, load_coulomb=load)
             reports[label] = (rep, time.perf_counter() - t0)
             for n in names:
-                dq = np.abs(log.joints[n].dq)
-                lo, hi = REVERSAL_SPEED, float(np.percentile(dq, 99))
-                pt = joints[n].static.params
-                rows.setdefault(n, {"range": (lo, hi)})[label] = (
-                    curve_error(pt, ref[n]["static"], lo, hi), pt,
-                    curve_error(pt, refit_in_range(ref[n], lo, hi, n), lo, hi), plateau_error(pt, ref[n], lo, hi),
-                    curve_error_d(pt, ref[n]["lugre_steady"], lo, hi))
-                rows[n].setdefault("floor", static_floor(ref[n]["lugre_steady"], lo, hi))
-                rows[n].setdefault("a_vs_d", curve_error_d(ref[n]["static"], ref[n]["lugre_steady"], lo, hi))
+                lo, hi = excited_range(joints[n])
+                hi_cut = float(np.percentile(np.abs(log.joints[n].dq), 99))
+                pt, lt = joints[n].static.params, joints[n].lugre_steady.params
+                rows.setdefault(n, {"range": (lo, hi), "cut": (REVERSAL_SPEED, hi_cut)})[label] = {
+                    "used": errors(pt, lt, ref[n], lo, hi, n), "cut": errors(pt, lt, ref[n], REVERSAL_SPEED, hi_cut, n),
+                    "params": pt, "lugre": lt}
+                for key, (a, b) in (("used", (lo, hi)), ("cut", (REVERSAL_SPEED, hi_cut))):
+                    rows[n].setdefault("floor_" + key, static_floor(ref[n]["lugre_steady"], a, b))
+                    rows[n].setdefault("a_vs_c_" + key, plateau_error(ref[n]["static"], ref[n], a, b))
         verdicts.append((title, print_table(title, names, rows, ref, reports)))
     print()
     for title, met in verdicts:
-        for key in "ABCD":
-            print(f"{title}: targets against {key}:", "met on every joint" if met[key] else "NOT met on every joint")
+        for rng, m in met.items():
+            for key in "ABCL":
+                print(f"{title}, {RANGES[rng]}: targets against {key}:",
+                      "met on every joint" if m[key] else "NOT met on every joint")
 
 
-def print_table(title: str, names: list[str], rows: dict, ref: dict, reports: dict) -> dict[str, bool]:
-    """Print one variant's table, parameters and fit reports; return reference → targets met."""
+RANGES = {"used": "excited range (used samples' |q̇| 1st–99th percentile)",
+          "cut": f"range {REVERSAL_SPEED:g} rad/s – 99th percentile of |q̇|"}
+
+
+def errors(pt: dict, lt: dict, ref: dict, lo: float, hi: float, name: str) -> dict[str, float]:
+    """Trajectory mode's static model (pt) and LuGre steady state (lt) against references A, B,
+    C and L of the sweep (``ref``: its identification.json joint) over [lo, hi] [rad/s]."""
+    return {"A": curve_error(pt, ref["static"], lo, hi), "B": curve_error(pt, refit_in_range(ref, lo, hi, name), lo, hi),
+            "C": plateau_error(pt, ref, lo, hi), "L": lugre_error(lt, ref["lugre_steady"], lo, hi)}
+
+
+def print_table(title: str, names: list[str], rows: dict, ref: dict, reports: dict) -> dict[str, dict[str, bool]]:
+    """Print one variant's tables, parameters and fit reports; return range → reference → targets met."""
     print(f"\n=== trajectory mode {title}")
-    print("static friction curve of trajectory mode vs the plateau sweeps of the same plant, max relative "
-          "difference [%] over the excited speed range (targets: 5 % true model, 10 % ±20 % model)")
-    print("  A: vs the sweep's static curve (fitted to all its plateaus, 0.005 rad/s up)")
-    print("  B: vs the sweep's static model refitted to its plateaus inside the range")
-    print("  C: vs the sweep's plateau means inside the range (model-free; mean over repeats and centres)")
-    print("  D: vs the sweep's LuGre steady-state curve (Stribeck + viscous, fitted to all its plateaus)")
-    print("  floor D: the smallest difference to D any static-model curve has over the range")
-    print("  A vs D: the sweep's own static curve against its own LuGre curve over the range")
-    print(f"{'joint':8} {'|q̇| range [rad/s]':>20} {'A true':>7} {'A ±20%':>7} {'B true':>7} {'B ±20%':>7} "
-          f"{'C true':>7} {'C ±20%':>7} {'D true':>7} {'D ±20%':>7} {'floor D':>8} {'A vs D':>7}")
-    met = {"A": True, "B": True, "C": True, "D": True}
-    for n in names:
-        r = rows[n]
-        t, p = r["true"], r["perturbed"]
-        for key, k in (("A", 0), ("B", 2), ("C", 3), ("D", 4)):
-            met[key] &= t[k] <= 0.05 and p[k] <= 0.10
-        print(f"{n:8} {r['range'][0]:9.3g} – {r['range'][1]:<8.3g} {100 * t[0]:7.1f} {100 * p[0]:7.1f} "
-              f"{100 * t[2]:7.1f} {100 * p[2]:7.1f} {100 * t[3]:7.1f} {100 * p[3]:7.1f} "
-              f"{100 * t[4]:7.1f} {100 * p[4]:7.1f} {100 * r['floor']:8.1f} {100 * r['a_vs_d']:7.1f}")
+    print("trajectory mode vs the plateau sweeps of the same plant, max relative difference [%] over a speed range "
+          "(targets: 5 % true model, 10 % ±20 % model)")
+    print("  A: static model vs the sweep's static curve (fitted to all its plateaus, 0.005 rad/s up)")
+    print("  B: static model vs the sweep's static model refitted to its plateaus inside the range")
+    print("  C: static model vs the sweep's plateau means inside the range (model-free; mean over repeats and centres)")
+    print("  L: LuGre steady-state curve vs the sweep's LuGre steady-state curve (Stribeck + viscous, the same model)")
+    print("  A vs C: the sweep's own static curve against its own plateau means over the range")
+    print("  floor D: the smallest difference any static-model curve has to the sweep's LuGre curve over the range")
+    met = {}
+    for rng in ("used", "cut"):
+        print(f"\nover the {RANGES[rng]}")
+        print(f"{'joint':8} {'|q̇| range [rad/s]':>20} {'A true':>7} {'A ±20%':>7} {'B true':>7} {'B ±20%':>7} "
+              f"{'C true':>7} {'C ±20%':>7} {'L true':>7} {'L ±20%':>7} {'A vs C':>7} {'floor D':>8}")
+        m = met[rng] = {"A": True, "B": True, "C": True, "L": True}
+        for n in names:
+            r = rows[n]
+            t, p = r["true"][rng], r["perturbed"][rng]
+            for key in m:
+                m[key] &= t[key] <= 0.05 and p[key] <= 0.10
+            lo, hi = r["range" if rng == "used" else "cut"]
+            print(f"{n:8} {lo:9.3g} – {hi:<8.3g} " + " ".join(f"{100 * t[k]:7.1f} {100 * p[k]:7.1f}" for k in "ABCL")
+                  + f" {100 * r['a_vs_c_' + rng]:7.1f} {100 * r['floor_' + rng]:8.1f}")
     print("\nFc, Fv1, Fv2 [N m, N m, rad/s]: sweep | trajectory (true) | trajectory (perturbed)")
     for n in names:
         f = lambda p: f"{p['Fc']:.3g}, {p['Fv1']:.3g}, {p['Fv2']:.3g}"  # noqa: E731
-        print(f"{n:8} {f(ref[n]['static'])} | {f(rows[n]['true'][1])} | {f(rows[n]['perturbed'][1])}")
+        print(f"{n:8} {f(ref[n]['static'])} | {f(rows[n]['true']['params'])} | {f(rows[n]['perturbed']['params'])}")
+    print("\nLuGre steady state Fc, Fs [N m], vs [rad/s], σ2 [N m s/rad]: sweep | trajectory (true) "
+          "(Fs = Fc: hump not resolved, the no-hump fallback)")
+    for n in names:
+        g = lambda p: f"{p['Fc']:.3g}, {p['Fs']:.3g}, {p['vs']:.3g}, {p['sigma2']:.3g}"  # noqa: E731
+        print(f"{n:8} {g(ref[n]['lugre_steady'])} | {g(rows[n]['true']['lugre'])}")
     for label, (rep, secs) in reports.items():
         corr = ", ".join(f"{k} {v:.3g}" for k, v in rep.correction_rms.items())
         prior = ", ".join(f"{k} {v:.3g}" for k, v in rep.prior_rms.items())

@@ -110,3 +110,30 @@ def test_presliding_without_segments_raises():
     """No presliding segment raises FitError naming the joint."""
     with pytest.raises(FitError, match="joint 'j1'.*presliding"):
         fit_presliding([], dict(Fc=1, Fs=1.2, vs=0.01, sigma2=1), "j1")
+
+
+def test_weighted_lugre_steady_fit_equals_repeated_points():
+    """fit_lugre_steady with integer weights equals the unweighted fit of the points repeated
+    that many times (with and without the hump), and a hump seen only from above vs is not
+    resolved by the stricter sample rule (speeds below 1 vs)."""
+    from bcfe_tools.friction import lugre_steady_state
+    from bcfe_tools.identify.fit_steady import fit_lugre_steady
+    from bcfe_tools.identify.identifiability import stribeck_resolved
+
+    rng = np.random.default_rng(5)
+    v = np.concatenate([np.geomspace(0.005, 1.0, 14), -np.geomspace(0.005, 1.0, 14)])
+    f = lugre_steady_state(v, 3.0, 4.0, 0.03, 8.0) + rng.normal(0, 0.02, v.size)
+    w = rng.integers(1, 4, v.size)
+    rep_v, rep_f = np.repeat(v, w), np.repeat(f, w)
+    for no_hump in (False, True):
+        a = fit_lugre_steady(v, f, "j", no_hump=no_hump, weights=w.astype(float))
+        b = fit_lugre_steady(rep_v, rep_f, "j", no_hump=no_hump)
+        for k in ("Fc", "Fs", "vs", "sigma2"):
+            assert a.params[k] == pytest.approx(b.params[k], rel=1e-5, abs=1e-9), (no_hump, k)
+        assert a.rms == pytest.approx(b.rms, rel=1e-5)
+    fit = fit_lugre_steady(v, f, "j")
+    assert stribeck_resolved(fit, v)[0]
+    above = v[np.abs(v) > fit.params["vs"]]  # the same hump judged on data that see only its tail
+    assert stribeck_resolved(fit, above, 2, "samples", speeds=2.0)[0]
+    ok, why = stribeck_resolved(fit, above, 2, "samples", speeds=1.0)
+    assert not ok and "0 samples slower than 1 vs" in why

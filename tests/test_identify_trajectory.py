@@ -102,3 +102,43 @@ def test_truth_benchmark_steady_law(profile):
     loaded = steady_law(jt, q, v, temp, load, 25.0, thermal=False, ripple=False)
     assert np.allclose(loaded - nom, np.sign(v) * jt.load_coeff * 10.0)
     assert np.all(np.abs(steady_law(jt, q, v, temp, load, 25.0, load_on=False, ripple=False)) < np.abs(nom))
+
+
+def test_travel_since_reversal_and_used_mask():
+    """Travel restarts at every sign change of q̇ (and at the log's start); a sample is used
+    only when it is at least REVERSAL_SPEED fast and REVERSAL_TRAVEL past the last reversal."""
+    from bcfe_tools.identify.trajectory import REVERSAL_SPEED, REVERSAL_TRAVEL, travel_since_reversal, used_mask
+
+    t = np.linspace(0, 4 * np.pi, 4001)
+    q, dq = 0.5 * np.sin(t), 0.5 * np.cos(t)  # reversals at t = π/2, 3π/2, ...
+    d = travel_since_reversal(q[:, None], dq[:, None])[:, 0]
+    assert d[0] == 0.0 and np.all(d >= 0)
+    k = int(np.argmin(np.abs(t - 1.5 * np.pi)))  # just after a reversal at q = -0.5
+    after = k + 1 if np.sign(dq[k + 1]) != np.sign(dq[k - 1]) else k + 2
+    assert d[after] < 1e-3
+    assert d[after + 200] == pytest.approx(abs(q[after + 200] - q[after - 1 if d[after] == 0 else after]), abs=2e-3)
+    m = used_mask(q, dq)
+    assert np.all(np.abs(dq[m]) >= REVERSAL_SPEED) and np.all(d[m] >= REVERSAL_TRAVEL)
+    assert np.all(m[(np.abs(dq) >= REVERSAL_SPEED) & (d >= REVERSAL_TRAVEL)])
+    assert np.array_equal(used_mask(np.column_stack([q, q]), np.column_stack([dq, dq]))[:, 1], m)
+
+
+def test_reversal_transient_samples_lie_off_the_steady_curve(robot, profile, excitation):
+    """Why REVERSAL_TRAVEL: on the plant, friction samples at 0.03–0.08 rad/s within 2 mrad
+    after a reversal (presliding transient) lie further above the plant's nominal steady
+    friction than the samples used at the same speeds, on the gravity-loaded joint1; and the
+    fit reports how many samples it used."""
+    from bcfe_tools.identify.trajectory import identify_trajectory, travel_since_reversal, used_mask
+
+    joints, rep = identify_trajectory(excitation, robot)
+    s = joints["joint1"].samples
+    jt = profile.joints["joint1"]
+    f = (s.friction - joints["joint1"].offset) * np.sign(s.dq)
+    rel = f / lugre_steady_state(np.abs(s.dq), jt.Fc, jt.Fs, jt.vs, jt.sigma2) - 1
+    slow = (np.abs(s.dq) >= 0.03) & (np.abs(s.dq) < 0.08)
+    near = slow & (travel_since_reversal(s.q[:, None], s.dq[:, None])[:, 0] < 2e-3)
+    used = slow & used_mask(s.q, s.dq)
+    assert near.sum() >= 10 and used.sum() >= 10
+    assert np.mean(rel[near]) > np.mean(rel[used]) + 0.05
+    assert rep.used_samples["joint1"] == int(used_mask(s.q, s.dq).sum()) < rep.samples
+    assert rep.as_dict()["samples"]["used"] == rep.used_samples

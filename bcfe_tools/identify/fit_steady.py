@@ -111,13 +111,15 @@ def fit_static(v: np.ndarray, f: np.ndarray, joint: str = "?", offset: bool | No
                      rms, int(v.shape[0]), status, it, extra=extra)
 
 
-def fit_lugre_steady(v: np.ndarray, f: np.ndarray, joint: str = "?", no_hump: bool = False) -> FitResult:
+def fit_lugre_steady(v: np.ndarray, f: np.ndarray, joint: str = "?", no_hump: bool = False,
+                     weights: np.ndarray | None = None) -> FitResult:
     """Fit Fc, Fs [N m], vs [rad/s], σ2 [N m s/rad] of LuGre's steady state to plateau points
     (``f`` with any torque offset already removed; one direction: the symmetric model).
 
     ``no_hump=True`` fits Fc and σ2 only, with Fs = Fc (no Stribeck effect) and vs fixed at
     the slowest plateau speed: the fallback when the data have no plateau slow enough to
-    see a hump (:mod:`.identifiability`)."""
+    see a hump (:mod:`.identifiability`). ``weights``: per-point weights ≥ 0 (trajectory
+    mode's samples), default equal."""
     v, f = np.asarray(v, float), np.asarray(f, float)
     both = _check(v, f, joint, "lugre")
     if not both:
@@ -126,18 +128,21 @@ def fit_lugre_steady(v: np.ndarray, f: np.ndarray, joint: str = "?", no_hump: bo
     fmax = max(float(np.max(np.abs(f))), 1e-9)
     s2_scale = fmax / av.max()
     vs_lo, vs_hi = 0.3 * av.min(), 0.5 * av.max()
+    sw = None if weights is None else np.sqrt(np.asarray(weights, float))
     if no_hump:
-        return _fit_lugre_flat(v, f, joint, fmax, s2_scale, float(av.min()))
+        return _fit_lugre_flat(v, f, joint, fmax, s2_scale, float(av.min()), sw)
 
     def basis(vv, s):
         sg = np.sign(vv)
         return np.column_stack([sg, sg * np.exp(-((vv / s) ** 2)), vv])
 
-    vs0, (c0, d0, k0) = _grid_start(v, f, np.geomspace(vs_lo, vs_hi, 60), basis)
+    vs0, (c0, d0, k0) = _grid_start(v, f, np.geomspace(vs_lo, vs_hi, 60), basis, sw)
     u = ca.SX.sym("u", 4)  # Fc/fmax, (Fs-Fc)/fmax, log10(vs), sigma2/s2_scale
     Fc, dF, vs, s2 = u[0] * fmax, u[1] * fmax, 10 ** u[2], u[3] * s2_scale
     # σ0, σ1 do not enter the steady state (placeholders 1, 0)
     r = MODELS["lugre"].steady_state(ca.DM(v), (Fc, Fc + dF, vs, 1.0, 0.0, s2), sign=ca.DM(np.sign(v))) - ca.DM(f)
+    if sw is not None:
+        r = r * ca.DM(sw)
     u0 = [c0 / fmax, d0 / fmax, np.log10(vs0), k0 / s2_scale]
     lb = [0.0, 0.0, np.log10(vs_lo), 0.0]
     ub = [10.0, 10.0, np.log10(vs_hi), 10.0]
@@ -150,7 +155,7 @@ def fit_lugre_steady(v: np.ndarray, f: np.ndarray, joint: str = "?", no_hump: bo
     T = np.array([[fmax, 0, 0, 0], [fmax, fmax, 0, 0], [0, 0, np.log(10) * vs_v, 0], [0, 0, 0, s2_scale]])
     se = propagated_stderr(cov_u, T)
     vals = np.array([x[0] * fmax, (x[0] + x[1]) * fmax, vs_v, x[3] * s2_scale])
-    rms = float(np.sqrt(np.mean(res ** 2)))
+    rms = _rms(res, sw)
     names = ("Fc", "Fs", "vs", "sigma2")
     extra = {"hump_se": float(np.sqrt(max(cov_u[1, 1], 0.0)) * fmax),
              "vs_at_bound": float(x[2] <= lb[2] + 1e-6 or x[2] >= ub[2] - 1e-6)}
@@ -158,11 +163,20 @@ def fit_lugre_steady(v: np.ndarray, f: np.ndarray, joint: str = "?", no_hump: bo
                      rms, int(v.shape[0]), status, it, extra=extra)
 
 
-def _fit_lugre_flat(v, f, joint, fmax, s2_scale, vs_fixed) -> FitResult:
-    """LuGre's steady state with Fs = Fc: f = sign(v) Fc + σ2 v, bounded linear least squares."""
+def _rms(res: np.ndarray, sw: np.ndarray | None) -> float:
+    """RMS of the (weighted) residual: the weighted RMS when ``sw`` = √weights is given."""
+    return float(np.sqrt(np.mean(res ** 2) if sw is None else np.sum(res ** 2) / max(np.sum(sw ** 2), 1e-300)))
+
+
+def _fit_lugre_flat(v, f, joint, fmax, s2_scale, vs_fixed, sw=None) -> FitResult:
+    """LuGre's steady state with Fs = Fc: f = sign(v) Fc + σ2 v, bounded linear least squares
+    (rows scaled by ``sw`` = √weights when given)."""
     u = ca.SX.sym("u", 2)
     r = ca.DM(np.sign(v)) * u[0] * fmax + ca.DM(v) * u[1] * s2_scale - ca.DM(f)
     A = np.column_stack([np.sign(v), v])
+    if sw is not None:
+        r = r * ca.DM(sw)
+        A, f = A * sw[:, None], f * sw
     c0, _ = nnls(A, f)
     lb, ub = [0.0, 0.0], [10.0, 10.0]
     x, status, it = solve_least_squares(u, r, [c0[0] / fmax, c0[1] / s2_scale], lb, ub, joint=joint, model="lugre")
@@ -172,7 +186,7 @@ def _fit_lugre_flat(v, f, joint, fmax, s2_scale, vs_fixed) -> FitResult:
     Fc, s2 = float(x[0] * fmax), float(x[1] * s2_scale)
     params = {"Fc": Fc, "Fs": Fc, "vs": vs_fixed, "sigma2": s2}
     stderr = {"Fc": float(se_p[0]), "Fs": float("nan"), "vs": float("nan"), "sigma2": float(se_p[1])}
-    return FitResult("lugre_steady", params, stderr, float(np.sqrt(np.mean(res ** 2))), int(v.shape[0]),
+    return FitResult("lugre_steady", params, stderr, _rms(res, sw), int(v.shape[0]),
                      status, it, extra={"no_hump": 1.0})
 
 

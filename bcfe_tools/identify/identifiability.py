@@ -84,15 +84,19 @@ def assess_static(fit: FitResult, v: np.ndarray, f: np.ndarray) -> dict[str, Par
     return out
 
 
-def stribeck_resolved(fit: FitResult, v: np.ndarray) -> tuple[bool, str]:
-    """(True, "") when the LuGre steady fit's hump (Fs, vs) is determined by the data."""
+def stribeck_resolved(fit: FitResult, v: np.ndarray, min_points: int = MIN_HUMP_POINTS,
+                      what: str = "plateau(s)", speeds: float = HUMP_SPEEDS) -> tuple[bool, str]:
+    """(True, "") when the LuGre steady fit's hump (Fs, vs) is determined by the data: vs
+    inside its search range, at least ``min_points`` of the fit's velocities ``v`` [rad/s]
+    (plateaus; trajectory mode: its weighted samples, ``what``) slower than ``speeds`` × vs,
+    and Fs − Fc above two standard errors."""
     av = np.abs(np.asarray(v, float))
     vs, hump = fit.params["vs"], fit.params["Fs"] - fit.params["Fc"]
-    below = int(np.sum(av < HUMP_SPEEDS * vs))
+    below = int(np.sum(av < speeds * vs))
     if fit.extra.get("vs_at_bound"):
         return False, f"vs = {vs:.3g} rad/s is on a bound of its search range"
-    if below < MIN_HUMP_POINTS:
-        return False, (f"only {below} plateau(s) slower than {HUMP_SPEEDS:g} vs = {HUMP_SPEEDS * vs:.3g} rad/s "
+    if below < min_points:
+        return False, (f"only {below} {what} slower than {speeds:g} vs = {speeds * vs:.3g} rad/s "
                        f"(the slowest is {av.min():.3g} rad/s): the hump is not seen")
     se = fit.extra.get("hump_se", np.nan)
     if not (np.isfinite(se) and hump > 2 * se):

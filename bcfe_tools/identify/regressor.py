@@ -132,6 +132,7 @@ def physical_consistency(phi: np.ndarray, n: int) -> list[str]:
 #: ρ [N m] of :func:`consistent_parameters`: a change of every standard parameter by its own
 #: scale (100 %) costs as much as this RMS increase of the weighted torque residual
 PRIOR_RHO = 0.01
+CONSISTENCY_MAX_ITER = 3000  # IPOPT iterations of the consistency fit
 PD_MARGIN = 1e-6  # pseudo-inertias kept ⪰ this × their prior's largest eigenvalue × I
 
 
@@ -221,7 +222,7 @@ def consistent_parameters(phi0: np.ndarray, G: np.ndarray, beta: np.ndarray, H: 
     prior = rho ** 2 * ca.sumsqr((phi - ca.DM(phi0)) / ca.DM(s)) / phi0.size
     th0 = np.concatenate([_log_cholesky_start(phi0[10 * i: 10 * i + 10]) for i in range(n)]
                          + [np.sqrt(np.maximum(phi0[10 * n:], 0.0))])
-    solver = ca.nlpsol("consistent", "ipopt", {"x": th, "f": data + prior}, dict(IPOPT_OPTS, **{"ipopt.max_iter": 1000}))
+    solver = ca.nlpsol("consistent", "ipopt", {"x": th, "f": data + prior}, dict(IPOPT_OPTS, **{"ipopt.max_iter": CONSISTENCY_MAX_ITER}))
     sol = solver(x0=th0)
     status = solver.stats()["return_status"]
     f = ca.Function("f", [th], [phi, data, prior])

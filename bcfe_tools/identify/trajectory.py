@@ -8,8 +8,11 @@ torque row of eq. (1) with friction, τ = Y(q, q̇, q̈) φ + τ_f(q̇) + b, is 
    derivative of the filtered q̇ (or the log's ``ddq_`` column); τ left unfiltered (a
    filter would smear friction's step at reversals into the samples used; its noise is
    zero-mean and averages out in the least squares); decimated to ``RATE_HZ``;
-2. weights: samples slower than ``REVERSAL_SPEED`` get none (reversals: sign(q̇) undefined,
-   presliding hysteresis); the others 1 / (1 + (M_jj δq̈ / σ_τ)²), δq̈ the disagreement of
+2. weights: samples slower than ``REVERSAL_SPEED`` get none (reversals: sign(q̇) undefined),
+   and so do samples within ``REVERSAL_TRAVEL`` of travel after a reversal (or the log's
+   start): there friction is still in its presliding transient from one sliding direction to
+   the other (the bristles' deflection reverses over a few presliding displacements Fs/σ0,
+   and σ1 ż adds to it), not on the steady curve the models describe; the others 1 / (1 + (M_jj δq̈ / σ_τ)²), δq̈ the disagreement of
    two q̈ estimates (windows 31 and 62 ms), σ_τ the residual scale: samples whose q̈ is
    uncertain count less (as Gaz et al. 2019 and FIGAROH filter them);
 3. linear least squares on [Y_B, friction columns]: the base parameters β (:mod:`.regressor`,
@@ -59,6 +62,9 @@ from bcfe_tools.identify.segments import Plateau, _runs
 RATE_HZ = 100.0  # [Hz] rate of the regression after filtering
 FILTER_HZ = 8.0  # [Hz] zero-phase low-pass on q̇
 REVERSAL_SPEED = 0.03  # [rad/s] slower samples carry no weight
+REVERSAL_TRAVEL = 2e-3  # [rad] samples closer than this to the last reversal carry no weight
+MIN_HUMP_SAMPLES = 20  # weighted samples below HUMP_SAMPLE_SPEEDS vs for a Stribeck hump to count as seen
+HUMP_SAMPLE_SPEEDS = 1.0  # [-] (the hump is e^-1 of Fs - Fc at vs: below it the data see Fs, above only its tail)
 ITERATIONS = 2
 N_BINS = 12  # velocity bins per direction for the curve's points (plots, LuGre's steady fit)
 MIN_SAMPLES = 200  # weighted samples per joint
@@ -85,6 +91,8 @@ class InertialReport:
         load_coeff, load_coeff_stderr: joint → the load-dependent Coulomb coefficient k [-]
             and its standard error, for the joints it was fitted for (``load_coulomb``);
             load_coulomb: whether it was asked for.
+        used_samples: joint → the samples that carried weight (faster than REVERSAL_SPEED
+            and REVERSAL_TRAVEL past a reversal), of ``samples`` at ``RATE_HZ``.
     """
 
     n_standard: int
@@ -102,6 +110,8 @@ class InertialReport:
     load_coulomb: bool = False
     load_coeff: dict[str, float] = field(default_factory=dict)
     load_coeff_stderr: dict[str, float] = field(default_factory=dict)
+    used_samples: dict[str, int] = field(default_factory=dict)
+    samples: int = 0
 
     def as_dict(self) -> dict:
         return {"n_standard_parameters": self.n_standard, "n_base_parameters": self.n_base,
@@ -115,7 +125,10 @@ class InertialReport:
                 "load_dependent_coulomb": {"requested": self.load_coulomb, "coeff": self.load_coeff,
                                            "stderr": self.load_coeff_stderr,
                                            "law": "Fc + k |tau_L|, tau_L the link-side rigid-body torque; "
-                                                  "static parameters at zero load"}}
+                                                  "static parameters at zero load"},
+                "samples": {"rate_hz": RATE_HZ, "total": self.samples, "used": self.used_samples,
+                            "rule": f"|dq| >= {REVERSAL_SPEED:g} rad/s and >= {REVERSAL_TRAVEL:g} rad past the last "
+                                    "reversal (presliding transient excluded)"}}
 
 
 @dataclass(frozen=True)
@@ -179,6 +192,28 @@ def _friction_columns(dq: np.ndarray, logged: list[int]) -> np.ndarray:
         F[:, i, 3 * i + 1] = dq[:, k]
         F[:, i, 3 * i + 2] = 1.0
     return F.reshape(T * m, 3 * m)
+
+
+def travel_since_reversal(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """|q − q at the last reversal| [rad] per sample and column of ``q``, ``dq`` (T, m) [rad,
+    rad/s]: a reversal is a sign change of q̇; the log's first sample counts as one."""
+    T = q.shape[0]
+    idx = np.broadcast_to(np.arange(T)[:, None], q.shape)
+    flip = np.zeros(q.shape, bool)
+    flip[0] = True
+    flip[1:] = np.sign(dq[1:]) != np.sign(dq[:-1])
+    last = np.maximum.accumulate(np.where(flip, idx, 0), axis=0)
+    return np.abs(q - np.take_along_axis(q, last, axis=0))
+
+
+def used_mask(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """True where a sample can carry weight [rad, rad/s; (T,) or (T, m)]: at least
+    ``REVERSAL_SPEED`` fast and ``REVERSAL_TRAVEL`` past the last reversal (stage 2)."""
+    q2, dq2 = np.atleast_1d(q), np.atleast_1d(dq)
+    one = q2.ndim == 1
+    q2, dq2 = (q2[:, None], dq2[:, None]) if one else (q2, dq2)
+    ok = (np.abs(dq2) >= REVERSAL_SPEED) & (travel_since_reversal(q2, dq2) >= REVERSAL_TRAVEL)
+    return ok[:, 0] if one else ok
 
 
 def _wls(A: np.ndarray, y: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -260,11 +295,12 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
     import pinocchio as pin
 
     Mjj = np.array([pin.crba(model, data, P.q[k]).diagonal()[P.logged] for k in range(T)]).reshape(T * m)
-    moving = np.abs(v_rows) >= REVERSAL_SPEED
+    moving = used_mask(P.q[:, P.logged], P.dq[:, P.logged]).reshape(T * m)
     for i, nm in enumerate(names):
         if int(moving[i::m].sum()) < MIN_SAMPLES:
             raise FitError(f"joint '{nm}', trajectory mode: only {int(moving[i::m].sum())} samples faster than "
-                           f"{REVERSAL_SPEED:g} rad/s at {RATE_HZ:g} Hz (at least {MIN_SAMPLES}); move the joint more")
+                           f"{REVERSAL_SPEED:g} rad/s and {1e3 * REVERSAL_TRAVEL:g} mrad past a reversal at "
+                           f"{RATE_HZ:g} Hz (at least {MIN_SAMPLES}); move the joint more")
     spread = P.ddq_spread[:, P.logged].reshape(T * m)
     # stage 8: sign(q̇)|τ_L| per joint, τ_L the prior model's link-side torque (no armatures)
     load_cols: dict[str, np.ndarray] = {}
@@ -391,7 +427,8 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
                             fit_rms_unconstrained=rms_free if cons is not None else dict(fit_rms),
                             consistency_status="" if cons is None else cons.status, load_coulomb=load_coulomb,
                             load_coeff={nm: loadk[nm] for nm in load_cols},
-                            load_coeff_stderr={nm: float(se[first[nm] + 4]) for nm in load_cols})
+                            load_coeff_stderr={nm: float(se[first[nm] + 4]) for nm in load_cols},
+                            used_samples={nm: int(moving[i::m].sum()) for i, nm in enumerate(names)}, samples=int(T))
     return joints, report
 
 
@@ -428,18 +465,22 @@ def _joint_result(JointIdentification, nm, P: Prepared, i, m, y, YB, beta, stati
     pv = np.array([p.velocity for p in points])
     pf = np.array([p.friction for p in points])
     warnings = ["trajectory mode: friction from τ − Y(q, q̇, q̈) β along the motion, inertial parameters "
-                "identified with it; samples slower than "
-                f"{REVERSAL_SPEED:g} rad/s (reversals) are not used, so the Stribeck region is not seen"]
+                f"identified with it; samples slower than {REVERSAL_SPEED:g} rad/s or within "
+                f"{1e3 * REVERSAL_TRAVEL:g} mrad of a reversal (presliding transient) are not used, so the "
+                "Stribeck hump is seen only where the motion slows down without reversing"]
     if not (np.any(pv > 0) and np.any(pv < 0)):
         warnings.append("motion in one direction only: the symmetric model is assumed")
     if "load_coeff" in static.extra:
         warnings.append(f"load-dependent Coulomb k = {static.extra['load_coeff']:.3g} ± "
                         f"{static.extra['load_coeff_stderr']:.2g} per N m of link-side load fitted: the static "
                         "model is the friction at zero load (a feed-forward from it adds no load term)")
-    steady = fit_lugre_steady(pv, pf - b, nm)
-    ok, why = stribeck_resolved(steady, pv)
+    # LuGre's steady state on the weighted samples themselves (bins would hide how few are slow)
+    used = wi > 0
+    vu, fu, wu = v[used], f[used] - b, wi[used]
+    steady = fit_lugre_steady(vu, fu, nm, weights=wu)
+    ok, why = stribeck_resolved(steady, vu, MIN_HUMP_SAMPLES, "used samples", HUMP_SAMPLE_SPEEDS)
     if not ok:
-        steady = fit_lugre_steady(pv, pf - b, nm, no_hump=True)
+        steady = fit_lugre_steady(vu, fu, nm, no_hump=True, weights=wu)
     params = {"static": assess_static(static, pv, pf), "lugre": assess_lugre(steady, None, pv, pf - b,
                                                                             "" if ok else why)}
     return JointIdentification(nm, samples, segs, points, static, steady, None, [], scan=None, offset=b,
