@@ -37,8 +37,11 @@ def _curve_error(ji, truth, dq) -> float:
 def test_perturbed_model_gives_the_plant_friction(robot, profile, excitation):
     """With masses and COMs ±20 % off, every joint's static curve is within 15 % of the plant's
     nominal steady-state friction over the excited speeds (the plant's load-dependent Coulomb
-    and ripple make up most of the difference), and the inertial correction is reported."""
-    from bench_trajectory import perturbed_model
+    and ripple make up most of the difference; the static model cannot follow the Stribeck
+    tail at 0.03 rad/s), its LuGre steady-state curve within 8 % over the speeds of the
+    samples used (1st–99th percentile; 2.9–5.8 % measured), and the inertial correction is
+    reported."""
+    from bench_trajectory import excited_range, perturbed_model
 
     from bcfe_tools.identify.trajectory import identify_trajectory
 
@@ -46,6 +49,11 @@ def test_perturbed_model_gives_the_plant_friction(robot, profile, excitation):
     for name, ji in joints.items():
         assert _curve_error(ji, profile.joints[name], excitation.joints[name].dq) < 0.15, name
         assert all(np.isfinite(list(ji.static.stderr.values())))
+        tr, p = profile.joints[name], ji.lugre_steady.params
+        v = np.geomspace(*excited_range(ji), 50)
+        want = lugre_steady_state(v, tr.Fc, tr.Fs, tr.vs, tr.sigma2)
+        got = lugre_steady_state(v, p["Fc"], p["Fs"], p["vs"], p["sigma2"])
+        assert np.max(np.abs(got - want) / want) < 0.08, name
     assert rep.n_base < rep.n_standard and np.isfinite(rep.condition) and rep.condition < 1e4
     assert max(rep.correction_rms.values()) > 0.1  # the 20 % error in the prior is corrected
     assert rep.enforced and not rep.problems  # physically consistent inertial parameters (enforced)
