@@ -16,7 +16,8 @@ so ``fn`` and the items must be picklable and ``fn`` importable. The first job t
 stops the map: the other jobs are cancelled, the workers terminated, the exception
 re-raised here (a :class:`~bcfe_tools.errors.BcfeError` arrives as itself). Workers ignore
 SIGINT, so Ctrl-C interrupts this process only (one KeyboardInterrupt here, no tracebacks
-from the workers) and the workers are terminated.
+from the workers) and the workers are terminated; while the map waits, Ctrl-C is taken at
+the next 0.1-s poll, never inside the executor's locks (where it could hang the shutdown).
 
 ``on_result(index, result)`` is called here as each job finishes (completion order), so a
 caller can keep finished results (a run cache) even when a later job fails or the map is
@@ -133,6 +134,36 @@ def _sigint_ignored():
         signal.signal(signal.SIGINT, old)
 
 
+@contextlib.contextmanager
+def _sigint_deferred():
+    """While the map waits: Ctrl-C sets a flag (yielded, a one-element list) that the wait loop
+    checks every 0.1 s and turns into a KeyboardInterrupt there. An asynchronous
+    KeyboardInterrupt can land inside concurrent.futures' own locking (``wait`` acquiring
+    the futures' locks), leaving a future's lock held so that the executor's manager thread,
+    and with it the shutdown, waits forever. The workers' termination runs under it too, so a
+    second Ctrl-C cannot cut it short; a Ctrl-C no check saw is raised on leaving. SIGINT
+    already ignored, or elsewhere than the main thread: nothing (the flag stays down)."""
+    flag = [False]
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+
+    def handler(signum, frame):  # noqa: ARG001
+        flag[0] = True
+
+    old = signal.getsignal(signal.SIGINT)
+    if old is signal.SIG_IGN:
+        yield flag
+        return
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, old)
+    if flag[0]:  # a Ctrl-C after the last check (e.g. during the final shutdown) is not lost
+        raise KeyboardInterrupt
+
+
 def _terminate(pool: ProcessPoolExecutor) -> None:
     """Stop every worker now (running jobs included) and release the pool."""
     for p in list((getattr(pool, "_processes", None) or {}).values()):
@@ -149,26 +180,29 @@ def _processes(fn: Callable, items: list, workers: int, label: str, emit: Progre
     pool = ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=ctx,
                                initializer=_init_worker, initargs=(q, os.getpid()))
     out: dict[int, Any] = {}
-    try:
-        with _sigint_ignored():  # workers start ignoring Ctrl-C, not only after their imports
-            futures = {pool.submit(_run_job, fn, i, item): i for i, item in enumerate(items)}
-        pending = set(futures)
-        while pending:
-            done, pending = wait(pending, timeout=0.1, return_when=FIRST_COMPLETED)
-            _drain(q, emit)
-            for f in done:
-                i = futures[f]
-                try:
-                    out[i] = f.result()  # re-raises the job's exception
-                except BrokenProcessPool:
-                    raise RunError(f"{label} {i + 1}/{len(items)}: a worker process died (out of memory or "
-                                   "killed); rerun with --workers 1 to see the cause") from None
-                deliver(i, out[i])
-                emit(i, 1, 1, "done")
-    except BaseException:
-        _terminate(pool)
-        raise
-    pool.shutdown(wait=True)
+    with _sigint_deferred() as interrupted:
+        try:
+            with _sigint_ignored():  # workers start ignoring Ctrl-C, not only after their imports
+                futures = {pool.submit(_run_job, fn, i, item): i for i, item in enumerate(items)}
+            pending = set(futures)
+            while pending:
+                done, pending = wait(pending, timeout=0.1, return_when=FIRST_COMPLETED)
+                if interrupted[0]:
+                    raise KeyboardInterrupt
+                _drain(q, emit)
+                for f in done:
+                    i = futures[f]
+                    try:
+                        out[i] = f.result()  # re-raises the job's exception
+                    except BrokenProcessPool:
+                        raise RunError(f"{label} {i + 1}/{len(items)}: a worker process died (out of memory or "
+                                       "killed); rerun with --workers 1 to see the cause") from None
+                    deliver(i, out[i])
+                    emit(i, 1, 1, "done")
+        except BaseException:
+            _terminate(pool)
+            raise
+        pool.shutdown(wait=True)
     return [out[i] for i in range(len(items))]
 
 

@@ -1,6 +1,7 @@
 """The parallel-map helper: order, in-process path, progress, errors, Ctrl-C."""
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -66,9 +67,12 @@ def test_an_engine_is_a_pluggable_function(monkeypatch):
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="process groups and SIGINT are POSIX")
-def test_ctrl_c_stops_the_workers_without_their_tracebacks():
+@pytest.mark.parametrize("presses", [1, 2, 5])
+def test_ctrl_c_stops_the_workers_without_their_tracebacks(presses):
     """SIGINT to the whole process group (what Ctrl-C does) ends a two-worker map at once, one
-    worker busy, one idle: one KeyboardInterrupt in the parent, no traceback from any worker."""
+    worker busy, one idle: one KeyboardInterrupt in the parent, no traceback from any worker;
+    Ctrl-C pressed again while the workers are being stopped changes nothing (the map takes
+    it at its next poll, never inside the executor's locks)."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]))
     child = subprocess.Popen([sys.executable, "-W", "ignore", str(Path(jobs.__file__))], stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
@@ -80,13 +84,17 @@ def test_ctrl_c_stops_the_workers_without_their_tracebacks():
             started += line
         time.sleep(1.0)  # one worker busy, the other idle
         t0 = time.monotonic()
-        os.killpg(child.pid, signal.SIGINT)
+        for k in range(presses):
+            if k:
+                time.sleep(0.03)
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(child.pid, signal.SIGINT)
         out, err = child.communicate(timeout=30)
     finally:
         if child.poll() is None:
             os.killpg(child.pid, signal.SIGKILL)
     assert time.monotonic() - t0 < 20  # the workers' 60 s sleeps did not run out
-    assert "interrupted" in out and child.returncode == 130
+    assert out.count("interrupted") == 1 and child.returncode == 130
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
 
 
