@@ -45,6 +45,11 @@ def announce_pid_then_sleep(x: int) -> int:
 if __name__ == "__main__" and sys.argv[1:] == ["orphans"]:  # the parent-killed test's child
     parallel_map(announce_pid_then_sleep, [1, 2], workers=2)
 elif __name__ == "__main__":  # the Ctrl-C test's child: two sleeping workers
+    # as a command started from a terminal: a shell without job control starts background
+    # commands with SIGINT ignored, and that disposition is inherited (CI run as `cmd &`)
+    import signal
+
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         parallel_map(sleep_long, [1, 2], workers=2)
     except KeyboardInterrupt:
