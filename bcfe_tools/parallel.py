@@ -121,17 +121,22 @@ def _drain(q, emit: Progress) -> None:
 
 
 @contextlib.contextmanager
-def _sigint_ignored():
-    """Ignore SIGINT while the workers are spawned (they inherit it through exec); the main
-    thread's handler is back afterwards. Elsewhere than the main thread: nothing."""
+def _sigint(handler):
+    """SIGINT handled by ``handler`` inside the block, the previous handler back afterwards;
+    elsewhere than the main thread (where handlers cannot be set): nothing."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    old = signal.signal(signal.SIGINT, handler)
     try:
         yield
     finally:
         signal.signal(signal.SIGINT, old)
+
+
+def _sigint_ignored():
+    """Ignore SIGINT while the workers are spawned (they inherit it through exec)."""
+    return _sigint(signal.SIG_IGN)
 
 
 @contextlib.contextmanager
@@ -144,22 +149,15 @@ def _sigint_deferred():
     second Ctrl-C cannot cut it short; a Ctrl-C no check saw is raised on leaving. SIGINT
     already ignored, or elsewhere than the main thread: nothing (the flag stays down)."""
     flag = [False]
-    if threading.current_thread() is not threading.main_thread():
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
         yield flag
         return
 
     def handler(signum, frame):  # noqa: ARG001
         flag[0] = True
 
-    old = signal.getsignal(signal.SIGINT)
-    if old is signal.SIG_IGN:
+    with _sigint(handler):
         yield flag
-        return
-    signal.signal(signal.SIGINT, handler)
-    try:
-        yield flag
-    finally:
-        signal.signal(signal.SIGINT, old)
     if flag[0]:  # a Ctrl-C after the last check (e.g. during the final shutdown) is not lost
         raise KeyboardInterrupt
 

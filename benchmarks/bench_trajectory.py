@@ -50,26 +50,23 @@ def perturbed_model(robot, rel: float, seed: int):
     return model
 
 
-def curve_error(p_traj: dict, p_ref: dict, lo: float, hi: float) -> float:
-    """max over |q̇| in [lo, hi] of |F_traj − F_ref| / |F_ref| (static model curves)."""
-    from bcfe_tools.friction import static_friction
+def curve_error(p_traj: dict, p_ref: dict, lo: float, hi: float, curve=None) -> float:
+    """max over |q̇| in [lo, hi] of |F_traj − F_ref| / |F_ref|, F the ``curve`` of each parameter
+    set (default the static model's; :func:`~bcfe_tools.identify.fit_steady.lugre_curve` for
+    LuGre's steady state)."""
+    from bcfe_tools.identify.fit_steady import static_curve
 
+    curve = static_curve if curve is None else curve
     v = np.geomspace(lo, hi, 200)
-    a = static_friction(v, p_traj["Fc"], p_traj["Fv1"], p_traj["Fv2"])
-    b = static_friction(v, p_ref["Fc"], p_ref["Fv1"], p_ref["Fv2"])
-    return float(np.max(np.abs(a - b) / np.abs(b)))
-
-
-def lugre_steady_curve(p: dict, v: np.ndarray) -> np.ndarray:
-    """The LuGre steady state sign(v)[Fc + (Fs − Fc) exp(−(v/vs)²)] + σ2 v [N m] at v [rad/s]."""
-    return np.sign(v) * (p["Fc"] + (p["Fs"] - p["Fc"]) * np.exp(-(v / p["vs"]) ** 2)) + p["sigma2"] * v
+    b = curve(p_ref, v)
+    return float(np.max(np.abs(curve(p_traj, v) - b) / np.abs(b)))
 
 
 def lugre_error(p_traj: dict, p_ref: dict, lo: float, hi: float) -> float:
-    """max over |q̇| in [lo, hi] of |L_traj − L_ref| / L_ref (LuGre steady-state curves)."""
-    v = np.geomspace(lo, hi, 200)
-    d = lugre_steady_curve(p_ref, v)
-    return float(np.max(np.abs(lugre_steady_curve(p_traj, v) - d) / d))
+    """:func:`curve_error` of LuGre steady-state curves."""
+    from bcfe_tools.identify.fit_steady import lugre_curve
+
+    return curve_error(p_traj, p_ref, lo, hi, lugre_curve)
 
 
 def excited_range(joint) -> tuple[float, float]:
@@ -88,8 +85,10 @@ def static_floor(p_lugre: dict, lo: float, hi: float) -> float:
     in Fc, Fv1 for each Fv2 of a grid, refined around the best)."""
     from scipy.optimize import linprog
 
+    from bcfe_tools.identify.fit_steady import lugre_curve
+
     v = np.geomspace(lo, hi, 200)
-    d = lugre_steady_curve(p_lugre, v)
+    d = lugre_curve(p_lugre, v)
 
     def minimax(fv2: float) -> float:
         e = 1 - np.exp(-v / fv2)
@@ -122,7 +121,7 @@ def plateau_error(p_traj: dict, ref: dict, lo: float, hi: float) -> float:
     """max over the sweep's plateau speeds in [lo, hi] of |F_traj(v) − f̄(v)| / f̄(v), f̄ the
     mean |friction| (offset removed) of every plateau at that speed (both directions, every
     centre: averages the ripple as the sweep design does). Model-free reference."""
-    from bcfe_tools.friction import static_friction
+    from bcfe_tools.identify.fit_steady import static_curve
 
     pv = np.array([p["velocity"] for p in ref["plateaus"]])
     pf = np.array([p["friction"] for p in ref["plateaus"]]) - ref["offset"]["value"]
@@ -132,7 +131,7 @@ def plateau_error(p_traj: dict, ref: dict, lo: float, hi: float) -> float:
     for s in speeds:
         m = np.abs(np.round(np.abs(pv), 4) - s) < 1e-12
         fbar = float(np.mean(np.abs(pf[m])))
-        f = float(static_friction(np.array([s]), p_traj["Fc"], p_traj["Fv1"], p_traj["Fv2"])[0])
+        f = float(static_curve(p_traj, np.array([s]))[0])
         err = max(err, abs(f - fbar) / fbar)
     return err
 

@@ -101,7 +101,7 @@ def fit_static(v: np.ndarray, f: np.ndarray, joint: str = "?", offset: bool | No
     # p = (Fc, Fv1, Fv2[, b]) = (u0 fmax, u1 fmax, 10^u2[, u3 fmax]): diagonal ∂p/∂u
     se_all = propagated_stderr(covariance(J, res), np.diag([fmax, fmax, np.log(10) * p[2]] + [fmax] * with_b))
     se = se_all[:3]
-    rms = float(np.sqrt(np.mean(res ** 2) if sw is None else np.sum(res ** 2) / max(np.sum(sw ** 2), 1e-300)))
+    rms = _rms(res, sw)
     names = ("Fc", "Fv1", "Fv2")
     at_bound = float(x[2] <= lb[2] + 1e-6 or x[2] >= ub[2] - 1e-6)
     extra = {"Fv2_at_bound": at_bound, "both_directions": float(both)}

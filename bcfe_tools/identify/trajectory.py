@@ -195,12 +195,10 @@ def _friction_columns(dq: np.ndarray, logged: list[int]) -> np.ndarray:
 
 
 def travel_since_reversal(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-    """|q − q at the last reversal| [rad] per sample and column of ``q``, ``dq`` (T, m) [rad,
-    rad/s]: a reversal is a sign change of q̇; the log's first sample counts as one."""
-    T = q.shape[0]
-    idx = np.broadcast_to(np.arange(T)[:, None], q.shape)
-    flip = np.zeros(q.shape, bool)
-    flip[0] = True
+    """|q − q at the last reversal| [rad] per sample (axis 0) of ``q``, ``dq`` [rad, rad/s;
+    (T,) or (T, m)]: a reversal is a sign change of q̇; the log's first sample counts as one."""
+    idx = np.arange(q.shape[0]).reshape((-1,) + (1,) * (q.ndim - 1))
+    flip = np.ones(q.shape, bool)
     flip[1:] = np.sign(dq[1:]) != np.sign(dq[:-1])
     last = np.maximum.accumulate(np.where(flip, idx, 0), axis=0)
     return np.abs(q - np.take_along_axis(q, last, axis=0))
@@ -209,11 +207,7 @@ def travel_since_reversal(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
 def used_mask(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
     """True where a sample can carry weight [rad, rad/s; (T,) or (T, m)]: at least
     ``REVERSAL_SPEED`` fast and ``REVERSAL_TRAVEL`` past the last reversal (stage 2)."""
-    q2, dq2 = np.atleast_1d(q), np.atleast_1d(dq)
-    one = q2.ndim == 1
-    q2, dq2 = (q2[:, None], dq2[:, None]) if one else (q2, dq2)
-    ok = (np.abs(dq2) >= REVERSAL_SPEED) & (travel_since_reversal(q2, dq2) >= REVERSAL_TRAVEL)
-    return ok[:, 0] if one else ok
+    return (np.abs(dq) >= REVERSAL_SPEED) & (travel_since_reversal(q, dq) >= REVERSAL_TRAVEL)
 
 
 def _wls(A: np.ndarray, y: np.ndarray, w: np.ndarray) -> np.ndarray:
