@@ -9,6 +9,16 @@ OPENBLAS_CORETYPE=SkylakeX). :func:`pin` forces the Haswell kernels (AVX2 + FMA:
 x86-64 server CPU since 2013, Intel and AMD) before numpy is imported; ``tests/conftest.py``
 and ``make_regression.py`` call it, and :func:`core_names` reports what each library really
 uses, which test_regression checks against the stored file.
+
+numpy's own SIMD loops are picked by the CPU as well: on AVX-512 CPUs numpy dispatches
+float64 exp, log, sin, cos, ... to AVX-512 implementations that round differently from the
+AVX2/scalar ones. The file made on the earlier (AVX-512) machines was off by up to 5e-5
+relative in the identified parameters on an AMD Zen 3 without AVX-512, with the same
+packages and OpenBLAS kernels (2026-12-21); there, numba's code generation (pinned to
+haswell or generic) and numpy's AVX2 loops (disabled) changed nothing, which leaves numpy's
+AVX-512 loops (not checkable on that machine). :func:`pin` disables numpy's AVX-512
+dispatch targets (numpy >= 2.4's names), and :func:`numpy_simd` reports the targets in use,
+which test_regression also checks.
 """
 from __future__ import annotations
 
@@ -19,6 +29,9 @@ import platform
 
 #: The kernel family the pinned numbers were made with.
 CORETYPE = "Haswell"
+#: numpy's dispatch targets above AVX2 (numpy >= 2.4 groups AVX-512 as X86_V4 and two
+#: extensions of it), disabled so that AVX-512 CPUs run numpy's AVX2 loops.
+NUMPY_DISABLED = "X86_V4 AVX512_ICL AVX512_SPR"
 
 
 def _has_avx2_fma() -> bool:
@@ -35,6 +48,26 @@ def pin() -> None:
     can run the Haswell kernels. Call before numpy or scipy is first imported."""
     if platform.machine() in ("x86_64", "AMD64") and _has_avx2_fma():
         os.environ.setdefault("OPENBLAS_CORETYPE", CORETYPE)
+        if _numpy_version() >= (2, 4):  # older numpy names its targets otherwise
+            os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", NUMPY_DISABLED)
+
+
+def _numpy_version() -> tuple[int, int]:
+    """numpy's (major, minor) from its metadata, without importing it."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return tuple(int(x) for x in version("numpy").split(".")[:2])
+    except (PackageNotFoundError, ValueError):
+        return (0, 0)
+
+
+def numpy_simd() -> list[str]:
+    """numpy's dispatch targets (``numpy._core``'s ``__cpu_dispatch__``) enabled in this
+    process, in numpy's order."""
+    from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+
+    return [t for t in __cpu_dispatch__ if __cpu_features__.get(t)]
 
 
 def core_names() -> dict[str, str]:

@@ -55,13 +55,18 @@ def fresh(tmp_path_factory):
 def test_chain_reproduces_the_stored_numbers(fresh):
     """Every stored number (identified parameters, bounds, metrics) is reproduced to 1e-9.
 
-    Only with the OpenBLAS kernels the file was made with (tests/blas_kernels.py pins them):
-    other kernels round differently and the closed loop amplifies it (up to 2e-3 relative)."""
+    Only with the OpenBLAS kernels and numpy SIMD loops the file was made with
+    (tests/blas_kernels.py pins both): others round differently and the closed loop amplifies
+    it (up to 2e-3 relative)."""
     want = json.loads((HERE / "expected.json").read_text())
     got = json.loads(json.dumps(fresh))  # same JSON round trip as the stored file
     assert got.get("blas_cores") == want.get("blas_cores"), (
         f"OpenBLAS kernels {got.get('blas_cores')} differ from the stored file's {want.get('blas_cores')}: "
         "run with OPENBLAS_CORETYPE set as tests/blas_kernels.py does (set before numpy loads)")
+    assert got.get("numpy_simd") == want.get("numpy_simd"), (
+        f"numpy's SIMD dispatch targets {got.get('numpy_simd')} differ from the stored file's "
+        f"{want.get('numpy_simd')}: run with NPY_DISABLE_CPU_FEATURES set as tests/blas_kernels.py "
+        "does, on a CPU with AVX2 and FMA, and the numpy version the file was made with")
     problems: list[str] = []
     _diff(got, want, "expected", problems)
     assert not problems, f"{len(problems)} differences, first: " + "; ".join(problems[:8])

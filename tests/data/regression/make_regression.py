@@ -85,7 +85,8 @@ def chain() -> dict:
     """Run the whole chain in a temporary folder; the numbers, without wall-clock figures."""
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        doc = {"blas_cores": blas_kernels.core_names(), "identify": identify(tmp / "identify")}
+        doc = {"blas_cores": blas_kernels.core_names(), "numpy_simd": blas_kernels.numpy_simd(),
+               "identify": identify(tmp / "identify")}
         doc["fit_bound"] = fit_bound(tmp / "identify", tmp / "fit-bound")
         doc["run"] = {name: run(tmp / "fit-bound" / "bcfe.toml", scenario, options, tmp / f"run-{name}")
                       for name, scenario, options in RUNS}
