@@ -54,6 +54,9 @@ def test_perturbed_model_gives_the_plant_friction(robot, profile, excitation):
         want = lugre_steady_state(v, tr.Fc, tr.Fs, tr.vs, tr.sigma2)
         got = lugre_steady_state(v, p["Fc"], p["Fs"], p["vs"], p["sigma2"])
         assert np.max(np.abs(got - want) / want) < 0.08, name
+    # a hump the samples do not see is flagged, its fallback named in trajectory mode's terms
+    vs_flagged = [ji.parameters["lugre"]["vs"] for ji in joints.values() if not ji.parameters["lugre"]["vs"].identified]
+    assert vs_flagged and all("slowest used sample" in r.fallback for r in vs_flagged)
     assert rep.n_base < rep.n_standard and np.isfinite(rep.condition) and rep.condition < 1e4
     assert max(rep.correction_rms.values()) > 0.1  # the 20 % error in the prior is corrected
     assert rep.enforced and not rep.problems  # physically consistent inertial parameters (enforced)

@@ -117,8 +117,8 @@ def fit_lugre_steady(v: np.ndarray, f: np.ndarray, joint: str = "?", no_hump: bo
     (``f`` with any torque offset already removed; one direction: the symmetric model).
 
     ``no_hump=True`` fits Fc and σ2 only, with Fs = Fc (no Stribeck effect) and vs fixed at
-    the slowest plateau speed: the fallback when the data have no plateau slow enough to
-    see a hump (:mod:`.identifiability`). ``weights``: per-point weights ≥ 0 (trajectory
+    the slowest point's speed (a plateau's, or trajectory mode's slowest used sample's): the
+    fallback when the data have nothing slow enough to see a hump (:mod:`.identifiability`). ``weights``: per-point weights ≥ 0 (trajectory
     mode's samples), default equal."""
     v, f = np.asarray(v, float), np.asarray(f, float)
     both = _check(v, f, joint, "lugre")

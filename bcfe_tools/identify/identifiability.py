@@ -105,9 +105,10 @@ def stribeck_resolved(fit: FitResult, v: np.ndarray, min_points: int = MIN_HUMP_
 
 
 def assess_lugre(steady: FitResult, pre: FitResult | None, v: np.ndarray, f: np.ndarray,
-                 hump_reason: str = "") -> dict[str, ParameterReport]:
+                 hump_reason: str = "", slowest: str = "the slowest plateau speed") -> dict[str, ParameterReport]:
     """Verdicts on Fc, Fs, vs, σ2 (steady fit; ``hump_reason`` set when the no-hump fallback
-    was used) and σ0, σ1 (presliding fit or None)."""
+    was used, ``slowest`` naming the speed its vs is fixed at) and σ0, σ1 (presliding fit or
+    None)."""
     scale = float(np.max(np.abs(f))) if len(f) else 1.0
     out = {}
     for k in ("Fc", "sigma2"):
@@ -117,7 +118,7 @@ def assess_lugre(steady: FitResult, pre: FitResult | None, v: np.ndarray, f: np.
     for k in ("Fs", "vs"):
         if hump_reason:
             fb = ("Fs = Fc (no Stribeck hump assumed)" if k == "Fs" else
-                  f"vs = the slowest plateau speed ({steady.params['vs']:.3g} rad/s); irrelevant with Fs = Fc")
+                  f"vs = {slowest} ({steady.params['vs']:.3g} rad/s); irrelevant with Fs = Fc")
             out[k] = ParameterReport(steady.params[k], float("nan"), False, hump_reason, fb)
         else:
             out[k] = ParameterReport(steady.params[k], steady.stderr[k], True)
