@@ -65,7 +65,10 @@ def _numpy_version() -> tuple[int, int]:
 def numpy_simd() -> list[str]:
     """numpy's dispatch targets (``numpy._core``'s ``__cpu_dispatch__``) enabled in this
     process, in numpy's order."""
-    from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+    try:
+        from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+    except ImportError:  # numpy < 2
+        from numpy.core._multiarray_umath import __cpu_dispatch__, __cpu_features__
 
     return [t for t in __cpu_dispatch__ if __cpu_features__.get(t)]
 

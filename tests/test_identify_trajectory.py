@@ -55,7 +55,8 @@ def test_perturbed_model_gives_the_plant_friction(robot, profile, excitation):
         got = lugre_steady_state(v, p["Fc"], p["Fs"], p["vs"], p["sigma2"])
         assert np.max(np.abs(got - want) / want) < 0.08, name
     # a hump the samples do not see is flagged, its fallback named in trajectory mode's terms
-    vs_flagged = [ji.parameters["lugre"]["vs"] for ji in joints.values() if not ji.parameters["lugre"]["vs"].identified]
+    vs_all = [ji.parameters["lugre"]["vs"] for ji in joints.values()]
+    vs_flagged = [r for r in vs_all if not r.identified]
     assert vs_flagged and all("slowest used sample" in r.fallback for r in vs_flagged)
     assert rep.n_base < rep.n_standard and np.isfinite(rep.condition) and rep.condition < 1e4
     assert max(rep.correction_rms.values()) > 0.1  # the 20 % error in the prior is corrected

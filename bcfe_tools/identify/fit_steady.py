@@ -118,8 +118,8 @@ def fit_lugre_steady(v: np.ndarray, f: np.ndarray, joint: str = "?", no_hump: bo
 
     ``no_hump=True`` fits Fc and σ2 only, with Fs = Fc (no Stribeck effect) and vs fixed at
     the slowest point's speed (a plateau's, or trajectory mode's slowest used sample's): the
-    fallback when the data have nothing slow enough to see a hump (:mod:`.identifiability`). ``weights``: per-point weights ≥ 0 (trajectory
-    mode's samples), default equal."""
+    fallback when the data have nothing slow enough to see a hump (:mod:`.identifiability`).
+    ``weights``: per-point weights ≥ 0 (trajectory mode's samples), default equal."""
     v, f = np.asarray(v, float), np.asarray(f, float)
     both = _check(v, f, joint, "lugre")
     if not both:

@@ -105,7 +105,8 @@ def stribeck_resolved(fit: FitResult, v: np.ndarray, min_points: int = MIN_HUMP_
 
 
 def assess_lugre(steady: FitResult, pre: FitResult | None, v: np.ndarray, f: np.ndarray,
-                 hump_reason: str = "", slowest: str = "the slowest plateau speed") -> dict[str, ParameterReport]:
+                 hump_reason: str = "", slowest: str = "the slowest plateau speed"
+                 ) -> dict[str, ParameterReport]:
     """Verdicts on Fc, Fs, vs, σ2 (steady fit; ``hump_reason`` set when the no-hump fallback
     was used, ``slowest`` naming the speed its vs is fixed at) and σ0, σ1 (presliding fit or
     None)."""

@@ -475,7 +475,7 @@ def _joint_result(JointIdentification, nm, P: Prepared, i, m, y, YB, beta, stati
     ok, why = stribeck_resolved(steady, vu, MIN_HUMP_SAMPLES, "used samples", HUMP_SAMPLE_SPEEDS)
     if not ok:
         steady = fit_lugre_steady(vu, fu, nm, no_hump=True, weights=wu)
-    params = {"static": assess_static(static, pv, pf),
-              "lugre": assess_lugre(steady, None, pv, pf - b, "" if ok else why, "the slowest used sample's speed")}
+    lugre = assess_lugre(steady, None, pv, pf - b, "" if ok else why, "the slowest used sample's speed")
+    params = {"static": assess_static(static, pv, pf), "lugre": lugre}
     return JointIdentification(nm, samples, segs, points, static, steady, None, [], scan=None, offset=b,
                                parameters=params, warnings=tuple(warnings), method="trajectory")
