@@ -146,20 +146,37 @@ def _sigint_deferred():
     KeyboardInterrupt can land inside concurrent.futures' own locking (``wait`` acquiring
     the futures' locks), leaving a future's lock held so that the executor's manager thread,
     and with it the shutdown, waits forever. The workers' termination runs under it too, so a
-    second Ctrl-C cannot cut it short; a Ctrl-C no check saw is raised on leaving. SIGINT
-    already ignored, or elsewhere than the main thread: nothing (the flag stays down)."""
+    second Ctrl-C cannot cut it short. On leaving, a press is handed to the handler that was
+    there before (the one :mod:`bcfe_tools.interrupt` installs swallows every later press),
+    also a press no check saw. SIGINT already ignored, or elsewhere than the main thread:
+    nothing (the flag stays down)."""
     flag = [False]
-    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    previous = signal.getsignal(signal.SIGINT)
+    if previous is signal.SIG_IGN or threading.current_thread() is not threading.main_thread():
         yield flag
         return
 
     def handler(signum, frame):  # noqa: ARG001
         flag[0] = True
 
-    with _sigint(handler):
-        yield flag
+    try:
+        with _sigint(handler):
+            yield flag
+    except KeyboardInterrupt:
+        if flag[0]:
+            _deliver_press(previous)
+        raise
     if flag[0]:  # a Ctrl-C after the last check (e.g. during the final shutdown) is not lost
+        _deliver_press(previous)
         raise KeyboardInterrupt
+
+
+def _deliver_press(handler) -> None:
+    """A deferred Ctrl-C, given to ``handler`` (the SIGINT handler in force before the map)
+    now, at a safe point: a Python handler is called (it may raise KeyboardInterrupt, as
+    Python's default one does); otherwise the caller raises KeyboardInterrupt itself."""
+    if callable(handler):
+        handler(signal.SIGINT, None)
 
 
 def _terminate(pool: ProcessPoolExecutor) -> None:

@@ -1,9 +1,12 @@
 """Shared CLI plumbing: error reporting, the rich console."""
 from __future__ import annotations
 
+import sys
+
 from rich.console import Console
 from rich.markup import escape
 
+from bcfe_tools import interrupt
 from bcfe_tools.errors import BcfeError
 
 console = Console()
@@ -24,12 +27,28 @@ def run_guarded(app, args: list[str] | None = None) -> int:
     :class:`BcfeError` raised by the library becomes one line on stderr and exit code 2
     (3 for :class:`~bcfe_tools.errors.SimulationError`).
     Tests call this with an argument list.
+
+    Ctrl-C (:mod:`bcfe_tools.interrupt`): the first press interrupts the command, whose
+    clean-up (workers stopped, temporary outputs removed) then runs to its end whatever
+    else is pressed; the command prints one line and the process exits 130.
     """
+    previous = interrupt.install()
     try:
         app(args=args, prog_name="bcfe")
     except SystemExit as exc:
+        if interrupt.received():
+            _leave_interrupted()
         code = exc.code
         return code if isinstance(code, int) else (0 if code is None else 1)
+    except KeyboardInterrupt:
+        _leave_interrupted()
     except BcfeError as exc:
         return report(exc)
+    finally:
+        interrupt.uninstall(previous)
     return 0
+
+
+def _leave_interrupted() -> None:
+    """The one line of an interrupted command, then exit 130 (never returns)."""
+    interrupt.leave(interrupt.MESSAGE, stream=sys.stderr)

@@ -27,6 +27,7 @@ app.command("init-robot")(init_robot.init_robot)
 
 
 def main() -> None:  # pragma: no cover - console entry
+    """The console script's body (:mod:`bcfe_cli.entry` sets the Ctrl-C policy first)."""
     sys.exit(run_guarded(app))
 
 

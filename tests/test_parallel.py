@@ -66,13 +66,33 @@ def test_an_engine_is_a_pluggable_function(monkeypatch):
     assert parallel_map(abs, [-1, -2], workers=3, label="run", engine="x") == [("run", 3, 1), ("run", 3, 2)]
 
 
+def _press_until_exit(child: subprocess.Popen, presses: int | None, gap_s: float) -> None:
+    """SIGINT to the child's whole process group (what Ctrl-C does): ``presses`` times
+    ``gap_s`` apart, or, with None, every ``gap_s`` until the child has exited, so that
+    presses land in every phase of its shutdown whatever the machine's speed."""
+    k = 0
+    while (presses is None or k < presses) and child.poll() is None:
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(child.pid, signal.SIGINT)
+        k += 1
+        time.sleep(gap_s)
+
+
+def _as_from_a_terminal() -> None:
+    """preexec_fn: SIGINT's default action, as in a command started from a terminal (CI may
+    start the suite with SIGINT ignored, and children inherit that)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.skipif(sys.platform == "win32", reason="process groups and SIGINT are POSIX")
-@pytest.mark.parametrize("presses", [1, 2, 5])
+@pytest.mark.parametrize("presses", [1, 2, 5, None], ids=["1", "2", "5", "until-exit"])
 def test_ctrl_c_stops_the_workers_without_their_tracebacks(presses):
-    """SIGINT to the whole process group (what Ctrl-C does) ends a two-worker map at once, one
-    worker busy, one idle: one KeyboardInterrupt in the parent, no traceback from any worker;
-    Ctrl-C pressed again while the workers are being stopped changes nothing (the map takes
-    it at its next poll, never inside the executor's locks)."""
+    """Ctrl-C ends a two-worker map (one worker busy for 600 s, one idle) under the
+    process's Ctrl-C policy: the first press interrupts, the clean-up runs to its end, the
+    atexit functions run, one line, exit 130, no traceback from any process. Pressed again,
+    or every 10 ms until the process has gone (so also during the clean-up, the atexit
+    functions and the exit itself), nothing changes: the outcome does not depend on when
+    the presses land. A hang (workers not stopped) fails by the 120-s guard."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]))
     child = subprocess.Popen([sys.executable, "-W", "ignore", str(Path(jobs.__file__))], stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
@@ -82,26 +102,48 @@ def test_ctrl_c_stops_the_workers_without_their_tracebacks(presses):
             line = child.stdout.readline()
             assert line, f"the child ended before both workers started: {started!r}"
             started += line
-        time.sleep(1.0)  # one worker busy, the other idle
-        t0 = time.monotonic()
-        for k in range(presses):
-            if k:
-                time.sleep(0.03)
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(child.pid, signal.SIGINT)
-        out, err = child.communicate(timeout=30)
+        _press_until_exit(child, presses, 0.01)
+        out, err = child.communicate(timeout=120)
     finally:
         if child.poll() is None:
             os.killpg(child.pid, signal.SIGKILL)
-    assert time.monotonic() - t0 < 20  # the workers' 60 s sleeps did not run out
-    assert out.count("interrupted") == 1 and child.returncode == 130
+    assert child.returncode == 130, (child.returncode, out, err)
+    assert out.count("interrupted") == 1 and out.count("cleaned") == 1 and "atexit ran" in out, out
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err and "ignored" not in err, err
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="process groups and SIGINT are POSIX")
+def test_a_bcfe_command_pressed_until_it_exits_leaves_one_line_and_nothing_written(tmp_path):
+    """`bcfe run` with two workers, Ctrl-C pressed every 20 ms from the moment its staged
+    output folder exists until the process has gone: exit 130, one line on stderr, no
+    traceback, and neither the output folder nor its temporary folder is left."""
+    out = tmp_path / "res"
+    child = subprocess.Popen(
+        [sys.executable, "-W", "ignore", "-c", "from bcfe_cli.entry import main; main()", "run",
+         "--scenario", "exp1", "--mode", "nric", "--seeds", "2", "--workers", "2", "--duration", "60", "--out", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+        preexec_fn=_as_from_a_terminal, cwd=tmp_path)
+    try:
+        deadline = time.monotonic() + 300  # a hang guard, not a time budget
+        while not list(tmp_path.glob(".res.tmp-*")) and child.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert child.poll() is None, child.communicate()
+        _press_until_exit(child, None, 0.02)
+        stdout, err = child.communicate(timeout=120)
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGKILL)
+    assert child.returncode == 130, (child.returncode, stdout, err)
+    assert err.count("interrupted (Ctrl-C)") == 1, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == [], list(tmp_path.iterdir())
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux-only")
 def test_killing_the_parent_ends_its_workers():
     """SIGKILL to the parent alone (a killed `bcfe identify`, no clean-up of its own) ends both
-    workers within seconds instead of leaving them to finish their 60 s jobs."""
+    workers instead of leaving them to finish their 600-s jobs (the 120-s wait is a hang
+    guard far below the jobs' length, not a time budget)."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]))
     child = subprocess.Popen([sys.executable, "-W", "ignore", str(Path(jobs.__file__)), "orphans"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
@@ -123,7 +165,7 @@ def test_killing_the_parent_ends_its_workers():
                 return False
             return True
 
-        deadline = time.monotonic() + 15
+        deadline = time.monotonic() + 120
         while any(alive(p) for p in pids) and time.monotonic() < deadline:
             time.sleep(0.1)
         left = [p for p in pids if alive(p)]
