@@ -1,8 +1,10 @@
 """Coverage of a config's bounds on held-out samples (another identification run).
 
-The held-out residual is computed against the config's own feed-forward, r = friction −
-τ̂_f(q̇) with τ̂_f from ``cfg.friction`` (static, or LuGre at steady state), not against the
-held-out run's fit: that is the friction the compensator would face with this config.
+The held-out residual is the demand against the config's own feed-forward as the tick
+computes it (:func:`~bcfe_tools.bounds.demand.compensation_demand`: ``cfg.friction``, its sign
+smoothed), not against the held-out run's fit: that is the friction the compensator would
+face with this config. Like the fit, it is taken over the steady samples (the plateaus'
+settling parts carry the sweep's acceleration-estimation error).
 """
 from __future__ import annotations
 
@@ -12,6 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from bcfe_tools.bounds.demand import compensation_demand
 from bcfe_tools.bounds.residuals import read_residuals
 from bcfe_tools.config import ControllerConfig
 from bcfe_tools.errors import RunError
@@ -33,13 +36,6 @@ class HeldOut(NamedTuple):
     worst_edges: tuple[float, float] | None
 
 
-def feedforward(p, dq: np.ndarray) -> np.ndarray:
-    """τ̂_f(q̇) [N m] of a config friction entry (zero for None)."""
-    if p is None:
-        return np.zeros_like(dq)
-    return p.steady_state(dq)
-
-
 def held_out_coverage(cfg: ControllerConfig, folder: str | os.PathLike,
                       bins: dict[str, list[tuple[float, float]]] | None = None) -> dict[str, HeldOut]:
     """Coverage of ``cfg.bound`` on the samples of ``folder``'s residuals.parquet, per joint.
@@ -54,7 +50,8 @@ def held_out_coverage(cfg: ControllerConfig, folder: str | os.PathLike,
     for j, jr in res.items():
         if j not in cfg.bound:
             raise RunError(f"{folder}/residuals.parquet: joint '{j}' is not in the config's robot")
-        r = jr.friction - feedforward(cfg.friction[j], jr.dq)
+        jr = jr.steady()
+        r = compensation_demand(jr.friction, jr.dq, cfg.friction[j])
         a, x = np.abs(jr.dq), np.abs(r)
         inside = x <= cfg.bound[j].evaluate(a)
         worst, edges = np.nan, None

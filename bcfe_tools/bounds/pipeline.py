@@ -23,6 +23,7 @@ from bcfe_tools.bounds.fit import (
     fit_velocity_bound,
     paper_constant_bounds,
 )
+from bcfe_tools.bounds.demand import DemandParts, controller_bound, joint_demand, parts
 from bcfe_tools.bounds.holdout import HeldOut, held_out_coverage
 from bcfe_tools.bounds.report import BinCoverage, bin_coverage, plot_joint
 from bcfe_tools.bounds.residuals import read_identification, read_residuals
@@ -40,7 +41,10 @@ class JointBound(NamedTuple):
         joint: name; table: the bound written to the config;
         fit: the velocity-dependent fit (None with ``--constant``);
         comparison: against the constant bounds on the fit's samples (None with --constant);
-        coverage: in-sample coverage of ``table``; bins: per-bin coverage (None with --constant).
+        coverage: in-sample coverage of ``table`` on the steady samples' demand
+        (:mod:`.demand`); bins: per-bin coverage (None with --constant);
+        parts: what the demand is made of (:class:`~bcfe_tools.bounds.demand.DemandParts`);
+        breakaway_source: where the floor at rest came from (None with --constant).
     """
 
     joint: str
@@ -49,6 +53,8 @@ class JointBound(NamedTuple):
     comparison: BoundComparison | None
     coverage: float
     bins: list[BinCoverage] | None
+    parts: DemandParts | None = None
+    breakaway_source: str | None = None
 
 
 class FitBoundResult(NamedTuple):
@@ -151,21 +157,25 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
 
         weights = default_weights(load_robot(base.robot))
     const = paper_constant_bounds(constant, weights, names) if constant is not None else None
-    friction, bound, joints = dict(base.friction), dict(base.bound), {}
+    friction, bound, joints, demands = dict(base.friction), dict(base.bound), {}, {}
     for j, res in residuals.items():
         p = ident.params.get(j, {}).get(model)
         if p is None:
             raise RunError(f"{folder}/identification.json: joint '{j}' has no '{model}' fit (needed for --model {model})")
         friction[j] = p
-        a, x = np.abs(res.dq), np.abs(res.r)
+        jd = joint_demand(res, p, f"{folder}/residuals.parquet", ident.offset.get(j, 0.0))
+        demands[j] = jd
+        a, x = np.abs(jd.steady.dq), np.abs(jd.demand)
         if const is not None:
             table = const[j]
-            joints[j] = JointBound(j, table, None, None, achieved_coverage(table, a, x), None)
+            joints[j] = JointBound(j, table, None, None, achieved_coverage(table, a, x), None, parts(jd, p), None)
         else:
-            vb = fit_velocity_bound(res, coverage, confidence, margin, bins, slack)
-            table = vb.table
-            joints[j] = JointBound(j, table, vb, compare_to_constant(vb, a, x), achieved_coverage(table, a, x),
-                                   bin_coverage(vb, table, a, x))
+            vb = fit_velocity_bound(jd.steady, coverage, confidence, margin, bins, slack)
+            fs, fs_source = ident.breakaway.get(j, (None, "none (no LuGre fit)"))
+            table = controller_bound(vb.table, p, fs, margin)
+            final = vb._replace(table=table)
+            joints[j] = JointBound(j, table, vb, compare_to_constant(final, a, x), achieved_coverage(table, a, x),
+                                   bin_coverage(final, table, a, x), parts(jd, p), fs_source)
         bound[j] = table
     if const is not None:  # the constant applies to every joint, identified or not
         bound = dict(const)
@@ -201,14 +211,15 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         (tmp / "bounds.json").write_text(json.dumps(_summary(joints, prov, held), indent=2))
         if plots:
             for j, jb in joints.items():
-                res = residuals[j]
-                a, x = np.abs(res.dq), np.abs(res.r)
+                jd = demands[j]
+                a, x = np.abs(jd.steady.dq), np.abs(jd.demand)
                 c = jb.comparison
                 label = f"{jb.coverage:.2%} in-sample"
                 plot_joint(tmp / f"bound_{j}.png", j, a, x, jb.table, None if c is None else c.constant, label,
                            per_bin_constant=None if c is None else c.constant_bins,
                            per_bin_label=None if c is None else f"{coverage:.0%} in every bin, ×{margin:g}",
-                           v_floor=None if jb.fit is None else jb.fit.v_range[0] / 10)
+                           v_floor=None if jb.fit is None else jb.fit.v_range[0] / 10,
+                           excluded=(jd.settling_dq, np.abs(jd.settling_demand)))
                 files.append(f"bound_{j}.png")
     return FitBoundResult(cfg, joints, kept, out, tuple(files), held)
 
@@ -252,6 +263,10 @@ def _summary(joints: dict[str, JointBound], prov: dict, held: dict[str, HeldOut]
                            for j, h in held.items()}
     for j, jb in joints.items():
         d = {"velocity": jb.table.velocity.tolist(), "value": jb.table.value.tolist(), "coverage": jb.coverage}
+        if jb.parts is not None:
+            d["demand_parts"] = {k: _num(v) for k, v in jb.parts._asdict().items()}
+        if jb.breakaway_source is not None:
+            d["breakaway_source"] = jb.breakaway_source
         if jb.comparison is not None:
             c = jb.comparison
             d.update(certified=jb.fit.certified, **{k: v for k, v in c._asdict().items() if k != "coverage"},

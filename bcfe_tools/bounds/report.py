@@ -49,9 +49,11 @@ def bin_coverage(vb: VelocityBound, table: BoundTable, abs_dq: np.ndarray, abs_r
 def plot_joint(path: Path, joint: str, abs_dq: np.ndarray, abs_r: np.ndarray, table: BoundTable,
                equal_constant: float | None, coverage_label: str, per_bin_constant: float | None = None,
                per_bin_label: str | None = None, v_floor: float | None = None, max_points: int = 40000,
-               seed: int = 0) -> Path:
-    """Residuals |r| against |q̇| (log axis) with the bound and the constant bounds of equal
-    overall coverage (``equal_constant``) and of the requested coverage in every bin.
+               seed: int = 0, excluded: tuple[np.ndarray, np.ndarray] | None = None) -> Path:
+    """The demand |d| = |friction − τ̂_f| (:mod:`.demand`) against |q̇| (log axis) with the
+    bound and the constant bounds of equal overall coverage (``equal_constant``) and of the
+    requested coverage in every bin; ``excluded`` (|q̇|, |d|) of the plateaus' settling
+    samples, left out of the bound, in grey.
 
     |q̇| below ``v_floor`` [rad/s] (default: the smallest positive |q̇|) is drawn at ``v_floor``.
     """
@@ -69,6 +71,13 @@ def plot_joint(path: Path, joint: str, abs_dq: np.ndarray, abs_r: np.ndarray, ta
         idx = np.sort(np.random.default_rng(seed).choice(len(idx), max_points, replace=False))
     inside = abs_r[idx] <= table.evaluate(abs_dq[idx])
     fig, ax = plt.subplots(figsize=(7.0, 4.2), dpi=110)
+    if excluded is not None and len(excluded[0]):
+        ea, ex = excluded
+        k = np.arange(len(ea))
+        if len(k) > max_points // 4:
+            k = np.sort(np.random.default_rng(seed + 1).choice(len(k), max_points // 4, replace=False))
+        ax.scatter(np.maximum(ea[k], v_min), ex[k], s=2, alpha=0.25, color="0.6", lw=0,
+                   label="settling samples (q̈-estimation transient, not bounded)")
     ax.scatter(shown[idx][inside], abs_r[idx][inside], s=2, alpha=0.25, color="tab:blue", lw=0,
                label="|residual| (covered)")
     ax.scatter(shown[idx][~inside], abs_r[idx][~inside], s=5, alpha=0.8, color="tab:red", lw=0,
@@ -81,7 +90,7 @@ def plot_joint(path: Path, joint: str, abs_dq: np.ndarray, abs_r: np.ndarray, ta
         ax.axhline(per_bin_constant, color="tab:green", lw=1.5, ls=":", label=f"constant bound, {per_bin_label}")
     ax.set_xscale("log")
     ax.set_xlabel(f"|q̇| [rad/s] (measured; |q̇| < {v_min:.2g} drawn at {v_min:.2g})")
-    ax.set_ylabel("|friction − model| [N m]")
+    ax.set_ylabel("|friction − feed-forward| [N m]")
     ax.set_title(f"{joint}: residual friction and compensation bound")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, loc="best", framealpha=0.85)

@@ -2,13 +2,15 @@
 
 ``residuals.parquet``: one row per friction sample of the constant-velocity sweeps, columns
 ``joint`` (str), ``t`` [s], ``dq`` [rad/s], ``friction`` [N m], ``model_static`` [N m],
-``model_lugre`` [N m], ``plateau`` (int), ``settling`` (bool). The residual of model m is
+``model_lugre`` [N m], ``plateau`` (int), ``settling`` (bool: the start of a plateau, before
+its steady part; optional, all False when absent). The residual of model m is
 ``friction − model_<m>``. ``identification.json``: ``{"robot", "seed", "joints": {joint:
-{"static": {...}, "lugre": {...}, ...}}}``.
+{"static": {...}, "lugre": {...}, "lugre_steady": {...}, ...}}}``.
 """
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 from typing import NamedTuple
@@ -29,7 +31,9 @@ class JointResiduals(NamedTuple):
     Attributes:
         joint: joint name; t: time [s] (n,); dq: measured velocity [rad/s] (n,);
         r: residual friction − model [N m] (n,); plateau: plateau id (n,);
-        friction: measured friction [N m] (n,) (None when only residuals are known).
+        friction: measured friction [N m] (n,) (None when only residuals are known);
+        settling: True where the sample lies in a plateau's settling part (n,) (None: unknown,
+        every sample steady).
     """
 
     joint: str
@@ -38,6 +42,17 @@ class JointResiduals(NamedTuple):
     r: np.ndarray
     plateau: np.ndarray
     friction: np.ndarray | None = None
+    settling: np.ndarray | None = None
+
+    def select(self, mask: np.ndarray) -> JointResiduals:
+        """The samples where ``mask`` (n,) is True, in time order."""
+        pick = (lambda a: None if a is None else a[mask])
+        return JointResiduals(self.joint, self.t[mask], self.dq[mask], self.r[mask], self.plateau[mask],
+                              pick(self.friction), pick(self.settling))
+
+    def steady(self) -> JointResiduals:
+        """The steady samples (settling parts left out)."""
+        return self if self.settling is None else self.select(~self.settling)
 
 
 class Identification(NamedTuple):
@@ -47,13 +62,19 @@ class Identification(NamedTuple):
         robot: robot name or model path; seed: the sweep's seed (None for a log);
         params: joint -> {"static": StaticParams | None, "lugre": LugreParams | None};
         temperature: joint -> its ``temperature`` fit (a_coulomb, a_viscous [1/K], their
-            standard errors and identified flags, t_ref [°C]) where the log spanned a range.
+            standard errors and identified flags, t_ref [°C]) where the log spanned a range;
+        breakaway: joint -> (Fs [N m], where it came from) for joints with a LuGre fit
+            (``lugre``, else ``lugre_steady``): the static level of the Stribeck curve;
+        offset: joint -> the torque offset identify fitted and removed from the residual
+            table's ``friction`` column [N m] (``offset.value``; 0 when absent).
     """
 
     robot: str
     seed: int | None
     params: dict[str, dict[str, StaticParams | LugreParams | None]]
     temperature: dict[str, dict] = {}
+    breakaway: dict[str, tuple[float, str]] = {}
+    offset: dict[str, float] = {}
 
 
 def _params(path: Path, joint: str, model: str, d) -> StaticParams | LugreParams | None:
@@ -80,11 +101,19 @@ def read_identification(folder: str | os.PathLike) -> Identification:
         raise RunError(f"{path}: not valid JSON: {exc}") from None
     if not isinstance(doc, dict) or not isinstance(doc.get("joints"), dict) or not isinstance(doc.get("robot"), str):
         raise RunError(f"{path}: expected an object with 'robot' (string) and 'joints' (object)")
-    params, temps = {}, {}
+    params, temps, breakaway, offsets = {}, {}, {}, {}
     for joint, d in doc["joints"].items():
         if not isinstance(d, dict):
             raise RunError(f"{path}: joints.{joint} must be an object")
         params[joint] = {m: _params(path, joint, m, d.get(m)) for m in MODELS}
+        fs = _breakaway(path, joint, params[joint]["lugre"], d.get("lugre_steady"))
+        if fs is not None:
+            breakaway[joint] = fs
+        off = d.get("offset")
+        value = off.get("value", 0.0) if isinstance(off, dict) else 0.0
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            raise RunError(f"{path}: joints.{joint}.offset.value must be a finite number [N m], got {value!r}")
+        offsets[joint] = float(value)
         tf = d.get("temperature")
         if tf is not None:
             keys = ("a_coulomb", "a_viscous", "t_ref", "a_coulomb_identified", "a_viscous_identified")
@@ -92,7 +121,20 @@ def read_identification(folder: str | os.PathLike) -> Identification:
                 raise RunError(f"{path}: joints.{joint}.temperature must hold {', '.join(keys)}")
             temps[joint] = tf
     seed = doc.get("seed")
-    return Identification(doc["robot"], seed if isinstance(seed, int) else None, params, temps)
+    return Identification(doc["robot"], seed if isinstance(seed, int) else None, params, temps, breakaway,
+                          offsets)
+
+
+def _breakaway(path: Path, joint: str, lugre, steady) -> tuple[float, str] | None:
+    """(Fs [N m], source) from the joint's LuGre fit, else from its ``lugre_steady`` entry."""
+    if lugre is not None:
+        return float(lugre.Fs), "lugre.Fs"
+    if steady is None:
+        return None
+    fs = steady.get("Fs") if isinstance(steady, dict) else None
+    if isinstance(fs, bool) or not isinstance(fs, int | float) or not (math.isfinite(fs) and fs > 0):
+        raise RunError(f"{path}: joints.{joint}.lugre_steady.Fs must be a finite number > 0 [N m], got {fs!r}")
+    return float(fs), "lugre_steady.Fs"
 
 
 def read_residuals(folder: str | os.PathLike, model: str) -> dict[str, JointResiduals]:
@@ -129,6 +171,12 @@ def read_residuals(folder: str | os.PathLike, model: str) -> dict[str, JointResi
                 raise RunError(f"{path}: column '{c}' has a non-finite value for joint '{joint}' "
                                f"(row {int(g.index[bad[0]])}); expected finite numbers")
             cols[c] = a
+        settling = None
+        if "settling" in g.columns:
+            col = g["settling"]
+            if col.isna().any() or not all(isinstance(v, bool | np.bool_) for v in col.unique()):
+                raise RunError(f"{path}: column 'settling' of joint '{joint}' must hold true/false values")
+            settling = col.to_numpy(dtype=bool)
         out[str(joint)] = JointResiduals(str(joint), cols["t"], cols["dq"], cols["friction"] - cols[f"model_{model}"],
-                                         cols["plateau"].astype(np.int64), cols["friction"])
+                                         cols["plateau"].astype(np.int64), cols["friction"], settling)
     return out
