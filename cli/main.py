@@ -17,6 +17,9 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    # help texts are plain text: units in brackets ([rad/s], [s]) and extras ('bcfe[ray]')
+    # must show as written, not be taken for Rich markup tags and deleted
+    rich_markup_mode=None,
 )
 app.command("identify")(identify.identify)
 app.command("fit-bound")(fit_bound.fit_bound)
