@@ -18,6 +18,7 @@ plant is the pinocchio model of the same robot file. Derivations: docs/control.m
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -41,6 +42,18 @@ SPACES = ("task", "joint")
 #: takes the reference velocity) or ``pinocchio`` (seven Python calls per tick; the reference).
 DYNAMICS = ("numba", "pinocchio")
 _LWA = pin.LOCAL_WORLD_ALIGNED
+
+
+class KernelArrays(NamedTuple):
+    """The packed arrays of one controller (layouts in :mod:`._kernels` and :mod:`._rigid`):
+    P (N_P_ROWS, n) per-joint constants, B (2n, m) bound tables, G (4, 6) task gains and
+    scalars, RB (n + 1, NCOL) the rigid-body model (None where :func:`._rigid.supported`
+    refuses the model)."""
+
+    P: np.ndarray
+    B: np.ndarray
+    G: np.ndarray
+    RB: np.ndarray | None
 
 
 def _pack_bounds(tables) -> tuple[np.ndarray, np.ndarray]:
@@ -365,6 +378,14 @@ class BoundedNric:
         v = self._X[self._LIVE[name]].view()
         v.flags.writeable = False
         return v
+
+    def kernel_arrays(self) -> KernelArrays:
+        """Copies of the numbers the tick computes with (:mod:`._kernels`' layouts): what
+        :mod:`bcfe_tools.export` packs for the C library, so both read one packing."""
+        RB = self._RB
+        if RB is None and _rigid.supported(self._model) is None:
+            RB = _rigid.pack(self._model, self._fid)
+        return KernelArrays(self._P.copy(), self._B.copy(), self._G.copy(), None if RB is None else RB.copy())
 
     @property
     def torque_limit(self) -> np.ndarray:

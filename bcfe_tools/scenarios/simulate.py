@@ -91,7 +91,8 @@ def make_target(scenario: Setup, dt: float | None = None, steps: int = 0):
 
 def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: int,
              on_tick: Callable[[int, int], None] | None = None, ff_velocity: str = FF_VELOCITY,
-             payload_kg: float = 0.0, model_error: float = 0.0, sign_width: float | None = None) -> Trace:
+             payload_kg: float = 0.0, model_error: float = 0.0, sign_width: float | None = None,
+             controller: Callable | None = None) -> Trace:
     """Run ``spec`` on ``scenario`` for ``scenario.duration`` seconds at the config's rate.
 
     Args:
@@ -104,6 +105,8 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
         payload_kg: unmodelled mass at the plant's TCP [kg] (not in the ideal motion).
         model_error: the controller model's link masses × (1 + model_error) (not in the
             ideal motion).
+        controller: builds the controller from BoundedNric's arguments (default
+            :class:`~bcfe_tools.control.BoundedNric`; e.g. the exported C library's binding).
     """
     from bcfe_tools.control import BoundedNric
     from bcfe_tools.plant import Plant
@@ -120,9 +123,9 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
     body = None if (model_error == 0.0 or spec.ideal) else RigidBody(robot).with_link_masses_scaled(1.0 + model_error)
     with warnings.catch_warnings(record=True) as caught:  # kept in the trace, reported once by the runner
         warnings.simplefilter("always")
-        ctrl = BoundedNric(robot, cfg, bound=arm_bound(spec.bound, robot), compensate=spec.compensate, space="task", dt=dt,
-                           ff_velocity=ff_velocity, body=body,
-                           **({} if sign_width is None else {"sign_width": float(sign_width)}))
+        make = BoundedNric if controller is None else controller
+        ctrl = make(robot, cfg, bound=arm_bound(spec.bound, robot), compensate=spec.compensate, space="task", dt=dt,
+                    ff_velocity=ff_velocity, body=body, **({} if sign_width is None else {"sign_width": float(sign_width)}))
         m = plant.reset(scenario.q0)
         ctrl.reset(m.q, m.dq)
     steps = int(round(scenario.duration / dt)) + 1
