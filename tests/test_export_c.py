@@ -1,0 +1,278 @@
+"""The exported C library against the numba tick it mirrors: compiled with the system C
+compiler under -std=c99 -Wall -Wextra -pedantic -O2 -Werror and loaded by ctypes, it runs
+shortened Exp1 and Exp2 on the MuJoCo plant in the loop (tests/export_lockstep.Lockstep: the
+C torque drives the plant, the numba tick sees the same measurements), in task and joint
+space, with every registered friction model, on the 6-joint Indy7 and UR5 and the 7-joint
+Panda, with a NaN measurement injected; and its rigid-body terms against the numba ones and
+pinocchio. Skipped, saying why, where no C compiler exists."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from bcfe_tools.config import default_config
+from bcfe_tools.control import BoundedNric, ConstantBound, JointTarget, TaskTarget
+from bcfe_tools.control import _rigid
+from bcfe_tools.control import plausibility as PL
+from bcfe_tools.control.feedforward import DEFAULT_SIGN_WIDTH
+from bcfe_tools.dynamics import RigidBody
+from bcfe_tools.errors import ConfigError
+from bcfe_tools.export.block import pack_block
+from bcfe_tools.friction import MODELS
+from bcfe_tools.friction.kernel import friction_ff
+from bcfe_tools.plant import Plant, load_profile
+from bcfe_tools.robot import load_robot
+from bcfe_tools.scenarios.registry import build_scenario
+from bcfe_tools.scenarios.report import run_metrics
+from bcfe_tools.scenarios.simulate import simulate
+from bcfe_tools.scenarios.trace import bounded_run, ff_run, fitted_run, ideal_run, none_run, nric_run
+
+from tests.export_lockstep import TOL, Lockstep, c_library, every_model_config, factory, model_params
+
+FAST = {"speed": 0.1}  # [m/s] along the rectangle: the arm moves within the first second
+EXP2 = {"speed": 0.1, "plate_intrusion": 0.05}  # plate contact from t ≈ 1.6 s
+
+
+@pytest.fixture(scope="module")
+def lib(tmp_path_factory):
+    return c_library(tmp_path_factory.mktemp("clib"))
+
+
+@pytest.fixture(scope="module")
+def arms():
+    out = {}
+    for name in ("indy7", "panda"):
+        robot = load_robot(name)
+        out[name] = (robot, every_model_config(default_config(name)), load_profile(f"{name}_default"))
+    return out
+
+
+def _check(locks, what):
+    assert locks, f"{what}: no controller was built"
+    for ls in locks:
+        assert ls.ticks > 0
+        assert ls.max_diff <= TOL, f"{what}: C and numba differ by {ls.max_diff:.3g} (> {TOL:g})"
+        assert not ls.fault_mismatch, f"{what}: fault flags differ at ticks {ls.fault_mismatch[:5]}"
+        assert not ls.ref.fault, f"{what}: unexpected fault {ls.ref.fault_reason}"
+
+
+def test_every_friction_model_of_the_registry_is_the_same_number(lib):
+    """bcfe_friction_ff equals the numba friction_ff bit for bit for each registered model
+    (a model added to the registry without its C branch gives NaN there and fails)."""
+    v = np.array([0.0, 1e-12, -1e-12, 0.004, -0.004, 0.01, -0.05, 0.3, -0.3, 1.0, -2.5, 7.0, -1e3])
+    for model in MODELS.values():
+        par = model.kernel_params(model_params(model, 3.0))
+        for x in v:
+            ref = friction_ff(model.kernel_code, par, x, DEFAULT_SIGN_WIDTH)
+            got = lib.friction_ff(model.kernel_code, par, x, DEFAULT_SIGN_WIDTH)
+            assert math.isfinite(got), f"{model.name}: the C library has no branch for kernel code {model.kernel_code}"
+            assert got == ref, f"{model.name} at v = {x:g}: C {got!r}, numba {ref!r}"
+    assert lib.friction_ff(0, np.ones(6), 0.3, 0.01) == 0.0
+
+
+@pytest.mark.parametrize("spec, rigid", [
+    (none_run("exp1"), "numba"), (ff_run("exp1"), "numba"), (bounded_run("exp1", 15.0), "numba"),
+    (fitted_run("exp1"), "numba"), (nric_run("exp1"), "numba"), (bounded_run("exp1", 15.0), "model")],
+    ids=lambda x: x if isinstance(x, str) else x.key)
+def test_exp1_with_the_c_tick_in_the_loop(lib, arms, spec, rigid):
+    """Shortened Exp1 (1 s at 4 kHz, the arm moving) with the C tick driving the plant: every
+    tick's torque and diagnostics equal the numba tick's to 1e-9 (in fact bit for bit)."""
+    robot, cfg, prof = arms["indy7"]
+    sc = build_scenario("exp1", robot, duration=1.0, **FAST)
+    made = []
+    tr = simulate(spec, sc, robot, cfg, prof, seed=1, controller=factory(lib, rigid, made))
+    _check(made, spec.key)
+    assert np.linalg.norm(tr.p[-1] - tr.p[0]) > 0.01, "the TCP did not move: the test would cover a hold only"
+    assert made[0].identical == made[0].ticks  # measured: same operations in the same order
+
+
+@pytest.mark.parametrize("spec, rigid", [(fitted_run("exp2"), "model"), (nric_run("exp2"), "model"),
+                                         (bounded_run("exp2", 15.0), "numba")],
+                         ids=lambda x: x if isinstance(x, str) else x.key)
+def test_exp2_plate_contact_with_the_c_tick_in_the_loop(lib, arms, spec, rigid):
+    """Shortened Exp2 (2 s, into the plate): the same agreement through the contact."""
+    robot, cfg, prof = arms["indy7"]
+    sc = build_scenario("exp2", robot, duration=2.0, **EXP2)
+    made = []
+    tr = simulate(spec, sc, robot, cfg, prof, seed=1, controller=factory(lib, rigid, made))
+    _check(made, spec.key)
+    assert tr.plate_force.max() > 10.0, "no plate contact: the test would not cover the compliance case"
+
+
+def test_exp1_metrics_are_the_same_with_either_tick(lib, arms):
+    """The metrics of a run driven by the C tick equal those of the numba-only run."""
+    robot, cfg, prof = arms["indy7"]
+    sc = build_scenario("exp1", robot, duration=1.0, **FAST)
+    spec = bounded_run("exp1", 15.0)
+    ideal = simulate(ideal_run("exp1"), sc, robot, cfg, prof, seed=1)
+    made = []
+    a = run_metrics(sc, simulate(spec, sc, robot, cfg, prof, seed=1), ideal)
+    b = run_metrics(sc, simulate(spec, sc, robot, cfg, prof, seed=1, controller=factory(lib, "model", made)), ideal)
+    _check(made, "metrics")
+    keys = [k for k, v in a.items() if isinstance(v, float) and k not in ("wall_time_s", "real_time_factor")]
+    assert len(keys) >= 5
+    for k in keys:
+        assert a[k] == b[k] or (math.isnan(a[k]) and math.isnan(b[k])), f"{k}: {a[k]} vs {b[k]}"
+
+
+@pytest.mark.parametrize("spec", [bounded_run("exp1", 15.0), none_run("exp1")], ids=lambda s: s.key)
+def test_panda_null_space_task_with_the_c_tick_in_the_loop(lib, arms, spec):
+    """The 7-joint Panda (eq. 8 with the null-space posture task) on shortened Exp1."""
+    robot, cfg, prof = arms["panda"]
+    sc = build_scenario("exp1", robot, duration=1.0, **FAST)
+    made = []
+    tr = simulate(spec, sc, robot, cfg, prof, seed=1, controller=factory(lib, "model", made))
+    _check(made, f"panda {spec.key}")
+    assert np.linalg.norm(tr.p[-1] - tr.p[0]) > 0.005  # the Panda's rectangle is scaled down
+
+
+def _joint_loop(ls, robot, prof, rate, seconds, amp=0.15):
+    """Joint-space tracking of q0 + amp sin(2π t) on the plant, the lockstep's torque in the loop."""
+    q0 = build_scenario("exp1", robot).q0
+    plant = Plant(robot, prof, seed=3, rate_hz=rate)
+    m = plant.reset(q0)
+    ls.reset(m.q, m.dq)
+    w = 2 * np.pi
+    ph = np.arange(robot.n)
+    taus = []
+    for _ in range(int(seconds * rate)):
+        t = m.t
+        tgt = JointTarget(q0 + amp * np.sin(w * t + ph), amp * w * np.cos(w * t + ph), -amp * w * w * np.sin(w * t + ph))
+        tau = ls.step(t, m.q, m.dq, tgt)
+        taus.append(tau)
+        m = plant.step(tau)
+    return np.array(taus)
+
+
+@pytest.mark.parametrize("name, mode", [("indy7", "bounded"), ("indy7", "none"), ("panda", "nric")])
+def test_joint_space_eq7_with_the_c_tick_in_the_loop(lib, arms, name, mode):
+    """Joint-space control (eq. 7) on the plant, every friction model, both rigid entry points."""
+    robot, cfg, prof = arms[name]
+    kw = {"bounded": {"bound": ConstantBound(8.0)}, "none": {"compensate": False},
+          "nric": {"bound": ConstantBound(math.inf)}}[mode]
+    for rigid in ("numba", "model"):
+        ls = Lockstep(lib, rigid, robot, cfg, space="joint", ff_velocity="measured", **kw)
+        _joint_loop(ls, robot, prof, cfg.control_rate_hz, 0.4)
+        _check([ls], f"{name} joint {mode} {rigid}")
+
+
+def test_nan_measurement_latches_the_same_fault_and_hold(lib, arms):
+    """A NaN joint measurement in the middle of Exp1: both ticks latch on the same tick with
+    the same reason and send the same hold command sat(g(q_good)) (to 1e-9: the C library's
+    gravity against pinocchio's) on every tick after it."""
+    robot, cfg, prof = arms["indy7"]
+    sc = build_scenario("exp1", robot, duration=0.4, **FAST)
+
+    def nan(q, dq):
+        q[2] = np.nan
+        return q, dq
+
+    made = []
+    tr = simulate(fitted_run("exp1"), sc, robot, cfg, prof, seed=1,
+                  controller=factory(lib, "model", made, inject={800: nan}))
+    ls = made[0]
+    assert ls.max_diff <= TOL and not ls.fault_mismatch
+    assert ls.ref.fault and ls.c.fault and tr.fault[800] and not tr.fault[799]
+    assert ls.reasons[0][0] == 800
+    assert ls.reasons[0][1] == PL.describe(ls.reasons[0][2], None, None, None, robot.joint_names)
+    hold = tr.tau[801:]
+    assert np.all(hold == hold[0])  # latched: the same command until reset
+    g = RigidBody(robot).gravity(tr.q[799])
+    np.testing.assert_allclose(hold[0], np.clip(g, -ls.c.torque_limit, ls.c.torque_limit), atol=TOL, rtol=0)
+
+
+@pytest.mark.parametrize("case", ["q_range", "dq_limit", "inf_dq", "time_nan", "target_nan", "target_far",
+                                  "target_fast"])
+def test_every_plausibility_fault_has_the_same_code_and_hold(lib, arms, case):
+    """Each implausible input latches the C fault with the code whose description is the
+    numba controller's fault reason, on both entry points and in both spaces."""
+    robot, cfg, prof = arms["indy7"]
+    q0 = build_scenario("exp1", robot).q0
+    p, R = RigidBody(robot).tcp_pose(q0)
+    for space in ("task", "joint"):
+        for rigid in ("numba", "model"):
+            ls = Lockstep(lib, rigid, robot, cfg, space=space)
+            ls.reset(q0, np.zeros(6))
+            for k in range(3):
+                q, dq, t = q0 + 1e-4 * k, np.full(6, 0.01), k * 2.5e-4
+                tgt = TaskTarget(p.copy(), np.ascontiguousarray(R), np.zeros(6), np.zeros(6)) if space == "task" \
+                    else JointTarget(q0.copy(), np.zeros(6), np.zeros(6))
+                if k == 2:
+                    if case == "q_range":
+                        q = q.copy(); q[1] = robot.upper[1] + 1.0
+                    elif case == "dq_limit":
+                        dq = dq.copy(); dq[4] = 4 * robot.velocity_limit[4]
+                    elif case == "inf_dq":
+                        dq = dq.copy(); dq[0] = np.inf
+                    elif case == "time_nan":
+                        t = np.nan
+                    elif space == "task":
+                        tgt = tgt._replace(p=np.array([np.nan, 0, 0]) if case == "target_nan" else
+                                           (np.array([20.0, 0, 0]) if case == "target_far" else p),
+                                           v=np.array([0, 0, 50.0, 0, 0, 0]) if case == "target_fast" else tgt.v)
+                    else:
+                        tgt = tgt._replace(q=np.full(6, np.nan) if case == "target_nan" else tgt.q,
+                                           dq=np.full(6, 1e3) if case != "target_nan" else tgt.dq)
+                ls.step(t, q, dq, tgt)
+            assert ls.ref.fault and ls.c.fault, f"{case} {space}: no fault"
+            assert ls.reasons[0][1] == PL.describe(ls.reasons[0][2], q, dq, ls.c._L, robot.joint_names), case
+            assert ls.max_diff <= TOL
+            ls.reset(q0, np.zeros(6))  # reset clears the latch in both
+            assert not ls.ref.fault and not ls.c.fault
+
+
+def test_reset_refuses_an_unstable_sampled_loop_like_python(lib, arms):
+    """K so large that dt (K + 1/γ²)/m_eff ≥ 2: the numba controller's reset raises
+    ConfigError, and so does the C library's (BCFE_E_SAMPLING)."""
+    robot, cfg, prof = arms["indy7"]
+    big = cfg.replace(nric=cfg.nric.model_copy(update={"K": np.full(6, 1e5)}))
+    ls = Lockstep(lib, "model", robot, big)
+    q0 = build_scenario("exp1", robot).q0
+    with pytest.raises(ConfigError):
+        ls.ref.reset(q0)
+    with pytest.raises(ConfigError, match="unstable"):
+        ls.c.reset(q0)
+
+
+@pytest.mark.parametrize("name", ["indy7", "ur5", "panda"])
+def test_rigid_terms_equal_numba_and_pinocchio(lib, name):
+    """bcfe_rigid_terms (the library's own M, C q̇ + g, TCP pose, J, J̇ q̇) equals the numba
+    terms bit for bit and pinocchio's to 1e-9, at seeded random states."""
+    robot = load_robot(name)
+    ctrl = BoundedNric(robot, default_config(name))
+    block = pack_block(ctrl)
+    RB = ctrl.kernel_arrays().RB
+    body = RigidBody(robot)
+    rng = np.random.default_rng(7)
+    n = robot.n
+    for _ in range(20):
+        q, dq = rng.uniform(-2.5, 2.5, n), rng.uniform(-2.0, 2.0, n)
+        got = lib.rigid_terms(block, q, dq)
+        ref = [np.zeros((n, n)), np.zeros(n), np.zeros((6, n)), np.zeros(6), np.zeros(3), np.zeros((3, 3))]
+        _rigid.rigid_body(RB, q, dq, True, *ref)
+        for a, b, what in zip(got, ref, ("M", "b", "J", "Jdq", "p", "R")):
+            np.testing.assert_array_equal(a, b, err_msg=f"{name} {what}")
+        p, R = body.tcp_pose(q)
+        np.testing.assert_allclose(got[0], body.mass_matrix(q), atol=1e-9, rtol=0)
+        np.testing.assert_allclose(got[1], body.bias(q, dq), atol=1e-9, rtol=0)
+        np.testing.assert_allclose(got[2], body.tcp_jacobian(q), atol=1e-9, rtol=0)
+        np.testing.assert_allclose(got[4], p, atol=1e-9, rtol=0)
+        np.testing.assert_allclose(got[5], R, atol=1e-9, rtol=0)
+
+
+def test_block_loader_names_the_rejected_entry(lib, arms):
+    """A corrupted parameter block is refused with the index of the first bad entry."""
+    robot, cfg, _ = arms["indy7"]
+    block = pack_block(BoundedNric(robot, cfg))
+    lib.load_params(block)  # the good one loads
+    n, m = 6, int(block[3])
+    bad_cases = {0: 1.0, 7: -1e-3, 11: np.nan, 11 + 12 * n: 9.0, 11 + 17 * n + 2 * n * m: 0.0}
+    for idx, val in bad_cases.items():
+        b = block.copy()
+        b[idx] = val
+        with pytest.raises(ConfigError, match=f"entry {idx} "):
+            lib.load_params(b)
+    with pytest.raises(ConfigError, match="rejected"):
+        lib.load_params(block[:-1])
