@@ -1,4 +1,4 @@
-"""Run folders: ``runs/<stamp>/<stage>/`` where stage is identify, fit-bound, run or tune.
+"""Run folders: ``runs/<stamp>/<stage>/`` where stage is identify, fit-bound, run, tune or export.
 
 Each command writes into a temporary sibling folder and renames it into place only on
 success (:func:`staged_output`), so a failed or interrupted command leaves nothing
@@ -27,7 +27,7 @@ from pathlib import Path
 
 from bcfe_tools.errors import RunError
 
-STAGES = ("identify", "fit-bound", "run", "tune")
+STAGES = ("identify", "fit-bound", "run", "tune", "export")
 MARKER = ".bcfe-output.json"  # in every output folder: {"stage": ..., "entries": [...]}
 TMP_MARKER = ".bcfe-tmp.json"  # in every temporary folder: {"pid": ..., "host": ...}
 # What each stage wrote before the marker existed: a folder holding the first entry and only

@@ -6,7 +6,7 @@ import sys
 
 import typer
 
-from bcfe_cli import fit_bound, identify, init_robot, plant_demo, run, tune
+from bcfe_cli import export, fit_bound, identify, init_robot, plant_demo, run, tune
 from bcfe_cli._common import run_guarded
 
 app = typer.Typer(
@@ -24,6 +24,7 @@ app.command("run")(run.run)
 app.command("plant-demo")(plant_demo.plant_demo)
 app.command("tune")(tune.tune)
 app.command("init-robot")(init_robot.init_robot)
+app.command("export")(export.export)
 
 
 def main() -> None:  # pragma: no cover - console entry

@@ -74,9 +74,12 @@ class Lockstep:
     by the library). ``inject``: tick index → function (q, dq) → (q, dq) applied before both
     see the measurement (fault injection)."""
 
-    def __init__(self, lib, rigid, robot, cfg, inject=None, **kw):
+    def __init__(self, lib, rigid, robot, cfg, inject=None, block=None, **kw):
         self.ref = BoundedNric(robot, cfg, **kw)
-        self.c = CController(lib, pack_block(self.ref), kw.get("space", "task"), rigid=rigid,
+        own = pack_block(self.ref)
+        if block is not None:  # an exported block: the same numbers as this controller's, bit for bit
+            np.testing.assert_array_equal(block, own)
+        self.c = CController(lib, own if block is None else block, kw.get("space", "task"), rigid=rigid,
                              RB=self.ref.kernel_arrays().RB, joint_names=robot.joint_names)
         self.inject = inject or {}
         self.ticks = 0

@@ -16,6 +16,7 @@ from bcfe_tools.bounds.synthetic import write_identify_folder
 
 UNWRITABLE = Path("/sys/bcfe-probe/out")  # /sys refuses mkdir even to root (chmod does not stop root)
 RUN_SHORT = ["run", "--scenario", "exp1", "--mode", "none", "--duration", "0.1", "--no-traces"]
+EXPORT = ["export", "--config", "indy7"]
 ID_SHORT = ["identify", "--joints", "joint3", "--speeds", "2", "--plateau-s", "0.3", "--centres", "1",
             "--workers", "1"]
 
@@ -50,11 +51,12 @@ def _user_folder(tmp_path) -> Path:
     return mine
 
 
-@pytest.mark.parametrize("cmd", ["fit-bound", "run", "identify"])
+@pytest.mark.parametrize("cmd", ["fit-bound", "run", "identify", "export"])
 def test_non_empty_foreign_out_is_refused_and_kept(cmd, runs, tmp_path, ident, capsys):
     """D8: --out naming a non-empty folder bcfe did not write gives exit 2 and deletes nothing."""
     mine = _user_folder(tmp_path)
-    args = {"fit-bound": ["fit-bound", str(ident), "--no-plots"], "run": RUN_SHORT, "identify": ID_SHORT}[cmd]
+    args = {"fit-bound": ["fit-bound", str(ident), "--no-plots"], "run": RUN_SHORT, "identify": ID_SHORT,
+            "export": EXPORT}[cmd]
     assert run_guarded(app, [*args, "--out", str(mine), "--overwrite"]) == 2
     _one_line_error(capsys, str(mine), "bcfe did not write")
     assert [p.name for p in mine.iterdir()] == ["thesis.tex"]
@@ -101,24 +103,26 @@ def test_default_output_never_replaces_an_earlier_one(runs, capsys):
     assert len(list(runs.glob("*/fit-bound/bcfe.toml"))) == 2
 
 
-@pytest.mark.parametrize("cmd", ["fit-bound", "run", "identify"])
+@pytest.mark.parametrize("cmd", ["fit-bound", "run", "identify", "export"])
 def test_out_naming_a_file_is_refused_before_work(cmd, runs, tmp_path, ident, capsys):
     """D9: --out naming an existing file: exit 2 and one line before any work; the file and its folder unchanged."""
     f = tmp_path / "out.txt"
     f.write_text("keep")
-    args = {"fit-bound": ["fit-bound", str(ident), "--no-plots"], "run": RUN_SHORT, "identify": ID_SHORT}[cmd]
+    args = {"fit-bound": ["fit-bound", str(ident), "--no-plots"], "run": RUN_SHORT, "identify": ID_SHORT,
+            "export": EXPORT}[cmd]
     assert run_guarded(app, [*args, "--out", str(f)]) == 2
     _one_line_error(capsys, str(f), "is a file")
     assert f.read_text() == "keep"
     assert not list(tmp_path.glob(".*tmp*"))
 
 
-@pytest.mark.parametrize("cmd", ["fit-bound", "run", "identify"])
+@pytest.mark.parametrize("cmd", ["fit-bound", "run", "identify", "export"])
 def test_out_under_a_file_or_unwritable_is_refused_before_work(cmd, runs, tmp_path, ident, capsys):
     """D10: --out under a file or in a place that cannot be written: exit 2, one line, before any work."""
     f = tmp_path / "out.txt"
     f.write_text("keep")
-    args = {"fit-bound": ["fit-bound", str(ident), "--no-plots"], "run": RUN_SHORT, "identify": ID_SHORT}[cmd]
+    args = {"fit-bound": ["fit-bound", str(ident), "--no-plots"], "run": RUN_SHORT, "identify": ID_SHORT,
+            "export": EXPORT}[cmd]
     assert run_guarded(app, [*args, "--out", str(f / "sub")]) == 2
     _one_line_error(capsys, str(f))
     assert run_guarded(app, [*args, "--out", str(UNWRITABLE)]) == 2
