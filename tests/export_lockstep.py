@@ -122,6 +122,7 @@ class Lockstep:
 
     def set_temperature(self, temp):
         self.ref.set_temperature(temp)
+        self.c.set_temperature(temp)
 
 
 def factory(lib, rigid, made: list, **extra):

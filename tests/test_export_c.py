@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from bcfe_tools.config import default_config
+from bcfe_tools.config import TemperatureCoeffs, default_config
 from bcfe_tools.control import BoundedNric, ConstantBound, JointTarget, TaskTarget
 from bcfe_tools.control import _rigid
 from bcfe_tools.control import plausibility as PL
@@ -276,3 +276,31 @@ def test_block_loader_names_the_rejected_entry(lib, arms):
             lib.load_params(b)
     with pytest.raises(ConfigError, match="rejected"):
         lib.load_params(block[:-1])
+
+
+def test_temperature_law_of_the_feedforward(lib, arms):
+    """bcfe_ctrl_set_temperature equals BoundedNric.set_temperature: in Exp1 on a hot plant
+    (the scenario loop re-packs every 0.1 s) and at temperatures that clamp the factors,
+    a NaN reading (that joint at t_ref) and None (all at t_ref)."""
+    robot, cfg, prof = arms["indy7"]
+    law = {j: TemperatureCoeffs(a_coulomb=-0.004 * (i + 1), a_viscous=-0.012 + 0.004 * i, t_ref=30.0)
+           for i, j in enumerate(robot.joint_names)}
+    tcfg = cfg.replace(temperature=law)
+    sc = build_scenario("exp1", robot, duration=0.5, **FAST)
+    made = []
+    simulate(fitted_run("exp1"), sc, robot, tcfg, prof.with_thermal(initial=60.0, ambient=40.0), seed=1,
+             controller=factory(lib, "model", made))
+    _check(made, "temperature")
+    ls = Lockstep(lib, "model", robot, tcfg, space="joint", ff_velocity="measured")
+    q0 = build_scenario("exp1", robot).q0
+    ls.reset(q0)
+    dq = np.array([0.3, -0.2, 0.1, 0.25, -0.4, 0.05])
+    tgt = JointTarget(q0.copy(), np.zeros(6), np.zeros(6))
+    ls.step(0.0, q0, dq, tgt)
+    nominal = ls.ref.live("tau_ff").copy()
+    for k, temp in enumerate((np.full(6, 80.0), np.array([300.0, -200.0, np.nan, 25.0, 30.0, 90.0]), None)):
+        ls.set_temperature(temp)
+        ls.step((k + 1) * 2.5e-4, q0, dq, tgt)
+        if k == 0:
+            assert np.abs(ls.ref.live("tau_ff") - nominal).max() > 0.05  # the law changes the feed-forward
+    assert ls.max_diff <= TOL and not ls.ref.fault

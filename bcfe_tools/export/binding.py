@@ -43,6 +43,7 @@ class CLibrary:
             "bcfe_ctrl_signal": (_P, [_P, _I]),
             "bcfe_ctrl_fault": (_I, [_P]),
             "bcfe_ctrl_set_hold": (None, [_P, _P]),
+            "bcfe_ctrl_set_temperature": (None, [_P, _P]),
             "bcfe_ctrl_hold_state": (_P, [_P]),
             "bcfe_rigid_terms": (None, [_P, _P, _P, _I, _P, _P]),
             "bcfe_friction_ff": (_D, [_I, _P, _D, _D]),
@@ -203,7 +204,12 @@ class CController:
         return self._tau.copy()
 
     def set_temperature(self, temp) -> None:
-        """Not in the C library (the feed-forward holds at T_ref); a no-op."""
+        """bcfe_ctrl_set_temperature: the feed-forward at motor temperatures ``temp`` [°C] (n,), None: t_ref."""
+        if temp is None:
+            self.lib.lib.bcfe_ctrl_set_temperature(self._c, None)
+            return
+        t = np.ascontiguousarray(temp, dtype=np.float64)
+        self.lib.lib.bcfe_ctrl_set_temperature(self._c, t.ctypes.data)
 
     @property
     def fault(self) -> bool:

@@ -9,6 +9,8 @@ tick compute with the same numbers.
                       friction model code, bound table rows, q low, q high [rad], |q̇| max [rad/s]
     bounds (2n × m)   breakpoints |q̇| [rad/s] (n rows), then values f [N m] (n rows)
     task (18)         M_d, K_d, B_d (eq. 8)
+    temperature (10 n) per joint: has a law (0/1), a_coulomb, a_viscous [1/K], t_ref [°C],
+                      each friction parameter's kind (6: 0 kept, 1 Coulomb-like, 2 viscous-like)
     model (30 n + 16) per joint: parent, placement rotation (9) and translation (3), axis (3),
                       mass, COM (3), inertia (9), armature; then the TCP frame's joint, its
                       placement (9 + 3) and gravity (3)   (only with has_model = 1)
@@ -38,9 +40,26 @@ assert (_rigid.C_PARENT, _rigid.C_RPL, _rigid.C_TPL, _rigid.C_AXIS, _rigid.C_MAS
 assert (_rigid.G_FRAME_PARENT, _rigid.G_RPL, _rigid.G_TPL, _rigid.G_GRAVITY) == (0, 1, 10, 13), "block layout vs _rigid"
 
 
+TEMP = 10  # per joint
+_KIND = {"coulomb": 1.0, "viscous": 2.0}
+
+
 def block_length(n: int, m: int, has_model: bool) -> int:
     """Entries of a block for n joints, m bound rows (bcfe_block_length)."""
-    return HEADER + len(JOINT_ROWS) * n + 2 * n * m + 18 + ((BODY * n + FRAME) if has_model else 0)
+    return HEADER + len(JOINT_ROWS) * n + 2 * n * m + 18 + TEMP * n + ((BODY * n + FRAME) if has_model else 0)
+
+
+def temperature_rows(cfg, joint_names) -> np.ndarray:
+    """(n, TEMP): the config's ``[temperature.<joint>]`` law per joint (zeros without one)."""
+    out = np.zeros((len(joint_names), TEMP))
+    for i, j in enumerate(joint_names):
+        c, fp = cfg.temperature.get(j), cfg.friction[j]
+        if c is None or fp is None:
+            continue
+        out[i, :4] = 1.0, c.a_coulomb, c.a_viscous, c.t_ref
+        for k, p in enumerate(fp.model.parameters):
+            out[i, 4 + k] = _KIND.get(p.temperature, 0.0)
+    return out
 
 
 def pack_block(ctrl) -> np.ndarray:
@@ -60,7 +79,7 @@ def pack_block(ctrl) -> np.ndarray:
     header = [MAGIC, VERSION, n, m, 0.0 if RB is None else 1.0, sc[kern.SC_COMPENSATE], ff, sc[kern.SC_DT],
               sc[kern.SC_SIGN_WIDTH], sc[kern.SC_MANIP_THRESHOLD], sc[kern.SC_MU2_MAX]]
     parts = [np.asarray(header, float), P[list(JOINT_ROWS)].ravel(), B.ravel(),
-             G[[kern.G_MD, kern.G_KD, kern.G_BD]].ravel()]
+             G[[kern.G_MD, kern.G_KD, kern.G_BD]].ravel(), temperature_rows(ctrl.cfg, ctrl.robot.joint_names).ravel()]
     if RB is not None:
         parts += [RB[:n, :BODY].ravel(), RB[n, :FRAME]]
     block = np.ascontiguousarray(np.concatenate(parts), dtype=np.float64)

@@ -210,6 +210,11 @@ def ros2_yaml(ident: str, cfg, robot, ctrl, block: np.ndarray, ff_velocity: str)
     for j in robot.joint_names:
         b = cfg.bound[j]
         lines.append(f"      {j}: {{velocity: {_yaml_list(b.velocity)}, value: {_yaml_list(b.value)}}}")
+    if cfg.temperature:
+        lines.append("    temperature:  # the feed-forward's temperature law (bcfe::Controller::set_temperature)")
+        for j, c in cfg.temperature.items():
+            lines.append(f"      {j}: {{a_coulomb: {_yaml_num(c.a_coulomb)}, a_viscous: {_yaml_num(c.a_viscous)}, "
+                         f"t_ref: {_yaml_num(c.t_ref)}}}")
     lines.append(f"    parameter_block: {_yaml_list(block)}")
     return "\n".join(lines) + "\n"
 
@@ -247,8 +252,8 @@ def export(folder: Path | None = None, config: str | None = None, target: str = 
         notes.append("the robot's model is outside the library's rigid-body scope (revolute joints only): the "
                      "caller passes M, b, J, Jdq, p, R in and the hold gravity with bcfe_ctrl_set_hold")
     if cfg.temperature:
-        notes.append(f"[temperature.*] coefficients of {', '.join(cfg.temperature)} are not exported: the "
-                     "library's feed-forward holds at their t_ref")
+        notes.append(f"{', '.join(cfg.temperature)}: the feed-forward follows the motor temperature through "
+                     "bcfe_ctrl_set_temperature (without it, it holds at each joint's t_ref)")
     ident = c_identifier(robot.name)
     raw = src.read_bytes()
     digest = hashlib.sha256(raw).hexdigest()

@@ -705,6 +705,30 @@ void bcfe_ctrl_set_hold(bcfe_ctrl *c, const double *g)
     }
 }
 
+/* BoundedNric.set_temperature (feedforward.friction_at_temperature, FrictionModel.at_temperature) */
+void bcfe_ctrl_set_temperature(bcfe_ctrl *c, const double *temp)
+{
+    bcfe_params *P = &c->p;
+    int i, k;
+    double dT, fc, fv;
+    if (!P->compensate)
+        return;
+    for (i = 0; i < P->n; ++i) {
+        for (k = 0; k < BCFE_FRICTION_PARAMS; ++k)
+            P->friction[i][k] = P->friction_ref[i][k];
+        if (!P->temp_has[i] || temp == NULL || !isfinite(temp[i]))
+            continue;
+        dT = temp[i] - P->temp_t_ref[i];
+        fc = py_max(1.0 + P->temp_a_coulomb[i] * dT, 0.1);
+        fv = py_max(1.0 + P->temp_a_viscous[i] * dT, 0.1);
+        for (k = 0; k < BCFE_FRICTION_PARAMS; ++k)
+            if (P->temp_kind[i][k] == 1)
+                P->friction[i][k] = P->friction_ref[i][k] * fc;
+            else if (P->temp_kind[i][k] == 2)
+                P->friction[i][k] = P->friction_ref[i][k] * fv;
+    }
+}
+
 /* BoundedNric._enter_fault: latch, hold sat(g(q_good)), clear the last tick's quantities. */
 static void enter_fault(bcfe_ctrl *c, int code)
 {
@@ -848,19 +872,21 @@ int bcfe_ctrl_step_joint_model(bcfe_ctrl *c, double t, const double *q, const do
  *              joint_kp, joint_kv, friction_code, bound_rows, q_lo, q_hi, dq_max
  * bounds (2n x m): n rows of breakpoints, then n rows of values
  * task gains (18): M_d, K_d, B_d
+ * temperature (10 per joint): has a law, a_coulomb, a_viscous, t_ref, kind of each friction parameter (6)
  * model (has_model; 30 per joint): parent, rpl[9], tpl[3], axis[3], mass, lever[3], inertia[9], armature
  *       then 16: frame parent, frame rpl[9], frame tpl[3], gravity[3]
  */
 #define BLOCK_HEADER 11
 #define BLOCK_JOINT_ROWS 17
 #define BLOCK_TASK 18
+#define BLOCK_TEMP 10
 #define BLOCK_BODY 30
 #define BLOCK_FRAME 16
 
 size_t bcfe_block_length(int n, int m, int has_model)
 {
     size_t un = (size_t)n, um = (size_t)m;
-    return BLOCK_HEADER + BLOCK_JOINT_ROWS * un + 2 * un * um + BLOCK_TASK
+    return BLOCK_HEADER + BLOCK_JOINT_ROWS * un + 2 * un * um + BLOCK_TASK + BLOCK_TEMP * un
         + (has_model ? BLOCK_BODY * un + BLOCK_FRAME : 0);
 }
 
@@ -970,7 +996,27 @@ int bcfe_params_load(bcfe_params *P, const double *B, size_t length, size_t *bad
         if (!(isfinite(P->task_bd[k]) && P->task_bd[k] >= 0.0))
             REJECT(to + 12 + k);
     }
-    mo = to + BLOCK_TASK;
+    o = to + BLOCK_TASK;
+    for (i = 0; i < n; ++i) {
+        const double *b = B + o + (size_t)i * BLOCK_TEMP;
+        size_t at = o + (size_t)i * BLOCK_TEMP;
+        if (!is_int_in(b[0], 0, 1))
+            REJECT(at);
+        P->temp_has[i] = (int)b[0];
+        P->temp_a_coulomb[i] = b[1];
+        P->temp_a_viscous[i] = b[2];
+        P->temp_t_ref[i] = b[3];
+        for (k = 1; k < 4; ++k)
+            if (!isfinite(b[k]))
+                REJECT(at + k);
+        for (k = 0; k < BCFE_FRICTION_PARAMS; ++k) {
+            if (!is_int_in(b[4 + k], 0, 2))
+                REJECT(at + 4 + k);
+            P->temp_kind[i][k] = (int)b[4 + k];
+            P->friction_ref[i][k] = P->friction[i][k];
+        }
+    }
+    mo = o + BLOCK_TEMP * (size_t)n;
     P->frame_parent = 0;
     for (k = 0; k < 3; ++k)
         P->gravity[k] = 0.0;

@@ -109,6 +109,13 @@ typedef struct {
     double q_hi[BCFE_MAX_JOINTS];            /* highest plausible measured q [rad] */
     double dq_max[BCFE_MAX_JOINTS];          /* largest plausible |dq| [rad/s] */
     double task_md[6], task_kd[6], task_bd[6]; /* eq. (8) diagonals over x, y, z, rx, ry, rz */
+    /* the feed-forward's temperature law ([temperature.<joint>]; bcfe_ctrl_set_temperature) */
+    int temp_has[BCFE_MAX_JOINTS];           /* 1: joint i follows the motor temperature */
+    double temp_a_coulomb[BCFE_MAX_JOINTS];  /* [1/K] */
+    double temp_a_viscous[BCFE_MAX_JOINTS];  /* [1/K] */
+    double temp_t_ref[BCFE_MAX_JOINTS];      /* [deg C], where friction_ref holds */
+    int temp_kind[BCFE_MAX_JOINTS][BCFE_FRICTION_PARAMS]; /* 0 kept, 1 Coulomb-like, 2 viscous-like */
+    double friction_ref[BCFE_MAX_JOINTS][BCFE_FRICTION_PARAMS]; /* friction parameters at t_ref */
     bcfe_body body[BCFE_MAX_JOINTS];         /* the rigid-body model (has_model) */
     int frame_parent;                        /* TCP frame's joint */
     double frame_rpl[9], frame_tpl[3];       /* TCP placement in that joint's frame */
@@ -195,6 +202,13 @@ int bcfe_ctrl_step_task_model(bcfe_ctrl *c, double t, const double *q, const dou
                               const bcfe_task_target *target, double *tau);
 int bcfe_ctrl_step_joint_model(bcfe_ctrl *c, double t, const double *q, const double *dq,
                                const bcfe_joint_target *target, double *tau);
+
+/* Take the feed-forward at the measured motor temperatures temp [deg C] (n values; NULL: at
+ * each joint's t_ref) for the joints with a temperature law: Coulomb-like parameters x
+ * max(1 + a_coulomb (T - t_ref), 0.1), viscous-like x max(1 + a_viscous (T - t_ref), 0.1); a
+ * non-finite temperature keeps that joint at t_ref. No-op without compensation. Not for
+ * every tick: the motors' thermal time constant is minutes (bcfe's loop calls it every 0.1 s). */
+void bcfe_ctrl_set_temperature(bcfe_ctrl *c, const double *temp);
 
 /* After a fault: replace the hold command by sat(g) with the caller's gravity torque g [N m]
  * at bcfe_ctrl_hold_state (needed when the parameters carry no model). */

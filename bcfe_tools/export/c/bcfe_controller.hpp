@@ -70,6 +70,9 @@ public:
         bcfe_ctrl_dynamics_state(&ctrl_, q, dq, q_state, dq_state);
     }
 
+    // The feed-forward at the measured motor temperatures [deg C] (nullptr: at t_ref); every ~0.1 s.
+    void set_temperature(const double* temp) { bcfe_ctrl_set_temperature(&ctrl_, temp); }
+
     int joints() const { return ctrl_.p.n; }
     double dt() const { return ctrl_.p.dt; }
     bool fault() const { return ctrl_.fault != 0; }
