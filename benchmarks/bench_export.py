@@ -14,7 +14,8 @@ loop pays), over ``--numba-ticks`` ticks on the same kind of sequence. Targets f
 tick (a 4 kHz loop has 250 µs): median ≤ 2 µs, p99.99 ≤ 10 µs. Other processes on the
 machine show up in the tail; the load average is printed at the end.
 
-    python benchmarks/bench_export.py [--ticks 1000000] [--numba-ticks 100000]
+    python benchmarks/bench_export.py [--robot indy7] [--ticks 1000000] [--numba-ticks 100000] [--rt]
+                                      [--instructions 20000]
 """
 from __future__ import annotations
 
@@ -70,14 +71,15 @@ static bcfe_rigid_work W[BCFE_MAX_JOINTS];
 
 int main(int argc, char **argv) {
     static double block[4096];
-    double q0[6] = {{Q0}}, q[6], dq[6], tau[6], zero[6] = {0, 0, 0, 0, 0, 0};
+    double q0[BCFE_MAX_JOINTS], q[BCFE_MAX_JOINTS], dq[BCFE_MAX_JOINTS], tau[BCFE_MAX_JOINTS];
+    double zero[BCFE_MAX_JOINTS] = {0};
     double *ns, t, w = 2.0 * 3.14159265358979323846 * 0.5, dt, sum = 0.0, t0, overhead;
     bcfe_task_target g;
     long n, k;
     int j, e, code;
     size_t len;
     FILE *f;
-    if (argc != 4) return 2;
+    if (argc < 5) return 2;
     if (strcmp(argv[3], "rt") == 0) {
         struct sched_param sp;
         sp.sched_priority = 80;
@@ -94,6 +96,8 @@ int main(int argc, char **argv) {
     n = atol(argv[2]);
     if (bcfe_params_load(&P, block, len, NULL) != BCFE_OK || bcfe_ctrl_init(&C, &P) != BCFE_OK) return 3;
     dt = P.dt;
+    if (argc != 4 + P.n) return 2;
+    for (j = 0; j < P.n; ++j) q0[j] = atof(argv[4 + j]);
     ns = malloc((size_t)n * sizeof(double));
     if (ns == NULL) return 4;
     bcfe_rigid_terms(&P, q0, zero, 1, &RB, W);
@@ -107,7 +111,7 @@ int main(int argc, char **argv) {
         if (bcfe_ctrl_reset(&C, q0, zero) != BCFE_OK) return 5;
         for (k = 0; k < n; ++k) {
             t = (double)k * dt;
-            for (j = 0; j < 6; ++j) {
+            for (j = 0; j < P.n; ++j) {
                 double s = 0.02 * (1.0 - 0.1 * j);
                 q[j] = q0[j] + s * sin(w * t);
                 dq[j] = s * w * cos(w * t);
@@ -139,16 +143,24 @@ int main(int argc, char **argv) {
 """
 
 
-def numba_ticks(n: int) -> np.ndarray:
+def start_pose(robot) -> np.ndarray:
+    """The pose the sequence oscillates about [rad]: Q0 on the Indy7, else Exp1's start."""
+    if robot.name == "indy7":
+        return np.array(Q0)
+    from bcfe_tools.scenarios.registry import build_scenario
+
+    return build_scenario("exp1", robot).q0
+
+
+def numba_ticks(robot, cfg, n: int) -> np.ndarray:
     """Per-call time [ns] of BoundedNric.step on the same sequence, in this process."""
-    robot, cfg = load_robot("indy7"), default_config("indy7")
     ctrl = BoundedNric(robot, cfg, ff_velocity="nominal")
-    q0 = np.array(Q0)
+    q0 = start_pose(robot)
     p0, R0 = RigidBody(robot).tcp_pose(q0)
     R0 = np.ascontiguousarray(R0)
     w, dt = 2 * np.pi * 0.5, ctrl.dt
-    s = 0.02 * (1.0 - 0.1 * np.arange(6))
-    ctrl.reset(q0, np.zeros(6))
+    s = 0.02 * (1.0 - 0.1 * np.arange(robot.n))
+    ctrl.reset(q0, np.zeros(robot.n))
     out = np.empty(n)
     step, clock = ctrl.step, time.perf_counter_ns
     v, p = np.zeros(6), p0.copy()
@@ -165,33 +177,60 @@ def numba_ticks(n: int) -> np.ndarray:
     return out
 
 
+def instructions(cmd: list[str], ticks: int) -> dict[str, float]:
+    """Instructions per tick of each entry point under valgrind's callgrind (None without valgrind)."""
+    import re
+    import shutil
+
+    if shutil.which("valgrind") is None:
+        return {}
+    out = {}
+    for what, fn in (("model", "bcfe_ctrl_step_task_model"), ("passed-in", "bcfe_ctrl_step_task")):
+        res = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null",
+                              f"--toggle-collect={fn}", *cmd[:2], str(ticks), *cmd[3:]], capture_output=True,
+                             text=True, check=False)
+        m = re.search(r"Collected : (\d+)", res.stderr)
+        if m:
+            out[what] = int(m.group(1)) / ticks
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--robot", default="indy7", choices=("indy7", "ur5", "panda"),
+                    help="a bundled robot with its default config (the Panda: 7 joints, null-space task)")
     ap.add_argument("--ticks", type=int, default=1_000_000)
     ap.add_argument("--numba-ticks", type=int, default=100_000)
     ap.add_argument("--rt", action="store_true", help="run the C program SCHED_FIFO with memory locked, as a "
                     "real-time loop would (root or CAP_SYS_NICE; it takes one core for about two seconds)")
+    ap.add_argument("--instructions", type=int, default=0, metavar="TICKS",
+                    help="also count the instructions per tick (libm included) over TICKS ticks under "
+                         "valgrind's callgrind (e.g. 20000)")
     args = ap.parse_args()
     cc = find_compiler()
     if cc is None:
         raise SystemExit("no C compiler (cc, gcc, clang or $CC): cannot build the benchmark")
-    robot, cfg = load_robot("indy7"), default_config("indy7")
+    robot, cfg = load_robot(args.robot), default_config(args.robot)
     block = pack_block(BoundedNric(robot, cfg, ff_velocity="nominal"))
+    q0 = [repr(float(x)) for x in start_pose(robot)]
     with tempfile.TemporaryDirectory(prefix="bcfe-bench-") as tmp:
         tmp = Path(tmp)
-        (tmp / "bench.c").write_text(DRIVER.replace("{{Q0}}", "{" + ", ".join(map(repr, Q0)) + "}"))
-        block.astype("<f8").tofile(tmp / "indy7.bin")
+        (tmp / "bench.c").write_text(DRIVER)
+        block.astype("<f8").tofile(tmp / "params.bin")
         src = source_dir()
         run([cc, *STRICT_FLAGS, "-I", str(src), str(tmp / "bench.c"), str(src / "bcfe_controller.c"), "-o",
              str(tmp / "bench"), "-lm"])
-        print(f"C tick, Indy7 task space (eq. 8, fitted bound, feed-forward), {args.ticks} ticks, "
-              f"{Path(cc).name} {' '.join(STRICT_FLAGS)}:")
-        res = subprocess.run([str(tmp / "bench"), str(tmp / "indy7.bin"), str(args.ticks), "rt" if args.rt else "normal"], capture_output=True,
-                             text=True, check=False)
+        print(f"C tick, {robot.name} task space (eq. 8{', null-space task' if robot.n > 6 else ''}, the config's "
+              f"bound, feed-forward), {args.ticks} ticks, {Path(cc).name} {' '.join(STRICT_FLAGS)}:")
+        cmd = [str(tmp / "bench"), str(tmp / "params.bin"), str(args.ticks), "rt" if args.rt else "normal", *q0]
+        res = subprocess.run(cmd, capture_output=True, text=True, check=False)
         print(res.stdout.rstrip())
         if res.returncode != 0:
             raise SystemExit(f"benchmark program failed ({res.returncode}): {res.stderr}")
-    ns = np.sort(numba_ticks(args.numba_ticks))
+        if args.instructions:
+            for what, k in instructions([*cmd[:3], "normal", *q0], args.instructions).items():
+                print(f"{what:<10} {k:,.0f} instructions per tick (valgrind callgrind, {args.instructions} ticks)")
+    ns = np.sort(numba_ticks(robot, cfg, args.numba_ticks))
     q = lambda f: ns[int(f * (len(ns) - 1))] * 1e-3  # noqa: E731
     print(f"numba tick (BoundedNric.step from Python), {args.numba_ticks} ticks:")
     print(f"{'numba':<10} median {q(0.5):7.3f} us   p99 {q(0.99):7.3f} us   p99.99 {q(0.9999):7.3f} us   "
