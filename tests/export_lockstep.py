@@ -132,3 +132,25 @@ def factory(lib, rigid, made: list, **extra):
         made.append(ls)
         return ls
     return make
+
+
+def joint_loop(ls, robot, prof, rate, seconds, q0, amp=0.15):
+    """Joint-space tracking of q0 + amp sin(2π t + i) [rad] on the plant, the lockstep's torque
+    in the loop; → the torques (ticks, n)."""
+    from bcfe_tools.control import JointTarget
+    from bcfe_tools.plant import Plant
+
+    plant = Plant(robot, prof, seed=3, rate_hz=rate)
+    m = plant.reset(q0)
+    ls.reset(m.q, m.dq)
+    w = 2 * np.pi
+    ph = np.arange(robot.n)
+    taus = []
+    for _ in range(int(seconds * rate)):
+        t = m.t
+        tgt = JointTarget(q0 + amp * np.sin(w * t + ph), amp * w * np.cos(w * t + ph),
+                          -amp * w * w * np.sin(w * t + ph))
+        tau = ls.step(t, m.q, m.dq, tgt)
+        taus.append(tau)
+        m = plant.step(tau)
+    return np.array(taus)

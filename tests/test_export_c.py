@@ -22,14 +22,14 @@ from bcfe_tools.errors import ConfigError
 from bcfe_tools.export.block import pack_block
 from bcfe_tools.friction import MODELS
 from bcfe_tools.friction.kernel import friction_ff
-from bcfe_tools.plant import Plant, load_profile
+from bcfe_tools.plant import load_profile
 from bcfe_tools.robot import load_robot
 from bcfe_tools.scenarios.registry import build_scenario
 from bcfe_tools.scenarios.report import run_metrics
 from bcfe_tools.scenarios.simulate import simulate
 from bcfe_tools.scenarios.trace import bounded_run, ff_run, fitted_run, ideal_run, none_run, nric_run
 
-from tests.export_lockstep import TOL, Lockstep, c_library, every_model_config, factory, model_params
+from tests.export_lockstep import TOL, Lockstep, c_library, every_model_config, factory, joint_loop, model_params
 
 FAST = {"speed": 0.1}  # [m/s] along the rectangle: the arm moves within the first second
 EXP2 = {"speed": 0.1, "plate_intrusion": 0.05}  # plate contact from t ≈ 1.6 s
@@ -128,24 +128,6 @@ def test_panda_null_space_task_with_the_c_tick_in_the_loop(lib, arms, spec):
     assert np.linalg.norm(tr.p[-1] - tr.p[0]) > 0.005  # the Panda's rectangle is scaled down
 
 
-def _joint_loop(ls, robot, prof, rate, seconds, amp=0.15):
-    """Joint-space tracking of q0 + amp sin(2π t) on the plant, the lockstep's torque in the loop."""
-    q0 = build_scenario("exp1", robot).q0
-    plant = Plant(robot, prof, seed=3, rate_hz=rate)
-    m = plant.reset(q0)
-    ls.reset(m.q, m.dq)
-    w = 2 * np.pi
-    ph = np.arange(robot.n)
-    taus = []
-    for _ in range(int(seconds * rate)):
-        t = m.t
-        tgt = JointTarget(q0 + amp * np.sin(w * t + ph), amp * w * np.cos(w * t + ph), -amp * w * w * np.sin(w * t + ph))
-        tau = ls.step(t, m.q, m.dq, tgt)
-        taus.append(tau)
-        m = plant.step(tau)
-    return np.array(taus)
-
-
 @pytest.mark.parametrize("name, mode", [("indy7", "bounded"), ("indy7", "none"), ("panda", "nric")])
 def test_joint_space_eq7_with_the_c_tick_in_the_loop(lib, arms, name, mode):
     """Joint-space control (eq. 7) on the plant, every friction model, both rigid entry points."""
@@ -154,7 +136,7 @@ def test_joint_space_eq7_with_the_c_tick_in_the_loop(lib, arms, name, mode):
           "nric": {"bound": ConstantBound(math.inf)}}[mode]
     for rigid in ("numba", "model"):
         ls = Lockstep(lib, rigid, robot, cfg, space="joint", ff_velocity="measured", **kw)
-        _joint_loop(ls, robot, prof, cfg.control_rate_hz, 0.4)
+        joint_loop(ls, robot, prof, cfg.control_rate_hz, 0.4, build_scenario("exp1", robot).q0)
         _check([ls], f"{name} joint {mode} {rigid}")
 
 

@@ -27,7 +27,7 @@ from bcfe_tools.scenarios.registry import build_scenario
 from bcfe_tools.scenarios.simulate import simulate
 from bcfe_tools.scenarios.trace import fitted_run
 
-from tests.export_lockstep import NO_CC, TOL, factory
+from tests.export_lockstep import NO_CC, TOL, Lockstep, factory, joint_loop
 
 ARMS = ("indy7", "ur5", "panda", "xarm7")  # xarm7: `bcfe init-robot` on example-robot-data's URDF
 XARM = "xarm_description/urdf/xarm7.urdf"
@@ -227,3 +227,28 @@ def test_export_follows_the_output_folder_rules(tmp_path, monkeypatch, capsys):
     (fb / "bcfe.toml").write_text(default_config_path("indy7").read_text())
     assert run_guarded(app, ["export"]) == 0
     assert (fb.parent / "export" / "bcfe_params_indy7.h").is_file()
+
+
+def test_small_arm_exports_joint_space_only_and_runs_in_the_loop(tmp_path):
+    """A 2-joint URDF through `bcfe init-robot` and `bcfe export`: export.json says joint space
+    only (eq. 8 needs 6 joints), and the exported library tracks in joint space on the plant
+    equal to the numba tick."""
+    if find_compiler() is None:
+        pytest.skip(NO_CC)
+    from tests.test_robot_urdf import _urdf
+
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(_urdf())
+    assert run_guarded(app, ["init-robot", str(urdf), "--out", str(tmp_path / "arm")]) == 0
+    out = tmp_path / "export"
+    assert run_guarded(app, ["export", "--config", str(tmp_path / "arm" / "bcfe.toml"), "--out", str(out)]) == 0
+    man = json.loads((out / "export.json").read_text())
+    assert man["spaces"] == ["joint"]
+    cfg = load_config(tmp_path / "arm" / "bcfe.toml")
+    robot = load_robot(cfg.robot, tcp=cfg.tcp)
+    lib = CLibrary(compile_shared(tmp_path / "lib.so", extra=("-I", str(out))))
+    block = np.fromfile(out / f"bcfe_params_{man['identifier']}.bin", dtype="<f8")
+    ls = Lockstep(lib, "model", robot, cfg, block=block, space="joint", ff_velocity="nominal")
+    q0 = np.where(np.isfinite(robot.lower + robot.upper), 0.5 * (robot.lower + robot.upper), 0.0)
+    joint_loop(ls, robot, load_profile(str(tmp_path / "arm" / "plant.toml")), cfg.control_rate_hz, 0.3, q0, amp=0.1)
+    assert ls.max_diff <= TOL and not ls.fault_mismatch and not ls.ref.fault, ls.ref.fault_reason

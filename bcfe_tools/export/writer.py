@@ -86,6 +86,21 @@ def resolve_source(folder: Path | None, config: str | None, root=None) -> Path:
         raise RunError(f"{exc}; or export a bundled config with --config indy7") from None
 
 
+def _c_comment(text: str) -> str:
+    """``text`` safe inside a C block comment."""
+    return text.replace("*/", "* /")
+
+
+def _c_string(text: str) -> str:
+    """A C string literal of ``text``."""
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _yaml_str(text: str) -> str:
+    """A YAML (JSON) double-quoted scalar."""
+    return json.dumps(text, ensure_ascii=False)
+
+
 def _c_double(x: float) -> str:
     if math.isinf(x):
         return "HUGE_VAL" if x > 0 else "-HUGE_VAL"
@@ -102,13 +117,13 @@ def params_header(ident: str, block: np.ndarray, joint_names, rate_hz: float, so
     vals = [_c_double(v) for v in block]
     for i in range(0, len(vals), 6):
         rows.append("    " + ", ".join(vals[i:i + 6]) + ",")
-    names = ", ".join(f'"{j}"' for j in joint_names)
+    names = ", ".join(_c_string(j) for j in joint_names)
     model_note = ("the rigid-body model is included: bcfe_ctrl_step_*_model computes M, b, J, Jdq, p, R itself"
                   if has_model else "no rigid-body model (outside the library's scope): pass the terms in "
                   "with bcfe_ctrl_step_task / _joint and the hold gravity with bcfe_ctrl_set_hold")
     return f"""/*
  * bcfe_params_{ident}.h -- written by `bcfe export` from
- *   {source}
+ *   {_c_comment(source)}
  *   (sha256 {digest})
  * The controller config as the parameter block bcfe_params_load() reads (layout in
  * bcfe_controller.c); the same numbers are in bcfe_params_{ident}.bin for loading at run time.
@@ -117,7 +132,7 @@ def params_header(ident: str, block: np.ndarray, joint_names, rate_hz: float, so
  *   bcfe_params_load(&p, bcfe_{ident}_params, BCFE_{up}_PARAMS_LENGTH, NULL);
  *   bcfe_ctrl_init(&c, &p);
  *
- * Joints in model order: {', '.join(joint_names)}.
+ * Joints in model order: {_c_comment(', '.join(joint_names))}.
  * Control rate {rate_hz:g} Hz (dt = {1.0 / rate_hz:.9g} s); feed-forward at the {ff_velocity} velocity;
  * {model_note}.
  */
@@ -178,10 +193,10 @@ def ros2_yaml(ident: str, cfg, robot, ctrl, block: np.ndarray, ff_velocity: str)
         "",
         "bcfe_controller:",
         "  ros__parameters:",
-        f"    joints: [{', '.join(robot.joint_names)}]",
+        f"    joints: [{', '.join(map(_yaml_str, robot.joint_names))}]",
         "    command_interfaces: [effort]",
         "    state_interfaces: [position, velocity]",
-        f"    tcp_frame: {robot.tcp_frame}",
+        f"    tcp_frame: {_yaml_str(robot.tcp_frame)}",
         f"    control_rate_hz: {_yaml_num(cfg.control_rate_hz)}",
         f"    feedforward_velocity: {ff_velocity}",
         "    nric:  # eq. (3)",
@@ -202,18 +217,18 @@ def ros2_yaml(ident: str, cfg, robot, ctrl, block: np.ndarray, ff_velocity: str)
     for j in robot.joint_names:
         fp = cfg.friction[j]
         if fp is None:
-            lines.append(f"      {j}: {{model: none}}")
+            lines.append(f"      {_yaml_str(j)}: {{model: none}}")
         else:
             kv = ", ".join(f"{k}: {_yaml_num(v)}" for k, v in fp.as_dict().items())
-            lines.append(f"      {j}: {{model: {fp.model.name}, {kv}}}")
+            lines.append(f"      {_yaml_str(j)}: {{model: {fp.model.name}, {kv}}}")
     lines.append("    bound:  # f_i(|dq|): velocity [rad/s] -> value [N m], piecewise linear, flat outside")
     for j in robot.joint_names:
         b = cfg.bound[j]
-        lines.append(f"      {j}: {{velocity: {_yaml_list(b.velocity)}, value: {_yaml_list(b.value)}}}")
+        lines.append(f"      {_yaml_str(j)}: {{velocity: {_yaml_list(b.velocity)}, value: {_yaml_list(b.value)}}}")
     if cfg.temperature:
         lines.append("    temperature:  # the feed-forward's temperature law (bcfe::Controller::set_temperature)")
         for j, c in cfg.temperature.items():
-            lines.append(f"      {j}: {{a_coulomb: {_yaml_num(c.a_coulomb)}, a_viscous: {_yaml_num(c.a_viscous)}, "
+            lines.append(f"      {_yaml_str(j)}: {{a_coulomb: {_yaml_num(c.a_coulomb)}, a_viscous: {_yaml_num(c.a_viscous)}, "
                          f"t_ref: {_yaml_num(c.t_ref)}}}")
     lines.append(f"    parameter_block: {_yaml_list(block)}")
     return "\n".join(lines) + "\n"
@@ -251,6 +266,8 @@ def export(folder: Path | None = None, config: str | None = None, target: str = 
     if not has_model:
         notes.append("the robot's model is outside the library's rigid-body scope (revolute joints only): the "
                      "caller passes M, b, J, Jdq, p, R in and the hold gravity with bcfe_ctrl_set_hold")
+    if robot.n < 6:
+        notes.append(f"{robot.n} joints: joint space only (bcfe_ctrl_step_joint*; eq. (8) needs 6 joints)")
     if cfg.temperature:
         notes.append(f"{', '.join(cfg.temperature)}: the feed-forward follows the motor temperature through "
                      "bcfe_ctrl_set_temperature (without it, it holds at each joint's t_ref)")
@@ -273,7 +290,8 @@ def export(folder: Path | None = None, config: str | None = None, target: str = 
         manifest = {"target": target, "robot": robot.name, "identifier": ident, "config": str(src.resolve()),
                     "config_sha256": digest, "joint_names": list(robot.joint_names), "tcp_frame": robot.tcp_frame,
                     "control_rate_hz": float(cfg.control_rate_hz), "ff_velocity": ff_velocity,
-                    "block_length": int(block.size), "has_model": has_model, "files": files, "notes": notes}
+                    "block_length": int(block.size), "has_model": has_model,
+                    "spaces": ["task", "joint"] if robot.n >= 6 else ["joint"], "files": files, "notes": notes}
         (tmp / "export.json").write_text(json.dumps(manifest, indent=2) + "\n", encoding="utf-8")
     return ExportResult(out, tuple(sorted([*files, "export.json"])), ident, robot.n, int(block.size), has_model,
                         tuple(notes))
