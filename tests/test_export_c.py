@@ -286,3 +286,20 @@ def test_temperature_law_of_the_feedforward(lib, arms):
         if k == 0:
             assert np.abs(ls.ref.live("tau_ff") - nominal).max() > 0.05  # the law changes the feed-forward
     assert ls.max_diff <= TOL and not ls.ref.fault
+
+
+def test_bit_identical_also_built_for_this_cpu_in_gnu_mode(arms, tmp_path):
+    """Built -std=gnu17 -march=native (where GCC would contract a*b + c into FMAs on this CPU)
+    the library still rounds as the numba tick: its pragmas switch contraction off."""
+    from bcfe_tools.export.binding import CLibrary
+    from bcfe_tools.export.build import compile_shared, find_compiler
+
+    if find_compiler() is None:
+        pytest.skip("no C compiler on this machine")
+    lib = CLibrary(compile_shared(tmp_path / "native.so", extra=("-std=gnu17", "-march=native")))
+    robot, cfg, prof = arms["indy7"]
+    sc = build_scenario("exp1", robot, duration=0.5, **FAST)
+    made = []
+    simulate(fitted_run("exp1"), sc, robot, cfg, prof, seed=1, controller=factory(lib, "model", made))
+    _check(made, "native")
+    assert made[0].identical == made[0].ticks

@@ -1,8 +1,8 @@
 """The system C compiler and the library's sources: find ``cc``, compile with strict flags.
 
-The library must build warning-free under :data:`STRICT_FLAGS`; ``-std=c99`` also keeps GCC
-from contracting a*b + c into fused multiply-adds (``-ffp-contract=off`` in ISO mode), which
-is what lets the C tick round exactly as the numba one.
+The library must build warning-free under :data:`STRICT_FLAGS`. Its source switches off the
+contraction of a*b + c into fused multiply-adds (GCC and clang pragmas), which is what lets the
+C tick round exactly as the numba one.
 """
 from __future__ import annotations
 

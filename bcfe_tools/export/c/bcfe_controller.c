@@ -2,8 +2,16 @@
  * bcfe_controller.c -- see bcfe_controller.h. Each function names the numba kernel it
  * mirrors (bcfe_tools/control/_kernels.py, _rigid.py, plausibility.py and the friction models); the
  * arithmetic is written in the same order so that both round alike (compile without
- * -ffast-math and without FMA contraction, e.g. -std=c99, which implies -ffp-contract=off).
+ * -ffast-math; FMA contraction is switched off below).
  */
+/* No fused multiply-add contraction, whatever the -std or -march (GCC contracts a*b + c in
+ * its GNU modes on FMA targets, clang by default): the numba tick does not contract. */
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#elif defined(__GNUC__)
+#pragma GCC optimize("fp-contract=off")
+#endif
+
 #include "bcfe_controller.h"
 
 #include <math.h>
