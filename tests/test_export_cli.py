@@ -252,3 +252,22 @@ def test_small_arm_exports_joint_space_only_and_runs_in_the_loop(tmp_path):
     q0 = np.where(np.isfinite(robot.lower + robot.upper), 0.5 * (robot.lower + robot.upper), 0.0)
     joint_loop(ls, robot, load_profile(str(tmp_path / "arm" / "plant.toml")), cfg.control_rate_hz, 0.3, q0, amp=0.1)
     assert ls.max_diff <= TOL and not ls.fault_mismatch and not ls.ref.fault, ls.ref.fault_reason
+
+
+def test_without_a_c_compiler_export_works_and_the_tests_say_why(tmp_path, monkeypatch):
+    """No compiler on PATH: `bcfe export` still writes its folder (it compiles nothing), and
+    the tests that build the library skip with the reason."""
+    import shutil
+
+    import bcfe_tools.export.build as build
+    from tests.export_lockstep import c_library
+
+    monkeypatch.delenv("CC", raising=False)
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    assert build.find_compiler() is None and build.find_compiler("c++") is None
+    assert run_guarded(app, ["export", "--config", "indy7", "--out", str(tmp_path / "x")]) == 0
+    assert (tmp_path / "x" / "bcfe_params_indy7.h").is_file()
+    with pytest.raises(pytest.skip.Exception, match="no C compiler"):
+        c_library(tmp_path)
+    with pytest.raises(build.BuildError, match="no C compiler"):
+        compile_shared(tmp_path / "lib.so")
