@@ -101,12 +101,15 @@ def test_exp2_plate_contact_with_the_c_tick_in_the_loop(lib, arms, spec, rigid):
     assert tr.plate_force.max() > 10.0, "no plate contact: the test would not cover the compliance case"
 
 
-def test_exp1_metrics_are_the_same_with_either_tick(lib, arms):
-    """The metrics of a run driven by the C tick equal those of the numba-only run."""
+@pytest.mark.parametrize("name", ["exp1", "exp2"])
+def test_metrics_are_the_same_with_either_tick(lib, arms, name):
+    """The metrics of a run driven by the C tick equal those of the numba-only run (Exp2:
+    with the plate-contact metrics: contact time, peak and mean plate force)."""
     robot, cfg, prof = arms["indy7"]
-    sc = build_scenario("exp1", robot, duration=1.0, **FAST)
-    spec = bounded_run("exp1", 15.0)
-    ideal = simulate(ideal_run("exp1"), sc, robot, cfg, prof, seed=1)
+    sc = build_scenario(name, robot, duration=1.0, **FAST) if name == "exp1" else \
+        build_scenario(name, robot, duration=2.0, **EXP2)
+    spec = bounded_run(name, 15.0)
+    ideal = simulate(ideal_run(name), sc, robot, cfg, prof, seed=1)
     made = []
     a = run_metrics(sc, simulate(spec, sc, robot, cfg, prof, seed=1), ideal)
     b = run_metrics(sc, simulate(spec, sc, robot, cfg, prof, seed=1, controller=factory(lib, "model", made)), ideal)
