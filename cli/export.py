@@ -12,7 +12,7 @@ from bcfe_cli._common import console
 
 
 def export(
-    folder: Annotated[Path | None, typer.Argument(help="A `bcfe fit-bound` output folder holding bcfe.toml "
+    folder: Annotated[Path | None, typer.Argument(metavar="FIT_BOUND_DIR", help="A `bcfe fit-bound` output folder holding bcfe.toml "
                                                   "(default: the newest runs/*/fit-bound).")] = None,
     config: Annotated[str | None, typer.Option(help="A bcfe.toml (or a folder holding one) instead, or a "
                                                "bundled robot name (indy7, ur5, panda) for its default config.")] = None,
