@@ -12,17 +12,22 @@ from bcfe_cli._common import console
 
 
 def export(
-    folder: Annotated[Path | None, typer.Argument(metavar="FIT_BOUND_DIR", help="A `bcfe fit-bound` output folder holding bcfe.toml "
-                                                  "(default: the newest runs/*/fit-bound).")] = None,
-    config: Annotated[str | None, typer.Option(help="A bcfe.toml (or a folder holding one) instead, or a "
-                                               "bundled robot name (indy7, ur5, panda) for its default config.")] = None,
-    target: Annotated[str, typer.Option(help="c: the C library and the config as constants; ros2: also a "
-                                        "ros2_control parameters YAML and a C++ class.")] = "c",
-    out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/export beside the "
-                                             "config's run); new, empty, or a previous export with --overwrite.")] = None,
+    folder: Annotated[Path | None, typer.Argument(
+        metavar="FIT_BOUND_DIR",
+        help="A `bcfe fit-bound` output folder holding bcfe.toml (default: the newest runs/*/fit-bound).")] = None,
+    config: Annotated[str | None, typer.Option(
+        help="A bcfe.toml (or a folder holding one) instead, or a bundled robot name (indy7, ur5, panda) "
+             "for its default config.")] = None,
+    target: Annotated[str, typer.Option(
+        help="c: the C library and the config as constants; ros2: also a ros2_control parameters YAML "
+             "and a C++ class.")] = "c",
+    out: Annotated[Path | None, typer.Option(
+        help="Output folder (default: runs/<stamp>/export beside the config's run); new, empty, or a "
+             "previous export with --overwrite.")] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace --out when it holds a previous export.")] = False,
-    ff_velocity: Annotated[str, typer.Option(help="Velocity the feed-forward is evaluated at: nominal (what "
-                                             "`bcfe run` validates) or measured.")] = "nominal",
+    ff_velocity: Annotated[str, typer.Option(
+        help="Velocity the feed-forward is evaluated at: nominal (what `bcfe run` validates) or "
+             "measured.")] = "nominal",
 ) -> None:
     """Export the controller of a bcfe.toml as C source for a real-time loop."""
     from bcfe_tools.export.writer import export as write_export

@@ -181,8 +181,8 @@ int main() {{
 }}
 """)
     run([cc, *STRICT_FLAGS, "-c", str(out / "bcfe_controller.c"), "-o", str(tmp_path / "c.o")])
-    run([cxx, "-std=c++17", "-Wall", "-Wextra", "-pedantic", "-O2", "-Werror", "-I", str(out), str(tmp_path / "main.cpp"),
-         str(tmp_path / "c.o"), "-o", str(tmp_path / "main"), "-lm"])
+    run([cxx, "-std=c++17", "-Wall", "-Wextra", "-pedantic", "-O2", "-Werror", "-I", str(out),
+         str(tmp_path / "main.cpp"), str(tmp_path / "c.o"), "-o", str(tmp_path / "main"), "-lm"])
     res = subprocess.run([str(tmp_path / "main")], capture_output=True, text=True, check=False)
     assert res.returncode == 0, res.stderr
     got = np.array([[float(x) for x in ln.split()] for ln in res.stdout.splitlines()])

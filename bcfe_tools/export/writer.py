@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bcfe_tools.errors import ConfigError, RunError
+from bcfe_tools.errors import RunError
 
 TARGETS = ("c", "ros2")
 FF_VELOCITIES = ("nominal", "measured")
@@ -228,8 +228,8 @@ def ros2_yaml(ident: str, cfg, robot, ctrl, block: np.ndarray, ff_velocity: str)
     if cfg.temperature:
         lines.append("    temperature:  # the feed-forward's temperature law (bcfe::Controller::set_temperature)")
         for j, c in cfg.temperature.items():
-            lines.append(f"      {_yaml_str(j)}: {{a_coulomb: {_yaml_num(c.a_coulomb)}, a_viscous: {_yaml_num(c.a_viscous)}, "
-                         f"t_ref: {_yaml_num(c.t_ref)}}}")
+            lines.append(f"      {_yaml_str(j)}: {{a_coulomb: {_yaml_num(c.a_coulomb)}, "
+                         f"a_viscous: {_yaml_num(c.a_viscous)}, t_ref: {_yaml_num(c.t_ref)}}}")
     lines.append(f"    parameter_block: {_yaml_list(block)}")
     return "\n".join(lines) + "\n"
 

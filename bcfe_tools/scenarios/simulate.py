@@ -125,7 +125,8 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
         warnings.simplefilter("always")
         make = BoundedNric if controller is None else controller
         ctrl = make(robot, cfg, bound=arm_bound(spec.bound, robot), compensate=spec.compensate, space="task", dt=dt,
-                    ff_velocity=ff_velocity, body=body, **({} if sign_width is None else {"sign_width": float(sign_width)}))
+                    ff_velocity=ff_velocity, body=body,
+                    **({} if sign_width is None else {"sign_width": float(sign_width)}))
         m = plant.reset(scenario.q0)
         ctrl.reset(m.q, m.dq)
     steps = int(round(scenario.duration / dt)) + 1
