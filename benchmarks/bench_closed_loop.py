@@ -1,5 +1,5 @@
 """Closed-loop real-time factor at the config's rate (4 kHz bundled): simulated plant with its
-drive noise + bounded NRIC controller, plate contacts on (issues 5 §8 and 12; target ≥ 15).
+drive noise + bounded NRIC controller, plate contacts on (target ≥ 15).
 Prints figures; asserts nothing.
 
 Workload: the first 12 s of Exp2 with bounded α = 15 (hold, descent onto the plate, sliding

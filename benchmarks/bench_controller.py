@@ -3,7 +3,7 @@
 Prints the median tick [µs] of the default controller (rigid-body terms in numba, inside the
 tick's compiled call), the median of the pinocchio calls that give the same terms (what the
 tick made before, and still makes with ``dynamics='pinocchio'``), timed alone in the same run
-on the same states, and their ratio (target: ≤ 2, issue 12); and the pinocchio-path tick for
+on the same states, and their ratio (target: ≤ 2); and the pinocchio-path tick for
 reference. Blocks of the three are interleaved so load from other processes hits all alike.
 
     python benchmarks/bench_controller.py [--blocks 30] [--ticks 2000] [--space task|joint] [--run bounded-fitted]

@@ -1,4 +1,4 @@
-"""The seven real-log failures of issue 10 and issue 9's D1-D3 on synthetic logs (tests/synthlogs.py):
+"""Real-log failure modes (wrapped positions, one direction, short noisy runs, no plateaus, irregular sampling, solver noise, sensor bias, units) on synthetic logs (tests/synthlogs.py):
 one table row per log with the exit code and what identification reported.
 
     python benchmarks/bench_real_logs.py [TAG]

@@ -1,4 +1,4 @@
-"""Trajectory-mode acceptance (issue 10, part C): a Fourier excitation of the bundled Indy7
+"""Trajectory-mode acceptance: a Fourier excitation of the bundled Indy7
 plant, identified with the true model and with a model whose link masses and COMs are
 perturbed by ±20 %, against the plateau sweeps of the same plant.
 

@@ -1,4 +1,4 @@
-"""Determinism (issue 9, "Also"): the same `bcfe run` command twice gives identical metrics
+"""Determinism: the same `bcfe run` command twice gives identical metrics
 and bit-identical traces, and the seed is recorded."""
 from __future__ import annotations
 

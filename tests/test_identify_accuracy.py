@@ -1,4 +1,4 @@
-"""Accuracy of `bcfe identify` against ground truth (issue 3, §6): this test may read the
+"""Accuracy of `bcfe identify` against ground truth: this test may read the
 plant profile and the pendulum script's TRUTH; identification itself never does.
 
 Targets: LuGre Fc, Fs, σ2 within 5 %, vs within 20 %, σ0 within 30 %; the static model's

@@ -1,4 +1,4 @@
-"""`bcfe identify --log` on logs with the properties of real robots' logs (issue 10): each is
+"""`bcfe identify --log` on logs with the properties of real robots' logs: each is
 right within its stated uncertainty, flagged, or refused with one line and exit code 2."""
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Units and types of a log's columns (issue 9 D1–D3, degrees): converted with a note, or
+"""Units and types of a log's columns (degrees among them): converted with a note, or
 refused with one line naming file and column, exit code 2, nothing written."""
 from __future__ import annotations
 

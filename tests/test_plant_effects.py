@@ -1,4 +1,4 @@
-"""The ground-truth effects the fitted models do not capture, each switchable (issue 2, §3)."""
+"""The ground-truth effects the fitted models do not capture, each switchable."""
 from __future__ import annotations
 
 
@@ -85,7 +85,7 @@ def test_load_dependent_coulomb_stays_smooth_at_speed(arm, j, q0):
     sliding friction within 0.1 N m of the same run without load dependence + k_load |g(q)| (the
     link-side load at constant speed: gravity, none on the UR5's base), and no chatter.
 
-    Issue 11: fed back unlagged from the previous step, the friction → load → friction loop
+    Fed back unlagged from the previous step, the friction → load → friction loop
     limit-cycled at the 0.25 ms step (UR5 base at 2.5 rad/s: friction ±400 N m every 3 steps,
     mean |τ_load| ~170 N m, sliding friction +3 N m, which the identification duly measured;
     Indy7 joint1 at 2.1 rad/s: friction std 21 N m)."""

@@ -1,4 +1,4 @@
-"""Fault injection (issue 9, "Also"): every drive/sensor/thermal option of the plant profile,
+"""Fault injection: every drive/sensor/thermal option of the plant profile,
 at a sane but clearly non-default level, keeps the closed loop finite and latches no
 controller fault, and it really changes the loop (not a silently ignored key)."""
 from __future__ import annotations

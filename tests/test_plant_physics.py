@@ -1,4 +1,4 @@
-"""Physics of the simulated plant against independent truth (issue 2, section 3). Plants are
+"""Physics of the simulated plant against independent truth. Plants are
 stepped at 1 kHz (four 0.25 ms plant steps per call): step counts below are ms."""
 from __future__ import annotations
 

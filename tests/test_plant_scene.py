@@ -1,4 +1,4 @@
-"""The scene: a rigid plate with contact and a push at the TCP (issue 2, section 3). The
+"""The scene: a rigid plate with contact and a push at the TCP. The
 plant is stepped at 1 kHz (four 0.25 ms plant steps per call), the step counts below are ms."""
 from __future__ import annotations
 

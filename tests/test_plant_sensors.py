@@ -1,4 +1,4 @@
-"""Sensors, saturation and the ideal plant (issue 2, section 3: sensors like a real cobot)."""
+"""Sensors, saturation and the ideal plant (sensors like a real cobot's)."""
 from __future__ import annotations
 
 import mujoco

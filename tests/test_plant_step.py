@@ -1,4 +1,4 @@
-"""The plant's one-call step (issue 12: closed-loop speed) computes what the Python-level
+"""The plant's one-call step (for closed-loop speed) computes what the Python-level
 step computes: same numbers, whether mj_step is called from the kernel or from Python."""
 from __future__ import annotations
 

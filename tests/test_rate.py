@@ -1,4 +1,4 @@
-"""The control rate against the plant (issue 9 D5, issue 12 §1): a run's control period must
+"""The control rate against the plant: a run's control period must
 be a whole number of plant steps; the bundled config runs at the real Indy7's 4 kHz without
 a sampled-loop warning; gains_for_rate gives passing K for other rates."""
 from __future__ import annotations

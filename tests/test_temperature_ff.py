@@ -62,7 +62,7 @@ def test_feedforward_follows_the_measured_temperature():
 
 def test_scenario_loop_takes_the_feedforward_to_the_measured_temperature(robot, profile, monkeypatch):
     """simulate() applies the config's temperature law at the motor temperature the plant
-    reports (issue 10 D): a run with coefficients (t_ref 20 K below the plant's motors)
+    reports: a run with coefficients (t_ref 20 K below the plant's motors)
     gives exactly the commands of a run whose friction parameters were written at that
     temperature, and differs from the run at the nominal parameters."""
     from bcfe_tools.plant import Plant

@@ -1,6 +1,6 @@
 """numba rigid-body terms of the controller tick: M(q), C(q, q̇) q̇ + g(q), the TCP pose, its
 Jacobian and J̇ q̇ — what the tick otherwise gets from seven pinocchio calls, computed inside
-the tick's one compiled call (issue 12: the Python round trips of those calls were half the
+the tick's one compiled call (the Python round trips of those calls would be half the
 tick).
 
 Scope: a kinematic tree of revolute joints (pinocchio's JointModelRX/RY/RZ and

@@ -156,7 +156,7 @@ def friction_post(P, F, S, qpos, qvel, qacc, noise, k, delay, sense, out):
             S[S_Z, i] = z
             # link-side load carried by the reducer, τ_cmd − τ_f − J_rotor q̈ [N m], through a
             # first-order lag (exact update): the load-dependent Coulomb feeds back on the load it
-            # takes from the previous step, and unlagged that loop limit-cycles (issue 11)
+            # takes from the previous step, and unlagged that loop limit-cycles
             S[S_LOAD, i] += P[P_LOADB, i] * (S[S_TAUSAT, i] - tauf - P[P_ARM, i] * qacc[i] - S[S_LOAD, i])
             if F[F_THERMAL] != 0.0:
                 u = S[S_TAUSAT, i]

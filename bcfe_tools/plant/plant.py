@@ -29,7 +29,7 @@ _OUT_BLOCK = 1024    # measurements allocated at once: one (B, 4, n) array and i
 #: τ_f grows with |τ_load|, through σ1 ż by up to k σ1/(σ0 h) per N m at high speed); fed back
 #: unlagged from the previous step it limit-cycled at the 0.25 ms step (UR5 base at 2.5 rad/s:
 #: ±400 N m of friction chatter every 3 steps, mean |τ_load| 160–200 N m instead of < 1, the
-#: sliding friction +3.3 N m; issue 11). With the lag the loop is stable while
+#: sliding friction +3.3 N m). With the lag the loop is stable while
 #: k σ1/(σ0 τ_lag) stays below ~4 (measured onset on that joint), so each joint's lag is the
 #: longer of this and 2 k σ1/σ0 (≤ 0.5 there).
 LOAD_LAG_S = 1e-3
@@ -43,7 +43,7 @@ def plant_steps_per_period(profile: Profile, rate_hz: float | None) -> int:
 
     Raises:
         ConfigError: the rate is not finite and positive, faster than the plant, or not an
-            integer fraction of its step rate (e.g. 2000 Hz on a 1 ms plant, issue 9 D5).
+            integer fraction of its step rate (e.g. 2000 Hz on a 1 ms plant).
     """
     if rate_hz is None:
         return 1

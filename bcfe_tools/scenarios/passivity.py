@@ -1,4 +1,4 @@
-"""Passivity evidence at the contact port (issue 12 §6): the energy the environment (plate
+"""Passivity evidence at the contact port: the energy the environment (plate
 and push) exchanges with the robot, against the energy the robot had stored when it began.
 
     E(t) = ∫_{t0}^{t} P dt,   P = Σ_contacts f_c · v_c + F_push · v_TCP

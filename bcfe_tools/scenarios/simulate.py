@@ -144,7 +144,7 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
     ctrl_step, plant_step, tcp_pose, plate_force = ctrl.step, plant.step, plant.tcp_pose, plant.plate_force
     port = np.zeros((steps, 3)) if (scene.plate is not None or scene.push is not None) else None
     # the feed-forward at the measured motor temperature, where the config has [temperature.*]
-    # coefficients (issue 10 D): re-packed every TEMPERATURE_PERIOD_S (the motors' thermal
+    # coefficients: re-packed every TEMPERATURE_PERIOD_S (the motors' thermal
     # time constant is minutes; re-packing is Python, not for every tick)
     temp_every = (max(1, int(round(TEMPERATURE_PERIOD_S / dt)))
                   if cfg.temperature and spec.compensate and not spec.ideal else 0)
