@@ -42,6 +42,9 @@ class Robot:
         locked: non-revolute joints locked by the loader → position [m or rad].
         notes: what the loader changed or assumed, one line each (locks, conversions).
         gear_declared: per joint, True where the file states the gear ratio.
+        chain: the :class:`~bcfe_tools.robots.chain.ChainRequest` a URDF was loaded with
+            (None: automatic). Worker processes reload a robot by its path, so the CLI
+            writes a chosen chain as its own URDF (``bcfe init-robot --arm``).
     """
 
     name: str
@@ -56,6 +59,7 @@ class Robot:
     locked: dict = field(default_factory=dict)
     notes: tuple = ()
     gear_declared: np.ndarray | None = None
+    chain: object = None
 
     @property
     def n(self) -> int:
@@ -73,7 +77,7 @@ class Robot:
 
     def mujoco_spec(self):
         """A fresh ``mujoco.MjSpec`` of the robot, with a site named :attr:`tcp_frame`."""
-        return _mujoco_spec(self.path, self.tcp_frame)
+        return _mujoco_spec(self.path, self.tcp_frame, self.chain)
 
     def mujoco_model(self):
         """A fresh ``mujoco.MjModel`` (from :meth:`mujoco_spec`)."""
@@ -81,7 +85,7 @@ class Robot:
 
     def pinocchio_model(self):
         """A fresh ``pinocchio.Model`` loaded from :attr:`path`."""
-        return _load_pinocchio(self.path)
+        return _load_pinocchio(self.path, self.chain)
 
 
 @contextlib.contextmanager
@@ -105,14 +109,14 @@ def _is_urdf(path: Path) -> bool:
     return path.suffix.lower() == ".urdf"
 
 
-def _raw_spec(path: Path):
+def _raw_spec(path: Path, chain=None):
     import mujoco
 
     try:
         if _is_urdf(path):
             from bcfe_tools.robots.urdf import prepare_urdf
 
-            prep = prepare_urdf(path)
+            prep = prepare_urdf(path, chain)
             spec = mujoco.MjSpec.from_string(prep.mujoco_xml)
             for j in spec.joints:  # the generic rotor inertia (robots.urdf), as an MJCF's armature
                 j.armature = prep.armature.get(j.name, 0.0)
@@ -122,7 +126,11 @@ def _raw_spec(path: Path):
             for g in spec.geoms:
                 g.contype, g.conaffinity = 1, 0
             return spec
-        return mujoco.MjSpec.from_file(str(path))
+        spec = mujoco.MjSpec.from_file(str(path))
+        for j in spec.joints:  # the plant's friction is its profile's alone (_own_friction_note)
+            j.damping = np.zeros_like(np.asarray(j.damping, dtype=float))
+            j.frictionloss = 0.0
+        return spec
     except Exception as exc:  # mujoco raises ValueError with the parser's message
         if isinstance(exc, ModelError):
             raise
@@ -138,10 +146,10 @@ def _compile(spec, path: Path):
         raise ModelError(f"{path}: MuJoCo cannot load the model: {' '.join(msg)[:300]}") from None
 
 
-def _mujoco_spec(path: Path, tcp: str | None):
+def _mujoco_spec(path: Path, tcp: str | None, chain=None):
     """The robot's MjSpec; a site named ``tcp`` is added on the body of that name when the
     model has no such site (a URDF link, an MJCF body)."""
-    spec = _raw_spec(path)
+    spec = _raw_spec(path, chain)
     if tcp is not None and tcp not in {s.name for s in spec.sites}:
         body = spec.body(tcp)
         if body is None:
@@ -150,11 +158,26 @@ def _mujoco_spec(path: Path, tcp: str | None):
     return spec
 
 
-def _load_mujoco(path: Path):
-    return _compile(_raw_spec(path), path)
+def _own_friction_note(path: Path) -> tuple[str, ...]:
+    """An MJCF's joint damping and frictionloss, which the loader zeroes: MuJoCo would add them
+    to the simulated plant's friction, which is its plant profile's alone (one note, or none)."""
+    import mujoco
+
+    model = mujoco.MjModel.from_xml_path(str(path))
+    stated = [f"{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, int(model.dof_jntid[i]))} "
+              f"(damping {model.dof_damping[i]:g}, frictionloss {model.dof_frictionloss[i]:g})"
+              for i in range(model.nv) if model.dof_damping[i] != 0.0 or model.dof_frictionloss[i] != 0.0]
+    if not stated:
+        return ()
+    return (f"joint damping/frictionloss of {len(stated)} joint(s) set to 0: {'; '.join(stated)} — the simulated "
+            "plant's friction is its plant profile's (plant.toml) alone",)
 
 
-def _load_pinocchio(path: Path):
+def _load_mujoco(path: Path, chain=None):
+    return _compile(_raw_spec(path, chain), path)
+
+
+def _load_pinocchio(path: Path, chain=None):
     import pinocchio as pin
 
     try:
@@ -162,7 +185,7 @@ def _load_pinocchio(path: Path):
             if _is_urdf(path):
                 from bcfe_tools.robots.urdf import prepare_urdf
 
-                prep = prepare_urdf(path)
+                prep = prepare_urdf(path, chain)
                 model = pin.buildModelFromXML(prep.pinocchio_xml)
                 for name, a in prep.armature.items():  # the same rotor inertia MuJoCo gets
                     model.armature[model.joints[model.getJointId(name)].idx_v] = a
@@ -186,9 +209,11 @@ def _custom_numeric(model, name: str, n: int, path: Path) -> np.ndarray | None:
     return np.array(model.numeric_data[adr : adr + size], dtype=float)
 
 
-def load_robot(name_or_path: str | os.PathLike, tcp: str | None = None) -> Robot:
+def load_robot(name_or_path: str | os.PathLike, tcp: str | None = None, chain=None) -> Robot:
     """Load a bundled robot by name (``"indy7"``, ``"ur5"``, ``"panda"``) or any MJCF/URDF
-    file with hinge joints; ``tcp`` names the TCP frame (default: :mod:`bcfe_tools.robots.tcp`).
+    file with hinge joints; ``tcp`` names the TCP frame (default: :mod:`bcfe_tools.robots.tcp`);
+    ``chain`` (a :class:`~bcfe_tools.robots.chain.ChainRequest`, URDF only) picks one arm of
+    a multi-arm model.
 
     Raises:
         ModelError: the file is missing, unparsable, has no joints, has a non-hinge joint in
@@ -215,7 +240,9 @@ def load_robot(name_or_path: str | os.PathLike, tcp: str | None = None) -> Robot
             )
         if path.suffix.lower() not in (".xml", ".mjcf", ".urdf"):
             raise ModelError(f"{path}: unsupported model file type '{path.suffix}' (expected .xml/.mjcf or .urdf)")
-    model = _load_mujoco(path)
+    if chain and not _is_urdf(path):
+        raise ModelError(f"{path}: --arm, --base-link and --tip-link are for URDF models (an MJCF fixes its own joints)")
+    model = _load_mujoco(path, chain)
     if model.njnt == 0:
         raise ModelError(f"{path}: the model has no joints")
     kinds = {int(mujoco.mjtJoint.mjJNT_FREE): "free", int(mujoco.mjtJoint.mjJNT_BALL): "ball",
@@ -230,7 +257,7 @@ def load_robot(name_or_path: str | os.PathLike, tcp: str | None = None) -> Robot
             )
     n = model.njnt
     names = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}" for j in range(n))
-    pmodel = _load_pinocchio(path)
+    pmodel = _load_pinocchio(path, chain)
     pnames = tuple(pmodel.names[1:])
     if pmodel.nq != n or pnames != names:
         raise ModelError(
@@ -239,17 +266,18 @@ def load_robot(name_or_path: str | os.PathLike, tcp: str | None = None) -> Robot
     limited = model.jnt_limited.astype(bool)
     lower = np.where(limited, model.jnt_range[:, 0], -np.inf)
     upper = np.where(limited, model.jnt_range[:, 1], np.inf)
-    locked, notes = {}, ()
+    locked, notes, exclude, replaced = {}, (), frozenset(), ()
     if _is_urdf(path):  # MuJoCo drops URDF effort/velocity limits; pinocchio keeps them
         from bcfe_tools.robots.urdf import prepare_urdf
 
-        prep = prepare_urdf(path)
+        prep = prepare_urdf(path, chain)
         effort = np.where(pmodel.effortLimit > 0, pmodel.effortLimit, np.inf)
         velocity = np.where(pmodel.velocityLimit > 0, pmodel.velocityLimit, np.inf)
         gear = np.array([prep.gear[nm] for nm in names], dtype=float)
         declared = np.array([nm in prep.gear_declared for nm in names])
-        locked, notes = dict(prep.locked), prep.notes
+        locked, notes, exclude, replaced = dict(prep.locked), prep.notes, prep.below_locked, prep.replaced
     else:
+        notes = _own_friction_note(path)
         frc_limited = model.jnt_actfrclimited.astype(bool)
         effort = np.where(frc_limited, model.jnt_actfrcrange[:, 1], np.inf)
         velocity = _custom_numeric(model, "bcfe_velocity_limit", n, path)
@@ -263,10 +291,38 @@ def load_robot(name_or_path: str | os.PathLike, tcp: str | None = None) -> Robot
                     gear[model.actuator_trnid[a, 0]] = abs(model.actuator_gear[a, 0])
                     declared[model.actuator_trnid[a, 0]] = True
     sites = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, i) or "" for i in range(model.nsite))
-    tcp_frame = choose_tcp(pmodel, sites, path, tcp)
-    _mujoco_spec(path, tcp_frame)  # the TCP must exist for MuJoCo too (one clear error here)
+    tcp_frame = choose_tcp(pmodel, sites, path, tcp, exclude)
+    tool_model = _compile(_mujoco_spec(path, tcp_frame, chain), path)  # the TCP must exist for MuJoCo too
+    if replaced:
+        notes = (*notes, tool_contact_note(tool_model, tcp_frame))
     for arr in (lower, upper, velocity, effort, gear, declared):
         arr.setflags(write=False)
     return Robot(name=name, path=path.resolve(), joint_names=names, lower=lower, upper=upper,
                  velocity_limit=velocity, effort_limit=effort, gear_ratio=gear, tcp_frame=tcp_frame,
-                 locked=locked, notes=tuple(notes), gear_declared=declared)
+                 locked=locked, notes=tuple(notes), gear_declared=declared, chain=chain or None)
+
+
+def tool_contact_note(model, tcp: str) -> str:
+    """What touches the plate: the geoms of the TCP's body and the bodies welded to it
+    (:func:`bcfe_tools.scenarios.rectangle.tool_lowest_point` reads the same), one line."""
+    import mujoco
+
+    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, tcp)
+    weld = model.body_weldid[model.site_bodyid[sid]]
+    kinds = {int(mujoco.mjtGeom.mjGEOM_BOX): "box", int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",
+             int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule", int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder",
+             int(mujoco.mjtGeom.mjGEOM_MESH): "mesh", int(mujoco.mjtGeom.mjGEOM_ELLIPSOID): "ellipsoid"}
+    parts = []
+    for g in range(model.ngeom):
+        if model.body_weldid[model.geom_bodyid[g]] != weld:
+            continue
+        kind = kinds.get(int(model.geom_type[g]), "geom")
+        size = model.geom_size[g]
+        dims = {"box": " x ".join(f"{2 * x:.3g}" for x in size), "sphere": f"r {size[0]:.3g}",
+                "capsule": f"r {size[0]:.3g}, length {2 * size[1]:.3g}",
+                "cylinder": f"r {size[0]:.3g}, length {2 * size[1]:.3g}"}.get(kind, "bounding box " + " x ".join(
+                    f"{2 * x:.3g}" for x in model.geom_aabb[g, 3:]))
+        body = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, int(model.geom_bodyid[g]))
+        parts.append(f"{kind} {dims} m on '{body}'")
+    geoms = "; ".join(parts) if parts else f"no geom: the TCP point '{tcp}' alone"
+    return f"the tool's plate contact (the geoms welded to the TCP '{tcp}'): {geoms}"

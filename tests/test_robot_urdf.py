@@ -69,15 +69,19 @@ def test_package_mesh_resolved_through_ros_package_path(tmp_path, stl, monkeypat
     assert load_robot(q).mujoco_model().nmesh == 1
 
 
-def test_missing_package_is_one_clear_error(tmp_path, monkeypatch):
-    """An unresolvable package:// mesh names the URDF, the mesh and ROS_PACKAGE_PATH."""
+def test_missing_mesh_is_replaced_with_a_note_saying_where_it_was_expected(tmp_path, monkeypatch):
+    """An unresolvable package:// collision mesh does not stop the load: it becomes the link's
+    inertia-equivalent sphere (r = √(5 Ī / 2m) = 0.158 m, clipped to 0.15) at the mesh origin,
+    and one note names the mesh, the package and ROS_PACKAGE_PATH."""
     monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
     p = tmp_path / "arm.urdf"
     p.write_text(_urdf("package://nopkg_xyz/meshes/base.stl"))
-    with pytest.raises(ModelError) as e:
-        load_robot(p)
-    msg = str(e.value)
-    assert "\n" not in msg and str(p) in msg and "nopkg_xyz" in msg and "ROS_PACKAGE_PATH" in msg
+    r = load_robot(p)
+    (note,) = [n for n in r.notes if "collision mesh" in n]
+    assert "\n" not in note and "nopkg_xyz" in note and "ROS_PACKAGE_PATH" in note and "sphere r 0.15 m" in note
+    m = r.mujoco_model()
+    (g,) = [g for g in range(m.ngeom) if m.geom_bodyid[g] == m.body("l1").id]
+    assert m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE and m.geom_size[g, 0] == pytest.approx(0.15)
 
 
 def test_gear_ratio_from_transmission(tmp_path):
@@ -108,14 +112,18 @@ def test_prismatic_joint_is_locked_at_a_stated_position(tmp_path):
     assert r.joint_names == ("a", "b")
     assert r.locked == {"slide": 0.02}
     assert any("slide" in n and "locked at 0.02 m" in n for n in r.notes)
-    assert r.tcp_frame == "finger"
-    rb = RigidBody(r)
-    pos, _ = rb.tcp_pose(np.zeros(2))
+    assert r.tcp_frame == "l2"  # never the jaw a locked slide carries
+    import pinocchio as pin
+
+    pm = r.pinocchio_model()
+    pd = pm.createData()
+    pin.framesForwardKinematics(pm, pd, np.zeros(2))
+    pos = pd.oMf[pm.getFrameId("finger")].translation
     np.testing.assert_allclose(pos, [0.02, 0.0, 0.3], atol=1e-12)  # axis z rotated onto world x
     m = r.mujoco_model()
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
-    np.testing.assert_allclose(d.site_xpos[m.site("finger").id], pos, atol=1e-12)
+    np.testing.assert_allclose(d.xpos[m.body("finger").id], pos, atol=1e-12)
 
 
 def test_tcp_frame_choice_and_errors(tmp_path):
@@ -128,12 +136,29 @@ def test_tcp_frame_choice_and_errors(tmp_path):
         load_robot(p, tcp="flange")
 
 
-@pytest.mark.parametrize("name, n, tcp", [("ur5", 6, "tool0"), ("panda", 7, "panda_hand_tcp")])
+def _erd_arm(name: str):
+    """A bundled name, or an example-robot-data URDF with undecodable meshes (its chain)."""
+    from bcfe_tools.robots.chain import ChainRequest
+
+    files = {"kinova": ("kinova_description/robots/kinova.urdf", None),
+             "baxter-left": ("baxter_description/urdf/baxter.urdf", ChainRequest(arm="left")),
+             "baxter-right": ("baxter_description/urdf/baxter.urdf",
+                              ChainRequest(base_link="right_arm_mount", tip_link="right_gripper"))}
+    if name not in files:
+        return load_robot(name)
+    rel, chain = files[name]
+    return load_robot(example_robot_data_dir() / rel, chain=chain)
+
+
+@pytest.mark.parametrize("name, n, tcp", [("ur5", 6, "tool0"), ("panda", 7, "panda_hand_tcp"),
+                                          ("kinova", 6, "j2s6s200_end_effector"), ("baxter-left", 7, "left_gripper"),
+                                          ("baxter-right", 7, "right_gripper")])
 def test_bundled_urdf_arms_agree_between_mujoco_and_pinocchio(name, n, tcp):
-    """UR5 and Panda from example-robot-data: M (rotor inertia included), C q̇ + g, the TCP
+    """UR5, Panda, and the Kinova Jaco and one Baxter arm (Collada meshes replaced by boxes,
+    other joints locked) from example-robot-data: M (rotor inertia included), C q̇ + g, the TCP
     Jacobian and position agree to 1e-8 relative at 100 seeded random states; limits come
     from the URDF; both models carry the same generic armature."""
-    robot = load_robot(name)
+    robot = _erd_arm(name)
     assert robot.n == n and robot.tcp_frame == tcp
     assert np.all(np.isfinite(robot.velocity_limit)) and np.all(np.isfinite(robot.effort_limit))
     model = robot.mujoco_model()
@@ -165,7 +190,9 @@ def test_bundled_urdf_arms_agree_between_mujoco_and_pinocchio(name, n, tcp):
 
 
 def test_panda_fingers_are_locked_with_a_note():
-    """The Panda's two finger slides are locked closed (0 m), each with a note."""
+    """The Panda's two finger slides are locked closed (0 m), each with a note; its URDF's
+    joint damping 0.003 is ignored with a third."""
     r = load_robot("panda")
     assert r.locked == {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
-    assert len(r.notes) == 2 and all("locked at 0 m" in n for n in r.notes)
+    assert len(r.notes) == 3 and all("locked at 0 m" in n for n in r.notes[:2])
+    assert r.notes[2].startswith("<dynamics> of 7 joint(s) ignored") and r.tcp_frame == "panda_hand_tcp"

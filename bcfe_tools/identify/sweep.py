@@ -20,6 +20,7 @@ import numpy as np
 
 from bcfe_tools.control.checks import gains_for_rate
 from bcfe_tools.dynamics import RigidBody
+from bcfe_tools.errors import ModelError
 from bcfe_tools.identify.design import (Reference, SweepDesign, centre_offsets, plateau_reference, return_move,
                                         torque_ramp, warmup_reference)
 from bcfe_tools.identify.log import JointLog, Log, concat_logs
@@ -29,6 +30,9 @@ Progress = Callable[[str, str, int, int], None]  # (joint, label, ticks done, ti
 _REPORT_EVERY = 500  # ticks
 KD_INERTIA_FLOOR = 0.2  # [kg m²]
 KD_FLOOR_DT = 0.5  # [-] the floor's Kd is at most this × J/dt
+#: Least travel [rad] of a speed series: below it the plateaus would last no control tick
+#: at the faster speeds (a gripper finger's or a nearly locked joint's range)
+MIN_SWEEP_SPAN = 0.1
 
 
 def joint_seed(seed: int, k: int) -> int:
@@ -45,15 +49,21 @@ def default_pose(robot) -> np.ndarray:
 #: joint k keeps q = 0 (clipped) as its sweep pose when its gravity torque there is at most
 #: this fraction of its effort limit (upright at the sweep centre, as every Indy7 joint)
 UPRIGHT_FRACTION = 0.01
+#: least distance [rad] from the sweep pose to joint k's limits: the margin (0.05), half the
+#: speed changes' travel (0.35) and half of MIN_SWEEP_SPAN (:func:`.design.centre_offsets`)
+SWEEP_ROOM = 0.45
 
 
 def sweep_pose(robot, rb: RigidBody, k: int) -> np.ndarray:
     """The pose [rad] (n,) joint k is swept from: q = 0 clipped when joint k is upright there
     (:data:`UPRIGHT_FRACTION`), else the gravity-chosen pose of :func:`.pose.joint_pose`
-    (the UR5's shoulder at q = 0 holds its horizontal upper arm: 59 of 150 N m)."""
+    (the UR5's shoulder at q = 0 holds its horizontal upper arm: 59 of 150 N m). q = 0
+    clipped is not used either where it leaves joint k less than SWEEP_ROOM to a limit (a
+    range such as the Kinova's [0.82, 5.46] rad clips q = 0 onto its end)."""
     q0 = default_pose(robot)
     eff = robot.effort_limit[k] if np.isfinite(robot.effort_limit[k]) else 100.0
-    if abs(rb.gravity(q0)[k]) <= UPRIGHT_FRACTION * eff:
+    room = min(robot.upper[k] - q0[k], q0[k] - robot.lower[k])
+    if abs(rb.gravity(q0)[k]) <= UPRIGHT_FRACTION * eff and room >= SWEEP_ROOM:
         return q0
     from bcfe_tools.identify.pose import joint_pose
 
@@ -103,6 +113,12 @@ def joint_reference(robot, rb: RigidBody, k: int, pose: np.ndarray, design: Swee
         limit = design.gravity_free * (robot.effort_limit[k] if np.isfinite(robot.effort_limit[k]) else 100.0)
         if not gravity_free(robot, rb, k, pose, reach[0], reach[1], limit):
             offs, span = centre_offsets(design, lo_f, hi_f, pose[k], multi=False)
+    if not span >= MIN_SWEEP_SPAN:
+        raise ModelError(
+            f"{robot.path}: joint '{robot.joint_names[k]}' cannot be swept: its range [{lo:.4g}, {hi:.4g}] rad "
+            f"leaves {max(span, 0.0):.3g} rad of travel about the sweep pose {pose[k]:.4g} rad, and the plateau "
+            f"sweep needs {MIN_SWEEP_SPAN:g} rad plus 0.05 rad margins and 0.35 rad each side for the speed changes "
+            "(identify the other joints with --joints, or sweep from another --pose)")
     parts, pos = [], pose[k]
 
     def move_to(start):
@@ -125,6 +141,15 @@ def joint_reference(robot, rb: RigidBody, k: int, pose: np.ndarray, design: Swee
             pos = c + r.q[-1]
     ref = Reference(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("q", "dq", "ddq", "level")))
     return ref, pose[k] + offs
+
+
+def check_sweepable(robot, ks: list[int], design: SweepDesign, pose: np.ndarray | None, dt: float) -> None:
+    """Build every joint's plateau reference (at its sweep pose, or ``pose`` [rad]) before any
+    sweep runs: ModelError naming the first joint whose range cannot hold the design."""
+    rb = RigidBody(robot)
+    for k in ks:
+        p = sweep_pose(robot, rb, k) if pose is None else np.asarray(pose, float)
+        joint_reference(robot, rb, k, p, design, dt)
 
 
 def _ramp_to(plant, m, k: int, q_ref: np.ndarray, target: float, kp, kd, grav, dt: float):
@@ -287,6 +312,7 @@ def run_sweeps(robot, profile, joints: list[str], design: SweepDesign, seed: int
 
     ks = [robot.joint_index(j) for j in joints]
     names = [robot.joint_names[k] for k in ks]
+    check_sweepable(robot, ks, design, pose, 1.0 / rate_hz if rate_hz else profile.dt)
     # workers load the robot by name or path; in this process the loaded one is used
     from bcfe_tools.paths import bundled_robots
 

@@ -2,11 +2,17 @@
 transmissions read.
 
 - Mesh paths (``package://``, ``file://``, relative) become absolute (:mod:`.packages`);
-  MuJoCo gets the collision geometry only (visual meshes, often COLLADA, are dropped).
+  MuJoCo gets the collision geometry only (visual meshes, often COLLADA, are dropped); a
+  collision mesh it cannot decode, or a missing one, is replaced by a stated primitive
+  (:mod:`.meshes`). Inertias come from ``<inertial>`` only, in MuJoCo as in pinocchio.
 - Every joint that is not a hinge — prismatic (e.g. a gripper's finger slides), planar,
   floating, or a joint with ``<mimic>`` — is **locked**: turned into a fixed joint at
   q = 0 clipped into its range, its displacement folded into the joint origin, so both
-  MuJoCo and pinocchio see the same rigid chain. Each lock is reported in ``notes``.
+  MuJoCo and pinocchio see the same rigid chain. Each lock is reported in ``notes``. So is
+  every hinge off the arm's serial chain (a gripper's fingers after the wrist flange, the
+  other arms of a multi-arm model: :mod:`.chain`).
+- A hinge's ``<dynamics damping friction>`` is removed with a note: MuJoCo would turn it into
+  joint damping and frictionloss, friction of the simulated plant that its profile does not state.
 - ``continuous`` joints become revolute with the range ±4π (MuJoCo and pinocchio then
   agree on one angle per joint; pinocchio would otherwise use a (cos, sin) pair).
 - The gear ratio of each joint is the ``<mechanicalReduction>`` of the ``<transmission>``
@@ -22,6 +28,7 @@ transmissions read.
 """
 from __future__ import annotations
 
+import copy
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -30,6 +37,8 @@ from pathlib import Path
 import numpy as np
 
 from bcfe_tools.errors import ModelError
+from bcfe_tools.robots.chain import ChainRequest, select_chain
+from bcfe_tools.robots.meshes import replace_unusable_meshes, replacement_note
 from bcfe_tools.robots.packages import resolve_mesh
 
 CONTINUOUS_RANGE = 4 * np.pi  # [rad]
@@ -59,7 +68,10 @@ class PreparedUrdf:
         gear_declared: names of the joints whose ratio the file states.
         locked: joint name → the position it is locked at [rad or m].
         armature: generic reflected rotor inertia per hinge joint name [kg m²] (module docstring).
-        notes: one human-readable line per lock or conversion.
+        notes: one human-readable line per lock or conversion, one for every replaced mesh.
+        chain_xml: with a chosen chain, the URDF of that chain alone (:func:`_chain_file`), else "".
+        replaced: the collision meshes replaced by primitives (:mod:`.meshes`).
+        below_locked: links below a locked joint (never chosen as the TCP automatically).
     """
 
     path: Path
@@ -70,6 +82,9 @@ class PreparedUrdf:
     locked: dict
     notes: tuple
     armature: dict = field(default_factory=dict)
+    chain_xml: str = field(default="", repr=False)
+    replaced: tuple = ()
+    below_locked: frozenset = frozenset()
 
 
 def _rpy_matrix(rpy: np.ndarray) -> np.ndarray:
@@ -84,25 +99,43 @@ def _vec(text: str | None, default=(0.0, 0.0, 0.0)) -> np.ndarray:
     return np.array([float(x) for x in text.split()]) if text else np.array(default, dtype=float)
 
 
-def _lock(j: ET.Element, notes: list[str], locked: dict, path: Path) -> None:
+def _rpy_of(R: np.ndarray) -> np.ndarray:
+    """Roll, pitch, yaw [rad] of a rotation matrix (R = Rz(y) Ry(p) Rx(r), URDF's convention)."""
+    p = float(np.arcsin(np.clip(-R[2, 0], -1.0, 1.0)))
+    if abs(R[2, 0]) < 1.0 - 1e-12:
+        return np.array([np.arctan2(R[2, 1], R[2, 2]), p, np.arctan2(R[1, 0], R[0, 0])])
+    return np.array([np.arctan2(-R[1, 2], R[1, 1]), p, 0.0])  # gimbal lock: yaw folded into roll
+
+
+def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
+    k = axis / np.linalg.norm(axis)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def _lock(j: ET.Element, notes: list[str], locked: dict, why: str | None = None) -> None:
+    """Make joint ``j`` fixed at q = 0 clipped into its range, its displacement folded into
+    its origin; one note saying why (``why``, else its type or mimic)."""
     name, kind = j.get("name"), j.get("type")
     lim = j.find("limit")
     lo = float(lim.get("lower", 0.0)) if lim is not None else 0.0
     hi = float(lim.get("upper", 0.0)) if lim is not None else 0.0
-    q = float(np.clip(0.0, lo, hi)) if hi >= lo else 0.0
-    if kind == "prismatic" and q != 0.0:
+    q = float(np.clip(0.0, lo, hi)) if hi >= lo and kind not in ("continuous",) else 0.0
+    if kind in ("prismatic", "revolute") and q != 0.0:
         origin = j.find("origin")
         if origin is None:
             origin = ET.SubElement(j, "origin")
         R = _rpy_matrix(_vec(origin.get("rpy")))
         axis = _vec(j.find("axis").get("xyz") if j.find("axis") is not None else None, (1.0, 0.0, 0.0))
-        xyz = _vec(origin.get("xyz")) + R @ (axis / np.linalg.norm(axis)) * q
-        origin.set("xyz", " ".join(f"{x:.12g}" for x in xyz))
-    elif kind in ("revolute", "continuous") and q != 0.0:
-        raise ModelError(f"{path}: joint '{name}' has <mimic> and a range excluding 0; bcfe cannot lock it")
-    why = "mimics another joint" if j.find("mimic") is not None else f"is {kind}"
+        if kind == "prismatic":
+            xyz = _vec(origin.get("xyz")) + R @ (axis / np.linalg.norm(axis)) * q
+            origin.set("xyz", " ".join(f"{x:.12g}" for x in xyz))
+        else:
+            origin.set("rpy", " ".join(f"{x:.12g}" for x in _rpy_of(R @ _axis_rotation(axis, q))))
+    if why is None:
+        why = "mimics another joint" if j.find("mimic") is not None else f"is {kind}"
     unit = "m" if kind == "prismatic" else "rad"
-    notes.append(f"joint '{name}' {why}: locked at {q:g} {unit} (bcfe drives revolute joints only)")
+    notes.append(f"joint '{name}' {why}: locked at {q:g} {unit} (bcfe drives one serial chain of revolute joints)")
     locked[name] = q
     j.set("type", "fixed")
     for tag in ("axis", "limit", "mimic", "dynamics", "safety_controller", "calibration"):
@@ -122,8 +155,25 @@ def _gears(root: ET.Element, hinge: list[str]) -> tuple[dict, tuple]:
     return gear, tuple(declared)
 
 
+def _ignore_dynamics(root: ET.Element, hinge: list[str], notes: list[str]) -> None:
+    """Remove the hinges' ``<dynamics damping friction>``: MuJoCo would make them joint damping
+    and frictionloss of the simulated plant, whose friction is the plant profile's alone."""
+    stated = []
+    for j in root.findall("joint"):
+        if j.get("name") not in hinge:
+            continue
+        for dyn in j.findall("dynamics"):
+            vals = {k: float(dyn.get(k, 0.0)) for k in ("damping", "friction")}
+            if any(v != 0.0 for v in vals.values()):
+                stated.append(f"{j.get('name')} ({', '.join(f'{k} {v:g}' for k, v in vals.items() if v)})")
+            j.remove(dyn)
+    if stated:
+        notes.append(f"<dynamics> of {len(stated)} joint(s) ignored: {'; '.join(stated)} — the simulated plant's "
+                     "friction is its plant profile's (plant.toml) alone, and the controller's model has none")
+
+
 @lru_cache(maxsize=16)
-def _prepare(path_str: str, mtime: float) -> PreparedUrdf:
+def _prepare(path_str: str, mtime: float, chain: ChainRequest) -> PreparedUrdf:
     path = Path(path_str)
     try:
         root = ET.fromstring(path.read_text(encoding="utf-8"))
@@ -133,12 +183,25 @@ def _prepare(path_str: str, mtime: float) -> PreparedUrdf:
         raise ModelError(f"{path}: not a URDF (root element <{root.tag}>, expected <robot>)")
     notes: list[str] = []
     locked: dict = {}
+    candidates = [j.get("name") for j in root.findall("joint")
+                  if j.get("type") in ("revolute", "continuous") and j.find("mimic") is None]
+    off_chain = select_chain(root, candidates, path, chain)
+    by_reason: dict[str, list[str]] = {}
+    for j in root.findall("joint"):  # the chain's own file: joints off it fixed, nothing else changed
+        if j.get("name") in off_chain:
+            _lock(j, [], locked, off_chain[j.get("name")])
+            by_reason.setdefault(off_chain[j.get("name")], []).append(
+                f"{j.get('name')} at {locked[j.get('name')]:g} rad")
+    for why, names in by_reason.items():
+        notes.append(f"{len(names)} revolute joint(s) locked ({', '.join(names)}): each {why} "
+                     "(bcfe drives one serial chain)")
+    chain_root = copy.deepcopy(root)
     hinge = []
     for j in root.findall("joint"):
         kind = j.get("type")
         if kind == "fixed":
             continue
-        if kind in ("revolute", "continuous") and j.find("mimic") is None:
+        if j.get("name") in candidates:
             if kind == "continuous":
                 j.set("type", "revolute")
                 lim = j.find("limit")
@@ -149,7 +212,8 @@ def _prepare(path_str: str, mtime: float) -> PreparedUrdf:
                 notes.append(f"joint '{j.get('name')}' is continuous: treated as revolute in ±4π rad")
             hinge.append(j.get("name"))
         else:
-            _lock(j, notes, locked, path)
+            _lock(j, notes, locked)
+    _ignore_dynamics(root, hinge, notes)
     gear, declared = _gears(root, hinge)
     effort = {}
     for j in root.findall("joint"):
@@ -164,18 +228,68 @@ def _prepare(path_str: str, mtime: float) -> PreparedUrdf:
     for link in root.findall("link"):
         for v in link.findall("visual"):
             link.remove(v)
-        for mesh in link.iter("mesh"):
-            mesh.set("filename", str(resolve_mesh(mesh.get("filename", ""), path)))
+    replaced = replace_unusable_meshes(root, path)
+    if replaced:
+        notes.append(replacement_note(replaced))
     mj = ET.Element("mujoco")
+    # inertiafromgeom false: inertias from <inertial> only, as pinocchio's (links without one are massless)
     ET.SubElement(mj, "compiler", discardvisual="true", fusestatic="false", strippath="false",
-                  balanceinertia="false")
+                  balanceinertia="false", inertiafromgeom="false")
     root.insert(0, mj)
     mj_xml = ET.tostring(root, encoding="unicode")
     return PreparedUrdf(path=path, pinocchio_xml=pin_xml, mujoco_xml=mj_xml, gear=gear, gear_declared=declared,
-                        locked=locked, notes=tuple(notes), armature=armature)
+                        locked=locked, notes=tuple(notes), armature=armature,
+                        chain_xml=_chain_file(chain_root, path, chain, off_chain) if chain else "",
+                        replaced=tuple(replaced), below_locked=_links_below(root, set(locked)))
 
 
-def prepare_urdf(path: Path) -> PreparedUrdf:
-    """The :class:`PreparedUrdf` of ``path`` (cached per file and modification time)."""
+def _links_below(root: ET.Element, joints: set) -> frozenset:
+    """Links in the subtrees of the child links of ``joints``."""
+    children: dict = {}
+    start = []
+    for j in root.findall("joint"):
+        p, c = j.find("parent"), j.find("child")
+        if p is not None and c is not None:
+            children.setdefault(p.get("link"), []).append(c.get("link"))
+            if j.get("name") in joints:
+                start.append(c.get("link"))
+    out, todo = set(), list(start)
+    while todo:
+        link = todo.pop()
+        if link not in out:
+            out.add(link)
+            todo += children.get(link, [])
+    return frozenset(out)
+
+
+def _chain_file(root: ET.Element, path: Path, chain: ChainRequest, off_chain: dict) -> str:
+    """The URDF of the chosen chain: the original with the joints off it fixed and mesh paths absolute."""
+    for mesh in root.iter("mesh"):
+        try:
+            mesh.set("filename", str(resolve_mesh(mesh.get("filename", ""), path)))
+        except ModelError:
+            pass  # left as written: the loader replaces it again, with its note
+    head = (f" The chain {chain.label().replace('--', '')} of {path}, written by bcfe: the joints off it are fixed "
+            f"({', '.join(off_chain)}), mesh paths absolute; nothing else changed. ")
+    return "<?xml version=\"1.0\"?>\n<!--" + head + "-->\n" + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def prepare_urdf(path: Path, chain: ChainRequest | None = None) -> PreparedUrdf:
+    """The :class:`PreparedUrdf` of ``path`` with the chain ``chain`` (default: automatic;
+    :mod:`.chain`), cached per file, modification time and chain."""
     path = Path(path).resolve()
-    return _prepare(str(path), path.stat().st_mtime)
+    return _prepare(str(path), path.stat().st_mtime, chain or ChainRequest())
+
+
+def write_chain_urdf(path: Path, chain: ChainRequest, out: Path) -> Path:
+    """Write the URDF of the chain ``chain`` of ``path`` (the joints off it fixed, mesh paths
+    absolute) to ``out`` atomically → ``out``."""
+    import os
+
+    text = prepare_urdf(path, chain).chain_xml
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, out)
+    return out

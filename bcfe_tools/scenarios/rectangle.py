@@ -72,7 +72,7 @@ def options(robot: Robot, **given) -> Options:
 
 
 def tool_lowest_point(robot: Robot, q: np.ndarray) -> float:
-    """Lowest height [m] of the geoms (spheres, capsules, meshes by their bounding box) on the
+    """Lowest height [m] of the geoms (spheres, capsules, cylinders, boxes, meshes by their bounding box) on the
     body carrying the TCP, and the bodies welded to it, at q.
 
     This is what touches a plate under the tool (on the bundled Indy7 the link6 capsule's
@@ -96,11 +96,16 @@ def tool_lowest_point(robot: Robot, q: np.ndarray) -> float:
             low = min(low, float((d.geom_xpos[g] + R @ c)[2] - np.abs(R[2]) @ h))
             continue
         c, r = d.geom_xpos[g], m.geom_size[g]
+        R = d.geom_xmat[g].reshape(3, 3)
         if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE:
             low = min(low, c[2] - r[0])
         elif m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE:
-            half = abs(d.geom_xmat[g].reshape(3, 3)[2, 2]) * r[1]
+            half = abs(R[2, 2]) * r[1]
             low = min(low, c[2] - half - r[0])
+        elif m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CYLINDER:  # rim: axis part + radius across it
+            low = min(low, c[2] - abs(R[2, 2]) * r[1] - r[0] * np.sqrt(max(1.0 - R[2, 2] ** 2, 0.0)))
+        elif m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:  # the lowest corner
+            low = min(low, c[2] - np.abs(R[2]) @ r)
     if sid >= 0:
         low = min(low, float(d.site_xpos[sid][2]))
     return float(low)
