@@ -241,7 +241,8 @@ def load_robot(name_or_path: str | os.PathLike, tcp: str | None = None, chain=No
         if path.suffix.lower() not in (".xml", ".mjcf", ".urdf"):
             raise ModelError(f"{path}: unsupported model file type '{path.suffix}' (expected .xml/.mjcf or .urdf)")
     if chain and not _is_urdf(path):
-        raise ModelError(f"{path}: --arm, --base-link and --tip-link are for URDF models (an MJCF fixes its own joints)")
+        raise ModelError(f"{path}: --arm, --base-link and --tip-link are for URDF models "
+                         "(an MJCF fixes its own joints)")
     model = _load_mujoco(path, chain)
     if model.njnt == 0:
         raise ModelError(f"{path}: the model has no joints")

@@ -268,6 +268,50 @@ def test_panda_end_to_end(tmp_path):
             assert run["peak_plate_force_n"] > 10.0
 
 
+def _erd(rel: str):
+    from bcfe_tools.robots.catalog import example_robot_data_dir
+
+    return example_robot_data_dir() / rel
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("arm", ["kinova", "baxter-left"])
+def test_collada_arms_end_to_end(tmp_path, arm):
+    """The Kinova Jaco (Collada meshes replaced by boxes) and Baxter's left arm (`--arm left`,
+    the other arm and the head locked): init-robot → identify (one wrist joint, few speeds) →
+    fit-bound → run exp1 and exp2 shortened, each exit 0. The fitted Coulomb level is within
+    10 % of the generic profile's; exp1: no controller fault and nric below half of no
+    compensation; exp2 (twice as fast, 3–4 s) reaches the plate."""
+    model, opts, joint, exp2_s = {
+        "kinova": (_erd("kinova_description/robots/kinova.urdf"), [], "j2s6s200_joint_6", "3"),
+        "baxter-left": (_erd("baxter_description/urdf/baxter.urdf"), ["--arm", "left"], "left_w2", "4"),
+    }[arm]
+    ident, fb, gen = tmp_path / "id", tmp_path / "fb", tmp_path / "gen"
+    assert run_guarded(app, ["init-robot", str(model), *opts, "--rate", "1000", "--out", str(gen)]) == 0
+    robot_file = (gen / "baxter_left.urdf" if opts else model).resolve()
+    assert tomllib.loads((gen / "bcfe.toml").read_text())["robot"] == str(robot_file)
+    assert run_guarded(app, ["identify", "--robot", str(robot_file), "--joints", joint,
+                             "--plant", str(gen / "plant.toml"), "--speeds", "6", "--plateau-s", "0.6",
+                             "--centres", "1", "--out", str(ident)]) == 0
+    doc = json.loads((ident / "identification.json").read_text())
+    truth = load_profile(gen / "plant.toml").joints[joint]
+    assert doc["joints"][joint]["lugre"]["Fc"] == pytest.approx(truth.Fc, rel=0.1)
+    assert run_guarded(app, ["fit-bound", str(ident), "--gains", str(gen / "bcfe.toml"), "--out", str(fb),
+                             "--no-plots"]) == 0
+    out = tmp_path / "exp1"
+    assert run_guarded(app, ["run", "--config", str(fb), "--profile", str(gen / "plant.toml"), "--scenario", "exp1",
+                             "--duration", "3", "--no-traces", "--out", str(out)]) == 0
+    runs = {r["run"]: r for r in json.loads((out / "metrics.json").read_text())["runs"]}
+    assert all(r["fault_ticks"] == 0 for r in runs.values())
+    assert runs["nric"]["rms_position_error_m"] < 0.5 * runs["none"]["rms_position_error_m"]
+    out = tmp_path / "exp2"
+    assert run_guarded(app, ["run", "--config", str(fb), "--profile", str(gen / "plant.toml"), "--scenario", "exp2",
+                             "--duration", exp2_s, "--speed", "0.06", "--mode", "nric", "--no-traces",
+                             "--out", str(out)]) == 0
+    (run,) = json.loads((out / "metrics.json").read_text())["runs"]
+    assert run["fault_ticks"] == 0 and run["peak_plate_force_n"] > 10.0
+
+
 def test_constant_bound_weights_are_sized_to_the_arm():
     """Failure 4: --weights defaults to one value per joint of the arm (the paper's on the Indy7)."""
     from bcfe_tools.robots.defaults import default_weights

@@ -132,7 +132,7 @@ def _walk(tree: _Tree, start: str, above: int, locks: dict[str, str], chosen: bo
         if above >= 1 and all(len(hs) <= GRIPPER_MAX_JOINTS for _, _, hs in br):
             for _, c, hs in br:
                 for h in hs:
-                    locks[h] = f"is after the wrist flange '{link}' on a branch (a gripper's, '{c}')"
+                    locks[h] = f"is after the wrist flange '{link}' on a branch (a gripper's)"
             return
         if chosen:
             raise ModelError(f"{tree.path}: the chosen chain branches again at link '{link}' into {_describe(br)}; "

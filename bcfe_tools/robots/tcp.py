@@ -4,8 +4,8 @@ In this order: the frame the user names (``--tcp FRAME``); a MuJoCo site or a li
 ``tcp``; a link whose name ends in ``tcp`` (e.g. the Panda's ``panda_hand_tcp``); else the
 last link: a leaf link rigidly attached to the last moving joint, never one below a joint
 the loader locked (a gripper's jaw), preferring a tool-named link, then a massless frame
-marker (:func:`last_link`; e.g. the UR5's ``tool0``, the Kinova's ``j2s6s200_end_effector``). A name that is no link or site of the model
-raises one ModelError listing the candidates.
+marker (:func:`last_link`; e.g. the UR5's ``tool0``, the Kinova's ``j2s6s200_end_effector``).
+A name that is no link or site of the model raises one ModelError listing the candidates.
 """
 from __future__ import annotations
 

@@ -147,8 +147,9 @@ def reach(body: RigidBody, samples: int = 200, seed: int = 0) -> float:
 def _candidates(body: RigidBody, speed: float):
     """(path, IK seed, scale) tries in a fixed order, the rectangle scaled by reach / the
     Indy7's reach (rounded to 0.01): the paper's corner and seed (6-joint arms),
-    then corners in front of the arm at 35–65 % of its reach, heights from the shoulder's
-    −20 % to +20 % of the reach, each from q = 0 and four seeded poses."""
+    then corners in front of the arm's first joint at 35–65 % of its reach, heights from
+    the shoulder's −20 % to +20 % of the reach, each from q = 0 and four seeded poses, then
+    the same corners from MORE_SEEDS further seeded poses."""
     r = body.robot
     scale = float(np.clip(round(reach(body) / REFERENCE_REACH, 2), 0.5, 1.5))  # 1.0 on the Indy7
     w, h = 0.24 * scale, 0.18 * scale
@@ -160,20 +161,26 @@ def _candidates(body: RigidBody, speed: float):
     q0 = np.clip(np.zeros(r.n), r.lower, r.upper)
     pin.forwardKinematics(body.model, body.data, q0)
     shoulder = body.data.oMi[min(2, r.n)].translation
+    anchor = body.data.oMi[1].translation.copy()  # the first joint's: an arm mounted off the origin (Baxter's)
     R = reach(body)
     rng = np.random.default_rng(7)
     lo, hi = np.maximum(np.where(np.isfinite(r.lower), r.lower, -np.pi), -np.pi), \
         np.minimum(np.where(np.isfinite(r.upper), r.upper, np.pi), np.pi)
     seeds = [q0] + [rng.uniform(lo, hi) for _ in range(4)]
-    for fx in (0.5, 0.4, 0.6, 0.35, 0.65):
-        for dz in (0.0, 0.1, -0.1, 0.2, -0.2):
-            for sx in (1.0, -1.0):
-                corner = np.array([sx * fx * R, -w / 2, shoulder[2] + dz * R + h / 2])
-                path = rectangle(corner, width=w, height=h, width_axis=np.array(WIDTH_AXIS), speed=speed)
-                for q in seeds:
-                    yield path, q, scale
+    more = [rng.uniform(lo, hi) for _ in range(MORE_SEEDS)]
+    for tries in (seeds, more):  # the second pass only where the first finds nothing (Baxter's arm)
+        for fx in (0.5, 0.4, 0.6, 0.35, 0.65):
+            for dz in (0.0, 0.1, -0.1, 0.2, -0.2):
+                for sx in (1.0, -1.0):
+                    corner = np.array([anchor[0] + sx * fx * R, anchor[1] - w / 2, shoulder[2] + dz * R + h / 2])
+                    path = rectangle(corner, width=w, height=h, width_axis=np.array(WIDTH_AXIS), speed=speed)
+                    for q in tries:
+                        yield path, q, scale
 
 
+#: seeded poses of the second pass of :func:`_candidates` (IK from them, after the first
+#: pass's q = 0 and four seeds found no placement)
+MORE_SEEDS = 12
 PLATE_INTRUSION = 0.020  # [m] the default of Options.plate_intrusion
 
 
@@ -241,8 +248,6 @@ def _start_pose(robot_path: str, tcp: str, speed: float) -> Placement:
         if clear_of_plate(body.robot, body, path, start.q0, scale):
             return Placement(path, start, scale, k)
         last = RunError(f"placement {k}: a link other than the tool touches Exp2's plate")
-        if k > 300:
-            break
     raise RunError(f"{robot_path}: no placement of the rectangle in the workspace passes the IK checks "
                    f"(Jacobian conditioning, joint-limit margins, only the tool on Exp2's plate); last: {last}")
 
