@@ -143,7 +143,11 @@ def _compile(spec, path: Path):
         return spec.compile()
     except Exception as exc:
         msg = str(exc).strip().splitlines()
-        raise ModelError(f"{path}: MuJoCo cannot load the model: {' '.join(msg)[:300]}") from None
+        hint = ""
+        if "mass and inertia of moving bodies" in str(exc):
+            hint = (" (a link moved by a joint has no <inertial>, or zero mass and inertia: the simulated plant "
+                    "cannot move a massless body, and bcfe takes inertias from <inertial> only, never from geometry)")
+        raise ModelError(f"{path}: MuJoCo cannot load the model: {' '.join(msg)[:300]}{hint}") from None
 
 
 def _mujoco_spec(path: Path, tcp: str | None, chain=None):

@@ -244,3 +244,51 @@ def test_mjcf_joint_friction_is_zeroed_with_a_note(tmp_path):
                        "simulated plant's friction is its plant profile's (plant.toml) alone",)
     m = r.mujoco_model()
     assert np.all(m.dof_damping == 0) and np.all(m.dof_frictionloss == 0)
+
+
+def test_a_moving_link_without_inertial_is_one_clear_error(tmp_path):
+    """Inertias come from <inertial> only: a moving link with a collision box but no
+    <inertial> is refused saying so, not given a mass from its geometry that pinocchio lacks."""
+    p = tmp_path / "arm.urdf"
+    box = '<link name="l1"><collision><geometry><box size="0.1 0.1 0.1"/></geometry></collision></link>'
+    p.write_text(_robot(box, _link("l2"), _joint("a", "base", "l1"), _joint("b", "l1", "l2", axis="0 1 0")))
+    with pytest.raises(ModelError, match=r"no <inertial>.*never from geometry"):
+        load_robot(p)
+
+
+def test_a_locked_hinge_folds_its_angle_into_the_joint_origin(tmp_path):
+    """A finger hinge whose range excludes 0 ([0.2, 0.8] rad about a tilted axis) is locked at
+    0.2 rad: its link sits where the unlocked model puts it at 0.2 rad (pinocchio on the
+    original URDF), in MuJoCo and pinocchio alike."""
+    import pinocchio as pin
+
+    finger = (_link("finger", m=0.05, i=1e-5) + '<joint name="f" type="revolute"><parent link="hand"/>'
+              '<child link="finger"/><origin xyz="0.01 0.02 0.05" rpy="0.3 -0.2 0.5"/><axis xyz="0 0.6 0.8"/>'
+              '<limit lower="0.2" upper="0.8" effort="5" velocity="1"/></joint>')
+    text = _robot(_link("l1"), _link("l2"), _link("hand", m=0.3, i=3e-4), _joint("a", "base", "l1"),
+                  _joint("b", "l1", "l2", axis="0 1 0"), '<joint name="flange" type="fixed"><parent link="l2"/>'
+                  '<child link="hand"/><origin xyz="0 0 0.2"/></joint>',
+                  finger, _link("tip", m=0.01, i=1e-6),
+                  '<joint name="t" type="fixed"><parent link="finger"/><child link="tip"/><origin xyz="0 0 0.04"/>'
+                  '</joint>')
+    # the hand has one finger branch after the flange: a serial chain, so pick it out explicitly
+    p = tmp_path / "arm.urdf"
+    p.write_text(text)
+    r = load_robot(p, chain=ChainRequest(tip_link="hand"))
+    assert r.joint_names == ("a", "b") and r.locked == {"f": 0.2}
+    full = pin.buildModelFromXML(text)
+    fd = full.createData()
+    q = np.array([0.4, -0.3, 0.2])  # a, b, f
+    pin.framesForwardKinematics(full, fd, q)
+    want = fd.oMf[full.getFrameId("tip")]
+    pm = r.pinocchio_model()
+    pd = pm.createData()
+    pin.framesForwardKinematics(pm, pd, q[:2])
+    got = pd.oMf[pm.getFrameId("tip")]
+    np.testing.assert_allclose(got.translation, want.translation, atol=1e-12)
+    np.testing.assert_allclose(got.rotation, want.rotation, atol=1e-12)
+    m = r.mujoco_model()
+    d = mujoco.MjData(m)
+    d.qpos[:] = q[:2]
+    mujoco.mj_forward(m, d)
+    np.testing.assert_allclose(d.xpos[m.body("tip").id], want.translation, atol=1e-12)

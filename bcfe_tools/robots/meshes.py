@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from bcfe_tools.errors import ModelError
+from bcfe_tools.robots.origins import rpy_matrix, vec
 from bcfe_tools.robots.packages import resolve_mesh
 
 SPHERE_MIN, SPHERE_MAX, SPHERE_DEFAULT = 0.01, 0.15, 0.05  # [m]
@@ -90,18 +91,6 @@ def mesh_bounds(path: Path) -> tuple[np.ndarray, np.ndarray]:
     return np.array(lo), np.array(hi)
 
 
-def _rpy_matrix(rpy: np.ndarray) -> np.ndarray:
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
-
-
-def _vec(text: str | None, default=(0.0, 0.0, 0.0)) -> np.ndarray:
-    return np.array([float(x) for x in text.split()]) if text else np.array(default, dtype=float)
-
-
 def inertia_sphere_radius(link: ET.Element) -> float:
     """Radius [m] of the solid sphere with the link's mass and mean principal inertia (module docstring)."""
     inertial = link.find("inertial")
@@ -119,7 +108,7 @@ def _replace(collision: ET.Element, geometry: ET.Element, mesh: ET.Element, shap
     origin = collision.find("origin")
     if origin is None:
         origin = ET.SubElement(collision, "origin")
-    xyz = _vec(origin.get("xyz")) + _rpy_matrix(_vec(origin.get("rpy"))) @ offset
+    xyz = vec(origin.get("xyz")) + rpy_matrix(vec(origin.get("rpy"))) @ offset
     origin.set("xyz", " ".join(f"{x:.9g}" for x in xyz))
     geometry.remove(mesh)
     geometry.append(shape)
@@ -136,7 +125,7 @@ def replace_unusable_meshes(root: ET.Element, urdf: Path) -> list[MeshReplacemen
             if mesh is None:
                 continue
             written = mesh.get("filename", "")
-            scale = _vec(mesh.get("scale"), (1.0, 1.0, 1.0))
+            scale = vec(mesh.get("scale"), (1.0, 1.0, 1.0))
             try:
                 file = resolve_mesh(written, urdf)
             except ModelError as exc:

@@ -39,6 +39,7 @@ import numpy as np
 from bcfe_tools.errors import ModelError
 from bcfe_tools.robots.chain import ChainRequest, select_chain
 from bcfe_tools.robots.meshes import replace_unusable_meshes, replacement_note
+from bcfe_tools.robots.origins import axis_rotation, rpy_matrix, rpy_of, vec
 from bcfe_tools.robots.packages import resolve_mesh
 
 CONTINUOUS_RANGE = 4 * np.pi  # [rad]
@@ -87,32 +88,6 @@ class PreparedUrdf:
     below_locked: frozenset = frozenset()
 
 
-def _rpy_matrix(rpy: np.ndarray) -> np.ndarray:
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
-
-
-def _vec(text: str | None, default=(0.0, 0.0, 0.0)) -> np.ndarray:
-    return np.array([float(x) for x in text.split()]) if text else np.array(default, dtype=float)
-
-
-def _rpy_of(R: np.ndarray) -> np.ndarray:
-    """Roll, pitch, yaw [rad] of a rotation matrix (R = Rz(y) Ry(p) Rx(r), URDF's convention)."""
-    p = float(np.arcsin(np.clip(-R[2, 0], -1.0, 1.0)))
-    if abs(R[2, 0]) < 1.0 - 1e-12:
-        return np.array([np.arctan2(R[2, 1], R[2, 2]), p, np.arctan2(R[1, 0], R[0, 0])])
-    return np.array([np.arctan2(-R[1, 2], R[1, 1]), p, 0.0])  # gimbal lock: yaw folded into roll
-
-
-def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
-    k = axis / np.linalg.norm(axis)
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
-
-
 def _lock(j: ET.Element, notes: list[str], locked: dict, why: str | None = None) -> None:
     """Make joint ``j`` fixed at q = 0 clipped into its range, its displacement folded into
     its origin; one note saying why (``why``, else its type or mimic)."""
@@ -125,13 +100,13 @@ def _lock(j: ET.Element, notes: list[str], locked: dict, why: str | None = None)
         origin = j.find("origin")
         if origin is None:
             origin = ET.SubElement(j, "origin")
-        R = _rpy_matrix(_vec(origin.get("rpy")))
-        axis = _vec(j.find("axis").get("xyz") if j.find("axis") is not None else None, (1.0, 0.0, 0.0))
+        R = rpy_matrix(vec(origin.get("rpy")))
+        axis = vec(j.find("axis").get("xyz") if j.find("axis") is not None else None, (1.0, 0.0, 0.0))
         if kind == "prismatic":
-            xyz = _vec(origin.get("xyz")) + R @ (axis / np.linalg.norm(axis)) * q
+            xyz = vec(origin.get("xyz")) + R @ (axis / np.linalg.norm(axis)) * q
             origin.set("xyz", " ".join(f"{x:.12g}" for x in xyz))
         else:
-            origin.set("rpy", " ".join(f"{x:.12g}" for x in _rpy_of(R @ _axis_rotation(axis, q))))
+            origin.set("rpy", " ".join(f"{x:.12g}" for x in rpy_of(R @ axis_rotation(axis, q))))
     if why is None:
         why = "mimics another joint" if j.find("mimic") is not None else f"is {kind}"
     unit = "m" if kind == "prismatic" else "rad"
