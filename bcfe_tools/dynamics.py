@@ -13,6 +13,15 @@ import pinocchio as pin
 from bcfe_tools.robot import Robot
 
 
+def frame_id(model, name: str) -> int:
+    """pinocchio frame id of link or site ``name``: its BODY (or OP_FRAME) frame where a joint
+    has the same name (the Z1's ``gripperStator`` is a fixed joint and a link)."""
+    for kind in (pin.FrameType.BODY, pin.FrameType.OP_FRAME):
+        if model.existFrame(name, kind):
+            return model.getFrameId(name, kind)
+    return model.getFrameId(name)
+
+
 class RigidBody:
     """pinocchio model + data of a :class:`~bcfe_tools.robot.Robot` (armature included).
 
@@ -23,7 +32,7 @@ class RigidBody:
         self.robot = robot
         self.model = robot.pinocchio_model()
         self.data = self.model.createData()
-        self.tcp_id = self.model.getFrameId(robot.tcp_frame)
+        self.tcp_id = frame_id(self.model, robot.tcp_frame)
         self.n = self.model.nv
 
     def with_link_masses_scaled(self, factor: float) -> "RigidBody":

@@ -292,3 +292,35 @@ def test_a_locked_hinge_folds_its_angle_into_the_joint_origin(tmp_path):
     d.qpos[:] = q[:2]
     mujoco.mj_forward(m, d)
     np.testing.assert_allclose(d.xpos[m.body("tip").id], want.translation, atol=1e-12)
+
+
+def test_a_jaw_at_the_chains_end_is_no_arm_joint(tmp_path):
+    """A one-jaw gripper in series after the wrist (a hinge named 'gripper' moving link 'jaw',
+    as the SO-100's): locked with a note, and the TCP is the wrist's link, not the jaw."""
+    p = tmp_path / "arm.urdf"
+    p.write_text(_robot(_link("l1"), _link("wrist"), _link("jaw", m=0.05, i=1e-5), _joint("a", "base", "l1"),
+                        _joint("b", "l1", "wrist", axis="0 1 0"),
+                        _joint("gripper", "wrist", "jaw", axis="1 0 0", xyz="0 0 0.1", lim="-0.2 1.5")))
+    r = load_robot(p)
+    assert r.joint_names == ("a", "b") and r.locked == {"gripper": 0.0} and r.tcp_frame == "wrist"
+    assert any("moves 'jaw', a gripper's jaw by its name" in n for n in r.notes)
+    # with the chain's end given, the user's choice stands
+    assert load_robot(p, chain=ChainRequest(tip_link="jaw")).joint_names == ("a", "b", "gripper")
+
+
+def test_z1_is_six_arm_joints_each_sweepable_and_its_urdf_friction_ignored():
+    """The Unitree Z1 of example-robot-data: its gripper hinge (the 7th joint, range
+    [-1.57, 0] rad) is locked and not the TCP; every arm joint's default sweep can be built
+    (it crashed with 'negative dimensions' once the jaw or a joint whose q = 0 sits on its
+    limit was swept); its <dynamics damping friction> (1-2 N m) are noted and absent from MuJoCo."""
+    from bcfe_tools.identify.design import SweepDesign
+    from bcfe_tools.identify.sweep import check_sweepable
+
+    r = load_robot(_erd("z1_description/urdf/z1.urdf"))
+    assert r.joint_names == tuple(f"joint{i}" for i in range(1, 7)) and r.locked == {"jointGripper": 0.0}
+    assert r.tcp_frame == "gripperStator"
+    check_sweepable(r, list(range(r.n)), SweepDesign(), None, 1e-3)
+    assert any(n.startswith("<dynamics> of 6 joint(s) ignored") and "joint2 (damping 2, friction 2)" in n
+               for n in r.notes)
+    m = r.mujoco_model()
+    assert np.all(m.dof_damping == 0) and np.all(m.dof_frictionloss == 0)

@@ -15,6 +15,9 @@ bcfe drives one serial chain of hinges, from the base to the tool. In a URDF's l
   or first hinge is named ``<arm>…``; ``base_link``/``tip_link`` give the chain as the path
   between two links. Hinges off the chosen chain are locked (with a note); below the chosen
   branch the flange rule above applies again.
+- **A jaw at the chain's end**: when the last hinge of the chain (not given by ``tip_link``)
+  or its child link is named with a JAW_WORDS word, it is a one-jaw gripper's (the Z1's,
+  the SO-100's), not an arm joint: locked, with a note.
 """
 from __future__ import annotations
 
@@ -26,6 +29,10 @@ from bcfe_tools.errors import ModelError
 
 #: Most hinges a gripper finger branch has (Kinova's 3-finger hand: 2 per finger)
 GRIPPER_MAX_JOINTS = 2
+#: Words in the name of a serial chain's last hinge, or of its child link, that mark a
+#: gripper's moving jaw (the Z1's ``jointGripper`` → ``gripperMover``, the SO-100's
+#: ``gripper`` → ``jaw``)
+JAW_WORDS = ("gripper", "jaw", "finger", "claw")
 
 
 @dataclass(frozen=True)
@@ -148,7 +155,28 @@ def select_chain(root: ET.Element, hinges: list[str], path: Path,
         ModelError: several arms and no (or an unknown, or ambiguous) choice; the message lists them.
     """
     request = request or ChainRequest()
+    if not hinges:
+        return {}
     tree = _Tree(root, set(hinges), path)
+    locks = _select(tree, hinges, path, request)
+    if request.tip_link is None:
+        _lock_end_jaw(tree, [h for h in hinges if h not in locks], locks)
+    return locks
+
+
+def _lock_end_jaw(tree: _Tree, chain: list[str], locks: dict[str, str]) -> None:
+    """Lock the chain's last hinge when it is a jaw (module docstring)."""
+    if len(chain) < 2:
+        return
+    child_of = {j.get("name"): c for c, (j, _) in tree.parent.items()}
+    last = max(chain, key=lambda n: len(tree.path_joints(tree.root, child_of[n])))
+    child = child_of[last]
+    words = [w for w in JAW_WORDS if w in last.lower() or w in child.lower()]
+    if words:
+        locks[last] = (f"is the chain's last joint and moves '{child}', a gripper's jaw by its name ('{words[0]}')")
+
+
+def _select(tree: _Tree, hinges: list[str], path: Path, request: ChainRequest) -> dict[str, str]:
     locks: dict[str, str] = {}
     if request.base_link is not None or request.tip_link is not None:
         base = request.base_link if request.base_link is not None else tree.root

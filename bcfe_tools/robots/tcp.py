@@ -53,7 +53,9 @@ def choose_tcp(pmodel, site_names: tuple[str, ...], path: Path, requested: str |
     usable = set(candidates) | (set(site_names) & {f.name for f in pmodel.frames})
     if requested is not None:
         if requested not in usable:
-            tail = [n for n in candidates if pmodel.frames[pmodel.getFrameId(n)].parentJoint == pmodel.njoints - 1]
+            from bcfe_tools.dynamics import frame_id
+
+            tail = [n for n in candidates if pmodel.frames[frame_id(pmodel, n)].parentJoint == pmodel.njoints - 1]
             raise ModelError(f"{path}: --tcp '{requested}' is no link or site of the model (links after the last "
                              f"joint: {', '.join(tail) or 'none'})")
         return requested
