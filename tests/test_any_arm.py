@@ -1,4 +1,4 @@
-"""Any arm (issue 11): init-robot's files, the gravity-chosen sweep pose, sweeps that do not
+"""Any arm: init-robot's files, the gravity-chosen sweep pose, sweeps that do not
 settle, plant-demo on a 7-joint arm, and the UR5 end to end (identify on two joints with few
 speeds → fit-bound → run exp1 and exp2 shortened). Failures 4–7 of the issue as tests."""
 from __future__ import annotations
@@ -244,8 +244,7 @@ def test_ur5_end_to_end(tmp_path):
 @pytest.mark.slow
 def test_panda_end_to_end(tmp_path):
     """The 7-joint Panda: identify (two joints, few speeds) → fit-bound → run exp1 and exp2
-    shortened, in task space with the null-space posture task (issue 11, failure 7: a 7-joint
-    arm was refused): no controller fault, exp1 within 10 mm, exp2 reaches the plate."""
+    shortened, in task space with the null-space posture task: no controller fault, exp1 within 10 mm, exp2 reaches the plate."""
     ident, fb, gen = tmp_path / "id", tmp_path / "fb", tmp_path / "gen"
     assert run_guarded(app, ["init-robot", "panda", "--rate", "1000", "--out", str(gen)]) == 0  # short: 1 kHz
     assert run_guarded(app, ["identify", "--robot", "panda", "--joints", "panda_joint1,panda_joint7",

@@ -1,6 +1,6 @@
 """URDF arms: package:// meshes, transmissions, locked joints, the TCP frame, and the bundled
-UR5 and Panda (example-robot-data) meaning the same robot to MuJoCo and pinocchio.
-Issue 11 failures 1 (package:// meshes), 2 (gear ratio ignored), 3 (finger slides refused)."""
+UR5 and Panda (example-robot-data) meaning the same robot to MuJoCo and pinocchio: package:// meshes found, gear ratios
+read, finger slides locked."""
 from __future__ import annotations
 
 import shutil
