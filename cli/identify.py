@@ -35,7 +35,12 @@ def identify(
                                                   "default: the robot's bundled <robot>_default, else the generic "
                                                   "profile `bcfe init-robot` writes)."),
     robot: str = typer.Option("indy7", help="Robot model: bundled name (indy7, ur5, panda) or an MJCF/URDF file."),
-    log: Optional[Path] = typer.Option(None, help="Fit a recorded log (CSV or Parquet) instead of sweeping."),
+    log: Optional[Path] = typer.Option(None, help="Fit a recorded log instead of sweeping: CSV, Parquet, or a ROS "
+                                                  "bag (rosbag2 folder, .mcap, .db3, ROS 1 .bag) of JointState."),
+    topic: Optional[str] = typer.Option(None, "--topic", help="The JointState topic of a ROS bag --log "
+                                                              "(default /joint_states)."),
+    units: str = typer.Option("auto", "--units", help="auto | rad | deg: units of a --log's q, dq (auto: judged "
+                                                      "from the data; deg: converted to rad)."),
     pose: Optional[str] = typer.Option(None, help="Pose [rad] of every model joint, comma-separated: the sweep pose, "
                                                   "or where joints absent from --log are held (default 0)."),
     out: Optional[Path] = typer.Option(None, help="Output folder (default runs/<stamp>/identify): new, empty, or "
@@ -75,7 +80,9 @@ def identify(
         res = run_identification(robot, log=log, joints=wanted, pose=pose_arr, plant=plant, seed=seed,
                                  design=SweepDesign(n_speeds=speeds, v_min=v_min, plateau_s=plateau_s, centres=centres,
                                                     warmup=warmup),
-                                 method=method, asymmetric=asymmetric, load_coulomb=load_coulomb, rate=rate, control_rate=control_rate, torque_constant=torque_constant, workers=workers, out=out,
+                                 method=method, asymmetric=asymmetric, load_coulomb=load_coulomb, rate=rate,
+                                 control_rate=control_rate, torque_constant=torque_constant,
+                                 topic=topic, units=units, workers=workers, out=out,
                                  overwrite=overwrite, explain=explain,
                                  progress=lambda joint, label, done, total: bar(joint, done, total, label),
                                  status=show.status)

@@ -77,12 +77,13 @@ def multiturn(seed: int = 0) -> pd.DataFrame:
     return sweep(seed, q0=5.0, speeds=np.geomspace(0.05, 3.0, 8), hold_s=2.5)
 
 
-def short_runs(seed: int = 0, mirrored: bool = False) -> pd.DataFrame:
-    """Ten 3-s runs from rest at 0.03–1.5 rad/s, 1-s time gaps between them (no samples), a
-    20 % start overshoot, velocity noise std 0.016 rad/s at 0.03 (> 50 %), 0.012 at 0.3
-    (4 %), 0.04 at 1.5 rad/s. ``mirrored`` adds each run in the negative direction too."""
+def short_runs(seed: int = 0, mirrored: bool = False, speeds=None) -> pd.DataFrame:
+    """Ten 3-s runs from rest at 0.03–1.5 rad/s (or ``speeds``), 1-s time gaps between them (no
+    samples), a 20 % start overshoot, velocity noise std 0.016 rad/s at 0.03 (> 50 %), 0.012 at
+    0.3 (4 %), 0.04 at 1.5 rad/s. ``mirrored`` adds each run in the negative direction too."""
     rng = np.random.default_rng(seed)
-    dt, speeds = 1e-3, np.geomspace(0.03, 1.5, 10)
+    dt = 1e-3
+    speeds = np.geomspace(0.03, 1.5, 10) if speeds is None else np.asarray(speeds, float)
     wn, zeta = 12.0, 0.45  # step response: ~20 % overshoot, settled in ~0.6 s
     ts, vs, noise = [], [], []
     t0 = 0.0
@@ -137,3 +138,107 @@ def irregular(seed: int = 0) -> pd.DataFrame:
     tau = J_WHEEL * a + true_friction(v) + rng.normal(0, 0.01, t.size)
     return pd.DataFrame({"t": t, "q_spin": np.interp(t, tf, qf), "dq_spin": v + rng.normal(0, 2e-4, t.size),
                          "tau_spin": tau})
+
+
+TWO_LINK = DATA / "two_link.xml"
+
+
+def model_frame(robot, t, q, rng, *, moving, tau_noise=0.01, dq_noise=2e-4, offset=0.0, truth=None):
+    """A log of ``robot`` along the true positions ``q`` [rad] (T, n) at times ``t`` [s]:
+    τ = RNEA(q, q̇, q̈) of the model + the static-model truth on the joints in ``moving``
+    (+ ``offset`` [N m]) + noise; q̇ measured with noise. Columns of every joint."""
+    from bcfe_tools.dynamics import RigidBody
+
+    t, q = np.asarray(t, float), np.asarray(q, float)
+    dq = np.gradient(q, t, axis=0)
+    ddq = np.gradient(dq, t, axis=0)
+    tau = RigidBody(robot).inverse_dynamics_batch(q, dq, ddq)
+    cols = {"t": t}
+    for k, name in enumerate(robot.joint_names):
+        f = (true_friction(dq[:, k], truth) + offset) if name in moving else 0.0
+        cols[f"q_{name}"] = q[:, k]
+        cols[f"dq_{name}"] = dq[:, k] + rng.normal(0.0, dq_noise, t.size)
+        cols[f"tau_{name}"] = tau[:, k] + f + rng.normal(0.0, tau_noise, t.size)
+    return pd.DataFrame(cols)
+
+
+def one_joint_moves(seed: int = 0, *, held: float = 1.0, moving: str = "elbow", both: bool = True) -> pd.DataFrame:
+    """The two-link arm: ``moving`` runs a plateau sweep (0.05–1.5 rad/s, from −1.2 rad), the
+    other joint is held still at ``held`` [rad] (its holding torque logged): the commonest
+    identification experiment, one joint at a time."""
+    from bcfe_tools.robot import load_robot
+
+    rob = load_robot(TWO_LINK)
+    t, v = plateau_velocity(np.geomspace(0.05, 1.5, 8), 1.5, both=both)
+    k = rob.joint_index(moving)
+    q = np.full((t.size, rob.n), float(held))
+    q[:, k] = -1.2 + _integrate(t, v)
+    return model_frame(rob, t, q, np.random.default_rng(seed), moving=(moving,))
+
+
+def excitation(seed: int = 0, duration: float = 50.0, f0: float = 0.02, harmonics: int = 12,
+               amplitude: float = 1.5, dq_noise: float = 0.01, dt: float = 1e-3) -> pd.DataFrame:
+    """A long many-harmonic excitation of the wheel (a real arm's identification trajectory):
+    q̇ = Σ_k a_k sin(2π k f0 t) + b_k cos(…), peak ~``amplitude`` [rad/s], velocity noise
+    ``dq_noise`` [rad/s]. Its slow velocity peaks are flat enough, for that noise, to pass a
+    plateau's flatness test one by one."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(duration / dt)) * dt
+    a, b = rng.normal(0, 1, harmonics), rng.normal(0, 1, harmonics)
+    w = 2 * np.pi * f0 * np.arange(1, harmonics + 1)
+    v = np.sin(np.outer(t, w)) @ a + np.cos(np.outer(t, w)) @ b
+    v *= amplitude / np.max(np.abs(v))
+    return wheel_frame(t, v, rng, dq_noise=dq_noise)
+
+
+def write_bag(frame: pd.DataFrame, path, kind: str = "mcap", topic: str = "/joint_states", prefix: str = "",
+              extra_joints: tuple[str, ...] = (), stamp0_ns: int = 1_700_000_000 * 10 ** 9) -> Path:
+    """Write a log frame as sensor_msgs/JointState messages with ``rosbags``: ``kind`` "mcap"
+    or "sqlite3" (a rosbag2 folder at ``path``) or "ros1" (a .bag file). ``prefix`` goes
+    before every joint name; ``extra_joints`` are logged too at 0 (e.g. gripper fingers)."""
+    from rosbags.typesys import Stores, get_typestore
+
+    path = Path(path)
+    names = [c[2:] for c in frame.columns if c.startswith("q_")]
+    ts = get_typestore(Stores.ROS1_NOETIC if kind == "ros1" else Stores.ROS2_HUMBLE)
+    JS = ts.types["sensor_msgs/msg/JointState"]
+    Header, Time = ts.types["std_msgs/msg/Header"], ts.types["builtin_interfaces/msg/Time"]
+    t_ns = stamp0_ns + np.round(frame["t"].to_numpy() * 1e9).astype(np.int64)
+    pos = np.column_stack([frame[f"q_{n}"] for n in names] + [np.zeros(len(frame))] * len(extra_joints))
+    vel = np.column_stack([frame[f"dq_{n}"] for n in names] + [np.zeros(len(frame))] * len(extra_joints))
+    eff = np.column_stack([frame[f"tau_{n}"] for n in names] + [np.zeros(len(frame))] * len(extra_joints))
+    msg_names = [prefix + n for n in names] + list(extra_joints)
+
+    def messages():
+        for i, ns in enumerate(t_ns):
+            sec, nsec = divmod(int(ns), 10 ** 9)
+            header = (Header(seq=i, stamp=Time(sec=sec, nanosec=nsec), frame_id="") if kind == "ros1"
+                      else Header(stamp=Time(sec=sec, nanosec=nsec), frame_id=""))
+            yield int(ns), JS(header=header, name=msg_names, position=pos[i], velocity=vel[i], effort=eff[i])
+
+    if kind == "ros1":
+        from rosbags.rosbag1 import Writer as Writer1
+
+        with Writer1(path) as w:
+            con = w.add_connection(topic, JS.__msgtype__, typestore=ts)
+            for ns, m in messages():
+                w.write(con, ns, ts.serialize_ros1(m, JS.__msgtype__))
+        return path
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    plugin = StoragePlugin.MCAP if kind == "mcap" else StoragePlugin.SQLITE3
+    with Writer(path, version=9, storage_plugin=plugin) as w:
+        con = w.add_connection(topic, JS.__msgtype__, typestore=ts)
+        for ns, m in messages():
+            w.write(con, ns, ts.serialize_cdr(m, JS.__msgtype__))
+    return path
+
+
+def one_way_motion(seed: int = 0, duration: float = 30.0, offset: float = -0.5) -> pd.DataFrame:
+    """Continuous motion of the wheel in the positive direction (0.1–1.2 rad/s) with a few short
+    dips below zero (about 3 % of the time), and a torque offset ``offset`` [N m]."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(duration / 1e-3)) * 1e-3
+    v = 0.6 + 0.5 * np.sin(2 * np.pi * 0.13 * t) + 0.15 * np.sin(2 * np.pi * 0.41 * t + 1.0)
+    v -= 0.55 * np.exp(-(((t % 10.0) - 5.0) / 0.25) ** 2)  # a dip to about -0.1 rad/s every 10 s
+    return wheel_frame(t, v, rng, offset=offset)

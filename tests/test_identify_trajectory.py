@@ -139,8 +139,8 @@ def test_reversal_transient_samples_lie_off_the_steady_curve(robot, profile, exc
     """Why REVERSAL_TRAVEL: on the plant, friction samples at 0.03–0.08 rad/s within 2 mrad
     after a reversal (presliding transient) lie further above the plant's nominal steady
     friction than the samples used at the same speeds, on the gravity-loaded joint1; and the
-    fit reports how many samples it used."""
-    from bcfe_tools.identify.trajectory import identify_trajectory, travel_since_reversal, used_mask
+    fit reports how many samples it used (none within EDGE_S of the log's ends)."""
+    from bcfe_tools.identify.trajectory import EDGE_S, identify_trajectory, travel_since_reversal, used_mask
 
     joints, rep = identify_trajectory(excitation, robot)
     s = joints["joint1"].samples
@@ -152,5 +152,11 @@ def test_reversal_transient_samples_lie_off_the_steady_curve(robot, profile, exc
     used = slow & used_mask(s.q, s.dq)
     assert near.sum() >= 10 and used.sum() >= 10
     assert np.mean(rel[near]) > np.mean(rel[used]) + 0.05
-    assert rep.used_samples["joint1"] == int(used_mask(s.q, s.dq).sum()) < rep.samples
+    def inner(e):  # one piece (no gaps or resets): clear of its ends by e [s]
+        return (s.t - s.t[0] >= e) & (s.t[-1] - s.t >= e)
+
+    dt = float(s.t[1] - s.t[0])  # the decimated step: the edge is judged on the full-rate grid
+    n_used = rep.used_samples["joint1"]
+    assert int((used_mask(s.q, s.dq) & inner(EDGE_S + dt)).sum()) <= n_used < rep.samples
+    assert n_used <= int((used_mask(s.q, s.dq) & inner(EDGE_S - dt)).sum())
     assert rep.as_dict()["samples"]["used"] == rep.used_samples

@@ -45,6 +45,29 @@ class ParameterReport:
         return asdict(self)
 
 
+ONE_DIRECTION = "data in one direction only"
+
+
+def one_direction_flags(reports: dict[str, dict[str, ParameterReport]], direction: str) -> dict:
+    """Flag the Coulomb level of every model fitted to data of one ``direction`` ("positive" or
+    "negative"): a torque offset b and Fc are then the same column (sign(q̇) = ±1 throughout),
+    so the fit determines only Fc ± b; the value reported is that combination."""
+    sign = "+" if direction == "positive" else "-"
+    out = {}
+    for m, reps in reports.items():
+        reps = dict(reps)
+        if "Fc" in reps:
+            r = reps["Fc"]
+            reps["Fc"] = ParameterReport(
+                r.value, r.stderr, False,
+                f"{ONE_DIRECTION} ({direction}): a torque offset b and Fc enter as one column, so only "
+                f"Fc {sign} b is determined",
+                f"Fc is set to that combination, {r.value:.4g} N m: the friction is right in the {direction} "
+                "direction; the other direction is assumed symmetric without an offset")
+        out[m] = reps
+    return out
+
+
 def _generic(value: float, se: float, scale: float) -> tuple[bool, str]:
     if not np.isfinite(se):
         return False, "no standard error (the data do not constrain it)"

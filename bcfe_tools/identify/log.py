@@ -1,7 +1,7 @@
 """The one log format of bcfe, for the simulator and for real robots (docs/log-format.md).
 
 A log is a table, CSV or Parquet, with a time column ``t`` [s] and for every logged joint,
-named as in the robot model:
+named as in the robot model (a ROS bag's JointState messages become this table, :mod:`.bags`):
 
     q_<joint> [rad], dq_<joint> [rad/s], tau_<joint> [N m] (actuator torque)
     optional: ddq_<joint> [rad/s²], temp_<joint> [°C]
@@ -25,6 +25,9 @@ REQUIRED = ("q", "dq", "tau")
 OPTIONAL = ("ddq", "temp")
 CURRENT = "i"  # i_<joint> [A]: motor current, with torque constants instead of tau_<joint>
 MIN_SAMPLES = 100
+MAX_COLUMNS = 10_000  # a wider header is refused before it is parsed (a 7-joint log has about 40)
+RATE_RANGE = (1.0, 1e6)  # [Hz] plausible sample rates of a robot log (--rate)
+UNITS = ("auto", "rad", "deg")
 
 
 @dataclass(frozen=True)
@@ -118,21 +121,35 @@ def write_log(log: Log, path: str | os.PathLike) -> Path:
     return path
 
 
-def _read_table(path: Path):
+def _read_table(path: Path, topic: str | None = None, model_names=None):
+    """(DataFrame, notes) of a CSV, Parquet or ROS bag log."""
     import pandas as pd
 
+    from bcfe_tools.identify import bags
+
+    if bags.is_bag(path):
+        return bags.read_bag(path, topic, model_names)
+    if topic is not None:
+        raise LogError(f"{path}: --topic is for ROS bags (.bag, .mcap, a rosbag2 folder); this log is a table")
     if not path.is_file():
         raise LogError(f"{path}: log file not found")
     suffix = path.suffix.lower()
     if suffix not in (".csv", ".parquet", ".pq"):
-        raise LogError(f"{path}: unsupported log file type '{path.suffix}' (expected .csv or .parquet)")
+        raise LogError(f"{path}: unsupported log file type '{path.suffix}' (expected .csv, .parquet, or a ROS bag: "
+                       f".bag, .mcap, a rosbag2 folder)")
     if path.stat().st_size == 0:
         raise LogError(f"{path}: the log file is empty")
+    notes: list[str] = []
+    sep, decimal = ",", "."
     if suffix == ".csv":
-        _unique_columns(path, _csv_header(path))  # before pandas renames a repeated 'q_j' to 'q_j.1'
+        header, sep = _csv_header(path)
+        _unique_columns(path, header)  # before pandas renames a repeated 'q_j' to 'q_j.1'
+        if sep != ",":
+            decimal = _decimal_mark(path, sep)
+            notes.append(f"columns separated by '{sep}'" + (", decimal comma" if decimal == "," else ""))
     try:
         if suffix == ".csv":
-            frame = pd.read_csv(path)
+            frame = pd.read_csv(path, sep=sep, decimal=decimal)
         else:
             frame = pd.read_parquet(path)
     except pd.errors.EmptyDataError:
@@ -142,22 +159,48 @@ def _read_table(path: Path):
         raise LogError(f"{path}: cannot read the log (truncated or corrupt file?): {first}") from None
     if suffix != ".csv":
         _unique_columns(path, [str(c) for c in frame.columns])
-    return frame
+    return frame, notes
 
 
-def _csv_header(path: Path) -> list[str]:
+SEPARATORS = (",", ";", "\t")
+
+
+def _csv_header(path: Path) -> tuple[list[str], str]:
+    """(column names of the header, separator): ',' unless the header line holds none and
+    ';' or a tab splits it (a spreadsheet's export)."""
     import csv
 
     try:
         with open(path, newline="", encoding="utf-8", errors="replace") as fh:
-            return [h.strip() for h in next(csv.reader(fh), [])]
-    except (OSError, csv.Error):
-        return []  # the reader reports it
+            line = fh.readline()
+    except OSError:
+        return [], ","  # the reader reports it
+    sep = ","
+    if "," not in line:
+        sep = max(SEPARATORS, key=line.count) if any(c in line for c in SEPARATORS) else ","
+    try:
+        return [h.strip() for h in next(csv.reader([line], delimiter=sep), [])], sep
+    except csv.Error:
+        return [], sep
+
+
+def _decimal_mark(path: Path, sep: str) -> str:
+    """',' when the first data row of a ';'- or tab-separated CSV writes numbers with a decimal comma."""
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        fh.readline()
+        row = fh.readline()
+    return "," if "," in row and "." not in row else "."
 
 
 def _unique_columns(path: Path, header: list[str]) -> None:
-    """The one duplicate-column check (CSV: the raw header; Parquet: the column names)."""
-    dup = next((h for h in header if header.count(h) > 1), None)
+    """The one duplicate-column check (CSV: the raw header; Parquet: the column names), and
+    the width limit: linear in the number of columns."""
+    from collections import Counter
+
+    if len(header) > MAX_COLUMNS:
+        raise LogError(f"{path}: {len(header)} columns; a log has at most {MAX_COLUMNS} (t and 3 to 5 per joint)")
+    counts = Counter(header)
+    dup = next((h for h in header if counts[h] > 1), None)
     if dup is not None:
         raise LogError(f"{path}: column '{dup}' appears more than once")
 
@@ -166,9 +209,10 @@ def _raw_csv_field(path: Path, col: str, i: int) -> str | None:
     """The text of data row i (0-based) in column ``col`` of a CSV file (None if unknown)."""
     import csv
 
+    sep = _csv_header(path)[1]
     try:
         with open(path, newline="", encoding="utf-8", errors="replace") as fh:
-            rows = csv.reader(fh)
+            rows = csv.reader(fh, delimiter=sep)
             header = [h.strip() for h in next(rows)]
             for k, row in enumerate(rows):
                 if k == i:
@@ -185,13 +229,25 @@ def _shown(raw, path: Path, col: str, i: int) -> str:
 
     v = raw.iloc[i]
     if v is None or v is pd.NA:
-        return "empty (truncated file?)"
+        return "empty (truncated file?)" if path.suffix.lower() == ".csv" else "null (a missing value)"
     if isinstance(v, float) and np.isnan(v):
+        if path.suffix.lower() in (".parquet", ".pq"):
+            return "NaN or null (a missing value)" if _parquet_null(path, col, i) else "NaN"
         if path.suffix.lower() != ".csv":
             return "NaN"
         text = _raw_csv_field(path, col, i)
         return "empty (truncated file?)" if text == "" else (f"'{text}'" if text is not None else "NaN")
     return f"'{v}'"
+
+
+def _parquet_null(path: Path, col: str, i: int) -> bool:
+    """True where row i of a Parquet column is a null (pandas reads it as NaN)."""
+    try:
+        import pyarrow.parquet as pq
+
+        return bool(pq.read_table(path, columns=[col]).column(col).is_null()[i].as_py())
+    except Exception:  # an unreadable column was reported by the reader already
+        return False
 
 
 def _row_text(path: Path, i: int) -> str:
@@ -216,11 +272,16 @@ def _numeric(frame, col: str, path: Path) -> np.ndarray:
 
 
 def read_log(path: str | os.PathLike, robot=None, rate: float | None = None,
-             torque_constant: dict[str, tuple[float, str]] | None = None) -> Log:
-    """Read and validate a log file (CSV or Parquet).
+             torque_constant: dict[str, tuple[float, str]] | None = None, topic: str | None = None,
+             units_given: str = "auto") -> Log:
+    """Read and validate a log: a CSV or Parquet file, or a ROS bag (:mod:`.bags`).
 
     Args:
-        path: the file.
+        path: the file (a rosbag2 folder for a bag of several files).
+        topic: a ROS bag's JointState topic (default ``/joint_states``); refused for tables.
+        units_given: ``auto`` (judged from the data, :mod:`.units`), ``rad`` (the user says
+            q, q̇ are rad, rad/s: the range hints are not applied) or ``deg`` (q, q̇, q̈ are
+            converted from degrees, with a note).
         robot: a :class:`~bcfe_tools.robot.Robot`; when given, every logged joint must be one
             of its joints and positions are checked against its limits.
         rate: sample rate [Hz] of a log without a ``t`` column (``--rate``): t = i / rate.
@@ -236,10 +297,11 @@ def read_log(path: str | os.PathLike, robot=None, rate: float | None = None,
             listed in ``Log.notes``.
     """
     path = Path(path)
-    frame = _read_table(path)
+    if units_given not in UNITS:
+        raise LogError(f"--units must be one of {', '.join(UNITS)}; got '{units_given}'")
+    frame, notes = _read_table(path, topic, None if robot is None else robot.joint_names)
     columns = [str(c) for c in frame.columns]
     frame.columns = columns
-    notes: list[str] = []
     if "t" not in columns and rate is None:
         raise LogError(f"{path}: missing time column 't' [s] (columns found: {', '.join(columns[:12])}); "
                        f"for a log sampled at a constant rate give it with --rate HZ")
@@ -275,8 +337,9 @@ def read_log(path: str | os.PathLike, robot=None, rate: float | None = None,
     if len(frame) < MIN_SAMPLES:
         raise LogError(f"{path}: only {len(frame)} rows; at least {MIN_SAMPLES} samples are needed")
     if rate is not None:
-        if not (np.isfinite(rate) and rate > 0):
-            raise LogError(f"--rate must be a positive sample rate in Hz, got {rate}")
+        if not (np.isfinite(rate) and RATE_RANGE[0] <= rate <= RATE_RANGE[1]):
+            raise LogError(f"--rate must be a robot log's sample rate, {RATE_RANGE[0]:g} to {RATE_RANGE[1]:g} Hz; "
+                           f"got {rate:g}")
         t = np.arange(len(frame)) / float(rate)
         notes.append(f"no time column: t = row / {rate:g} Hz (--rate)")
     else:
@@ -307,8 +370,14 @@ def read_log(path: str | os.PathLike, robot=None, rate: float | None = None,
                                                                  else " (joint side)"))
         elif f"{CURRENT}_{n}" in columns:
             notes.append(f"i_{n} ignored: the log has tau_{n}")
+    if units_given == "deg":
+        for n in names:
+            sig[n]["q"], sig[n]["dq"] = np.radians(sig[n]["q"]), np.radians(sig[n]["dq"])
+        notes.append("q, dq (and ddq) converted from degrees to rad (--units deg)")
     # the time unit first (a few wrap jumps do not move the median ratio), then the wraps
     ratios = {n: r for n in names if (r := units.derivative_ratio(t, sig[n]["q"], sig[n]["dq"])) is not None}
+    if rate is not None:
+        units.check_rate(path, rate, ratios)
     scale, unit = units.time_scale(path, ratios)
     if unit is not None:
         t = t / scale
@@ -327,12 +396,18 @@ def read_log(path: str | os.PathLike, robot=None, rate: float | None = None,
     warnings = []
     for n in names:
         units.check_ratio(path, n, ratios.get(n))
-        w = units.check_ranges(path, n, sig[n]["q"], sig[n]["dq"], robot, lambda i: _row_text(path, i))
-        if w:
-            warnings.append(w)
+        if units_given == "auto":
+            w = units.check_ranges(path, n, sig[n]["q"], sig[n]["dq"], robot, lambda i: _row_text(path, i))
+            if w:
+                warnings.append(w)
+    if units_given == "rad":
+        notes.append("q, dq taken as rad, rad/s (--units rad): the model's position and velocity limits are not "
+                     "used as unit hints")
     joints = {}
     for n in names:
         opt = {p: (_numeric(frame, f"{p}_{n}", path) if f"{p}_{n}" in columns else None) for p in OPTIONAL}
+        if units_given == "deg" and opt["ddq"] is not None:
+            opt["ddq"] = np.radians(opt["ddq"])
         joints[n] = JointLog(**sig[n], **opt)
     for arr in [t] + [a for j in joints.values() for a in (j.q, j.dq, j.tau, j.ddq, j.temp) if a is not None]:
         arr.setflags(write=False)

@@ -71,7 +71,8 @@ def identification_dict(ident: Identification, seed: int | None, source: str, ex
             "plateau_coverage": ji.scan.coverage if ji.scan is not None else None,
         }
     doc = {"robot": ident.robot, "seed": seed, "source": source, "units": "SI (N m, rad, rad/s, N m s/rad, N m/rad)",
-           "joints": joints, "timings_s": ident.timings, "method": ident.method}
+           "joints": joints, "timings_s": ident.timings, "method": ident.method,
+           "method_reason": ident.method_reason, "still_joints": list(ident.still)}
     if ident.inertial is not None:
         doc["trajectory"] = ident.inertial.as_dict()
     if log is not None:

@@ -13,11 +13,13 @@ import numpy as np
 from bcfe_tools.errors import FitError, LogError
 from bcfe_tools.identify.fit_presliding import fit_presliding
 from bcfe_tools.identify.fit_steady import both_directions, fit_lugre_steady, fit_static, lugre_curve, static_curve
-from bcfe_tools.identify.identifiability import ParameterReport, assess_lugre, assess_static, stribeck_resolved
+from bcfe_tools.identify.identifiability import (ParameterReport, assess_lugre, assess_static, one_direction_flags,
+                                                 stribeck_resolved)
 from bcfe_tools.identify.log import Log
 from bcfe_tools.identify.nlp import FitResult
 from bcfe_tools.identify.samples import FrictionSamples, PlateauPoint, friction_samples, plateau_point
-from bcfe_tools.identify.segments import Plateau, PlateauScan, Presliding, find_presliding, scan_plateaus
+from bcfe_tools.identify.segments import (Plateau, PlateauScan, Presliding, find_presliding, scan_plateaus,
+                                          steady_share)
 
 
 
@@ -69,13 +71,60 @@ class JointIdentification:
 
 @dataclass(frozen=True)
 class Identification:
-    """The result of identifying every joint of a log; timings [s] by stage."""
+    """The result of identifying the joints of a log; timings [s] by stage.
+
+    method: the method used; method_reason: why (auto mode's evidence, or the user's
+    --method); still: logged joints that do not move (not identified; their logged state
+    is in the rigid-body model of the others)."""
 
     robot: str
     joints: dict[str, JointIdentification]
     timings: dict[str, float] = field(default_factory=dict)
     method: str = "plateaus"
     inertial: object | None = None  # trajectory mode's InertialReport
+    method_reason: str = ""
+    still: tuple[str, ...] = ()
+
+
+MIN_TRAVEL = 0.02  # [rad] a joint whose position spans less does not move (for identification)
+MIN_MOVING_S = 0.5  # [s] ... nor one faster than MOVING_SPEED for less time than this
+MOVING_SPEED = 0.02  # [rad/s] (q̇ averaged over 20 ms)
+PLATEAU_SHARE = 0.55  # auto: plateaus hold at least this share of the continuous motion (segments.steady_share)
+
+
+def joint_moves(t: np.ndarray, q: np.ndarray, dq: np.ndarray) -> tuple[bool, str]:
+    """(moves, how much): the joint travels at least ``MIN_TRAVEL`` and spends at least
+    ``MIN_MOVING_S`` faster than ``MOVING_SPEED`` (q̇ averaged over 20 ms)."""
+    from bcfe_tools.identify.segments import time_average
+
+    travel = float(np.max(q) - np.min(q))
+    fast = np.abs(time_average(t, dq, 0.02)) > MOVING_SPEED
+    dts = np.diff(t, append=t[-1])
+    moving_s = float(np.sum(dts[fast]))
+    how = f"travel {travel:.3g} rad, {moving_s:.3g} s faster than {MOVING_SPEED:g} rad/s"
+    return travel >= MIN_TRAVEL and moving_s >= MIN_MOVING_S, how
+
+
+def _method_choice(scans: dict[str, PlateauScan], shares: dict[str, float]) -> tuple[str, str]:
+    """Auto mode's rule and its reason: plateaus when every fitted joint's log is a plateau
+    experiment — at least MIN_POINTS accepted plateaus holding at least ``PLATEAU_SHARE`` of
+    its continuous motion (:func:`.segments.steady_share`: plateaus joined by ramps or
+    rests; the velocity peaks of an excitation that pass the flatness test one by one hold
+    a small share) — else trajectory."""
+    from bcfe_tools.identify.fit_steady import MIN_POINTS
+
+    def table(names):
+        return ", ".join(f"{n} {len(scans[n].plateaus)} plateaus, {100 * shares[n]:.0f} %" for n in names)
+
+    short = [n for n in scans if shares[n] < PLATEAU_SHARE or len(scans[n].plateaus) < MIN_POINTS]
+    if not short:
+        return "plateaus", (f"auto: a plateau experiment — every joint has >= {MIN_POINTS} constant-velocity "
+                            f"plateaus holding >= {100 * PLATEAU_SHARE:.0f} % of its continuous motion "
+                            f"({table(scans)})")
+    return "trajectory", (f"auto: not a plateau experiment — fewer than {MIN_POINTS} plateaus, or plateaus "
+                          f"holding < {100 * PLATEAU_SHARE:.0f} % of the continuous motion ({table(short)}): "
+                          f"velocity peaks of continuous motion are not plateaus, so friction is fitted along the "
+                          f"whole motion")
 
 
 def identify_joint(joint: str, s: FrictionSamples, scan: PlateauScan | None = None) -> JointIdentification:
@@ -97,7 +146,8 @@ def identify_joint(joint: str, s: FrictionSamples, scan: PlateauScan | None = No
     if not both_directions(v):
         side = "positive" if v[0] > 0 else "negative"
         warnings.append(f"plateaus in the {side} direction only: the symmetric model is assumed "
-                        f"(friction the same both ways) and no torque offset can be fitted")
+                        f"(friction the same both ways) and no torque offset can be fitted: Fc is Fc plus the "
+                        f"offset (flagged)")
     f_c = f - offset
     steady = fit_lugre_steady(v, f_c, joint)
     ok, hump_reason = stribeck_resolved(steady, v)
@@ -112,6 +162,8 @@ def identify_joint(joint: str, s: FrictionSamples, scan: PlateauScan | None = No
     pre = fit_presliding([(s.t[a.start:a.stop], s.q[a.start:a.stop], friction[a.start:a.stop]) for a in segs],
                          steady.params, joint) if segs else None
     params = {"static": assess_static(static, v, f), "lugre": assess_lugre(steady, pre, v, f_c, hump_reason if not ok else "")}
+    if not both_directions(v):
+        params = one_direction_flags(params, "positive" if v[0] > 0 else "negative")
     temp_fit = None
     if s.temp is not None:
         from bcfe_tools.identify.temperature import fit_temperature
@@ -123,16 +175,21 @@ def identify_joint(joint: str, s: FrictionSamples, scan: PlateauScan | None = No
 
 
 def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int = 1,
-                 method: str = "auto", asymmetric: bool = False, load_coulomb: bool = False) -> Identification:
-    """Identify every joint held in ``log`` against ``robot``'s rigid-body model.
+                 method: str = "auto", asymmetric: bool = False, load_coulomb: bool = False,
+                 joints=None) -> Identification:
+    """Identify the joints of ``log`` against ``robot``'s rigid-body model.
+
+    Every logged joint's state (q, q̇, q̈) goes into the rigid-body model; ``joints`` are
+    the joints fitted (default: every logged joint that moves, :func:`joint_moves`; a
+    requested joint that does not move is refused). ``pose`` [rad] holds only model joints
+    the log does not have.
 
     ``method``: "plateaus" (constant-velocity plateaus), "trajectory" (:mod:`.trajectory`:
-    any motion, base inertial parameters identified with friction) or "auto" (plateaus for
-    every joint that has enough of them over a wide enough speed range, else trajectory).
-    ``asymmetric``: also fit the per-direction static model (plateau points, or in trajectory
-    mode the friction samples of each direction). ``load_coulomb``: trajectory mode's
-    load-dependent Coulomb term (:func:`.trajectory.identify_trajectory`; ignored by the
-    plateau method).
+    any motion, base inertial parameters identified with friction) or "auto"
+    (:func:`_method_choice`; the choice and its reason are in the result). ``asymmetric``:
+    also fit the per-direction static model (plateau points, or in trajectory mode the
+    friction samples of each direction). ``load_coulomb``: trajectory mode's load-dependent
+    Coulomb term (:func:`.trajectory.identify_trajectory`; ignored by the plateau method).
 
     Raises LogError for a log that does not fit the model and FitError (naming joint and
     model) for a fit that fails or lacks data.
@@ -142,48 +199,69 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
             raise LogError(f"{log.source or 'log'}: joint '{name}' is not in the model {robot.path.name}")
     if method not in ("auto", "plateaus", "trajectory"):
         raise FitError(f"unknown method '{method}' (expected auto, plateaus or trajectory)")
+    where = f"{log.source}: " if log.source else ""
+    moves = {n: joint_moves(log.t, log.joints[n].q, log.joints[n].dq) for n in log.joint_names}
+    still = tuple(n for n in log.joint_names if not moves[n][0])
+    if joints is not None:
+        for n in joints:
+            if n not in log.joints:
+                raise LogError(f"{where}joint '{n}' is not in the log (it holds {', '.join(log.joint_names)})")
+            if n in still:
+                raise FitError(f"{where}joint '{n}' does not move in the log ({moves[n][1]}; at least "
+                               f"{MIN_TRAVEL:g} rad and {MIN_MOVING_S:g} s are needed): its friction cannot be "
+                               f"identified (its logged position is used in the model of the other joints)")
+    fit = [n for n in robot.joint_names if n in log.joints and n not in still and (joints is None or n in joints)]
+    if not fit:
+        raise FitError(f"{where}no joint moves in the log ("
+                       + "; ".join(f"{n}: {moves[n][1]}" for n in log.joint_names)
+                       + f"; a joint needs at least {MIN_TRAVEL:g} rad of travel and {MIN_MOVING_S:g} s of motion)")
     t0 = time.perf_counter()
     scans: dict[str, PlateauScan] = {}
+    reason = f"--method {method}"
     if method == "auto":  # the scans made for the decision are the plateau method's (one scan per joint)
-        scans = {n: scan_plateaus(log.t, log.joints[n].q, log.joints[n].dq) for n in log.joint_names}
-        method = "plateaus" if all(_enough_plateaus(sc) for sc in scans.values()) else "trajectory"
+        scans = {n: scan_plateaus(log.t, log.joints[n].q, log.joints[n].dq) for n in fit}
+        shares = {n: steady_share(log.t, log.joints[n].dq, sc) for n, sc in scans.items()}
+        method, reason = _method_choice(scans, shares)
     if method == "trajectory":
         from bcfe_tools.identify.trajectory import identify_trajectory
 
         try:
-            joints, report = identify_trajectory(log, robot, pose, asymmetric=asymmetric, load_coulomb=load_coulomb)
+            fitted, report = identify_trajectory(log, robot, pose, asymmetric=asymmetric, load_coulomb=load_coulomb,
+                                                 joints=fit)
         except FitError as exc:
-            raise FitError(f"{log.source}: {exc}" if log.source else str(exc)) from None
+            raise FitError(f"{where}{exc}") from None
         t1 = time.perf_counter()
-        return Identification(robot=robot.name, joints=joints, timings={"fits": t1 - t0}, method="trajectory",
-                              inertial=report)
+        return Identification(robot=robot.name, joints=fitted, timings={"fits": t1 - t0}, method="trajectory",
+                              inertial=report, method_reason=reason, still=still)
     samples = friction_samples(log, robot, pose)
     t1 = time.perf_counter()
-    names = [n for n in robot.joint_names if n in log.joints]
     try:
-        results = _identify_all(names, samples, workers, scans)
+        results = _identify_all(fit, samples, workers, scans)
     except FitError as exc:
-        raise FitError(f"{log.source}: {exc}" if log.source else str(exc)) from None
+        raise FitError(f"{where}{exc}") from None
     results = [_sigma1_rule(r, robot, log, pose) for r in results]
     if asymmetric:
         from bcfe_tools.identify.asymmetric import fit_asymmetric
 
         results = [fit_asymmetric(r) for r in results]
+    results = [_share_warning(r, log) for r in results]
     t2 = time.perf_counter()
     return Identification(robot=robot.name, joints={r.joint: r for r in results},
-                          timings={"friction_samples": t1 - t0, "fits": t2 - t1})
+                          timings={"friction_samples": t1 - t0, "fits": t2 - t1}, method="plateaus",
+                          method_reason=reason, still=still)
 
 
-def _enough_plateaus(scan: PlateauScan) -> bool:
-    """Auto mode's rule: at least MIN_POINTS accepted plateaus whose speeds span a factor 3."""
-    from bcfe_tools.identify.fit_steady import MIN_POINTS
-    from bcfe_tools.identify.identifiability import MIN_SPEED_SPAN
+def _share_warning(ji: JointIdentification, log: Log) -> JointIdentification:
+    """The plateau method's flag on a joint whose plateaus hold a small share of its motion."""
+    import dataclasses
 
-    plateaus = scan.plateaus
-    if len(plateaus) < MIN_POINTS:
-        return False
-    av = np.abs([p.velocity for p in plateaus])
-    return bool(av.max() >= MIN_SPEED_SPAN * av.min())
+    share = steady_share(log.t, log.joints[ji.joint].dq, ji.scan) if ji.scan is not None else 1.0
+    if share >= PLATEAU_SHARE:
+        return ji
+    return dataclasses.replace(ji, warnings=ji.warnings + (
+        f"plateaus hold only {100 * share:.0f} % of the joint's continuous motion: the log looks like "
+        "continuous motion, whose velocity peaks can pass as plateaus; --method trajectory fits it along the "
+        "whole motion",))
 
 
 def _identify_job(job: tuple[str, FrictionSamples, PlateauScan | None]) -> JointIdentification:

@@ -205,6 +205,35 @@ def steadiness(t: np.ndarray, dq: np.ndarray, speed: float, noise: float) -> str
     return ""
 
 
+TRANSITION_S = 0.5  # [s] faster than the top speed in this time: a transition between plateaus (a ramp)
+SHARE_SMOOTH_S = 0.05  # [s] q̇ averaging for the steady share's q̈
+
+
+def steady_share(t: np.ndarray, dq: np.ndarray, scan: PlateauScan) -> float:
+    """The share of a joint's continuous motion spent in accepted plateaus [-]: steady time
+    over steady time plus the time the joint moves (faster than 5 % of its top speed, 99th
+    percentile of |q̇| averaged over ``SHARE_SMOOTH_S``, and 0.02 rad/s) outside every plateau
+    and not in a transition (|q̈| below top speed / ``TRANSITION_S``). A plateau experiment is
+    plateaus joined by ramps or rests (share near 1); continuous motion whose velocity peaks
+    pass the flatness test one by one keeps moving between them (share well below 1)."""
+    steady = sum(c.t1 - c.t0 for c in scan.candidates if c.accepted)
+    if steady <= 0:
+        return 0.0
+    t = np.asarray(t, float)
+    v = time_average(t, np.asarray(dq, float), SHARE_SMOOTH_S)
+    top = float(np.percentile(np.abs(v), 99))
+    a = np.gradient(v, t)
+    inside = np.zeros(t.shape[0], bool)
+    for p in scan.plateaus:
+        inside[p.start:p.stop] = True
+    between = (np.abs(v) > max(0.02, 0.05 * top)) & ~inside & (np.abs(a) <= top / TRANSITION_S)
+    dts = np.diff(t, append=t[-1])
+    pieces = np.zeros(t.shape[0], bool)  # intervals across a time gap do not count
+    for lo, hi in gap_pieces(t):
+        pieces[lo:hi - 1] = True
+    return steady / (steady + float(np.sum(dts[between & pieces])))
+
+
 def scan_plateaus(t: np.ndarray, q: np.ndarray, dq: np.ndarray) -> PlateauScan:
     """Candidate plateaus of one joint and the verdict on each (module docstring).
 

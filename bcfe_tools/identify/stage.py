@@ -93,6 +93,11 @@ def notices(doc: dict) -> list[Notice]:
     sweep gain changes, log notes and warnings, then per joint its warnings, fitted torque
     offset and parameters not identified."""
     out: list[Notice] = []
+    if doc.get("method_reason"):
+        out.append(Notice("note", None, f"method {doc['method']}: {doc['method_reason']}"))
+    for name in doc.get("still_joints") or []:
+        out.append(Notice("info", name, "does not move in the log: not identified (its logged position is in the "
+                                        "rigid-body model of the other joints)"))
     for name, sw in (doc.get("sweep") or {}).items():
         if sw["gain"] > 1.0:
             out.append(Notice("info", name, f"slow probe plateaus stick-slipped, the damping check raised the sweep "
@@ -162,16 +167,20 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
                        method: str = "auto", asymmetric: bool = False, load_coulomb: bool = False,
                        rate: float | None = None,
                        control_rate: float | None = None, torque_constant: str | None = None,
-                       workers: int = 2,
+                       topic: str | None = None, units: str = "auto", workers: int = 2,
                        out: str | Path | None = None, overwrite: bool = False, explain: bool = False, root=None,
                        progress: SweepProgress | None = None, status: Status | None = None) -> IdentifyResult:
     """Identify joint friction and write the identify run folder (what `bcfe identify` does).
 
     Args:
         robot: bundled name or MJCF/URDF path.
-        log: a recorded log (CSV or Parquet) to fit instead of sweeping the simulated robot.
-        joints: joint names to identify (default: all; of a log, those it holds).
+        log: a recorded log (CSV, Parquet or a ROS bag) to fit instead of sweeping the
+            simulated robot.
+        joints: joint names to identify (default: all; of a log, those it holds that move).
+            Every logged joint's state goes into the rigid-body model, identified or not.
         pose: (n,) [rad] the sweep pose, or where joints absent from the log are held.
+        topic: a ROS bag's JointState topic (default ``/joint_states``).
+        units: a log's position units: ``auto`` (judged from the data), ``rad`` or ``deg``.
         plant: plant profile of the simulated robot (bundled name or .toml); None: the robot's
             bundled ``<robot>_default``, else the generic profile of ``bcfe init-robot``.
         design: the sweep protocol (default :class:`SweepDesign()`); seed: sensor-noise seed.
@@ -220,7 +229,8 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
         if control_rate is not None:
             raise RunError("--control-rate is for the simulated sweep; a --log is fitted at its own sample rate "
                            "(its 't' column, or --rate)")
-        data = read_log(log, rob, rate=rate, torque_constant=parse_torque_constants(torque_constant, rob))
+        data = read_log(log, rob, rate=rate, torque_constant=parse_torque_constants(torque_constant, rob),
+                        topic=topic, units_given=units)
         if wanted is not None:
             missing = [j for j in wanted if j not in data.joints]
             if missing:
@@ -230,6 +240,8 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
     else:
         if rate is not None:
             raise RunError("--rate is for a --log without a 't' column (the simulated sweep's rate is --control-rate)")
+        if topic is not None or units != "auto":
+            raise RunError("--topic and --units are for a --log (the simulated sweep's units are SI)")
         from bcfe_tools.identify.sweep import run_sweeps
         from bcfe_tools.plant import load_profile
 
@@ -243,16 +255,15 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
                           progress=progress, rate_hz=control_rate)
         timings["simulation"] = time.perf_counter() - t0
         source, run_seed = "sim", seed
-    fit_log = data if wanted is None else Log(t=data.t, joints={j: data.joints[j] for j in wanted}, source=data.source)
     t0 = time.perf_counter()
     with (status or (lambda _text: contextlib.nullcontext()))("fitting friction models (casadi/IPOPT)…"):
-        ident = identify_log(fit_log, rob, pose_arr, workers=workers, method=method, asymmetric=asymmetric,
-                             load_coulomb=load_coulomb)
+        ident = identify_log(data, rob, pose_arr, workers=workers, method=method, asymmetric=asymmetric,
+                             load_coulomb=load_coulomb, joints=wanted)
     timings["fitting"] = time.perf_counter() - t0
     extra = {"robot_model": str(rob.path), "plant_profile": plant if source == "sim" else None,
              "log_file": str(log) if log is not None else None}
     if source == "sim":
-        extra["sweep"] = {j: data.sweep[j] for j in fit_log.joint_names if j in data.sweep}
+        extra["sweep"] = {j: data.sweep[j] for j in ident.joints if j in data.sweep}
     doc = identification_dict(ident, run_seed, source, extra, log=data)
     from bcfe_tools.paths import bundled_robots
 

@@ -53,7 +53,7 @@ from bcfe_tools.errors import FitError
 from bcfe_tools.identify import regressor as reg
 from bcfe_tools.friction import MODELS
 from bcfe_tools.identify.fit_steady import fit_lugre_steady, fit_static
-from bcfe_tools.identify.identifiability import assess_lugre, assess_static, stribeck_resolved
+from bcfe_tools.identify.identifiability import assess_lugre, assess_static, one_direction_flags, stribeck_resolved
 from bcfe_tools.identify.log import Log
 from bcfe_tools.identify.nlp import FitResult, covariance, propagated_stderr
 from bcfe_tools.identify.samples import FrictionSamples, PlateauPoint, filtered_ddq
@@ -70,6 +70,9 @@ N_BINS = 12  # velocity bins per direction for the curve's points (plots, identi
 MIN_SAMPLES = 200  # weighted samples per joint
 LOAD_SPAN = 1.0  # [N m] |τ_L| must span this (5th to 95th percentile) for the load-dependent Coulomb term
 LOAD_ALTERNATIONS = 2  # static fit ↔ load coefficient, after the linear start
+EDGE_S = 2.0 / FILTER_HZ + 0.031  # [s] the filters' start-up at a log piece's ends (low-pass + q̈ window)
+RESET_RAD = 0.05  # [rad] a position jump beyond the velocity's travel by this much is a reset
+DIRECTION_SHARE = 0.1  # each direction needs this share of a joint's used samples for a torque offset
 
 
 @dataclass(frozen=True)
@@ -92,7 +95,9 @@ class InertialReport:
             and its standard error, for the joints it was fitted for (``load_coulomb``);
             load_coulomb: whether it was asked for.
         used_samples: joint → the samples that carried weight (faster than REVERSAL_SPEED
-            and REVERSAL_TRAVEL past a reversal), of ``samples`` at ``RATE_HZ``.
+            and REVERSAL_TRAVEL past a reversal, clear of the log pieces' edges), of
+            ``samples`` at ``RATE_HZ``; pieces: parts of the log between time gaps and
+            resets; edge_samples: samples within EDGE_S of a piece's ends (no weight).
     """
 
     n_standard: int
@@ -112,6 +117,8 @@ class InertialReport:
     load_coeff_stderr: dict[str, float] = field(default_factory=dict)
     used_samples: dict[str, int] = field(default_factory=dict)
     samples: int = 0
+    pieces: int = 1
+    edge_samples: int = 0
 
     def as_dict(self) -> dict:
         return {"n_standard_parameters": self.n_standard, "n_base_parameters": self.n_base,
@@ -128,12 +135,15 @@ class InertialReport:
                                                   "static parameters at zero load"},
                 "samples": {"rate_hz": RATE_HZ, "total": self.samples, "used": self.used_samples,
                             "rule": f"|dq| >= {REVERSAL_SPEED:g} rad/s and >= {REVERSAL_TRAVEL:g} rad past the last "
-                                    "reversal (presliding transient excluded)"}}
+                                    f"reversal (presliding transient excluded), >= {EDGE_S:g} s from the log's "
+                                    "ends, time gaps and resets (filter start-up excluded)",
+                            "pieces": self.pieces, "edge_samples": self.edge_samples}}
 
 
 @dataclass(frozen=True)
 class Prepared:
-    """Filtered, decimated signals of every model joint, arrays (T, n); ``logged``: indices."""
+    """Filtered, decimated signals of every model joint, arrays (T, n); ``logged``: indices
+    of the fitted joints; ``inner``: samples clear of the pieces' edges."""
 
     t: np.ndarray
     q: np.ndarray
@@ -142,6 +152,8 @@ class Prepared:
     tau: np.ndarray
     ddq_spread: np.ndarray
     logged: list[int]
+    inner: np.ndarray | None = None  # (T,) False within EDGE_S of a log piece's ends
+    pieces: int = 1  # parts of the log between time gaps and resets
 
 
 def _lowpass(x: np.ndarray, dt: float) -> np.ndarray:
@@ -154,44 +166,84 @@ def _lowpass(x: np.ndarray, dt: float) -> np.ndarray:
     return sosfiltfilt(sos, x, axis=0)
 
 
-def prepare(log: Log, robot, pose: np.ndarray | None = None) -> Prepared:
-    """Stage 1 of the module docstring."""
+def log_pieces(t: np.ndarray, log: Log) -> list[tuple[int, int]]:
+    """[start, stop) of the parts of the log between time gaps (:func:`.segments.gap_pieces`)
+    and resets: a position jump of a logged joint that its velocity does not explain
+    (|Δq − q̇ Δt| > ``RESET_RAD``, after the 2π unwrapping of reading)."""
+    from bcfe_tools.identify.segments import gap_pieces
+
+    cuts = set()
+    for a, b in gap_pieces(t):
+        cuts.update((a, b))
+    dts = np.diff(t)
+    for j in log.joints.values():
+        pred = 0.5 * (j.dq[1:] + j.dq[:-1]) * dts
+        cuts.update((np.flatnonzero(np.abs(np.diff(j.q) - pred) > RESET_RAD) + 1).tolist())
+    edges = sorted(cuts | {0, t.shape[0]})
+    return [(a, b) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+
+
+def prepare(log: Log, robot, pose: np.ndarray | None = None, fit=None) -> Prepared:
+    """Stage 1 of the module docstring: every logged joint's state; ``fit``: the joints
+    whose torque rows are fitted (``Prepared.logged``; default every logged joint).
+
+    The log is cut at time gaps and resets (:func:`log_pieces`); each piece is resampled
+    and filtered on its own, and samples within ``EDGE_S`` of a piece's ends (where the
+    filters' start-up transients are) are marked in ``Prepared.inner`` = False."""
     n = robot.n
     pose = np.zeros(n) if pose is None else np.asarray(pose, float)
-    t = np.asarray(log.t, float)
-    steps = np.diff(t)
-    dt = float(np.median(steps))
-    grid = t if steps.max() - steps.min() <= 1e-3 * dt else np.arange(t[0], t[-1], dt)
-    logged = [robot.joint_index(nm) for nm in log.joint_names]
-    T = grid.shape[0]
-    q = np.tile(pose, (T, 1))
-    dq, ddq, tau, spread = (np.zeros((T, n)) for _ in range(4))
-    for nm, j in log.joints.items():
-        k = robot.joint_index(nm)
-        q[:, k] = np.interp(grid, t, j.q)
-        v = _lowpass(np.interp(grid, t, j.dq), dt)
-        dq[:, k] = v
-        tau[:, k] = np.interp(grid, t, j.tau)  # not filtered: a filter smears friction's step at reversals
-        a1 = filtered_ddq(grid, v)
-        ddq[:, k] = np.interp(grid, t, j.ddq) if j.ddq is not None else a1
-        # a second estimate over twice the window: their disagreement is the q̈ uncertainty
-        a2 = np.gradient(_lowpass(v, dt * 2), grid) if j.ddq is None else a1
-        spread[:, k] = np.abs(a1 - a2)
+    t_all = np.asarray(log.t, float)
+    dt = float(np.median(np.diff(t_all)))
+    logged = [robot.joint_index(nm) for nm in (log.joint_names if fit is None else fit)]
     step = max(int(round(1.0 / (RATE_HZ * dt))), 1)
-    sl = slice(0, T, step)
-    return Prepared(grid[sl], q[sl], dq[sl], ddq[sl], tau[sl], spread[sl], logged)
+    parts = []
+    for a, b in log_pieces(t_all, log):
+        if b - a < 3:
+            continue
+        t = t_all[a:b]
+        steps = np.diff(t)
+        grid = t if steps.max() - steps.min() <= 1e-3 * dt else np.arange(t[0], t[-1], dt)
+        T = grid.shape[0]
+        q = np.tile(pose, (T, 1))
+        dq, ddq, tau, spread = (np.zeros((T, n)) for _ in range(4))
+        for nm, j in log.joints.items():
+            k = robot.joint_index(nm)
+            q[:, k] = np.interp(grid, t, j.q[a:b])
+            v = _lowpass(np.interp(grid, t, j.dq[a:b]), dt)
+            dq[:, k] = v
+            tau[:, k] = np.interp(grid, t, j.tau[a:b])  # not filtered: a filter smears friction's step at reversals
+            a1 = filtered_ddq(grid, v)
+            ddq[:, k] = np.interp(grid, t, j.ddq[a:b]) if j.ddq is not None else a1
+            # a second estimate over twice the window: their disagreement is the q̈ uncertainty
+            a2 = np.gradient(_lowpass(v, dt * 2), grid) if j.ddq is None else a1
+            spread[:, k] = np.abs(a1 - a2)
+        inner = (grid - grid[0] >= EDGE_S) & (grid[-1] - grid >= EDGE_S)
+        sl = slice(0, T, step)
+        parts.append((grid[sl], q[sl], dq[sl], ddq[sl], tau[sl], spread[sl], inner[sl]))
+    cat = [np.concatenate([p[i] for p in parts]) for i in range(7)]
+    return Prepared(*cat[:6], logged, inner=cat[6], pieces=len(parts))
 
 
-def _friction_columns(dq: np.ndarray, logged: list[int]) -> np.ndarray:
-    """Linear-stage friction columns per logged joint: sign(q̇), q̇, 1 (in that joint's rows)."""
+def _friction_columns(dq: np.ndarray, logged: list[int], offsets: list[bool] | None = None) -> np.ndarray:
+    """Linear-stage friction columns per logged joint: sign(q̇), q̇, 1 (in that joint's rows;
+    the offset column 1 stays zero where ``offsets`` is False: one-direction data)."""
     T = dq.shape[0]
     m = len(logged)
     F = np.zeros((T, m, 3 * m))
     for i, k in enumerate(logged):
         F[:, i, 3 * i] = np.sign(dq[:, k])
         F[:, i, 3 * i + 1] = dq[:, k]
-        F[:, i, 3 * i + 2] = 1.0
+        F[:, i, 3 * i + 2] = 1.0 if offsets is None or offsets[i] else 0.0
     return F.reshape(T * m, 3 * m)
+
+
+def one_way(v: np.ndarray) -> int:
+    """0 when both directions hold at least ``DIRECTION_SHARE`` of the used velocities ``v``
+    [rad/s], else the sign (+1/−1) of the direction that dominates."""
+    pos = float(np.mean(v > 0)) if v.size else 0.0
+    if min(pos, 1.0 - pos) >= DIRECTION_SHARE:
+        return 0
+    return 1 if pos > 0.5 else -1
 
 
 def travel_since_reversal(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
@@ -251,13 +303,16 @@ def _load_start(v: np.ndarray, r: np.ndarray, lc: np.ndarray, w: np.ndarray) -> 
 
 
 def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=None, asymmetric: bool = False,
-                        consistent: bool = True, load_coulomb: bool = False):
-    """Identify friction of every logged joint and the base inertial parameters from ``log``.
+                        consistent: bool = True, load_coulomb: bool = False, joints=None):
+    """Identify friction of the logged joints and the base inertial parameters from ``log``.
 
     Args:
-        log: any motion of the logged joints (no plateaus needed).
+        log: any motion of the logged joints (no plateaus needed); every logged joint's
+            state goes into the rigid-body model.
         robot: the :class:`~bcfe_tools.robot.Robot`; its pinocchio model is the prior.
         pose: [rad] of model joints the log does not hold.
+        joints: the joints whose torque rows and friction are fitted (default: every
+            logged joint).
         model: a pinocchio model to use as the prior instead of the robot's (e.g. a model
             with wrong inertias, to measure what the identification corrects).
         asymmetric: also fit the per-direction static model to each joint's friction
@@ -273,8 +328,8 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
 
     model = robot.pinocchio_model() if model is None else model
     n = robot.n
-    P = prepare(log, robot, pose)
-    names = list(log.joint_names)
+    names = list(log.joint_names) if joints is None else list(joints)
+    P = prepare(log, robot, pose, names)
     m = len(names)
     T = P.t.shape[0]
     Y = reg.regressor_rows(model, P.q, P.dq, P.ddq, P.logged)  # (T m, 11 n)
@@ -289,7 +344,14 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
     import pinocchio as pin
 
     Mjj = np.array([pin.crba(model, data, P.q[k]).diagonal()[P.logged] for k in range(T)]).reshape(T * m)
-    moving = used_mask(P.q[:, P.logged], P.dq[:, P.logged]).reshape(T * m)
+    moving = used_mask(P.q[:, P.logged], P.dq[:, P.logged])
+    trimmed = int(np.sum(~P.inner))
+    moving = (moving & P.inner[:, None]).reshape(T * m)
+    direction = {}  # joint → 0 (both ways) or the sign of its only direction
+    for i, nm in enumerate(names):
+        direction[nm] = one_way(v_rows[i::m][moving[i::m]])
+        if direction[nm]:  # the few samples of the other direction carry no weight: no offset column
+            moving[i::m] &= np.sign(v_rows[i::m]) == direction[nm]
     for i, nm in enumerate(names):
         if int(moving[i::m].sum()) < MIN_SAMPLES:
             raise FitError(f"joint '{nm}', trajectory mode: only {int(moving[i::m].sum())} samples faster than "
@@ -304,7 +366,7 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
             a = np.abs(tau_link[i::m])[moving[i::m]]
             if float(np.percentile(a, 95) - np.percentile(a, 5)) >= LOAD_SPAN:
                 load_cols[nm] = np.sign(v_rows[i::m]) * np.abs(tau_link[i::m])
-    F = _friction_columns(P.dq, P.logged)
+    F = _friction_columns(P.dq, P.logged, [not direction[nm] for nm in names])
     if load_cols:
         extra_cols = np.zeros((T * m, len(load_cols)))
         for c, nm in enumerate(load_cols):
@@ -342,12 +404,12 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
                 lc = load_cols[nm][sel]
                 k = _load_start(vi, ri, lc, wi)
                 for _ in range(LOAD_ALTERNATIONS):
-                    fit = fit_static(vi, ri - k * lc, nm, offset=True, weights=wi)
+                    fit = fit_static(vi, ri - k * lc, nm, offset=not direction[nm], weights=wi)
                     rest = ri - _static_torque(vi, fit.params, fit.extra.get("offset", 0.0))
                     k = max(float(np.sum(wi * lc * rest) / max(np.sum(wi * lc * lc), 1e-300)), 0.0)
                 loadk[nm] = k
                 ri = ri - k * lc
-            fit = fit_static(vi, ri, nm, offset=True, weights=wi)
+            fit = fit_static(vi, ri, nm, offset=not direction[nm], weights=wi)
             fits[nm] = fit
             fr[i::m] = _static_torque(v_rows[i::m], fit.params, fit.extra.get("offset", 0.0)) + load_part(i, nm)
         return fr
@@ -375,6 +437,8 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
     for i, nm in enumerate(names):
         D = np.zeros((T * m, 5 if nm in load_cols else 4))
         D[i::m, :4] = _static_columns(v_rows[i::m], fits[nm].params)
+        if direction[nm]:
+            D[i::m, 3] = 0.0  # no offset: one direction (its column is Fc's)
         if nm in load_cols:
             D[i::m, 4] = load_cols[nm]
         cols.append(D)
@@ -400,7 +464,9 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
         prior_rms[nm] = float(np.sqrt(np.mean(prior_res[i::m][sel] ** 2)))
         s4 = se[first[nm]: first[nm] + 4]
         f0 = fits[nm]
-        extra = dict(f0.extra, offset_stderr=float(s4[3]), Fv2_at_bound=f0.extra.get("Fv2_at_bound", 0.0))
+        extra = dict(f0.extra, Fv2_at_bound=f0.extra.get("Fv2_at_bound", 0.0))
+        if not direction[nm]:
+            extra["offset_stderr"] = float(s4[3])
         if nm in load_cols:
             extra.update(load_coeff=loadk[nm], load_coeff_stderr=float(se[first[nm] + 4]))
         static = FitResult("static", f0.params, {"Fc": float(s4[0]), "Fv1": float(s4[1]), "Fv2": float(s4[2])},
@@ -422,7 +488,8 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
                             consistency_status="" if cons is None else cons.status, load_coulomb=load_coulomb,
                             load_coeff={nm: loadk[nm] for nm in load_cols},
                             load_coeff_stderr={nm: float(se[first[nm] + 4]) for nm in load_cols},
-                            used_samples={nm: int(moving[i::m].sum()) for i, nm in enumerate(names)}, samples=int(T))
+                            used_samples={nm: int(moving[i::m].sum()) for i, nm in enumerate(names)}, samples=int(T),
+                            pieces=P.pieces, edge_samples=trimmed)
     return joints, report
 
 
@@ -462,8 +529,11 @@ def _joint_result(JointIdentification, nm, P: Prepared, i, m, y, YB, beta, stati
                 f"identified with it; samples slower than {REVERSAL_SPEED:g} rad/s or within "
                 f"{1e3 * REVERSAL_TRAVEL:g} mrad of a reversal (presliding transient) are not used, so the "
                 "Stribeck hump is seen only where the motion slows down without reversing"]
-    if not (np.any(pv > 0) and np.any(pv < 0)):
-        warnings.append("motion in one direction only: the symmetric model is assumed")
+    one_direction = not (np.any(pv > 0) and np.any(pv < 0))
+    if one_direction:
+        warnings.append("motion in one direction only (the other direction's few samples carry no weight): the "
+                        "symmetric model is assumed and no torque offset is fitted: Fc is Fc plus the offset "
+                        "(flagged)")
     if "load_coeff" in static.extra:
         warnings.append(f"load-dependent Coulomb k = {static.extra['load_coeff']:.3g} ± "
                         f"{static.extra['load_coeff_stderr']:.2g} per N m of link-side load fitted: the static "
@@ -477,5 +547,7 @@ def _joint_result(JointIdentification, nm, P: Prepared, i, m, y, YB, beta, stati
         steady = fit_lugre_steady(vu, fu, nm, no_hump=True, weights=wu)
     lugre = assess_lugre(steady, None, pv, pf - b, "" if ok else why, "the slowest used sample's speed")
     params = {"static": assess_static(static, pv, pf), "lugre": lugre}
+    if one_direction:
+        params = one_direction_flags(params, "positive" if pv[0] > 0 else "negative")
     return JointIdentification(nm, samples, segs, points, static, steady, None, [], scan=None, offset=b,
                                parameters=params, warnings=tuple(warnings), method="trajectory")

@@ -85,6 +85,26 @@ def time_scale(path, ratios: dict[str, float]) -> tuple[float, str | None]:
     return 1.0, None
 
 
+def check_rate(path, rate: float, ratios: dict[str, float]) -> None:
+    """Refuse a ``--rate`` that the data contradict: with t = row / rate, every moving joint's
+    q̇ is the same factor k (outside ``RATIO_OK``) times the derivative of q — the rate is off
+    by k (the log's rate is about rate × k), not the units of q or q̇."""
+    if len(ratios) == 0:
+        return
+    r = np.array(list(ratios.values()))
+    k = float(np.median(r))
+    if RATIO_OK[0] <= k <= RATIO_OK[1] or not np.all(np.abs(np.log(r / k)) < np.log(1.5)):
+        return
+    degrees = ""
+    if len(ratios) == 1 and 0.5 * DEG < k < 2.0 * DEG:
+        degrees = ", or dq is in deg/s while q is in rad"
+    elif len(ratios) == 1 and 0.5 / DEG < k < 2.0 / DEG:
+        degrees = ", or q is in degrees while dq is in rad/s"
+    raise LogError(f"{path}: with --rate {rate:g} Hz (t = row / rate) every joint's dq is ~{k:.3g}× the time "
+                   f"derivative of its q: the sample rate looks like ~{rate * k:.3g} Hz, not {rate:g} Hz"
+                   f"{degrees} (give the log's own rate with --rate)")
+
+
 def check_ratio(path, joint: str, r: float | None) -> None:
     """Refuse a joint whose velocity is not the time derivative of its position."""
     if r is None or RATIO_OK[0] <= r <= RATIO_OK[1]:
@@ -149,7 +169,7 @@ def datetime_seconds(frame, path) -> tuple[np.ndarray | None, str | None]:
     s = frame["t"]
     if pd.api.types.is_datetime64_any_dtype(s) or pd.api.types.is_timedelta64_dtype(s):
         kind = str(s.dtype)
-    elif s.dtype == object and len(s) and isinstance(s.iloc[0], str) and not _is_number(s.iloc[0]):
+    elif _is_text(s) and len(s) and isinstance(s.iloc[0], str) and not _is_number(s.iloc[0]):
         try:
             s = pd.to_datetime(s, format="ISO8601")
         except (ValueError, TypeError):
@@ -162,6 +182,14 @@ def datetime_seconds(frame, path) -> tuple[np.ndarray | None, str | None]:
         raise LogError(f"{path}: column 't', row {i + 1}: empty time value")
     ns = (s - s.iloc[0]).to_numpy().astype("timedelta64[ns]").astype(np.int64)
     return ns.astype(float) * 1e-9, f"column 't' holds {kind}: converted to seconds from the first sample"
+
+
+def _is_text(s) -> bool:
+    """True for a column of text, whatever pandas' dtype for it: ``object`` (pandas 2) or the
+    ``str``/``string`` dtypes (pandas 3, or with a pyarrow string backend)."""
+    import pandas as pd
+
+    return s.dtype == object or pd.api.types.is_string_dtype(s.dtype)
 
 
 def _is_number(text: str) -> bool:
