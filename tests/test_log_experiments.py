@@ -137,3 +137,38 @@ def test_log_edges_gaps_and_resets_carry_no_filter_artefacts(tmp_path, capsys):
                    (19.37 - EDGE_S, 20.0)]:
         assert not np.any((t > lo + 0.011) & (t < hi - 0.011)), (lo, hi)
     assert np.max(np.abs(res)) <= 5 * np.sqrt(np.mean(res ** 2))
+
+
+def _slow_limit_model(tmp_path) -> Path:
+    """The two-link arm whose model gives a velocity limit of 0.8 rad/s (lower than the 1.5 rad/s
+    the logged arm runs at, as URDFs often are)."""
+    text = S.TWO_LINK.read_text().replace(
+        "<worldbody>", '<custom><numeric name="bcfe_velocity_limit" data="0.8 0.8"/></custom>\n  <worldbody>')
+    p = tmp_path / "two_link_slow_limit.xml"
+    p.write_text(text)
+    return p
+
+
+def test_velocity_limit_is_a_hint_the_torques_overrule(one_joint, tmp_path, capsys):
+    """A rad/s log faster than 1.5x the model's velocity limit: the torques fit the rigid-body
+    model far better in rad than in degrees, so the log is accepted with a warning naming
+    both; --units rad accepts it without the hint; --units deg reads the same log written in
+    degrees to the same fit."""
+    model = _slow_limit_model(tmp_path)
+    code, doc, err, _ = _identify(one_joint, tmp_path, capsys, robot=model)
+    assert code == 0, err
+    assert "a hint of deg/s" in err and "better in rad than in degrees" in err
+    ref = doc["joints"]["elbow"]["static"]
+    _static_close(doc["joints"]["elbow"])
+    code, doc, err, _ = _identify(one_joint, tmp_path, capsys, "--units", "rad", robot=model)
+    assert code == 0 and "a hint of deg/s" not in err and any("--units rad" in n for n in doc["log"]["notes"])
+    deg = one_joint.copy()
+    for c in deg.columns:
+        if c.startswith(("q_", "dq_")):
+            deg[c] = np.degrees(deg[c])
+    code, _, err, _ = _identify(deg, tmp_path, capsys, robot=model)
+    assert code == 2 and "degrees" in err and "--units deg" in err
+    code, doc, err, _ = _identify(deg, tmp_path, capsys, "--units", "deg", robot=model)
+    assert code == 0, err
+    for k, v in ref.items():
+        assert abs(doc["joints"]["elbow"]["static"][k] - v) <= 1e-6 * abs(v), k

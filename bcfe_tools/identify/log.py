@@ -394,10 +394,18 @@ def read_log(path: str | os.PathLike, robot=None, rate: float | None = None,
         raise LogError(f"{path}: column 't': the median sample interval is {np.median(np.diff(t)):.6g} s and no "
                        f"joint moves enough to check the unit — is t in ms? (t must be in s)")
     warnings = []
+    evidence: list[float | None] = []  # the torque evidence, computed once if a hint needs it
+
+    def torque_evidence():
+        if not evidence:
+            evidence.append(units.torque_evidence(t, sig, robot) if robot is not None else None)
+        return evidence[0]
+
     for n in names:
         units.check_ratio(path, n, ratios.get(n))
         if units_given == "auto":
-            w = units.check_ranges(path, n, sig[n]["q"], sig[n]["dq"], robot, lambda i: _row_text(path, i))
+            w = units.check_ranges(path, n, sig[n]["q"], sig[n]["dq"], robot, lambda i: _row_text(path, i),
+                                   torque_evidence)
             if w:
                 warnings.append(w)
     if units_given == "rad":

@@ -11,8 +11,13 @@ The checks, in the order :func:`bcfe_tools.identify.log.read_log` applies them:
   means ``t`` is in ms, µs or ns (converted, with a note); r ≈ 57 means q̇ in deg/s, r ≈ 1/57
   q in degrees (refused); anything else outside [0.5, 2] is refused naming the ratio.
 - ranges: |q| beyond the joint's range only where the joint has limits (degrees, refused);
-  |q̇| beyond 1.5 × the joint's velocity limit (deg/s, refused). Where neither a position nor
+  |q̇| beyond 1.5 × the joint's velocity limit is a hint of deg/s — a model's limit can be
+  lower than the arm's — refused unless stronger evidence says rad: the logged torques fit
+  the rigid-body model at least 4× better with q, q̇ in rad than in degrees
+  (:func:`torque_evidence`); then rad is kept with a warning. Where neither a position nor
   a velocity limit is known the unit cannot be verified: a warning says so.
+- ``--units rad`` skips the range hints (the user knows); ``--units deg`` converts q, q̇, q̈
+  from degrees first. The derivative ratio is checked either way.
 """
 from __future__ import annotations
 
@@ -121,9 +126,59 @@ def check_ratio(path, joint: str, r: float | None) -> None:
     raise LogError(f"{path}: {what}")
 
 
-def check_ranges(path, joint: str, q: np.ndarray, dq: np.ndarray, robot, row_text) -> str | None:
-    """Refuse positions beyond a limited joint's range and velocities beyond 1.5 × its velocity
-    limit (both look like degrees); returns a warning when neither limit is known."""
+def torque_evidence(t: np.ndarray, sig: dict, robot, max_samples: int = 2000) -> float | None:
+    """How much better the logged torques fit the rigid-body model with q, q̇ read as rad
+    than as degrees [-]: the ratio of the residual sums of squares, degrees over rad, of
+    τ − RNEA(q, q̇, q̈) after a per-joint Coulomb, viscous and offset fit (least squares,
+    at most ``max_samples`` samples, q̈ the derivative of q̇). None when the two readings'
+    model torques differ by less than the torque's own spread (no evidence either way).
+
+    ``sig``: joint → {"q", "dq", "tau"} arrays (T,) of the logged joints."""
+    from bcfe_tools.dynamics import RigidBody
+
+    step = max(t.shape[0] // max_samples, 1)
+    ts = t[::step]
+    if ts.shape[0] < 50:
+        return None
+    names = list(sig)
+    idx = [robot.joint_index(n) for n in names]
+    tau = np.column_stack([sig[n]["tau"][::step] for n in names])
+    rb = RigidBody(robot)
+    costs, models = [], []
+    for scale in (1.0, 1.0 / DEG):
+        q = np.zeros((ts.shape[0], robot.n))
+        dq = np.zeros_like(q)
+        for k, n in zip(idx, names):
+            q[:, k] = sig[n]["q"][::step] * scale
+            dq[:, k] = sig[n]["dq"][::step] * scale
+        ddq = np.gradient(dq, ts, axis=0)
+        model = rb.inverse_dynamics_batch(q, dq, ddq)[:, idx]
+        cost = 0.0
+        for c in range(len(names)):
+            v = dq[:, idx[c]]
+            A = np.column_stack([np.sign(v), v, np.ones_like(v)])
+            r = tau[:, c] - model[:, c]
+            x, *_ = np.linalg.lstsq(A, r, rcond=None)
+            cost += float(np.sum((r - A @ x) ** 2))
+        costs.append(cost)
+        models.append(model)
+    spread = float(np.sum((tau - tau.mean(axis=0)) ** 2))
+    if float(np.sum((models[0] - models[1]) ** 2)) < 0.1 * spread or min(costs) <= 0:
+        return None
+    return costs[1] / max(costs[0], 1e-300)
+
+
+EVIDENCE_RATIO = 4.0  # torque evidence stronger than this factor wins over the velocity-limit hint
+
+
+def check_ranges(path, joint: str, q: np.ndarray, dq: np.ndarray, robot, row_text,
+                 evidence=None) -> str | None:
+    """The unit evidence of a joint's ranges (module docstring): positions beyond a limited
+    joint's range are degrees (refused); velocities beyond 1.5 × its velocity limit are a hint
+    of deg/s, refused unless the torques fit the rigid-body model in rad ``EVIDENCE_RATIO``
+    times better than in degrees (``evidence()``: :func:`torque_evidence`, computed only
+    then); a model's velocity limit can be lower than the arm's. Returns a warning (units
+    not verifiable, or the hint overruled), else None."""
     lim_q, lim_v = np.inf, np.inf
     if robot is not None:
         k = robot.joint_index(joint)
@@ -135,13 +190,22 @@ def check_ranges(path, joint: str, q: np.ndarray, dq: np.ndarray, robot, row_tex
         i = int(np.argmax(np.abs(q)))
         if abs(q[i]) > lim_q + 0.2:
             raise LogError(f"{path}: column 'q_{joint}', {row_text(i)}: {q[i]:.6g} rad is beyond the joint's "
-                           f"range (±{lim_q + 0.2:.3g} rad) — the log looks like it is in degrees; convert to rad")
+                           f"range (±{lim_q + 0.2:.3g} rad) — the log looks like it is in degrees; convert to rad "
+                           f"or pass --units deg")
     if np.isfinite(lim_v):
         i = int(np.argmax(np.abs(dq)))
         if abs(dq[i]) > V_LIMIT_FACTOR * lim_v:
+            ratio = evidence() if evidence is not None else None
+            if ratio is not None and ratio >= EVIDENCE_RATIO:
+                return (f"dq_{joint} reaches {abs(dq[i]):.3g} rad/s, {abs(dq[i]) / lim_v:.2g}× the model's velocity "
+                        f"limit ({lim_v:.3g} rad/s), a hint of deg/s; but the logged torques fit the rigid-body "
+                        f"model {ratio:.3g}× better in rad than in degrees, so rad/s is kept (the model's limit is "
+                        f"lower than the arm's?)")
+            known = ("" if ratio is None else f"; the torques fit the model only {ratio:.2g}× better in rad")
             raise LogError(f"{path}: column 'dq_{joint}', {row_text(i)}: {dq[i]:.6g} rad/s is beyond "
                            f"{V_LIMIT_FACTOR:g}× the joint's velocity limit ({lim_v:.3g} rad/s) — the log looks "
-                           f"like it is in deg/s; convert to rad/s")
+                           f"like it is in deg/s{known}; convert to rad/s, pass --units deg, or --units rad if it "
+                           f"is rad/s (a model's limit lower than the arm's)")
     if not np.isfinite(lim_q) and not np.isfinite(lim_v):
         return (f"joint '{joint}' has neither a position nor a velocity limit in the model: the units of "
                 f"q_{joint}/dq_{joint} could not be verified (the same numbers in degrees would pass; make sure "
