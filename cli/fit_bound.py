@@ -43,6 +43,8 @@ def fit_bound(
                                                  "report the new config's coverage on its samples.")] = None,
 ) -> None:
     """Fit compensation bounds and write bcfe.toml for the controller."""
+    from rich.markup import escape
+
     from bcfe_tools.bounds.pipeline import fit_bounds, parse_weights
 
     res = fit_bounds(folder, model=model, coverage=coverage, margin=margin, confidence=confidence, bins=bins, slack=slack,
@@ -88,6 +90,8 @@ def fit_bound(
             worst = "" if math.isnan(h.worst_bin) else f"{h.worst_bin:.2%}"
             ht.add_row(j, str(h.n), f"{h.coverage:.2%}", worst, rng)
         console.print(ht)
+    for note in res.notes:
+        console.print(f"[yellow]warning:[/] {escape(note)}")
     if res.kept_default:
         console.print(f"[yellow]note:[/] not identified, feed-forward kept from the gains file: {', '.join(res.kept_default)}")
     console.print(f"wrote {res.out / 'bcfe.toml'}", highlight=False, soft_wrap=True)

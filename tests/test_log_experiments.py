@@ -172,3 +172,23 @@ def test_velocity_limit_is_a_hint_the_torques_overrule(one_joint, tmp_path, caps
     assert code == 0, err
     for k, v in ref.items():
         assert abs(doc["joints"]["elbow"]["static"][k] - v) <= 1e-6 * abs(v), k
+
+
+def test_fit_bound_says_when_the_gains_are_generic(tmp_path, capsys):
+    """A robot without a bundled config, identified from a log: fit-bound writes the generic
+    gains of `bcfe init-robot` and says so (console and provenance), with the log's rate."""
+    f = S.one_joint_moves(held=0.0)
+    f = f[[c for c in f.columns if not c.endswith("_shoulder")]]
+    code, _, err, out = _identify(f, tmp_path, capsys, robot=S.TWO_LINK)
+    assert code == 0, err
+    capsys.readouterr()
+    code = run_guarded(app, ["fit-bound", str(out), "--out", str(tmp_path / "fb"), "--no-plots"])
+    cap = capsys.readouterr()
+    text = " ".join((cap.out + cap.err).split())
+    assert code == 0, text
+    assert "generic ones of `bcfe init-robot`" in text and "identified from a log" in text and "1000 Hz" in text
+    assert "--gains" in text
+    import tomllib
+
+    cfg = tomllib.loads((tmp_path / "fb" / "bcfe.toml").read_text())
+    assert "generic" in json.dumps(cfg)

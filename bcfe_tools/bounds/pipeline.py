@@ -60,6 +60,7 @@ class FitBoundResult(NamedTuple):
     out: Path
     files: tuple[str, ...]
     held_out: dict[str, HeldOut] | None = None
+    notes: tuple[str, ...] = ()  # what the user must know about the config written (e.g. generic gains)
 
 
 def parse_weights(text: str) -> tuple[float, ...]:
@@ -94,21 +95,44 @@ def check_options(coverage: float, margin: float, confidence: float, bins: int, 
         need(not bad, "--weights", ",".join(f"{w:g}" for w in weights), f"finite numbers in [0, {MAX_MARGIN:g}]")
 
 
-def _gains_config(robot: str, gains: str | os.PathLike | None) -> ControllerConfig:
+def _gains_config(robot: str, gains: str | os.PathLike | None) -> tuple[ControllerConfig, str]:
+    """(the config the gains and limits come from, where it came from: ``--gains PATH``,
+    ``bundled default`` or ``generic``: `bcfe init-robot`'s gains for a robot without a
+    bundled config)."""
     if gains is not None:
         p = Path(gains)
-        return load_config(p / "bcfe.toml" if p.is_dir() else p)
+        return load_config(p / "bcfe.toml" if p.is_dir() else p), str(gains)
     try:
-        return load_config(default_config_path(Path(robot).stem if robot.endswith((".xml", ".urdf")) else robot))
+        return (load_config(default_config_path(Path(robot).stem if robot.endswith((".xml", ".urdf")) else robot)),
+                "bundled default")
     except ConfigError as exc:
         from bcfe_tools.errors import ModelError
         from bcfe_tools.robots.defaults import config_for
 
         try:  # no bundled config: the generic one of `bcfe init-robot` (docs/robots.md)
-            return load_config(config_for(robot))
+            return load_config(config_for(robot)), "generic"
         except ModelError:
             raise ConfigError(f"{exc}; pass --gains <bcfe.toml> with the gains for this robot "
                               "(`bcfe init-robot MODEL` writes one)") from None
+
+
+def _generic_gains_note(folder: Path, base: ControllerConfig) -> str:
+    """What the user must know when the gains are the generic ones: they are not the robot's
+    controller's, and for a log their rate is not the log's."""
+    import json
+
+    try:
+        doc = json.loads((folder / "identification.json").read_text(encoding="utf-8-sig"))
+    except (OSError, ValueError):
+        doc = {}
+    log = doc.get("log") if isinstance(doc, dict) else None
+    dt = log.get("dt_median") if isinstance(log, dict) else None
+    rate = (f"; the log was sampled at {1.0 / dt:.4g} Hz" if isinstance(dt, int | float) and dt > 0 else "")
+    source = doc.get("source") if isinstance(doc, dict) else None
+    return (f"gains, limits and the control rate are the generic ones of `bcfe init-robot` "
+            f"({base.control_rate_hz:g} Hz, sized from the model's inertia), not this robot's controller"
+            + (f" (identified from a log{rate})" if source == "log" else "")
+            + ": pass --gains with your controller's bcfe.toml before running it on the robot")
 
 
 def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", coverage: float = 0.99,
@@ -139,7 +163,8 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
                        "fit-bound", overwrite)
     ident = read_identification(folder)
     residuals = read_residuals(folder, model)
-    base = _gains_config(ident.robot, gains)
+    base, gains_from = _gains_config(ident.robot, gains)
+    notes = (_generic_gains_note(folder, base),) if gains_from == "generic" else ()
     names = base.joint_names
     for j in residuals:
         if j not in names:
@@ -172,7 +197,8 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
     temperature, t_notes = _temperature_coeffs(ident, residuals)
     kept = tuple(j for j in names if j not in residuals)
     prov = {"source": str(folder.resolve()), "model": model, "identify_seed": -1 if ident.seed is None else ident.seed,
-            "gains_from": str(gains) if gains is not None else "bundled default"}
+            "gains_from": gains_from if gains_from != "generic" else
+            f"generic (bcfe init-robot, {base.control_rate_hz:g} Hz): not this robot's controller"}
     if const is not None:
         prov.update(kind="constant", alpha=float(constant), weights=",".join(f"{w:g}" for w in weights))
     else:
@@ -210,7 +236,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
                            per_bin_label=None if c is None else f"{coverage:.0%} in every bin, ×{margin:g}",
                            v_floor=None if jb.fit is None else jb.fit.v_range[0] / 10)
                 files.append(f"bound_{j}.png")
-    return FitBoundResult(cfg, joints, kept, out, tuple(files), held)
+    return FitBoundResult(cfg, joints, kept, out, tuple(files), held, notes)
 
 
 def _temperature_coeffs(ident, residuals) -> tuple[dict, list[str]]:
