@@ -242,3 +242,23 @@ def one_way_motion(seed: int = 0, duration: float = 30.0, offset: float = -0.5) 
     v = 0.6 + 0.5 * np.sin(2 * np.pi * 0.13 * t) + 0.15 * np.sin(2 * np.pi * 0.41 * t + 1.0)
     v -= 0.55 * np.exp(-(((t % 10.0) - 5.0) / 0.25) ** 2)  # a dip to about -0.1 rad/s every 10 s
     return wheel_frame(t, v, rng, offset=offset)
+
+
+def arm_excitation(robot, duration: float = 120.0, seed: int = 0, f0: float = 0.05, harmonics: int = 6,
+                   dt: float = 1e-3, tau_noise: float = 0.05, dq_noise: float = 1e-3) -> pd.DataFrame:
+    """A long excitation of every joint of ``robot`` (a real arm's identification log): per
+    joint a Fourier series of ``harmonics`` of ``f0`` [Hz] (amplitudes falling as 1/k) over
+    60 % of its half range about the range's middle; τ = RNEA + the static-model truth."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(duration / dt)) * dt
+    w = 2 * np.pi * f0 * np.arange(1, harmonics + 1)
+    k = np.arange(1, harmonics + 1)
+    q = np.zeros((t.size, robot.n))
+    lower = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
+    upper = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
+    for j in range(robot.n):
+        x = np.sin(np.outer(t, w)) @ (rng.normal(0, 1, harmonics) / k) + np.cos(np.outer(t, w)) @ (
+            rng.normal(0, 1, harmonics) / k)
+        x = (x - x.mean()) / np.abs(x - x.mean()).max()
+        q[:, j] = 0.5 * (lower[j] + upper[j]) + 0.3 * (upper[j] - lower[j]) * x
+    return model_frame(robot, t, q, rng, moving=tuple(robot.joint_names), tau_noise=tau_noise, dq_noise=dq_noise)

@@ -42,13 +42,40 @@ def both_directions(v: np.ndarray) -> bool:
     return bool(np.any(v > 0) and np.any(v < 0))
 
 
+LARGE_N = 2000  # data points beyond which the fits use vector expressions and a reduced grid start
+
+
+def _sym(n_points: int):
+    """casadi's symbol type for a fit to ``n_points`` data: SX (scalar graph: fastest to
+    evaluate for plateau points) up to ``LARGE_N``, else MX (vector operations: building the
+    NLP and its derivatives does not grow with the number of samples, trajectory mode)."""
+    return ca.SX if n_points <= LARGE_N else ca.MX
+
+
+def _nnls_reduced(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
+    """nnls(A, b) through A = Q R (tall A): the same minimiser from the (p, p) problem
+    nnls(R, Qᵀb), and the full residual norm √(‖R x − Qᵀb‖² + ‖b‖² − ‖Qᵀb‖²). R from the
+    Cholesky factor of AᵀA (Qᵀb = R⁻ᵀ Aᵀb), or a QR where AᵀA is not positive definite."""
+    try:  # einsum, not BLAS: BLAS threads' start-up dominates a (N, 2–3) product on a busy machine
+        R = np.linalg.cholesky(np.einsum("ni,nj->ij", A, A)).T
+        qb = np.linalg.solve(R.T, np.einsum("ni,n->i", A, b))
+    except np.linalg.LinAlgError:
+        Q, R = np.linalg.qr(A)
+        qb = Q.T @ b
+    coef, rn = nnls(np.ascontiguousarray(R), qb)
+    bb = float(np.einsum("n,n->", b, b))
+    return coef, float(np.sqrt(max(rn ** 2 + bb - float(np.sum(qb * qb)), 0.0)))
+
+
 def _grid_start(v: np.ndarray, f: np.ndarray, scales: np.ndarray, basis, sw=None) -> tuple[float, np.ndarray]:
     """Best (scale, linear coefficients ≥ 0) over a grid by non-negative least squares
-    (rows scaled by ``sw`` = √weights when given)."""
+    (rows scaled by ``sw`` = √weights when given; beyond ``LARGE_N`` rows through the
+    QR-reduced problem, :func:`_nnls_reduced`)."""
     best = (np.inf, scales[0], None)
+    solve = nnls if v.shape[0] <= LARGE_N else _nnls_reduced
     for s in scales:
         A = basis(v, s)
-        coef, rnorm = nnls(A, f) if sw is None else nnls(A * sw[:, None], f * sw)
+        coef, rnorm = solve(A, f) if sw is None else solve(A * sw[:, None], f * sw)
         if rnorm < best[0]:
             best = (rnorm, s, coef)
     return best[1], best[2]
@@ -83,7 +110,7 @@ def fit_static(v: np.ndarray, f: np.ndarray, joint: str = "?", offset: bool | No
     sw = None if weights is None else np.sqrt(np.asarray(weights, float))
     s0, (c0, c1) = _grid_start(v, f_fit, np.geomspace(s_lo, s_hi, 60), basis, sw)
     n_u = 4 if with_b else 3
-    u = ca.SX.sym("u", n_u)  # Fc/fmax, Fv1/fmax, log10(Fv2)[, b/fmax]
+    u = _sym(v.shape[0]).sym("u", n_u)  # Fc/fmax, Fv1/fmax, log10(Fv2)[, b/fmax]
     Fc, Fv1, Fv2 = u[0] * fmax, u[1] * fmax, 10 ** u[2]
     r = MODELS["static"].steady_state(ca.DM(v), (Fc, Fv1, Fv2), sign=ca.DM(sg)) - ca.DM(f_fit)
     u0 = [c0 / fmax, c1 / fmax, np.log10(s0)]
@@ -137,7 +164,7 @@ def fit_lugre_steady(v: np.ndarray, f: np.ndarray, joint: str = "?", no_hump: bo
         return np.column_stack([sg, sg * np.exp(-((vv / s) ** 2)), vv])
 
     vs0, (c0, d0, k0) = _grid_start(v, f, np.geomspace(vs_lo, vs_hi, 60), basis, sw)
-    u = ca.SX.sym("u", 4)  # Fc/fmax, (Fs-Fc)/fmax, log10(vs), sigma2/s2_scale
+    u = _sym(v.shape[0]).sym("u", 4)  # Fc/fmax, (Fs-Fc)/fmax, log10(vs), sigma2/s2_scale
     Fc, dF, vs, s2 = u[0] * fmax, u[1] * fmax, 10 ** u[2], u[3] * s2_scale
     # σ0, σ1 do not enter the steady state (placeholders 1, 0)
     r = MODELS["lugre"].steady_state(ca.DM(v), (Fc, Fc + dF, vs, 1.0, 0.0, s2), sign=ca.DM(np.sign(v))) - ca.DM(f)
@@ -171,7 +198,7 @@ def _rms(res: np.ndarray, sw: np.ndarray | None) -> float:
 def _fit_lugre_flat(v, f, joint, fmax, s2_scale, vs_fixed, sw=None) -> FitResult:
     """LuGre's steady state with Fs = Fc: f = sign(v) Fc + σ2 v, bounded linear least squares
     (rows scaled by ``sw`` = √weights when given)."""
-    u = ca.SX.sym("u", 2)
+    u = _sym(v.shape[0]).sym("u", 2)
     r = ca.DM(np.sign(v)) * u[0] * fmax + ca.DM(v) * u[1] * s2_scale - ca.DM(f)
     A = np.column_stack([np.sign(v), v])
     if sw is not None:

@@ -75,7 +75,7 @@ class Identification:
 
     method: the method used; method_reason: why (auto mode's evidence, or the user's
     --method); still: logged joints that do not move (not identified; their logged state
-    is in the rigid-body model of the others)."""
+    is in the rigid-body model of the others), when no joints were chosen."""
 
     robot: str
     joints: dict[str, JointIdentification]
@@ -211,6 +211,7 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
                                f"{MIN_TRAVEL:g} rad and {MIN_MOVING_S:g} s are needed): its friction cannot be "
                                f"identified (its logged position is used in the model of the other joints)")
     fit = [n for n in robot.joint_names if n in log.joints and n not in still and (joints is None or n in joints)]
+    still = still if joints is None else ()  # with --joints, the others were not asked for
     if not fit:
         raise FitError(f"{where}no joint moves in the log ("
                        + "; ".join(f"{n}: {moves[n][1]}" for n in log.joint_names)

@@ -192,7 +192,8 @@ class ConsistentFit:
 
 
 def consistent_parameters(phi0: np.ndarray, G: np.ndarray, beta: np.ndarray, H: np.ndarray, wsum: float,
-                          n: int, scale: np.ndarray | None = None, rho: float = PRIOR_RHO) -> ConsistentFit:
+                          n: int, scale: np.ndarray | None = None, rho: float = PRIOR_RHO,
+                          start: np.ndarray | None = None) -> ConsistentFit:
     """The physically consistent standard parameters whose base parameters fit the data best,
     regularised toward the prior ``phi0`` (the model's, e.g. the URDF's):
 
@@ -206,7 +207,9 @@ def consistent_parameters(phi0: np.ndarray, G: np.ndarray, beta: np.ndarray, H: 
     triangle inequalities) and armatures a_i = θ_a,i² ≥ 0. The prior term picks, among the
     parameters the data cannot tell apart, those nearest the prior (ρ = :data:`PRIOR_RHO`:
     a 100 % change of every parameter weighs like a 0.01 N m RMS residual). casadi + IPOPT,
-    started from the prior."""
+    started from the prior or from ``start`` (e.g. the unconstrained least-squares
+    solution's completion, its pseudo-inertias made positive definite), whichever has the
+    lower cost."""
     import casadi as ca
 
     from bcfe_tools.identify.nlp import IPOPT_OPTS
@@ -220,9 +223,18 @@ def consistent_parameters(phi0: np.ndarray, G: np.ndarray, beta: np.ndarray, H: 
     d = ca.mtimes(ca.DM(G), phi) - ca.DM(beta)
     data = ca.mtimes([d.T, ca.DM(H), d]) / wsum
     prior = rho ** 2 * ca.sumsqr((phi - ca.DM(phi0)) / ca.DM(s)) / phi0.size
-    th0 = np.concatenate([_log_cholesky_start(phi0[10 * i: 10 * i + 10]) for i in range(n)]
-                         + [np.sqrt(np.maximum(phi0[10 * n:], 0.0))])
-    solver = ca.nlpsol("consistent", "ipopt", {"x": th, "f": data + prior}, dict(IPOPT_OPTS, **{"ipopt.max_iter": CONSISTENCY_MAX_ITER}))
+    def theta_of(p):
+        return np.concatenate([_log_cholesky_start(p[10 * i: 10 * i + 10]) for i in range(n)]
+                              + [np.sqrt(np.maximum(p[10 * n:], 0.0))])
+
+    th0 = theta_of(phi0)
+    if start is not None:
+        cost = ca.Function("cost", [th], [data + prior])
+        th_s = theta_of(start)
+        if float(cost(th_s)) < float(cost(th0)):
+            th0 = th_s
+    solver = ca.nlpsol("consistent", "ipopt", {"x": th, "f": data + prior},
+                       dict(IPOPT_OPTS, **{"ipopt.max_iter": CONSISTENCY_MAX_ITER}))
     sol = solver(x0=th0)
     status = solver.stats()["return_status"]
     f = ca.Function("f", [th], [phi, data, prior])

@@ -303,7 +303,7 @@ def _load_start(v: np.ndarray, r: np.ndarray, lc: np.ndarray, w: np.ndarray) -> 
 
 
 def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=None, asymmetric: bool = False,
-                        consistent: bool = True, load_coulomb: bool = False, joints=None):
+                        consistent: bool = True, load_coulomb: bool = False, joints=None, warm_start: bool = True):
     """Identify friction of the logged joints and the base inertial parameters from ``log``.
 
     Args:
@@ -313,6 +313,8 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
         pose: [rad] of model joints the log does not hold.
         joints: the joints whose torque rows and friction are fitted (default: every
             logged joint).
+        warm_start: start the consistency solve (stage 5) from the unconstrained least-squares
+            solution where it costs less than the prior (False: from the prior).
         model: a pinocchio model to use as the prior instead of the robot's (e.g. a model
             with wrong inertias, to measure what the identification corrects).
         asymmetric: also fit the per-direction static model to each joint's friction
@@ -427,7 +429,8 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
                                                / max(np.sum(w[i::m]), 1e-300))) for i, nm in enumerate(names)}
         rms_free = wrms(beta, friction_fits(beta))
         H = (YB * w[:, None]).T @ YB
-        cons = reg.consistent_parameters(phi0, G, beta, H, float(np.sum(w)), n, pscale)
+        cons = reg.consistent_parameters(phi0, G, beta, H, float(np.sum(w)), n, pscale,
+                                         start=phi_free if warm_start else None)
         beta = cons.beta
         fr = friction_fits(beta)
     # standard errors of everything from the joint Jacobian
