@@ -1,4 +1,4 @@
-"""Seeded synthetic logs with the properties of real robots' logs (issue 10), on the 1-DoF
+"""Seeded synthetic logs with the properties of real robots' logs, on the 1-DoF
 test models: ``wheel.xml`` (continuous joint, no gravity torque, inertia 0.06 kg m²) and
 ``pendulum.xml`` (limited joint, gravity).
 

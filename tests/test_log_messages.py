@@ -1,4 +1,4 @@
-"""Cosmetic items of issue 9: a bad log value or column is reported as it is in the file."""
+"""Log messages: a bad log value or column is reported as it is in the file."""
 from __future__ import annotations
 
 from pathlib import Path
