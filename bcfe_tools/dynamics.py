@@ -11,15 +11,7 @@ import numpy as np
 import pinocchio as pin
 
 from bcfe_tools.robot import Robot
-
-
-def frame_id(model, name: str) -> int:
-    """pinocchio frame id of link or site ``name``: its BODY (or OP_FRAME) frame where a joint
-    has the same name (the Z1's ``gripperStator`` is a fixed joint and a link)."""
-    for kind in (pin.FrameType.BODY, pin.FrameType.OP_FRAME):
-        if model.existFrame(name, kind):
-            return model.getFrameId(name, kind)
-    return model.getFrameId(name)
+from bcfe_tools.robots.frames import frame_id  # noqa: F401 - re-exported: the look-up callers use
 
 
 class RigidBody:

@@ -34,7 +34,7 @@ def main() -> None:
     from bcfe_tools.config.profile import load_profile
     from bcfe_tools.paths import data_dir
     from bcfe_tools.robot import load_robot
-    from bcfe_tools.robots.defaults import config_doc, profile_doc
+    from bcfe_tools.arm_defaults import config_doc, profile_doc
     from bcfe_tools.scenarios.registry import build_scenario
     from bcfe_tools.scenarios.report import run_metrics
     from bcfe_tools.scenarios.simulate import simulate

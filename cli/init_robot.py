@@ -35,7 +35,7 @@ def init_robot(
     from bcfe_tools.errors import RunError
     from bcfe_tools.paths import bundled_robots
     from bcfe_tools.robot import load_robot
-    from bcfe_tools.robots.defaults import write_robot_files
+    from bcfe_tools.arm_defaults import write_robot_files
 
     import math
 

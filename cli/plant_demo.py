@@ -32,7 +32,7 @@ def plant_demo(
     if plot is not None:
         plot = check_file_output(plot, overwrite)  # before the simulation, not after it
     rob = load_robot(robot)
-    from bcfe_tools.robots.defaults import profile_for
+    from bcfe_tools.arm_defaults import profile_for
 
     prof = load_profile(profile_for(robot, profile))
     run = run_demo(rob, prof, seconds=seconds, seed=seed, ideal=ideal, push_force=push)

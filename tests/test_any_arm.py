@@ -25,7 +25,7 @@ def test_init_robot_writes_loadable_files_with_model_gains(tmp_path, name):
     NRIC loop passes the sampled-loop check with margin (≤ generic_ratio(4 kHz) = 0.2 at the
     lightest of 64 poses and at the scenario start), Kp² > 2 KI, and the bundled copies are
     these files."""
-    from bcfe_tools.robots.defaults import generic_ratio
+    from bcfe_tools.arm_defaults import generic_ratio
 
     RATIO = generic_ratio(4000.0)
     assert RATIO == pytest.approx(0.2)
@@ -63,7 +63,7 @@ def test_init_robot_gains_for_a_rate_come_from_control_checks(tmp_path, rate):
 
     from bcfe_tools.control import BoundedNric
     from bcfe_tools.control.checks import default_nric_gains, gains_for_rate
-    from bcfe_tools.robots.defaults import effective_inertia, generic_ratio
+    from bcfe_tools.arm_defaults import effective_inertia, generic_ratio
 
     RATIO = generic_ratio(rate)
     assert RATIO == pytest.approx({1000.0: 0.5, 4000.0: 0.2}[rate])
@@ -92,7 +92,7 @@ def test_generic_bandwidth_is_the_indy7_vendor_gains_geometric_mean():
     real robot's 4 kHz gains), as a sampling ratio at 4 kHz to the one digit it is written with."""
     from bcfe_tools.config import default_config
     from bcfe_tools.control.checks import smallest_effective_inertia
-    from bcfe_tools.robots.defaults import BANDWIDTH
+    from bcfe_tools.arm_defaults import BANDWIDTH
 
     RATIO = BANDWIDTH / 4000.0
 
@@ -167,7 +167,7 @@ def test_speeds_4_on_the_ur5_never_fits_plateaus_beyond_the_limit(tmp_path):
 def test_plant_demo_starts_a_7_joint_arm_inside_its_limits():
     """Failure 5: the Panda's demo sine stays 0.1 rad inside every joint range."""
     from bcfe_tools.plant.demo import run_demo
-    from bcfe_tools.robots.defaults import profile_for
+    from bcfe_tools.arm_defaults import profile_for
 
     robot = load_robot("panda")
     run = run_demo(robot, load_profile(profile_for("panda", None)), seconds=0.2)
@@ -313,7 +313,7 @@ def test_collada_arms_end_to_end(tmp_path, arm):
 
 def test_constant_bound_weights_are_sized_to_the_arm():
     """Failure 4: --weights defaults to one value per joint of the arm (the paper's on the Indy7)."""
-    from bcfe_tools.robots.defaults import default_weights
+    from bcfe_tools.arm_defaults import default_weights
 
     assert default_weights(load_robot("indy7")) == (1.0, 1.0, 1.0, 0.5, 0.5, 0.5)
     assert default_weights(load_robot("ur5")) == (1.0, 1.0, 1.0, 0.5, 0.5, 0.5)

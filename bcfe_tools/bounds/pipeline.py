@@ -113,7 +113,7 @@ def _gains_config(robot: str, gains: str | os.PathLike | None) -> tuple[Controll
                 "bundled default")
     except ConfigError as exc:
         from bcfe_tools.errors import ModelError
-        from bcfe_tools.robots.defaults import config_for
+        from bcfe_tools.arm_defaults import config_for
 
         try:  # no bundled config: the generic one of `bcfe init-robot` (docs/robots.md)
             return load_config(config_for(robot)), "generic"
@@ -154,7 +154,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         model: feed-forward model whose residuals are bounded: static | lugre | asymmetric.
         coverage, margin, confidence, bins, slack: see :func:`~bcfe_tools.bounds.fit.fit_velocity_bound`.
         constant: α of the paper's constant bound α·w instead of the fit; weights: w (None:
-            sized to the arm, :func:`bcfe_tools.robots.defaults.default_weights`).
+            sized to the arm, :func:`bcfe_tools.arm_defaults.default_weights`).
         gains: bcfe.toml to take gains and limits from (default data/configs/<robot>_default.toml).
         out: output folder (default ``runs/<stamp>/fit-bound`` beside ``folder``).
         holdout: another identify folder; the coverage of the new config on its samples is
@@ -178,7 +178,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
                            f"({', '.join(names)})")
     if weights is None and constant is not None:
         from bcfe_tools.robot import load_robot
-        from bcfe_tools.robots.defaults import default_weights
+        from bcfe_tools.arm_defaults import default_weights
 
         weights = default_weights(load_robot(base.robot))
     const = paper_constant_bounds(constant, weights, names) if constant is not None else None

@@ -245,7 +245,7 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
         from bcfe_tools.identify.sweep import run_sweeps
         from bcfe_tools.plant import load_profile
 
-        from bcfe_tools.robots.defaults import profile_for
+        from bcfe_tools.arm_defaults import profile_for
 
         plant = profile_for(robot, plant)
         profile = load_profile(plant)

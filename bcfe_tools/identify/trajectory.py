@@ -326,7 +326,7 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
 
     Returns (joints: name → JointIdentification, report: :class:`InertialReport`).
     """
-    from bcfe_tools.identify.pipeline import JointIdentification
+    from bcfe_tools.identify.results import JointIdentification
 
     model = robot.pinocchio_model() if model is None else model
     n = robot.n

@@ -53,7 +53,7 @@ def choose_tcp(pmodel, site_names: tuple[str, ...], path: Path, requested: str |
     usable = set(candidates) | (set(site_names) & {f.name for f in pmodel.frames})
     if requested is not None:
         if requested not in usable:
-            from bcfe_tools.dynamics import frame_id
+            from bcfe_tools.robots.frames import frame_id
 
             tail = [n for n in candidates if pmodel.frames[frame_id(pmodel, n)].parentJoint == pmodel.njoints - 1]
             raise ModelError(f"{path}: --tcp '{requested}' is no link or site of the model (links after the last "

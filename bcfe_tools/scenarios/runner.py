@@ -363,7 +363,7 @@ def prepare(runs: list[RunSpec], config=None, out=None, profile: str | None = No
     check_robustness(seeds, float(payload_kg), float(friction_scale), float(model_error))
     cfg, cfg_path = resolve_config(config, root)
     if profile is None:  # the robot's bundled profile, else the generic one (docs/robots.md)
-        from bcfe_tools.robots.defaults import profile_for
+        from bcfe_tools.arm_defaults import profile_for
 
         profile = profile_for(cfg.robot, None)
     ctx = RunContext(robot=cfg.robot, config_path=None if cfg_path is None else str(cfg_path.resolve()),

@@ -34,7 +34,7 @@ def arm_bound(bound, robot: Robot):
     largest effort limit, else 0.5 (the paper's 1,1,1,.5,.5,.5 on the Indy7). Other bounds
     and explicit weights pass unchanged."""
     from bcfe_tools.control.bound import ConstantBound
-    from bcfe_tools.robots.defaults import default_weights
+    from bcfe_tools.arm_defaults import default_weights
     from bcfe_tools.scenarios.rectangle import force_scale
 
     if not isinstance(bound, ConstantBound) or bound.weights is not None:

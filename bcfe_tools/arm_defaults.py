@@ -163,14 +163,14 @@ PROFILE_HEADER = """Plant profile of a generic geared cobot for {name}, written 
 {path}. Ground truth of the SIMULATED robot: only bcfe_tools.plant reads it.
 Friction scaled from each joint's effort limit (Fc = 4 %, Fs = 1.3 Fc, vs = 0.03 rad/s,
 sigma2 = 0.25 effort / velocity limit, sigma0 = Fs / 0.3 mrad, sigma1 critical);
-encoder_counts {counts} per motor revolution ({gear}). Rules: bcfe_tools/robots/defaults.py;
+encoder_counts {counts} per motor revolution ({gear}). Rules: bcfe_tools/arm_defaults.py;
 every key: docs/plant.md."""
 
 CONFIG_HEADER = """Default controller config for {name}, written by `bcfe init-robot` from {path}.
 NRIC K, gamma from the lightest effective inertia so that dt (K + 1/gamma^2) / m_eff = {ratio}
 at {rate:g} Hz; Kp = Kc/(10 m_eff) clipped to [1, 25], KI = Kp/4; joint space w = 7 rad/s,
 zeta 0.7; task space K_d = 400, B_d = 40 (M_d = 1). No friction feed-forward (identify +
-fit-bound fill it); bound 0.06 x effort limit. Rules: bcfe_tools/robots/defaults.py."""
+fit-bound fill it); bound 0.06 x effort limit. Rules: bcfe_tools/arm_defaults.py."""
 
 
 def write_robot_files(robot, out: Path, robot_ref: str | None = None,
