@@ -1,8 +1,18 @@
 """Where bundled data lives once installed (robot models, plant profiles, default configs)."""
 from __future__ import annotations
 
+import re
 from importlib import resources
 from pathlib import Path
+
+_PLAIN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,99}")
+
+
+def is_plain_name(name: str) -> bool:
+    """True for a name of bundled data (``indy7``, ``indy7_default``): letters, digits, ``_``,
+    ``.``, ``-``, no path separator, not starting with a dot. Names are names; paths are paths:
+    a name never resolves outside the data folder."""
+    return isinstance(name, str) and _PLAIN_NAME.fullmatch(name) is not None and ".." not in name
 
 
 def data_dir() -> Path:
@@ -19,6 +29,8 @@ def robot_file(name: str) -> Path:
     from bcfe_tools.robots.catalog import external_robot_file
 
     local = data_dir() / "robots" / name / f"{name}.xml"
+    if not is_plain_name(name):
+        return data_dir() / "robots" / "<not a name>" / "missing.xml"
     if local.is_file():
         return local
     return external_robot_file(name) or local
@@ -34,5 +46,8 @@ def bundled_robots() -> list[str]:
 
 
 def plant_profile_file(name: str) -> Path:
-    """Path of a bundled plant profile, e.g. ``plant_profile_file("indy7_default")``."""
+    """Path of a bundled plant profile, e.g. ``plant_profile_file("indy7_default")`` (a path
+    that does not exist for a ``name`` that is not a plain name)."""
+    if not is_plain_name(name):
+        return data_dir() / "plants" / "<not a name>.toml"
     return data_dir() / "plants" / f"{name}.toml"

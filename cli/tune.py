@@ -52,6 +52,8 @@ def tune(
                                              "candidate runs every combination at every seed.")] = "0",
     cache: Annotated[bool, typer.Option(help="Reuse finished runs from the run cache (and store new ones).")] = True,
     cache_dir: Annotated[Path | None, typer.Option(help="Run cache folder (default: runs/cache/tune).")] = None,
+    overwrite: Annotated[bool, typer.Option(help="Replace --out when it holds a previous `bcfe tune` output (never "
+                                            "a folder bcfe did not write).")] = False,
     all_rows: Annotated[bool, typer.Option("--all", help="Print every candidate, not only the front and the marked "
                                            "points.")] = False,
 ) -> None:
@@ -78,7 +80,7 @@ def tune(
 
         study = run_study(folder, out, settings, workers=workers, engine=engine, address=address,
                           max_force=max_force, max_tracking=None if max_tracking_error is None else max_tracking_error / 1e3,
-                          cache=(cache_dir if cache_dir is not None else True) if cache else None, on_progress=progress)
+                          cache=(cache_dir if cache_dir is not None else True) if cache else None, on_progress=progress, overwrite=overwrite)
     t = study.table
     table = Table(title=f"bcfe tune: {len(t)} candidates, {int(t.on_front.sum())} on the front "
                   f"({study.n_runs} runs, {study.n_cached} from the cache)", title_justify="left", box=box.SIMPLE_HEAD)
@@ -89,6 +91,8 @@ def tune(
         table.add_row(*map(escape, row_cells(r)))
     console.print(table)
     chosen = t.iloc[study.choice.index]
+    for note in study.notes:
+        console.print(f"note: {escape(note)}", highlight=False, soft_wrap=True)
     console.print(f"note: {seeds_note(study)}", highlight=False)
     console.print(f"constant α·w stops binding in Exp1 above α = {study.alpha_free:.1f} N m (unbounded NRIC's "
                   "largest |τ_a,i|/w_i)", highlight=False)

@@ -28,7 +28,7 @@ from bcfe_tools.bounds.report import BinCoverage, bin_coverage, plot_joint
 from bcfe_tools.bounds.residuals import read_identification, read_residuals
 from bcfe_tools.config import BoundTable, ControllerConfig
 from bcfe_tools.errors import ConfigError, RunError
-from bcfe_tools.runs import check_output, default_out, latest_stage, staged_output
+from bcfe_tools.runs import changed_inputs, check_output, default_out, latest_stage, staged_output
 
 METHOD = "order statistics (binomial), n_eff = n / tau_int (Sokal window), per log-spaced |dq| bin"
 
@@ -137,6 +137,13 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         raise RunError(f"{folder}: identification folder not found (expected the output folder of `bcfe identify`)")
     out = check_output(default_out("fit-bound", after=folder, overwrite=overwrite) if out is None else out,
                        "fit-bound", overwrite)
+    changed = changed_inputs(folder, ("identification.json", "residuals.parquet"))
+    if changed:
+        raise RunError(f"{folder}: {' and '.join(changed)} changed since `bcfe identify` wrote {'them' if len(changed) > 1 else 'it'} "
+                       "(sha256 in its marker differs); the bound and the feed-forward must come from the same "
+                       "identification: run `bcfe identify` again")
+    if holdout is not None:
+        _check_holdout(folder, Path(holdout))
     ident = read_identification(folder)
     residuals = read_residuals(folder, model)
     base = _gains_config(ident.robot, gains)
@@ -211,6 +218,18 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
                            v_floor=None if jb.fit is None else jb.fit.v_range[0] / 10)
                 files.append(f"bound_{j}.png")
     return FitBoundResult(cfg, joints, kept, out, tuple(files), held)
+
+
+def _check_holdout(folder: Path, holdout: Path) -> None:
+    """RunError when the held-out folder is the identification itself (the same folder, or
+    the same residuals file): its coverage would be in-sample, not held-out."""
+    mine, theirs = folder / "residuals.parquet", holdout / "residuals.parquet"
+    same = holdout.resolve() == folder.resolve()
+    if not same and mine.is_file() and theirs.is_file() and mine.stat().st_size == theirs.stat().st_size:
+        same = mine.read_bytes() == theirs.read_bytes()
+    if same:
+        raise RunError(f"--holdout {holdout}: holds the same residuals as the identification {folder}; its coverage "
+                       "would be in-sample, not held-out: give another `bcfe identify` folder")
 
 
 def _temperature_coeffs(ident, residuals) -> tuple[dict, list[str]]:

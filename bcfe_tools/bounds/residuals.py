@@ -8,7 +8,6 @@
 """
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import NamedTuple
@@ -18,6 +17,7 @@ import numpy as np
 from bcfe_tools.errors import RunError
 from bcfe_tools.friction import MODELS as FRICTION_MODELS
 from bcfe_tools.friction import LugreParams, StaticParams
+from bcfe_tools.reading import load_json
 
 MODELS = ("static", "lugre", "asymmetric")  # the models `bcfe identify` fits (asymmetric: with --asymmetric)
 COLUMNS = ("joint", "t", "dq", "friction", "plateau")  # + model_<model>
@@ -74,10 +74,7 @@ def read_identification(folder: str | os.PathLike) -> Identification:
     path = Path(folder) / "identification.json"
     if not path.is_file():
         raise RunError(f"{path}: not found (expected the output of `bcfe identify` in {folder})")
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise RunError(f"{path}: not valid JSON: {exc}") from None
+    doc = load_json(path, RunError, "the identification.json of `bcfe identify`")
     if not isinstance(doc, dict) or not isinstance(doc.get("joints"), dict) or not isinstance(doc.get("robot"), str):
         raise RunError(f"{path}: expected an object with 'robot' (string) and 'joints' (object)")
     params, temps = {}, {}

@@ -54,6 +54,8 @@ def write_identify_folder(folder: str | Path, seed: int = 0, joints: tuple[str, 
     residuals around a pure Coulomb model of 10 N m (static Fc = 10, Fv1 = 0)."""
     import pandas as pd
 
+    from bcfe_tools.runs import write_marker
+
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     frames, jd = [], {}
@@ -67,4 +69,5 @@ def write_identify_folder(folder: str | Path, seed: int = 0, joints: tuple[str, 
                  "lugre": {"Fc": 10.0, "Fs": 12.0, "vs": 0.01, "sigma0": 1e4, "sigma1": 100.0, "sigma2": 1.0}}
     pd.concat(frames, ignore_index=True).to_parquet(folder / "residuals.parquet")
     (folder / "identification.json").write_text(json.dumps({"robot": robot, "seed": seed, "source": "sim", "joints": jd}))
+    write_marker(folder, "identify", hashes=False)  # tests edit these files to probe other checks
     return folder

@@ -10,14 +10,14 @@ expected. The robot's joint names are read from its model file without building 
 from __future__ import annotations
 
 import os
-import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 
 from bcfe_tools.config._validation import source
 from bcfe_tools.config.controller import NO_FEEDFORWARD, ConfigFile, ControllerConfig
 from bcfe_tools.errors import ConfigError
-from bcfe_tools.paths import data_dir
+from bcfe_tools.paths import data_dir, is_plain_name
+from bcfe_tools.reading import load_toml
 
 
 def config_from_dict(raw: Mapping, source_name: str | os.PathLike | None = None,
@@ -72,12 +72,7 @@ def load_config(path: str | os.PathLike) -> ControllerConfig:
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: controller config not found (expected a bcfe.toml file)")
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise ConfigError(f"{path}: not a UTF-8 text file (expected TOML)") from None
+    raw = load_toml(path, ConfigError, "a bcfe.toml controller config")
     return config_from_dict(raw, source_name=path, base_dir=path.parent)
 
 
@@ -96,9 +91,10 @@ def save_config(cfg: ControllerConfig, path: str | os.PathLike, header: str | No
 
 
 def default_config_path(robot: str = "indy7") -> Path:
-    """``data/configs/<robot>_default.toml``; ConfigError listing the bundled ones otherwise."""
+    """``data/configs/<robot>_default.toml``; ConfigError listing the bundled ones otherwise
+    (also for a ``robot`` that is not a plain name: a name never reaches outside data/)."""
     path = data_dir() / "configs" / f"{robot}_default.toml"
-    if not path.is_file():
+    if not is_plain_name(robot) or not path.is_file():
         have = sorted(p.stem.removesuffix("_default") for p in (data_dir() / "configs").glob("*_default.toml"))
         raise ConfigError(f"{path}: no bundled default config for robot '{robot}' (bundled: {', '.join(have)})")
     return path

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from pathlib import Path
 from typing import Annotated, ClassVar, Literal
 
@@ -18,6 +17,7 @@ from pydantic import Field, PrivateAttr, field_validator, model_validator
 from bcfe_tools.config._validation import Boolean, FileModel, Integer, Number, String, fail, source
 from bcfe_tools.errors import ProfileError
 from bcfe_tools.paths import data_dir, plant_profile_file
+from bcfe_tools.reading import load_toml
 
 SCHEMA_VERSION = 1
 # Sane ranges of the numeric keys (docs/plant.md): wide enough for any real geared arm,
@@ -234,13 +234,7 @@ def load_profile(name_or_path: str | os.PathLike) -> Profile:
                 f"{path}: plant profile not found (give a bundled name: "
                 f"{', '.join(bundled_profiles())}, or a path to a .toml file)"
             )
-    try:
-        with open(path, "rb") as fh:
-            doc = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise ProfileError(f"{path}: not valid TOML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ProfileError(f"{path}: cannot read the plant profile: {exc}") from None
+    doc = load_toml(path, ProfileError, "a plant profile (TOML)")
     with source(str(path)):
         prof = Profile.model_validate(doc)
     prof._source = str(path)

@@ -56,24 +56,79 @@ def run_key(task: RunTask) -> str:
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
 
 
+#: What a cached result of each scenario holds (:func:`~bcfe_tools.studies.adapter.run_scenario`):
+#: key -> "number" (a number or null: undefined), "count" (an integer ≥ 0), "flag" (a boolean),
+#: "numbers" (an array of numbers), "texts" (an array of strings).
+RESULT_KEYS = {
+    "exp1": {"tracking_rms_m": "number"},
+    "exp2": {"peak_plate_force_n": "number", "free_rms_m": "number", "push_force_10mm_n": "number",
+             "push_force_10mm_censored": "flag"},
+}
+_COMMON_KEYS = {"fault_ticks": "count", "peak_abs_tau_a_n_m": "numbers", "warnings": "texts"}
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool)
+
+
+_KINDS = {"number": lambda x: x is None or _is_number(x),
+          "count": lambda x: isinstance(x, int) and not isinstance(x, bool) and x >= 0,
+          "flag": lambda x: isinstance(x, bool),
+          "numbers": lambda x: isinstance(x, list) and len(x) > 0 and all(_is_number(v) for v in x),
+          "texts": lambda x: isinstance(x, list) and all(isinstance(v, str) for v in x)}
+
+
+def result_problem(doc, scenario: str) -> str | None:
+    """Why ``doc`` is not a cached result of ``scenario`` (the first wrong key), or None."""
+    if not isinstance(doc, dict):
+        return "not a JSON object"
+    for key, kind in {**RESULT_KEYS.get(scenario, {}), **_COMMON_KEYS}.items():
+        if key not in doc:
+            return f"key '{key}' missing"
+        if not _KINDS[kind](doc[key]):
+            return f"key '{key}' is not {'an integer ≥ 0' if kind == 'count' else 'a ' + kind.rstrip('s')}"
+    return None
+
+
 class RunCache:
-    """A folder of finished runs; ``None`` root disables caching (every get misses)."""
+    """A folder of finished runs; ``None`` root disables caching (every get misses).
+
+    An entry that cannot be read, is not JSON within :mod:`bcfe_tools.reading`'s bounds, or
+    is not of a result's shape (:func:`result_problem`) is discarded — deleted, named in
+    :attr:`notes` — and its run is computed again."""
 
     def __init__(self, root: str | os.PathLike | None):
         self.root = None if root is None else Path(root)
+        self.notes: list[str] = []
 
     def _path(self, key: str) -> Path:
         return self.root / key[:2] / f"{key}.json"
 
-    def get(self, key: str) -> dict | None:
-        """The stored result of ``key``, or None (missing, or unreadable: then it is rerun)."""
+    def get(self, key: str, scenario: str | None = None) -> dict | None:
+        """The stored result of ``key`` (checked as a result of ``scenario`` when given), or
+        None: missing, or discarded (then it is rerun)."""
+        from bcfe_tools.errors import RunError
+        from bcfe_tools.reading import load_json
+
         if self.root is None:
             return None
         p = self._path(key)
-        try:
-            return json.loads(p.read_text())
-        except (OSError, ValueError):
+        if not p.exists():
             return None
+        try:
+            doc = load_json(p, RunError, "a tune cache entry", max_bytes=1024 * 1024, max_depth=4)
+            problem = result_problem(doc, scenario) if scenario is not None else None
+        except RunError as exc:
+            problem, doc = str(exc).removeprefix(f"{p}: "), None
+        if problem is None:
+            return doc
+        try:
+            p.unlink()
+            self.notes.append(f"{p}: discarded a corrupt cache entry ({problem}); its run is computed again")
+        except OSError as exc:
+            self.notes.append(f"{p}: corrupt cache entry ({problem}) not deleted ({exc.strerror}); its run is "
+                              "computed again")
+        return None
 
     def put(self, key: str, result: dict) -> None:
         """Store ``result`` atomically (temporary file, then rename)."""

@@ -19,7 +19,7 @@ import numpy as np
 
 from bcfe_tools.config.controller import PAPER_WEIGHTS
 from bcfe_tools.errors import RunError
-from bcfe_tools.runs import default_out, latest_stage, runs_root, staged_output
+from bcfe_tools.runs import check_folder, check_output, default_out, latest_stage, runs_root, staged_output
 from bcfe_tools.studies import candidates as cand
 from bcfe_tools.studies import refine
 from bcfe_tools.studies.adapter import NOMINAL, RunTask, StudyScenarios, Variation, config_hash, run_scenario
@@ -30,6 +30,7 @@ from bcfe_tools.studies.pareto import Choice, choose, dominated_by, front_mask
 
 STUDY_SCENARIOS = ("exp1", "exp2")  # the registry scenarios the objectives come from
 FAMILIES = ("alpha", "fitted", "scaled")
+MAX_SEEDS = 100  # as `bcfe run --seeds`
 
 Progress = Callable[[int, int, int], None]  # (finished, total, of which from the cache)
 
@@ -53,8 +54,8 @@ class StudySettings:
     variations: tuple[Variation, ...] = (NOMINAL,)
 
     def check(self) -> None:
-        if self.seeds < 1:
-            raise RunError(f"--seeds must be >= 1, got {self.seeds}")
+        if not 1 <= self.seeds <= MAX_SEEDS:
+            raise RunError(f"--seeds must be in 1 … {MAX_SEEDS} (as `bcfe run --seeds`), got {self.seeds}")
         if self.n_alpha < 2:
             raise RunError(f"--n-alpha must be >= 2, got {self.n_alpha}")
         if self.refine < 0:
@@ -81,6 +82,7 @@ class Study:
     alpha_free: float
     settings: StudySettings
     source: Path
+    notes: tuple[str, ...] = ()  # e.g. cache entries discarded as corrupt
 
 
 class _Runner:
@@ -100,7 +102,7 @@ class _Runner:
         keys = [run_key(t) for t, _ in tasks]
         todo = []
         for (t, v), k in zip(tasks, keys):
-            hit = self.cache.get(k)
+            hit = self.cache.get(k, t.scenario)
             if hit is None:
                 todo.append((t, v, k))
             else:
@@ -250,11 +252,13 @@ def _annotate(table) -> None:
 def run_study(fit_bound=None, out=None, settings: StudySettings | None = None, workers: int = 1,
               engine: str = "local", address: str | None = None, max_force: float | None = None,
               max_tracking: float | None = None, cache: str | os.PathLike | None | bool = True,
-              on_progress: Progress | None = None) -> Study:
+              on_progress: Progress | None = None, overwrite: bool = False) -> Study:
     """Run the study on the fit-bound folder ``fit_bound`` (default: the newest) and write its outputs.
 
     max_force [N], max_tracking [m]: the requirement (neither: the knee). cache: True for
-    ``<runs>/cache/tune``, a folder, or False/None for none.
+    ``<runs>/cache/tune``, a folder, or False/None for none. overwrite: replace ``out`` when
+    it holds a previous tune output (:func:`~bcfe_tools.runs.check_output`; else RunError).
+    The output folder and the cache folder are checked before any run.
     """
     import pandas as pd
 
@@ -272,11 +276,16 @@ def run_study(fit_bound=None, out=None, settings: StudySettings | None = None, w
     if workers < 1:
         raise RunError(f"--workers must be >= 1, got {workers}")
     folder, base, identify, model = _source(fit_bound)
+    out = check_output(default_out("tune", after=folder, overwrite=overwrite) if out is None else out, "tune",
+                       overwrite)
+    cache_root = runs_root() / "cache" / "tune" if cache is True else (cache or None)
+    if cache_root is not None:
+        check_folder(cache_root, "--cache-dir")
     from bcfe_tools.robot import load_robot
     from bcfe_tools.scenarios.rectangle import options as scenario_options
 
     scenario_options(load_robot(base.robot), **s.options.scenario_options())  # a bad option fails before any run
-    store = RunCache(runs_root() / "cache" / "tune" if cache is True else (cache or None))
+    store = RunCache(cache_root)
     runner = _Runner(s, store, workers, engine, address, on_progress)
 
     nric = cand.nric_candidate(base)
@@ -325,11 +334,10 @@ def run_study(fit_bound=None, out=None, settings: StudySettings | None = None, w
     table["chosen"] = np.arange(len(table)) == choice.index
     table = table.sort_values(["tracking_rms_m", "peak_plate_force_n"], kind="stable").reset_index(drop=True)
     vary = bool(any((table[f"{k}_hi"] > table[f"{k}_lo"]).any() for k in OBJECTIVES))
-    out = default_out("tune", after=folder) if out is None else Path(out)
     study = Study(table, Choice(int(np.flatnonzero(table.chosen)[0]), choice.reason), out, runner.n_runs,
-                  runner.n_cached, vary, a_free, s, folder)
+                  runner.n_cached, vary, a_free, s, folder, tuple(store.notes))
     by_name = {c.name: c for c in cands}
-    _write(study, by_name, max_force, max_tracking)
+    _write(study, by_name, max_force, max_tracking, overwrite)
     return study
 
 
@@ -354,14 +362,14 @@ def reproduce_commands(study: Study, folder: str | os.PathLike) -> list[str]:
     return [" ".join(base + v.run_options()) for v in study.settings.variations]
 
 
-def _write(study: Study, by_name: dict, max_force, max_tracking) -> None:
+def _write(study: Study, by_name: dict, max_force, max_tracking, overwrite: bool) -> None:
     from bcfe_tools.config import save_config
     from bcfe_tools.studies.figure import front_figure
     from bcfe_tools.studies.report import markdown_table
 
     t = study.table
     chosen = t.iloc[study.choice.index]
-    with staged_output(study.out, "tune", overwrite=True) as tmp:  # replaces only a previous tune output
+    with staged_output(study.out, "tune", overwrite) as tmp:
         t.to_parquet(tmp / "pareto.parquet", index=False)
         front_figure(t, tmp / "pareto.png", seeds_note(study))
         (tmp / "candidates").mkdir()
