@@ -186,6 +186,21 @@ def _custom_numeric(model, name: str, n: int, path: Path) -> np.ndarray | None:
     return np.array(model.numeric_data[adr : adr + size], dtype=float)
 
 
+def _check_physical(path: Path, names, lower, upper, velocity, effort, gear) -> None:
+    """ModelError naming the file, joint and quantity when a model value is not physical: a
+    gear ratio that is not a finite number > 0, a velocity or effort limit that is NaN or
+    ≤ 0 (+inf: none given), a joint range that is NaN or empty."""
+    checks = (("gear ratio", gear, lambda x: np.isfinite(x) & (x > 0), "a finite number > 0"),
+              ("velocity limit [rad/s]", velocity, lambda x: ~np.isnan(x) & (x > 0), "> 0"),
+              ("effort limit [N m]", effort, lambda x: ~np.isnan(x) & (x > 0), "> 0"),
+              ("joint range [rad]", upper - lower, lambda x: ~np.isnan(x) & (x > 0), "lower < upper"))
+    for what, values, ok, expected in checks:
+        bad = np.flatnonzero(~ok(np.asarray(values, dtype=float)))
+        if bad.size:
+            i = int(bad[0])
+            raise ModelError(f"{path}: joint '{names[i]}' has {what} {float(values[i]):g} (expected {expected})")
+
+
 def load_robot(name_or_path: str | os.PathLike, tcp: str | None = None) -> Robot:
     """Load a bundled robot by name (``"indy7"``, ``"ur5"``, ``"panda"``) or any MJCF/URDF
     file with hinge joints; ``tcp`` names the TCP frame (default: :mod:`bcfe_tools.robots.tcp`).
@@ -262,6 +277,10 @@ def load_robot(name_or_path: str | os.PathLike, tcp: str | None = None) -> Robot
                 if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT:
                     gear[model.actuator_trnid[a, 0]] = abs(model.actuator_gear[a, 0])
                     declared[model.actuator_trnid[a, 0]] = True
+    _check_physical(path, names, lower, upper, velocity, effort, gear)
+    if model.nu > 0:
+        notes = (*notes, f"the model defines {model.nu} actuator(s); the simulated plant disables them (bcfe applies "
+                 "the joint torques itself), their gear is read as the joint's gear ratio")
     sites = tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_SITE, i) or "" for i in range(model.nsite))
     tcp_frame = choose_tcp(pmodel, sites, path, tcp)
     _mujoco_spec(path, tcp_frame)  # the TCP must exist for MuJoCo too (one clear error here)

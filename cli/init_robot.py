@@ -31,11 +31,16 @@ def init_robot(
 
     if not (math.isfinite(rate) and 100.0 <= rate <= 20000.0):
         raise RunError(f"--rate must be in 100 … 20000 Hz, got {rate:g}")
-    rob = load_robot(model, tcp=tcp)
-    out = out.expanduser()
+    from bcfe_tools.runs import check_file_output, check_folder
+
+    out = check_folder(out, "--out")  # before loading the model: a file, under a file, unwritable
     for f in ("plant.toml", "bcfe.toml"):
+        if (out / f).exists() and not (out / f).is_file():
+            raise RunError(f"--out {out}: {out / f} is not a file; bcfe replaces only files (move it away)")
         if (out / f).exists() and not force:
             raise RunError(f"{out / f}: exists (pass --force to overwrite)")
+        check_file_output(out / f, overwrite=force, option="--out")
+    rob = load_robot(model, tcp=tcp)
     ref = model if model in bundled_robots() else str(rob.path)
     plant, cfg = write_robot_files(rob, out, robot_ref=ref, rate_hz=rate)
     for note in rob.notes:

@@ -148,4 +148,7 @@ def build_model(robot, scene: Scene, material, timestep: float):
         except Exception as exc:  # noqa: BLE001 - MuJoCo raises ValueError with its message
             raise ModelError(f"{robot.path}: MuJoCo cannot compile the model with the plate or payload: {exc}") from None
     model.opt.timestep = timestep
+    # bcfe drives the joints itself (qfrc_applied): a model's own actuators (a position servo
+    # pulls toward ctrl = 0) would add their forces to every command
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
     return model

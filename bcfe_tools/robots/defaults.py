@@ -182,7 +182,6 @@ def write_robot_files(robot, out: Path, robot_ref: str | None = None,
     import tomli_w
 
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     g = float(np.min(robot.gear_ratio))
     gear = (f"a {ASSUMED_GEAR:g}:1 reducer assumed: the model states no ratio above 1" if g < 1.5
             else f"gear ratios from the model, smallest {g:g}")
@@ -194,15 +193,39 @@ def write_robot_files(robot, out: Path, robot_ref: str | None = None,
         "bcfe.toml": (CONFIG_HEADER.format(name=robot.name, path=src, ratio=f"{generic_ratio(rate_hz):g}", rate=rate_hz),
                       config_doc(robot, rate_hz=rate_hz, robot_ref=robot_ref)),
     }
-    paths = []
-    for fname, (header, doc) in docs.items():
-        text = "\n".join(f"# {ln}".rstrip() for ln in header.splitlines()) + "\n" + tomli_w.dumps(doc)
-        p = out / fname
-        tmp = p.with_name(f".{fname}.tmp")
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, p)
-        paths.append(p)
+    _validate(docs, out, robot_ref or str(robot.path))
+    out.mkdir(parents=True, exist_ok=True)
+    paths, written = [], []
+    try:
+        for fname, (header, doc) in docs.items():
+            text = "\n".join(f"# {ln}".rstrip() for ln in header.splitlines()) + "\n" + tomli_w.dumps(doc)
+            p = out / fname
+            tmp = p.with_name(f".{fname}.tmp")
+            written.append(tmp)
+            tmp.write_text(text, encoding="utf-8")
+            os.replace(tmp, p)
+            paths.append(p)
+    except OSError as exc:
+        from bcfe_tools.errors import RunError
+
+        for tmp in written:
+            tmp.unlink(missing_ok=True)
+        raise RunError(f"{out}: could not write {exc.filename or 'the files'} ({exc.strerror or exc})") from None
     return paths[0], paths[1]
+
+
+def _validate(docs: dict, out: Path, robot_ref: str) -> None:
+    """Both documents through the same validation as when they are read (bcfe.toml: the
+    config models; plant.toml: the profile model), before anything is written: a model value
+    that makes a key non-finite or out of range (an inf gear ratio, a 1e-300 velocity limit)
+    is refused naming the key and the model, instead of writing a file that fails later."""
+    from bcfe_tools.config._validation import source
+    from bcfe_tools.config.controller_file import config_from_dict
+    from bcfe_tools.config.profile import Profile
+
+    with source(f"{out / 'plant.toml'} (derived from {robot_ref})"):
+        Profile.model_validate(docs["plant.toml"][1])
+    config_from_dict(docs["bcfe.toml"][1], f"{out / 'bcfe.toml'} (derived from {robot_ref})", base_dir=out)
 
 
 def generic_files(robot) -> tuple[Path, Path]:
