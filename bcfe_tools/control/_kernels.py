@@ -73,9 +73,9 @@ def _dyn_rows(X, n):
 # G (4, 6): rows G_MD, G_KD, G_BD (eq. 8 diagonals), row G_SCALARS holds the SC_ entries
 G_MD, G_KD, G_BD, G_SCALARS = range(4)
 SC_DT, SC_SIGN_WIDTH, SC_MANIP_THRESHOLD, SC_MU2_MAX, SC_COMPENSATE, SC_FF_NOMINAL = range(6)
-# return codes: OK, a plausibility code (PL.NON_FINITE, PL.Q_RANGE, PL.DQ_LIMIT, PL.TARGET), or:
+# return codes: OK, a plausibility code (PL.NON_FINITE, PL.Q_RANGE, PL.DQ_LIMIT, PL.TARGET, PL.SHAPE), or:
 OK = PL.OK
-NONFINITE_RESULT = max(PL.NON_FINITE, PL.Q_RANGE, PL.DQ_LIMIT, PL.TARGET) + 1
+NONFINITE_RESULT = max(PL.NON_FINITE, PL.Q_RANGE, PL.DQ_LIMIT, PL.TARGET, PL.SHAPE) + 1
 
 
 @njit(cache=True)
@@ -376,6 +376,9 @@ def tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, t, q, dq, P, B, G, X):
     (:mod:`~bcfe_tools.control.plausibility`, limits in the P_LIMITS rows): an implausible
     one returns its code before anything is computed or changed.
     """
+    code = PL.task_shape_code(P.shape[1], q, dq, pd, Rd, vd, ad)
+    if code != PL.OK:
+        return code
     code = PL.tick_input_code(t, q, dq, P[P_LIMITS:P_LIMITS + 3])
     if code != PL.OK:
         return code
@@ -395,6 +398,9 @@ def tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, t, q, dq, P, B, G, X):
 def tick_joint(M, b, qd, dqd, ddqd, t, q, dq, P, B, G, X):
     """One joint-space tick (eq. 7 then :func:`finish`), after the plausibility checks of
     :func:`tick_task` (the joint-space target against the measurement's range rule)."""
+    code = PL.joint_shape_code(P.shape[1], q, dq, qd, dqd, ddqd)
+    if code != PL.OK:
+        return code
     L = P[P_LIMITS:P_LIMITS + 3]
     code = PL.tick_input_code(t, q, dq, L)
     if code != PL.OK:
@@ -426,6 +432,9 @@ def rigid_terms(RB, q, dq, G, X, frame):
 def tick_task_rb(RB, pd, Rd, vd, ad, t, q, dq, P, B, G, X):
     """:func:`tick_task` with its rigid-body terms computed here (:func:`rigid_terms`, on the
     model array RB) instead of passed in from pinocchio: one compiled call per tick."""
+    code = PL.task_shape_code(P.shape[1], q, dq, pd, Rd, vd, ad)  # before rigid_terms reads q
+    if code != PL.OK:
+        return code
     M, b, J, Jdq, p, R = rigid_terms(RB, q, dq, G, X, True)
     return tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, t, q, dq, P, B, G, X)
 
@@ -433,5 +442,8 @@ def tick_task_rb(RB, pd, Rd, vd, ad, t, q, dq, P, B, G, X):
 @njit(cache=True)
 def tick_joint_rb(RB, qd, dqd, ddqd, t, q, dq, P, B, G, X):
     """:func:`tick_joint` with its M and b computed here (see :func:`tick_task_rb`)."""
+    code = PL.joint_shape_code(P.shape[1], q, dq, qd, dqd, ddqd)  # before rigid_terms reads q
+    if code != PL.OK:
+        return code
     M, b, _, _, _, _ = rigid_terms(RB, q, dq, G, X, False)
     return tick_joint(M, b, qd, dqd, ddqd, t, q, dq, P, B, G, X)

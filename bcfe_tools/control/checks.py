@@ -1,4 +1,5 @@
-"""Checks the controller runs once (at reset, and on the first tick after it), not per tick."""
+"""Checks the controller runs once (at reset, and on the first tick after it), not per tick
+(the per-tick checks are compiled into the kernel: :mod:`.plausibility`)."""
 from __future__ import annotations
 
 import warnings
@@ -37,10 +38,17 @@ def check_sampling(ratio: np.ndarray, kc: np.ndarray, dt: float, joint_names: tu
 
 def check_inputs(task: bool, n: int, q, dq, target) -> None:
     """ControlError naming the first of q, q̇ or a target field that is not what the kernel reads."""
+    problem = shape_problem(task, n, q, dq, target)
+    if problem is not None:
+        raise ControlError(problem)
+
+
+def shape_problem(task: bool, n: int, q, dq, target) -> str | None:
+    """The first of q, q̇ or a target field that is not what the kernel reads, as a message."""
     kind = TaskTarget if task else JointTarget
     if not isinstance(target, kind):
-        raise ControlError(f"step: target is a {type(target).__name__}; this {'task' if task else 'joint'}-space "
-                           f"controller expects a {kind.__name__}")
+        return (f"step: target is a {type(target).__name__}; this {'task' if task else 'joint'}-space "
+                f"controller expects a {kind.__name__}")
     fields = {"q": (q, (n,)), "dq": (dq, (n,))}
     if task:
         fields.update({"TaskTarget.p": (target.p, (3,)), "TaskTarget.R": (target.R, (3, 3)),
@@ -54,7 +62,8 @@ def check_inputs(task: bool, n: int, q, dq, target) -> None:
             continue
         if not (isinstance(x, np.ndarray) and x.dtype == np.float64 and x.shape == shape):
             got = f"{type(x).__name__} {getattr(x, 'dtype', '')} {getattr(x, 'shape', '')}".strip()
-            raise ControlError(f"step: {name} must be a float64 numpy array of shape {shape}, got {got}")
+            return f"step: {name} must be a float64 numpy array of shape {shape}, got {got}"
+    return None
 
 
 #: Sampling ratio dt·(K + 1/γ²)/m_eff that :func:`gains_for_rate` aims at (well below the

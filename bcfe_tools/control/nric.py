@@ -26,7 +26,7 @@ from bcfe_tools.control import _kernels as kern
 from bcfe_tools.control import _rigid
 from bcfe_tools.control import plausibility as PL
 from bcfe_tools.control.bound import Bound, FittedBound
-from bcfe_tools.control.checks import ControlError, check_inputs, check_sampling
+from bcfe_tools.control.checks import ControlError, check_inputs, check_sampling, shape_problem
 from bcfe_tools.control.feedforward import DEFAULT_SIGN_WIDTH, pack_friction
 from bcfe_tools.control.targets import Diagnostics, JointTarget, TaskTarget
 from bcfe_tools.dynamics import RigidBody
@@ -296,8 +296,11 @@ class BoundedNric:
     def step(self, t: float, q: np.ndarray, dq: np.ndarray, target: TaskTarget | JointTarget) -> np.ndarray:
         """One control tick: measured q [rad] (n,), q̇ [rad/s] (n,) at time t [s] → τ [N m] (n,).
 
-        Inputs are trusted to be float64 arrays of shape (n,) (checked once in :meth:`reset`).
-        A non-finite or implausible measurement or target (beyond the joint range by a
+        Inputs must be float64 arrays of shape (n,) (targets: see the target types): types and
+        shapes are checked on the first tick after :meth:`reset` (ControlError); afterwards
+        the kernel checks every shape each tick (an input of another shape latches the fault:
+        it is never read out of bounds), and another dtype is numba's to dispatch (a correct
+        but newly compiled specialisation, or TypeError). A non-finite or implausible measurement or target (beyond the joint range by a
         margin, faster than a multiple of the velocity limit, out of reach:
         :mod:`~bcfe_tools.control.plausibility`, checked in the tick's kernel), or a
         non-finite result, latches a fault in every mode: from then on the command is the
@@ -314,6 +317,7 @@ class BoundedNric:
         code = self._call(t, q, dq, target)
         if code != kern.OK:
             self._enter_fault("non-finite controller result" if code == kern.NONFINITE_RESULT
+                              else shape_problem(self._task, self.n, q, dq, target) if code == PL.SHAPE
                               else PL.describe(code, q, dq, self._L, self.robot.joint_names))
             return self._hold.copy()
         return self._X[kern.X_TAU].copy()

@@ -6,8 +6,10 @@ A measurement is implausible when a joint is beyond its position range by more t
 than :data:`DQ_FACTOR` × its velocity limit (:data:`DQ_UNLIMITED` where the model gives
 none). A target is implausible when it is not finite, a task-space position lies farther
 than :data:`P_REACH` from the base, a velocity exceeds :data:`V_MAX` (task) or the joint
-velocity bound, or an acceleration exceeds :data:`A_MAX`; a joint-space position target
-obeys the measurement's range rule. Without this, a controller without compensation
+velocity bound, an acceleration exceeds :data:`A_MAX`, or its orientation is not a
+rotation (R Rᵀ = I within :data:`ROT_TOL`, det R > 0); a joint-space position target obeys
+the measurement's range rule. An input whose shape is not what the kernel indexes (SHAPE) is
+caught before anything reads it, every tick. Without this, a controller without compensation
 (``compensate=False``) saturated every joint on such inputs and latched nothing.
 """
 from __future__ import annotations
@@ -25,7 +27,9 @@ P_REACH = 10.0  # [m] task-space target distance from the base
 V_MAX = 10.0  # [m/s, rad/s] task-space target velocity
 A_MAX = 1e4  # [m/s², rad/s²] target acceleration
 
-OK, NON_FINITE, Q_RANGE, DQ_LIMIT, TARGET = range(5)
+ROT_TOL = 1e-3  # [-] largest |(R Rᵀ − I)_ij| of a task-space target's orientation (det R must be > 0)
+
+OK, NON_FINITE, Q_RANGE, DQ_LIMIT, TARGET, SHAPE = range(6)
 
 
 def limits(robot) -> np.ndarray:
@@ -67,14 +71,38 @@ def task_target_code(p, R, v, a):
         if not math.isfinite(p[i]):
             return TARGET
         s += p[i] * p[i]
-        for j in range(3):
-            if not abs(R[i, j]) <= 1.0 + 1e-6:  # also NaN
+        for j in range(3):  # R Rᵀ = I within ROT_TOL (also catches NaN, zeros, all ones)
+            d = R[i, 0] * R[j, 0] + R[i, 1] * R[j, 1] + R[i, 2] * R[j, 2] - (1.0 if i == j else 0.0)
+            if not abs(d) <= ROT_TOL:
                 return TARGET
+    det = (R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1]) - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
+           + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
+    if not det > 0.0:  # a reflection is no rotation
+        return TARGET
     if s > P_REACH * P_REACH:
         return TARGET
     for k in range(6):
         if not (abs(v[k]) <= V_MAX and abs(a[k]) <= A_MAX):
             return TARGET
+    return OK
+
+
+@njit(cache=True)
+def task_shape_code(n, q, dq, p, R, v, a):
+    """OK or SHAPE: q, q̇ of length n, p (3,), R (3, 3), v and a (6,) — what the task-space
+    kernel indexes; checked every tick before anything reads them (memory safety)."""
+    if q.shape[0] != n or dq.shape[0] != n or p.shape[0] != 3 or v.shape[0] != 6 or a.shape[0] != 6:
+        return SHAPE
+    if R.shape[0] != 3 or R.shape[1] != 3:
+        return SHAPE
+    return OK
+
+
+@njit(cache=True)
+def joint_shape_code(n, q, dq, qd, dqd, ddqd):
+    """OK or SHAPE: every joint-space input of length n (see :func:`task_shape_code`)."""
+    if q.shape[0] != n or dq.shape[0] != n or qd.shape[0] != n or dqd.shape[0] != n or ddqd.shape[0] != n:
+        return SHAPE
     return OK
 
 
@@ -99,5 +127,7 @@ def describe(code: int, q, dq, L, names) -> str:
         i = int(np.argmax(np.abs(dq) > L[2]))
         return f"{names[i]} measured at |q̇| = {abs(dq[i]):g} rad/s, beyond {L[2, i]:g} rad/s"
     if code == TARGET:
-        return "implausible target (non-finite, out of reach, or too fast)"
+        return "implausible target (non-finite, out of reach, too fast, or an orientation that is not a rotation)"
+    if code == SHAPE:
+        return "an input of the wrong shape"
     return "non-finite controller result"
