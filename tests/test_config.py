@@ -100,7 +100,7 @@ MALFORMED = [
     ("nominal.joint_space.kv", [5.0] * 7, ["key 'nominal.joint_space.kv'", "wrong length 7"]),
     ("nominal.task_space.M_d", [1.0] * 5, ["key 'nominal.task_space.M_d'", "wrong length 5", "expected 6"]),
     ("nominal.task_space.B_d", [40.0, 40.0, -40.0, 40.0, 40.0, 40.0], ["key 'nominal.task_space.B_d[2]'", "negative"]),
-    ("limits.torque", [431.97] * 5 + [0.0], ["key 'limits.torque[5]'", "expected > 0"]),
+    ("limits.torque", [431.97] * 5 + [0.0], ["key 'limits.torque[5]'", "expected ≥ 0.001"]),
     ("limits", _DEL, ["key 'limits'", "missing"]),
     ("bound.joint9", {"velocity": [0.0], "value": [1.0]}, ["key 'bound.joint9'", "joint not in robot 'indy7'"]),
     ("bound.joint3", _DEL, ["key 'bound.joint3'", "missing", "one [bound.<joint>] table per joint"]),

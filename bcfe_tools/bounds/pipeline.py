@@ -163,6 +163,12 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         p = ident.params.get(j, {}).get(model)
         if p is None:
             raise RunError(f"{folder}/identification.json: joint '{j}' has no '{model}' fit (needed for --model {model})")
+        i = names.index(j)
+        for par in p.model.parameters:  # friction the drive cannot overcome is not a result (a unit slip)
+            x = float(getattr(p, par.name))
+            if par.unit == "N m" and abs(x) > base.torque_limit[i]:
+                raise RunError(f"{folder}/identification.json: joints.{j}.{model}.{par.name} = {x:g} N m exceeds the "
+                               f"joint's torque limit {base.torque_limit[i]:g} N m; not a physical friction")
         friction[j] = p
         a, x = np.abs(res.dq), np.abs(res.r)
         if const is not None:

@@ -42,7 +42,9 @@ GAIN = {"ge": 0.0, "le": 1e7}           # gains ≥ 0 (1e300 only overflowed the
 POSITIVE = {"gt": 0.0, "le": 1e7}
 VELOCITY = {"ge": 0.0, "le": 1e3}       # |q̇| breakpoints [rad/s]
 TORQUE = {"ge": 0.0, "le": 1e7}         # bound values [N m]
-TORQUE_LIMIT = {"gt": 0.0, "le": 1e7}   # |τ| limits [N m]
+TORQUE_LIMIT = {"ge": 1e-3, "le": 1e7}  # |τ| limits [N m]
+#: Smallest plausible limits.torque as a share of the model's effort limit (check_against_robot).
+MIN_TORQUE_LIMIT_SHARE = 0.01
 
 
 class _ConfigModel(FileModel):
@@ -278,6 +280,46 @@ def _joint_tables(robot: str, names: tuple[str, ...], sections: dict[str, Mappin
                            f"'{robot}': {', '.join(names)})")
 
 
+def _friction_beyond_limits(friction: Mapping, names: tuple[str, ...], limit: np.ndarray,
+                            what: str = "limits.torque") -> tuple[tuple, str] | None:
+    """(key, message) of the first torque-valued friction parameter [N m] above its joint's
+    ``limit`` (friction the drive cannot overcome is not physical: ``Fc = 1e300``, a unit
+    slip), else None."""
+    for i, j in enumerate(names):
+        p = friction.get(j)
+        if p is None:
+            continue
+        for par in p.model.parameters:
+            x = float(getattr(p, par.name))
+            if par.unit == "N m" and abs(x) > limit[i]:
+                return (("friction", j, par.name), f"{par.name} = {x:g} N m exceeds the joint's torque limit ({what}) "
+                        f"{limit[i]:g} N m: friction the drive cannot overcome is not physical (a unit slip?)")
+    return None
+
+
+def _friction_within_limits(friction: Mapping, names: tuple[str, ...], limit: np.ndarray) -> None:
+    bad = _friction_beyond_limits(friction, names, limit)
+    if bad is not None:
+        raise fail(*bad)
+
+
+def check_against_robot(cfg, robot) -> None:
+    """ConfigError unless ``cfg``'s magnitudes are plausible for ``robot``'s model: each
+    ``limits.torque`` at least :data:`MIN_TORQUE_LIMIT_SHARE` of the joint's effort limit (a
+    smaller one saturates every command: ``1e-300`` ran and tracked nothing), and each
+    torque-valued friction parameter at most the effort limit (docs/reliability.md)."""
+    eff = np.asarray(robot.effort_limit, dtype=float)
+    for i, j in enumerate(cfg.joint_names):
+        if np.isfinite(eff[i]) and cfg.torque_limit[i] < MIN_TORQUE_LIMIT_SHARE * eff[i]:
+            raise ConfigError(f"key 'limits.torque[{i}]': {cfg.torque_limit[i]:g} N m on joint '{j}' is below "
+                              f"{MIN_TORQUE_LIMIT_SHARE:.0%} of its effort limit {eff[i]:g} N m ({robot.path.name}); "
+                              "every command would saturate")
+    bad = _friction_beyond_limits(cfg.friction, cfg.joint_names, eff, f"effort limit ({robot.path.name})")
+    if bad is not None:
+        key, msg = bad
+        raise ConfigError(f"key '{'.'.join(key)}': {msg}")
+
+
 class ControllerConfig(_ConfigModel):
     """Everything the bounded NRIC controller needs; joint arrays in model order.
 
@@ -330,6 +372,7 @@ class ControllerConfig(_ConfigModel):
                     raise fail(prefix + (k,), f"wrong length {len(a)} (expected {n}, one per joint: {', '.join(names)})")
         if len(self.torque_limit) != n:
             raise fail(("limits", "torque"), f"wrong length {len(self.torque_limit)} (expected {n} values [N m])")
+        _friction_within_limits(self.friction, names, self.torque_limit)
         object.__setattr__(self, "provenance", MappingProxyType(dict(self.provenance)))
         return self
 

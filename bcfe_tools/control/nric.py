@@ -30,6 +30,7 @@ from bcfe_tools.control.checks import ControlError, check_inputs, check_sampling
 from bcfe_tools.control.feedforward import DEFAULT_SIGN_WIDTH, pack_friction
 from bcfe_tools.control.targets import Diagnostics, JointTarget, TaskTarget
 from bcfe_tools.dynamics import RigidBody
+from bcfe_tools.config.controller import check_against_robot
 from bcfe_tools.errors import ConfigError
 
 #: Velocities the friction feed-forward can be evaluated at (``ff_velocity``), in kernel code order.
@@ -100,6 +101,7 @@ class BoundedNric:
         if tuple(cfg.joint_names) != tuple(robot.joint_names):
             raise ConfigError(f"config joints ({', '.join(cfg.joint_names)}) do not match robot "
                               f"'{robot.name}' joints ({', '.join(robot.joint_names)})")
+        check_against_robot(cfg, robot)
         n = robot.n
         if space == "task" and n < 6:
             raise ConfigError(f"task-space control (eq. 8) needs at least 6 joints; robot '{robot.name}' has {n} "

@@ -44,9 +44,9 @@ class Parameter:
     temperature: str = ""  # "coulomb" | "viscous": scaled by that temperature factor (:meth:`FrictionModel.at_temperature`)
 
     def admits(self, x: float) -> bool:
-        """True when ``x`` is inside the range."""
+        """True when ``x`` is a finite number inside the range (±inf and NaN never are)."""
         lo_ok = x > self.lower if self.lower_open else x >= self.lower
-        return bool(lo_ok and x <= self.upper)
+        return bool(math.isfinite(x) and lo_ok and x <= self.upper)
 
     def describe(self) -> str:
         """``Fv2 > 0 [rad/s]``-style text."""

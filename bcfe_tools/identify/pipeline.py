@@ -6,7 +6,7 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -113,7 +113,12 @@ def identify_joint(joint: str, s: FrictionSamples, scan: PlateauScan | None = No
                          steady.params, joint) if segs else None
     params = {"static": assess_static(static, v, f), "lugre": assess_lugre(steady, pre, v, f_c, hump_reason if not ok else "")}
     temp_fit = None
-    if s.temp is not None:
+    lo_t, hi_t = TEMPERATURE_RANGE
+    if s.temp is not None and not np.all((s.temp >= lo_t) & (s.temp <= hi_t)):
+        bad = s.temp[~((s.temp >= lo_t) & (s.temp <= hi_t))]
+        warnings.append(f"motor temperatures up to {bad[np.argmax(np.abs(bad))]:g} °C outside the plausible "
+                        f"{lo_t:g} … {hi_t:g} °C (another unit?): no temperature fit")
+    elif s.temp is not None:
         from bcfe_tools.identify.temperature import fit_temperature
 
         temps = np.array([float(np.mean(s.temp[p.steady:p.stop])) for p in plateaus])
@@ -155,6 +160,7 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
         except FitError as exc:
             raise FitError(f"{log.source}: {exc}" if log.source else str(exc)) from None
         t1 = time.perf_counter()
+        joints = {n: plausible_friction(r, robot, log.source) for n, r in joints.items()}
         return Identification(robot=robot.name, joints=joints, timings={"fits": t1 - t0}, method="trajectory",
                               inertial=report)
     samples = friction_samples(log, robot, pose)
@@ -164,7 +170,7 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
         results = _identify_all(names, samples, workers, scans)
     except FitError as exc:
         raise FitError(f"{log.source}: {exc}" if log.source else str(exc)) from None
-    results = [_sigma1_rule(r, robot, log, pose) for r in results]
+    results = [plausible_friction(_sigma1_rule(r, robot, log, pose), robot, log.source) for r in results]
     if asymmetric:
         from bcfe_tools.identify.asymmetric import fit_asymmetric
 
@@ -172,6 +178,39 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
     t2 = time.perf_counter()
     return Identification(robot=robot.name, joints={r.joint: r for r in results},
                           timings={"friction_samples": t1 - t0, "fits": t2 - t1})
+
+
+#: Smallest plausible friction level (Fc + Fv1, static model) as a share of the joint's effort
+#: limit: geared arms have 1–10 % (the Indy7 2.5–4.6 %); below this it is flagged.
+MIN_FRICTION_SHARE = 1e-4
+#: Plausible motor temperatures [°C] (the config's t_ref range): outside, no temperature fit.
+TEMPERATURE_RANGE = (-40.0, 150.0)
+
+
+def plausible_friction(r: JointIdentification, robot, source: str | None = None) -> JointIdentification:
+    """The joint's fit checked against the robot model's effort limit (docs/reliability.md):
+    a static friction level — the static model's largest |friction| over the log's speeds,
+    Coulomb level included — above the effort limit is refused (FitError: the joint could
+    not have moved; a torque column in another unit, e.g. mN m), one below
+    :data:`MIN_FRICTION_SHARE` of it is flagged in the joint's warnings (an all-zero or
+    mis-scaled torque column)."""
+    i = robot.joint_index(r.joint)
+    effort = float(robot.effort_limit[i])
+    if not np.isfinite(effort):
+        return r
+    p = r.static.params
+    vmax = float(np.max(np.abs(r.samples.dq))) if r.samples.dq.size else 0.0
+    level = float(np.max(np.abs([p.get("Fc", 0.0), *static_curve(p, np.array([vmax, -vmax]))])))
+    where = f"{source}: " if source else ""
+    if not np.isfinite(level) or level > effort:
+        raise FitError(f"{where}joint '{r.joint}': fitted static friction of {level:.6g} N m exceeds the "
+                       f"joint's effort limit {effort:g} N m ({robot.path.name}); the joint could not move: is the "
+                       "torque column in another unit (mN m? motor side?) or of another joint?")
+    if level < MIN_FRICTION_SHARE * effort:
+        w = (f"fitted static friction of at most {level:.3g} N m is below {MIN_FRICTION_SHARE:g} of the effort "
+             f"limit {effort:g} N m: implausibly small for a geared joint (a torque column of zeros, or in kN m?)")
+        return replace(r, warnings=(*r.warnings, w))
+    return r
 
 
 def _enough_plateaus(scan: PlateauScan) -> bool:
