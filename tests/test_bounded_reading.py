@@ -131,3 +131,19 @@ def test_corrupt_cache_entry_is_discarded_with_a_note(tmp_path, text):
     assert cache.get(key, "exp1") is None
     assert len(cache.notes) == 1 and str(path) in cache.notes[0] and "discarded" in cache.notes[0]
     assert not path.exists()
+
+
+def test_cyclic_urdf_is_one_model_error(tmp_path):
+    """A URDF whose joints form a cycle: ModelError (RecursionError before, in the joint-name reader)."""
+    from bcfe_tools.config._joints import joint_names
+    from bcfe_tools.errors import ModelError
+
+    inertial = '<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>'
+    links = "".join(f'<link name="{n}">{inertial}</link>' for n in "abc")
+    joints = "".join(f'<joint name="j{k}" type="revolute"><parent link="{p}"/><child link="{c}"/><axis xyz="0 0 1"/>'
+                     '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+                     for k, (p, c) in enumerate([("root", "a"), ("a", "b"), ("b", "c"), ("c", "b")]))
+    p = tmp_path / "cyc.urdf"
+    p.write_text(f'<?xml version="1.0"?><robot name="cyc"><link name="root"/>{links}{joints}</robot>')
+    with pytest.raises(ModelError):
+        joint_names(str(p))

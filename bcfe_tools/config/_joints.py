@@ -67,14 +67,17 @@ def _urdf_names(path: Path) -> tuple[str, ...]:
         raise _Unsupported
     movable = {id(j) for j in joints}
     out: list[str] = []
-
-    def walk(link: str) -> None:
-        for j in children.get(link, []):
-            if id(j) in movable:
-                out.append(j.get("name"))
-            walk(j.find("child").get("link"))
-
-    walk(roots[0])
+    seen = {roots[0]}
+    stack = list(reversed(children.get(roots[0], [])))  # depth-first without recursion
+    while stack:
+        j = stack.pop()
+        child = j.find("child").get("link")
+        if child in seen:  # a link reached twice: not a tree (the authoritative loader names the error)
+            raise _Unsupported
+        seen.add(child)
+        if id(j) in movable:
+            out.append(j.get("name"))
+        stack.extend(reversed(children.get(child, [])))
     return tuple(out)
 
 
