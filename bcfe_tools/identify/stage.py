@@ -22,6 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from bcfe_tools.config.controller import RATE_HZ
 from bcfe_tools.errors import LogError, RunError
 from bcfe_tools.identify.design import SweepDesign
 from bcfe_tools.identify.log import Log
@@ -79,13 +80,33 @@ def _chosen_joints(robot, joints: Sequence[str] | None) -> list[str] | None:
     return wanted
 
 
+UNLIMITED_POSE = 1e3  # [rad] largest |--pose| of a joint without a range (multi-turn)
+
+
 def _pose(robot, pose) -> np.ndarray | None:
     if pose is None:
         return None
     p = np.asarray(pose, dtype=float).reshape(-1)
     if p.shape != (robot.n,):
         raise RunError(f"--pose needs {robot.n} values (joints {', '.join(robot.joint_names)}), got {p.size}")
+    lo = np.where(np.isfinite(robot.lower), robot.lower, -UNLIMITED_POSE)
+    hi = np.where(np.isfinite(robot.upper), robot.upper, UNLIMITED_POSE)
+    bad = np.flatnonzero(~((p >= lo) & (p <= hi)))  # NaN too
+    if bad.size:
+        i = int(bad[0])
+        raise RunError(f"--pose: joint '{robot.joint_names[i]}' at {p[i]:g} rad is outside its range "
+                       f"[{lo[i]:g}, {hi[i]:g}] rad ({robot.path.name})")
     return p
+
+
+#: Sample rate [Hz] a log (``--rate``) can have: 1 Hz … 1 MHz.
+LOG_RATE_HZ = (1.0, 1e6)
+
+
+def _check_rate(option: str, value: float | None, lo: float, hi: float) -> None:
+    """RunError naming ``option`` unless ``value`` (None: not given) is in [lo, hi] Hz."""
+    if value is not None and not (np.isfinite(value) and lo <= value <= hi):
+        raise RunError(f"{option} must be in {lo:g} … {hi:g} Hz, got {value:g}")
 
 
 def notices(doc: dict) -> list[Notice]:
@@ -209,6 +230,8 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
                        "hold the load constant")
     if not (isinstance(workers, int) and workers >= 1):
         raise RunError(f"--workers must be >= 1, got {workers}")
+    _check_rate("--control-rate", control_rate, RATE_HZ["ge"], RATE_HZ["le"])
+    _check_rate("--rate", rate, *LOG_RATE_HZ)
     out_dir = check_output(out if out is not None else default_out("identify", root=root), "identify", overwrite)
     rob = load_robot(robot)
     pose_arr = _pose(rob, pose)
@@ -250,7 +273,8 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
                              load_coulomb=load_coulomb)
     timings["fitting"] = time.perf_counter() - t0
     extra = {"robot_model": str(rob.path), "plant_profile": plant if source == "sim" else None,
-             "log_file": str(log) if log is not None else None}
+             "log_file": str(log) if log is not None else None,
+             "pose": None if pose_arr is None else [float(x) for x in pose_arr]}
     if source == "sim":
         extra["sweep"] = {j: data.sweep[j] for j in fit_log.joint_names if j in data.sweep}
     doc = identification_dict(ident, run_seed, source, extra, log=data)

@@ -250,6 +250,13 @@ def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np
         record(i, m)
         if progress is not None and (i % _REPORT_EVERY == 0 or i == total - 1):
             progress(name, label, check.ticks + i + 1, check.ticks + total)
+    bad = plant.sim_warnings()
+    if bad:  # MuJoCo reset the state: the log holds jumps, not friction
+        from bcfe_tools.errors import SimulationError
+
+        raise SimulationError(f"joint '{name}': the simulated sweep went unstable (MuJoCo "
+                              + ", ".join(f"{w} ×{c}" for w, c in bad.items())
+                              + "; it then resets the state): no friction can be identified from it")
     unsettled = unsettled_levels(ref, DQ[:n_plateau, k], robot.velocity_limit[k])
     joints = {nm: JointLog(q=Q[:, j], dq=DQ[:, j], tau=TAU[:, j], temp=TEMP[:, j])
               for j, nm in enumerate(robot.joint_names)}
