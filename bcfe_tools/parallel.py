@@ -211,6 +211,29 @@ def _local(fn: Callable, items: list, workers: int, label: str, emit: Progress, 
 
 
 # -- Ray ---------------------------------------------------------------------------------
+RAY_CONNECT_TIMEOUT_S = 5.0  # [s] a cluster address that accepts no TCP connection within this is refused
+
+
+def _check_reachable(address: str, timeout: float = RAY_CONNECT_TIMEOUT_S) -> None:
+    """RunError at once when ``address`` (``HOST:PORT`` or ``ray://HOST:PORT``; ``auto`` is
+    not checked) accepts no TCP connection within ``timeout`` — Ray itself retries for minutes."""
+    import socket
+
+    if address == "auto":
+        return
+    hostport = address.split("://", 1)[-1]
+    host, sep, port = hostport.rpartition(":")
+    if not sep or not port.isdigit() or not 0 < int(port) < 65536:
+        raise RunError(f"--address {address}: expected HOST:PORT (e.g. 10.0.0.5:6379) or 'auto'")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout):
+            pass
+    except OSError as exc:
+        raise RunError(f"--address {address}: no Ray cluster answers there ({exc.strerror or exc}, within "
+                       f"{timeout:g} s); start one with `ray start --head`, or leave --address out for a local "
+                       "instance") from None
+
+
 def _ray(fn: Callable, items: list, workers: int, label: str, emit: Progress, deliver: Deliver,
          address: str | None = None) -> list:
     """One one-CPU Ray task per item (see the module docstring for which Ray instance)."""
@@ -220,6 +243,8 @@ def _ray(fn: Callable, items: list, workers: int, label: str, emit: Progress, de
         raise RunError("--engine ray needs Ray: pip install 'bcfe[ray]'") from None
     started = False
     if not ray.is_initialized():
+        if address is not None:
+            _check_reachable(address)
         kw = {"address": address} if address is not None else {"num_cpus": workers}
         try:
             ray.init(include_dashboard=False, log_to_driver=False, **kw)

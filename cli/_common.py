@@ -22,7 +22,8 @@ def run_guarded(app, args: list[str] | None = None) -> int:
 
     Typer/click handle usage errors themselves (exit 2 with a usage message); a
     :class:`BcfeError` raised by the library becomes one line on stderr and exit code 2
-    (3 for :class:`~bcfe_tools.errors.SimulationError`).
+    (3 for :class:`~bcfe_tools.errors.SimulationError`); an OSError the system raised (disk
+    full, a file size limit) becomes one line and exit code 1.
     Tests call this with an argument list.
     """
     try:
@@ -32,4 +33,9 @@ def run_guarded(app, args: list[str] | None = None) -> int:
         return code if isinstance(code, int) else (0 if code is None else 1)
     except BcfeError as exc:
         return report(exc)
+    except OSError as exc:  # the system refused an operation bcfe did not expect to fail (EFBIG, ENOSPC, EIO)
+        where = f"{exc.filename}: " if exc.filename else ""
+        err_console.print(f"[bold red]error:[/] {escape(where + (exc.strerror or str(exc)))}", highlight=False,
+                          soft_wrap=True)
+        return 1
     return 0

@@ -131,14 +131,21 @@ class RunCache:
         return None
 
     def put(self, key: str, result: dict) -> None:
-        """Store ``result`` atomically (temporary file, then rename)."""
+        """Store ``result`` atomically (temporary file, then rename); a write the system refuses
+        turns the cache off with a note."""
         if self.root is None:
             return
         p = self._path(key)
-        p.parent.mkdir(parents=True, exist_ok=True)
         tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(result))
-        os.replace(tmp, p)
+        try:
+            p.parent.mkdir(parents=True, exist_ok=True)
+            tmp.write_text(json.dumps(result))
+            os.replace(tmp, p)
+        except OSError as exc:  # disk full, a file size limit: the study goes on without storing
+            tmp.unlink(missing_ok=True)
+            self.notes.append(f"{self.root}: could not store a finished run ({exc.strerror or exc}); the cache is "
+                              "off for the rest of this study")
+            self.root = None
 
     def __len__(self) -> int:
         return 0 if self.root is None or not self.root.is_dir() else sum(1 for _ in self.root.glob("*/*.json"))
