@@ -89,6 +89,9 @@ def check_options(coverage: float, margin: float, confidence: float, bins: int, 
     need(0 < slack <= 1, "--slack", slack, "a number in (0, 1]")
     if constant is not None:
         need(0 <= constant <= MAX_CONSTANT, "--constant", constant, f"a finite α in [0, {MAX_CONSTANT:g}] N m")
+    if weights is not None and constant is None:
+        raise RunError("--weights are the w of the constant bound α·w: pass --constant α with them (the fitted "
+                       "bound has no weights)")
     if weights is not None:  # None: sized to the arm later
         bad = [w for w in weights if not 0 <= w <= MAX_MARGIN]
         need(not bad, "--weights", ",".join(f"{w:g}" for w in weights), f"finite numbers in [0, {MAX_MARGIN:g}]")

@@ -63,6 +63,9 @@ def _params(path: Path, joint: str, model: str, d) -> StaticParams | LugreParams
     keys = fm.names
     if not isinstance(d, dict) or any(k not in d for k in keys):
         raise RunError(f"{path}: joints.{joint}.{model} must hold {', '.join(keys)}")
+    for k in keys:
+        if isinstance(d[k], bool) or not isinstance(d[k], int | float):
+            raise RunError(f"{path}: joints.{joint}.{model}.{k} must be a number [SI], got {d[k]!r}")
     try:
         return fm.from_toml(d)
     except (TypeError, ValueError) as exc:

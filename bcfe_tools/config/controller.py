@@ -40,6 +40,7 @@ SCHEMA_VERSION = 1
 RATE_HZ = {"ge": 100.0, "le": 20000.0}  # controller rate [Hz]: a 100 Hz .. 20 kHz loop
 GAIN = {"ge": 0.0, "le": 1e7}           # gains ≥ 0 (1e300 only overflowed the tick)
 POSITIVE = {"gt": 0.0, "le": 1e7}
+GAMMA = {"ge": 1e-3, "le": 1e7}         # γ of eq. (3) [-]: 1/γ² ≤ 1e6 N m s/rad (a tiny γ overflowed K + 1/γ²)
 VELOCITY = {"ge": 0.0, "le": 1e3}       # |q̇| breakpoints [rad/s]
 TORQUE = {"ge": 0.0, "le": 1e7}         # bound values [N m]
 TORQUE_LIMIT = {"ge": 1e-3, "le": 1e7}  # |τ| limits [N m]
@@ -133,11 +134,11 @@ def _lengths(model, fields: tuple[str, ...], info: ValidationInfo | None) -> Non
 class NricGains(_ConfigModel):
     """NRIC auxiliary input, eq. (3): τ_a = (K + I/γ²)(ė + Kp e + KI ∫e); arrays (n,).
 
-    K ≥ 0 [N m s/rad], γ > 0 [-], Kp > 0 [1/s], KI ≥ 0 [1/s²], and Kp² > 2 KI per joint.
+    K ≥ 0 [N m s/rad], γ ≥ 1e-3 [-], Kp > 0 [1/s], KI ≥ 0 [1/s²], and Kp² > 2 KI per joint.
     """
 
     K: Vector(**GAIN)
-    gamma: Vector(**POSITIVE)
+    gamma: Vector(**GAMMA)
     Kp: Vector(**POSITIVE)
     KI: Vector(**GAIN)
 

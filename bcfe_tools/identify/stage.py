@@ -75,6 +75,9 @@ def _chosen_joints(robot, joints: Sequence[str] | None) -> list[str] | None:
     if joints is None:
         return None
     wanted = [j.strip() for j in joints if j.strip()]
+    if not wanted:
+        raise RunError(f"--joints {','.join(joints)!r}: no joint name given (joints of {robot.name}: "
+                       f"{', '.join(robot.joint_names)})")
     for j in wanted:
         robot.joint_index(j)  # ModelError naming the known joints
     return wanted

@@ -12,7 +12,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from bcfe_tools.errors import ConfigError, RunError, SimulationError
+import numpy as np
+
+from bcfe_tools.errors import ConfigError, ModelError, RunError, SimulationError
 from bcfe_tools.jsonio import dumps
 from bcfe_tools.runs import check_output, default_out, latest_stage, staged_output
 from bcfe_tools.scenarios.base import Setup
@@ -348,6 +350,24 @@ def check_robustness(seeds: int, payload_kg: float, friction_scale: float, model
         raise RunError(f"--model-error must be in -0.9 … 1 (a fraction of the link masses), got {model_error}")
 
 
+def _check_controller(robot, cfg, starts, label: str) -> None:
+    """The controller's own checks of ``cfg`` on ``robot`` (magnitudes against the model, the
+    sampled loop at each scenario's start pose), before any run: a ConfigError naming the
+    config file, not one from inside the first (ideal) run."""
+    import warnings
+
+    from bcfe_tools.control import BoundedNric, FittedBound
+
+    try:
+        ctrl = BoundedNric(robot, cfg, FittedBound(), space="joint")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # the runs themselves report it
+            for q0 in starts:
+                ctrl.reset(np.asarray(q0, dtype=float))
+    except ConfigError as exc:
+        raise ConfigError(f"{label}: {exc}") from None
+
+
 def prepare(runs: list[RunSpec], config=None, out=None, profile: str | None = None, seed: int = 0,
             duration: float | None = None, root=None, save_traces: bool = True, overwrite: bool = False,
             seeds: int = 1, payload_kg: float = 0.0, friction_scale: float = 1.0, model_error: float = 0.0,
@@ -374,17 +394,23 @@ def prepare(runs: list[RunSpec], config=None, out=None, profile: str | None = No
                      model_error=float(model_error), tcp=tcp if tcp is not None else cfg.tcp)
     from bcfe_tools.robot import load_robot
 
-    robot = load_robot(ctx.robot, tcp=ctx.tcp)
+    label = "bundled defaults" if cfg_path is None else str(cfg_path)
+    try:
+        robot = load_robot(ctx.robot, tcp=ctx.tcp)
+    except ModelError as exc:
+        if tcp is None and cfg.tcp is not None:  # the frame came from the config, not from --tcp
+            raise ConfigError(f"{label}: key 'tcp': " + str(exc).replace(f"--tcp '{cfg.tcp}'", f"'{cfg.tcp}'")) from None
+        raise
     scenarios = {n: ctx.scenario(n, robot) for n in dict.fromkeys(r.scenario for r in runs)}
     _load.cache_clear()
     from bcfe_tools.plant.plant import plant_steps_per_period
 
     _, cfg_, prof_ = _load(ctx)  # fail fast on a bad profile before spawning workers
     plant_steps_per_period(prof_, cfg_.control_rate_hz)  # and on a rate the plant cannot run (issue 9 D5)
+    _check_controller(robot, cfg_, [sc.q0 for sc in scenarios.values()], label)
     out_path = out if out is not None else default_out("run", None if cfg_path is None else cfg_path.parent, root,
                                                        overwrite)
     out_path = check_output(out_path, "run", overwrite)
-    label = "bundled defaults" if cfg_path is None else str(cfg_path)
     return Prepared(list(runs), ctx, scenarios, out_path, label, save_traces, overwrite)
 
 
