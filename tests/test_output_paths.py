@@ -258,3 +258,21 @@ def test_bundled_names_do_not_reach_outside_the_data_folder(runs, tmp_path, caps
     err = _one_line_error(capsys)
     assert "evil_default" not in err or "no bundled" in err
     assert load_config(src).robot == "indy7"
+
+
+def test_file_size_limit_is_one_line_in_a_real_process(tmp_path):
+    """`ulimit -f` (EFBIG on the first large write) gave an OSError traceback."""
+    import subprocess
+    import sys
+
+    ident = write_identify_folder(tmp_path / "ident", joints=("joint0",))
+    out = tmp_path / "fb"
+    code = (f"import resource, sys; resource.setrlimit(resource.RLIMIT_FSIZE, (2048, 2048)); "
+            f"from bcfe_cli._common import run_guarded; from bcfe_cli.main import app; "
+            f"sys.exit(run_guarded(app, ['fit-bound', {str(ident)!r}, '--out', {str(out)!r}]))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                       env={**os.environ, "BCFE_RUNS": str(tmp_path / "runs"), "COLUMNS": "200"})
+    err = " ".join(r.stderr.split())
+    assert r.returncode in (1, 2) and "Traceback" not in r.stderr and err.startswith("error:"), r.stderr
+    assert "File too large" in err
+    assert not out.exists() and not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
