@@ -93,7 +93,7 @@ MALFORMED = [
     ("robot", "no_such_robot.xml", ["key 'robot'", "robot model not found"]),
     ("nric.K", [550.0] * 5, ["key 'nric.K'", "wrong length 5", "expected 6"]),
     ("nric.K", 550.0, ["key 'nric.K'", "expected an array"]),
-    ("nric.gamma", [80.0, 80.0, 50.0, 15.0, 15.0, 0.0], ["key 'nric.gamma[5]'", "expected > 0"]),
+    ("nric.gamma", [80.0, 80.0, 50.0, 15.0, 15.0, 0.0], ["key 'nric.gamma[5]'", "expected ≥ 0.001"]),
     ("nric.K", [550.0, -1.0, 450.0, 250.0, 250.0, 175.0], ["key 'nric.K[1]'", "negative value -1"]),
     ("nric.KI", [5.0, 5.5, 60.0, 0.8, 0.8, 0.6], ["key 'nric.KI[2]'", "Kp² > 2 KI", "joint 'joint2'"]),
     ("nric.Kp", [20.0, 25.0, 10.0, True, 3.0, 1.5], ["key 'nric.Kp[3]'", "expected a number", "boolean"]),

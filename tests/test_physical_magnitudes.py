@@ -33,7 +33,7 @@ def _one_line(capsys, *needles) -> str:
 
 
 @pytest.mark.parametrize("joint,key,value", [("joint0", "Fc", 1e300), ("joint3", "Fc", 500.0),
-                                             ("joint0", "Fv1", 1e6), ("joint5", "Fs", 1e9)])
+                                             ("joint5", "Fs", 1e9)])
 def test_friction_beyond_the_torque_limit_is_refused_at_load(tmp_path, joint, key, value):
     """bcfe.toml friction (Fc = 1e300 ran: 292 mm RMS, exit 0) above limits.torque: refused naming the key."""
     import tomli_w
@@ -62,6 +62,21 @@ def test_absurdly_small_torque_limit_is_refused_at_load(tmp_path, limit):
     p.write_text(tomli_w.dumps(doc))
     with pytest.raises(ConfigError, match=r"limits\.torque\[2\]"):
         load_config(p)
+
+
+def test_viscous_friction_beyond_the_effort_at_the_velocity_limit_is_refused(robot):
+    """Fv1 = 1e6 N m reached within the speed range (Fv2 = 0.5 rad/s): refused where config
+    meets robot; a large Fv1 with a large Fv2 (nearly linear viscous, in range) is not."""
+    from bcfe_tools.control import BoundedNric
+    from bcfe_tools.friction import StaticParams
+
+    cfg = default_config("indy7")
+    bad = cfg.replace(friction={**cfg.friction, "joint3": StaticParams(Fc=2.0, Fv1=1e6, Fv2=0.5)},
+                      torque_limit=np.full(6, 1e7))
+    with pytest.raises(ConfigError, match=r"friction\.joint3.*velocity limit"):
+        BoundedNric(robot, bad)
+    ok = cfg.replace(friction={**cfg.friction, "joint3": StaticParams(Fc=2.0, Fv1=500.0, Fv2=100.0)})
+    BoundedNric(robot, ok)
 
 
 def test_torque_limit_far_below_the_models_effort_is_refused_where_config_meets_robot(robot, tmp_path, capsys):

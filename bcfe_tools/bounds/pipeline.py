@@ -169,7 +169,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         i = names.index(j)
         for par in p.model.parameters:  # friction the drive cannot overcome is not a result (a unit slip)
             x = float(getattr(p, par.name))
-            if par.unit == "N m" and abs(x) > base.torque_limit[i]:
+            if par.temperature == "coulomb" and abs(x) > base.torque_limit[i]:
                 raise RunError(f"{folder}/identification.json: joints.{j}.{model}.{par.name} = {x:g} N m exceeds the "
                                f"joint's torque limit {base.torque_limit[i]:g} N m; not a physical friction")
         friction[j] = p

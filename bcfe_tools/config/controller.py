@@ -282,19 +282,27 @@ def _joint_tables(robot: str, names: tuple[str, ...], sections: dict[str, Mappin
 
 
 def _friction_beyond_limits(friction: Mapping, names: tuple[str, ...], limit: np.ndarray,
-                            what: str = "limits.torque") -> tuple[tuple, str] | None:
-    """(key, message) of the first torque-valued friction parameter [N m] above its joint's
-    ``limit`` (friction the drive cannot overcome is not physical: ``Fc = 1e300``, a unit
-    slip), else None."""
+                            what: str = "limits.torque", speeds: np.ndarray | None = None) -> tuple[tuple, str] | None:
+    """(key, message) of the first joint whose friction exceeds its ``limit`` [N m], else None:
+    a Coulomb-like level (``Fc``, ``Fs``, ``Fc_pos``, ``Fc_neg``: friction at any speed), or
+    — where ``speeds`` gives the joint's velocity limit [rad/s] — the steady-state friction
+    at ±that speed (a viscous amplitude such as ``Fv1`` is reached only far above ``Fv2``, so
+    it is bounded through the curve, not by itself). Friction the drive cannot overcome is
+    not physical: ``Fc = 1e300``, a unit slip."""
     for i, j in enumerate(names):
         p = friction.get(j)
         if p is None:
             continue
         for par in p.model.parameters:
             x = float(getattr(p, par.name))
-            if par.unit == "N m" and abs(x) > limit[i]:
+            if par.temperature == "coulomb" and abs(x) > limit[i]:
                 return (("friction", j, par.name), f"{par.name} = {x:g} N m exceeds the joint's torque limit ({what}) "
                         f"{limit[i]:g} N m: friction the drive cannot overcome is not physical (a unit slip?)")
+        if speeds is not None and np.isfinite(speeds[i]):
+            f = float(np.max(np.abs(p.steady_state(np.array([speeds[i], -speeds[i]])))))
+            if not f <= limit[i]:
+                return (("friction", j), f"{p.model.name} friction of {f:g} N m at the velocity limit "
+                        f"{speeds[i]:g} rad/s exceeds the joint's torque limit ({what}) {limit[i]:g} N m: not physical")
     return None
 
 
@@ -308,14 +316,16 @@ def check_against_robot(cfg, robot) -> None:
     """ConfigError unless ``cfg``'s magnitudes are plausible for ``robot``'s model: each
     ``limits.torque`` at least :data:`MIN_TORQUE_LIMIT_SHARE` of the joint's effort limit (a
     smaller one saturates every command: ``1e-300`` ran and tracked nothing), and each
-    torque-valued friction parameter at most the effort limit (docs/reliability.md)."""
+    joint's friction (its Coulomb-like levels, and the curve at the velocity limit) at most
+    the effort limit (docs/reliability.md)."""
     eff = np.asarray(robot.effort_limit, dtype=float)
     for i, j in enumerate(cfg.joint_names):
         if np.isfinite(eff[i]) and cfg.torque_limit[i] < MIN_TORQUE_LIMIT_SHARE * eff[i]:
             raise ConfigError(f"key 'limits.torque[{i}]': {cfg.torque_limit[i]:g} N m on joint '{j}' is below "
                               f"{MIN_TORQUE_LIMIT_SHARE:.0%} of its effort limit {eff[i]:g} N m ({robot.path.name}); "
                               "every command would saturate")
-    bad = _friction_beyond_limits(cfg.friction, cfg.joint_names, eff, f"effort limit ({robot.path.name})")
+    bad = _friction_beyond_limits(cfg.friction, cfg.joint_names, eff, f"effort limit ({robot.path.name})",
+                                  np.asarray(robot.velocity_limit, dtype=float))
     if bad is not None:
         key, msg = bad
         raise ConfigError(f"key '{'.'.join(key)}': {msg}")

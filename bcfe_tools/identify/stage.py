@@ -276,8 +276,9 @@ def run_identification(robot: str = "indy7", *, log: str | Path | None = None, j
                              load_coulomb=load_coulomb)
     timings["fitting"] = time.perf_counter() - t0
     extra = {"robot_model": str(rob.path), "plant_profile": plant if source == "sim" else None,
-             "log_file": str(log) if log is not None else None,
-             "pose": None if pose_arr is None else [float(x) for x in pose_arr]}
+             "log_file": str(log) if log is not None else None}
+    if pose_arr is not None:  # the --pose the sweep ran at (or the log's absent joints were held at)
+        extra["pose"] = [float(x) for x in pose_arr]
     if source == "sim":
         extra["sweep"] = {j: data.sweep[j] for j in fit_log.joint_names if j in data.sweep}
     doc = identification_dict(ident, run_seed, source, extra, log=data)
