@@ -42,17 +42,22 @@ def init_robot(
     if not (math.isfinite(rate) and 100.0 <= rate <= 20000.0):
         raise RunError(f"--rate must be in 100 … 20000 Hz, got {rate:g}")
     from bcfe_tools.robots.chain import ChainRequest
+    from bcfe_tools.runs import check_file_output, check_folder
 
+    out = check_folder(out.expanduser(), "--out")  # before loading the model: a file, under a file, unwritable
     chain = ChainRequest(arm=arm, base_link=base_link, tip_link=tip_link)
-    rob = load_robot(model, tcp=tcp, chain=chain)
-    out = out.expanduser()
-    chain_file = out / f"{rob.path.stem}_{arm or tip_link or base_link}.urdf" if chain else None
-    for f in ("plant.toml", "bcfe.toml", *([chain_file.name] if chain else [])):
+    chain_name = f"{Path(model).stem}_{arm or tip_link or base_link}.urdf" if chain else None
+    for f in ("plant.toml", "bcfe.toml", *([chain_name] if chain else [])):
+        if (out / f).exists() and not (out / f).is_file():
+            raise RunError(f"--out {out}: {out / f} is not a file; bcfe replaces only files (move it away)")
         if (out / f).exists() and not force:
             raise RunError(f"{out / f}: exists (pass --force to overwrite)")
+        check_file_output(out / f, overwrite=force, option="--out")
+    rob = load_robot(model, tcp=tcp, chain=chain)
     if chain:
         from bcfe_tools.robots.urdf import write_chain_urdf
 
+        chain_file = out / f"{rob.path.stem}_{arm or tip_link or base_link}.urdf"
         notes = rob.notes
         try:
             rob = load_robot(write_chain_urdf(rob.path, chain, chain_file), tcp=tcp or rob.tcp_frame)

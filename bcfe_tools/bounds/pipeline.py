@@ -29,7 +29,7 @@ from bcfe_tools.bounds.report import BinCoverage, bin_coverage, plot_joint
 from bcfe_tools.bounds.residuals import read_identification, read_residuals
 from bcfe_tools.config import BoundTable, ControllerConfig
 from bcfe_tools.errors import ConfigError, RunError
-from bcfe_tools.runs import check_output, default_out, latest_stage, staged_output
+from bcfe_tools.runs import changed_inputs, check_output, default_out, latest_stage, staged_output
 
 METHOD = "order statistics (binomial), n_eff = n / tau_int (Sokal window), per log-spaced |dq| bin"
 
@@ -96,6 +96,9 @@ def check_options(coverage: float, margin: float, confidence: float, bins: int, 
     need(0 < slack <= 1, "--slack", slack, "a number in (0, 1]")
     if constant is not None:
         need(0 <= constant <= MAX_CONSTANT, "--constant", constant, f"a finite α in [0, {MAX_CONSTANT:g}] N m")
+    if weights is not None and constant is None:
+        raise RunError("--weights are the w of the constant bound α·w: pass --constant α with them (the fitted "
+                       "bound has no weights)")
     if weights is not None:  # None: sized to the arm later
         bad = [w for w in weights if not 0 <= w <= MAX_MARGIN]
         need(not bad, "--weights", ",".join(f"{w:g}" for w in weights), f"finite numbers in [0, {MAX_MARGIN:g}]")
@@ -167,6 +170,13 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         raise RunError(f"{folder}: identification folder not found (expected the output folder of `bcfe identify`)")
     out = check_output(default_out("fit-bound", after=folder, overwrite=overwrite) if out is None else out,
                        "fit-bound", overwrite)
+    changed = changed_inputs(folder, ("identification.json", "residuals.parquet"))
+    if changed:
+        raise RunError(f"{folder}: {' and '.join(changed)} changed since `bcfe identify` wrote {'them' if len(changed) > 1 else 'it'} "
+                       "(sha256 in its marker differs); the bound and the feed-forward must come from the same "
+                       "identification: run `bcfe identify` again")
+    if holdout is not None:
+        _check_holdout(folder, Path(holdout))
     ident = read_identification(folder)
     residuals = read_residuals(folder, model)
     base, gains_from = _gains_config(ident.robot, gains)
@@ -187,6 +197,12 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         p = ident.params.get(j, {}).get(model)
         if p is None:
             raise RunError(f"{folder}/identification.json: joint '{j}' has no '{model}' fit (needed for --model {model})")
+        i = names.index(j)
+        for par in p.model.parameters:  # friction the drive cannot overcome is not a result (a unit slip)
+            x = float(getattr(p, par.name))
+            if par.temperature == "coulomb" and abs(x) > base.torque_limit[i]:
+                raise RunError(f"{folder}/identification.json: joints.{j}.{model}.{par.name} = {x:g} N m exceeds the "
+                               f"joint's torque limit {base.torque_limit[i]:g} N m; not a physical friction")
         friction[j] = p
         jd = joint_demand(res, p, f"{folder}/residuals.parquet", ident.offset.get(j, 0.0))
         demands[j] = jd
@@ -248,6 +264,18 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
                            excluded=(jd.settling_dq, np.abs(jd.settling_demand)))
                 files.append(f"bound_{j}.png")
     return FitBoundResult(cfg, joints, kept, out, tuple(files), held, notes)
+
+
+def _check_holdout(folder: Path, holdout: Path) -> None:
+    """RunError when the held-out folder is the identification itself (the same folder, or
+    the same residuals file): its coverage would be in-sample, not held-out."""
+    mine, theirs = folder / "residuals.parquet", holdout / "residuals.parquet"
+    same = holdout.resolve() == folder.resolve()
+    if not same and mine.is_file() and theirs.is_file() and mine.stat().st_size == theirs.stat().st_size:
+        same = mine.read_bytes() == theirs.read_bytes()
+    if same:
+        raise RunError(f"--holdout {holdout}: holds the same residuals as the identification {folder}; its coverage "
+                       "would be in-sample, not held-out: give another `bcfe identify` folder")
 
 
 def _temperature_coeffs(ident, residuals) -> tuple[dict, list[str]]:

@@ -9,7 +9,6 @@ its steady part; optional, all False when absent). The residual of model m is
 """
 from __future__ import annotations
 
-import json
 import math
 import os
 from pathlib import Path
@@ -20,6 +19,7 @@ import numpy as np
 from bcfe_tools.errors import RunError
 from bcfe_tools.friction import MODELS as FRICTION_MODELS
 from bcfe_tools.friction import LugreParams, StaticParams
+from bcfe_tools.reading import load_json
 
 MODELS = ("static", "lugre", "asymmetric")  # the models `bcfe identify` fits (asymmetric: with --asymmetric)
 COLUMNS = ("joint", "t", "dq", "friction", "plateau")  # + model_<model>
@@ -84,6 +84,9 @@ def _params(path: Path, joint: str, model: str, d) -> StaticParams | LugreParams
     keys = fm.names
     if not isinstance(d, dict) or any(k not in d for k in keys):
         raise RunError(f"{path}: joints.{joint}.{model} must hold {', '.join(keys)}")
+    for k in keys:
+        if isinstance(d[k], bool) or not isinstance(d[k], int | float):
+            raise RunError(f"{path}: joints.{joint}.{model}.{k} must be a number [SI], got {d[k]!r}")
     try:
         return fm.from_toml(d)
     except (TypeError, ValueError) as exc:
@@ -95,10 +98,7 @@ def read_identification(folder: str | os.PathLike) -> Identification:
     path = Path(folder) / "identification.json"
     if not path.is_file():
         raise RunError(f"{path}: not found (expected the output of `bcfe identify` in {folder})")
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise RunError(f"{path}: not valid JSON: {exc}") from None
+    doc = load_json(path, RunError, "the identification.json of `bcfe identify`")
     if not isinstance(doc, dict) or not isinstance(doc.get("joints"), dict) or not isinstance(doc.get("robot"), str):
         raise RunError(f"{path}: expected an object with 'robot' (string) and 'joints' (object)")
     params, temps, breakaway, offsets = {}, {}, {}, {}

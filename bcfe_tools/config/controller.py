@@ -40,9 +40,12 @@ SCHEMA_VERSION = 1
 RATE_HZ = {"ge": 100.0, "le": 20000.0}  # controller rate [Hz]: a 100 Hz .. 20 kHz loop
 GAIN = {"ge": 0.0, "le": 1e7}           # gains ≥ 0 (1e300 only overflowed the tick)
 POSITIVE = {"gt": 0.0, "le": 1e7}
+GAMMA = {"ge": 1e-3, "le": 1e7}         # γ of eq. (3) [-]: 1/γ² ≤ 1e6 N m s/rad (a tiny γ overflowed K + 1/γ²)
 VELOCITY = {"ge": 0.0, "le": 1e3}       # |q̇| breakpoints [rad/s]
 TORQUE = {"ge": 0.0, "le": 1e7}         # bound values [N m]
-TORQUE_LIMIT = {"gt": 0.0, "le": 1e7}   # |τ| limits [N m]
+TORQUE_LIMIT = {"ge": 1e-3, "le": 1e7}  # |τ| limits [N m]
+#: Smallest plausible limits.torque as a share of the model's effort limit (check_against_robot).
+MIN_TORQUE_LIMIT_SHARE = 0.01
 
 
 class _ConfigModel(FileModel):
@@ -131,11 +134,11 @@ def _lengths(model, fields: tuple[str, ...], info: ValidationInfo | None) -> Non
 class NricGains(_ConfigModel):
     """NRIC auxiliary input, eq. (3): τ_a = (K + I/γ²)(ė + Kp e + KI ∫e); arrays (n,).
 
-    K ≥ 0 [N m s/rad], γ > 0 [-], Kp > 0 [1/s], KI ≥ 0 [1/s²], and Kp² > 2 KI per joint.
+    K ≥ 0 [N m s/rad], γ ≥ 1e-3 [-], Kp > 0 [1/s], KI ≥ 0 [1/s²], and Kp² > 2 KI per joint.
     """
 
     K: Vector(**GAIN)
-    gamma: Vector(**POSITIVE)
+    gamma: Vector(**GAMMA)
     Kp: Vector(**POSITIVE)
     KI: Vector(**GAIN)
 
@@ -278,6 +281,56 @@ def _joint_tables(robot: str, names: tuple[str, ...], sections: dict[str, Mappin
                            f"'{robot}': {', '.join(names)})")
 
 
+def _friction_beyond_limits(friction: Mapping, names: tuple[str, ...], limit: np.ndarray,
+                            what: str = "limits.torque", speeds: np.ndarray | None = None) -> tuple[tuple, str] | None:
+    """(key, message) of the first joint whose friction exceeds its ``limit`` [N m], else None:
+    a Coulomb-like level (``Fc``, ``Fs``, ``Fc_pos``, ``Fc_neg``: friction at any speed), or
+    — where ``speeds`` gives the joint's velocity limit [rad/s] — the steady-state friction
+    at ±that speed (a viscous amplitude such as ``Fv1`` is reached only far above ``Fv2``, so
+    it is bounded through the curve, not by itself). Friction the drive cannot overcome is
+    not physical: ``Fc = 1e300``, a unit slip."""
+    for i, j in enumerate(names):
+        p = friction.get(j)
+        if p is None:
+            continue
+        for par in p.model.parameters:
+            x = float(getattr(p, par.name))
+            if par.temperature == "coulomb" and abs(x) > limit[i]:
+                return (("friction", j, par.name), f"{par.name} = {x:g} N m exceeds the joint's torque limit ({what}) "
+                        f"{limit[i]:g} N m: friction the drive cannot overcome is not physical (a unit slip?)")
+        if speeds is not None and np.isfinite(speeds[i]):
+            f = float(np.max(np.abs(p.steady_state(np.array([speeds[i], -speeds[i]])))))
+            if not f <= limit[i]:
+                return (("friction", j), f"{p.model.name} friction of {f:g} N m at the velocity limit "
+                        f"{speeds[i]:g} rad/s exceeds the joint's torque limit ({what}) {limit[i]:g} N m: not physical")
+    return None
+
+
+def _friction_within_limits(friction: Mapping, names: tuple[str, ...], limit: np.ndarray) -> None:
+    bad = _friction_beyond_limits(friction, names, limit)
+    if bad is not None:
+        raise fail(*bad)
+
+
+def check_against_robot(cfg, robot) -> None:
+    """ConfigError unless ``cfg``'s magnitudes are plausible for ``robot``'s model: each
+    ``limits.torque`` at least :data:`MIN_TORQUE_LIMIT_SHARE` of the joint's effort limit (a
+    smaller one saturates every command: ``1e-300`` ran and tracked nothing), and each
+    joint's friction (its Coulomb-like levels, and the curve at the velocity limit) at most
+    the effort limit (docs/reliability.md)."""
+    eff = np.asarray(robot.effort_limit, dtype=float)
+    for i, j in enumerate(cfg.joint_names):
+        if np.isfinite(eff[i]) and cfg.torque_limit[i] < MIN_TORQUE_LIMIT_SHARE * eff[i]:
+            raise ConfigError(f"key 'limits.torque[{i}]': {cfg.torque_limit[i]:g} N m on joint '{j}' is below "
+                              f"{MIN_TORQUE_LIMIT_SHARE:.0%} of its effort limit {eff[i]:g} N m ({robot.path.name}); "
+                              "every command would saturate")
+    bad = _friction_beyond_limits(cfg.friction, cfg.joint_names, eff, f"effort limit ({robot.path.name})",
+                                  np.asarray(robot.velocity_limit, dtype=float))
+    if bad is not None:
+        key, msg = bad
+        raise ConfigError(f"key '{'.'.join(key)}': {msg}")
+
+
 class ControllerConfig(_ConfigModel):
     """Everything the bounded NRIC controller needs; joint arrays in model order.
 
@@ -330,6 +383,7 @@ class ControllerConfig(_ConfigModel):
                     raise fail(prefix + (k,), f"wrong length {len(a)} (expected {n}, one per joint: {', '.join(names)})")
         if len(self.torque_limit) != n:
             raise fail(("limits", "torque"), f"wrong length {len(self.torque_limit)} (expected {n} values [N m])")
+        _friction_within_limits(self.friction, names, self.torque_limit)
         object.__setattr__(self, "provenance", MappingProxyType(dict(self.provenance)))
         return self
 
