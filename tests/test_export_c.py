@@ -8,6 +8,7 @@ pinocchio. Skipped, saying why, where no C compiler exists."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -169,7 +170,7 @@ def test_nan_measurement_latches_the_same_fault_and_hold(lib, arms):
 
 
 @pytest.mark.parametrize("case", ["q_range", "dq_limit", "inf_dq", "time_nan", "target_nan", "target_far",
-                                  "target_fast"])
+                                  "target_fast", "target_R_zeros", "target_R_ones", "target_R_reflection"])
 def test_every_plausibility_fault_has_the_same_code_and_hold(lib, arms, case):
     """Each implausible input latches the C fault with the code whose description is the
     numba controller's fault reason, on both entry points and in both spaces."""
@@ -193,10 +194,16 @@ def test_every_plausibility_fault_has_the_same_code_and_hold(lib, arms, case):
                         dq = dq.copy(); dq[0] = np.inf
                     elif case == "time_nan":
                         t = np.nan
+                    elif space == "task" and case.startswith("target_R_"):
+                        bad = {"target_R_zeros": np.zeros((3, 3)), "target_R_ones": np.ones((3, 3)),
+                               "target_R_reflection": R @ np.diag([1.0, 1.0, -1.0])}[case]
+                        tgt = tgt._replace(R=np.ascontiguousarray(bad))
                     elif space == "task":
                         tgt = tgt._replace(p=np.array([np.nan, 0, 0]) if case == "target_nan" else
                                            (np.array([20.0, 0, 0]) if case == "target_far" else p),
                                            v=np.array([0, 0, 50.0, 0, 0, 0]) if case == "target_fast" else tgt.v)
+                    elif case.startswith("target_R_"):  # joint space has no orientation: a too-fast target
+                        tgt = tgt._replace(dq=np.full(6, 1e3))
                     else:
                         tgt = tgt._replace(q=np.full(6, np.nan) if case == "target_nan" else tgt.q,
                                            dq=np.full(6, 1e3) if case != "target_nan" else tgt.dq)
@@ -306,3 +313,17 @@ def test_bit_identical_also_built_for_this_cpu_in_gnu_mode(arms, tmp_path):
     simulate(fitted_run("exp1"), sc, robot, cfg, prof, seed=1, controller=factory(lib, "model", made))
     _check(made, "native")
     assert made[0].identical == made[0].ticks
+
+
+def test_the_c_return_codes_are_the_kernels():
+    """bcfe_controller.h's return codes are the numba kernel's (plausibility codes and
+    NONFINITE_RESULT), so a code means the same fault on both sides."""
+    import re
+
+    from bcfe_tools.control import _kernels as kern
+
+    header = (Path(__file__).resolve().parents[1] / "bcfe_tools" / "export" / "c" / "bcfe_controller.h").read_text()
+    codes = {m.group(1): int(m.group(2)) for m in re.finditer(r"BCFE_([A-Z_]+) = (-?\d+),", header)}
+    want = {"OK": PL.OK, "NON_FINITE": PL.NON_FINITE, "Q_RANGE": PL.Q_RANGE, "DQ_LIMIT": PL.DQ_LIMIT,
+            "TARGET": PL.TARGET, "SHAPE": PL.SHAPE, "NONFINITE_RESULT": kern.NONFINITE_RESULT}
+    assert {k: codes.get(k) for k in want} == want

@@ -21,7 +21,7 @@ from bcfe_tools.errors import ConfigError
 _D, _P, _I, _S = ctypes.c_double, ctypes.c_void_p, ctypes.c_int, ctypes.c_size_t
 SIGNALS = {"tau": 0, "tau_c": 1, "tau_a": 2, "to_real": 3, "to_nominal": 4, "bound": 5, "tau_ff": 6,
            "q_n": 7, "dq_n": 8}
-HOLD = 6  # BCFE_HOLD
+HOLD = 7  # BCFE_HOLD
 E_SAMPLING = -5
 
 

@@ -19,6 +19,7 @@
 /* plausibility limits of targets (bcfe_tools.control.plausibility) */
 #define BCFE_P_REACH 10.0
 #define BCFE_V_MAX 10.0
+#define BCFE_ROT_TOL 1e-3 /* largest |(R R^T - I)_ij| of a target orientation (plausibility.ROT_TOL) */
 #define BCFE_A_MAX 1e4
 #define BCFE_PI 3.14159265358979323846
 
@@ -162,14 +163,23 @@ static int task_target_code(const bcfe_task_target *g)
 {
     int i, j, k;
     double s = 0.0;
+    const double *R = g->R;
+    double det;
     for (i = 0; i < 3; ++i) {
         if (!isfinite(g->p[i]))
             return BCFE_TARGET;
         s += g->p[i] * g->p[i];
-        for (j = 0; j < 3; ++j)
-            if (!(fabs(g->R[3 * i + j]) <= 1.0 + 1e-6))
+        for (j = 0; j < 3; ++j) { /* R R^T = I within BCFE_ROT_TOL (also catches NaN, zeros, all ones) */
+            double d = R[3 * i] * R[3 * j] + R[3 * i + 1] * R[3 * j + 1] + R[3 * i + 2] * R[3 * j + 2]
+                       - (i == j ? 1.0 : 0.0);
+            if (!(fabs(d) <= BCFE_ROT_TOL))
                 return BCFE_TARGET;
+        }
     }
+    det = R[0] * (R[4] * R[8] - R[5] * R[7]) - R[1] * (R[3] * R[8] - R[5] * R[6])
+          + R[2] * (R[3] * R[7] - R[4] * R[6]);
+    if (!(det > 0.0)) /* a reflection is no rotation */
+        return BCFE_TARGET;
     if (s > BCFE_P_REACH * BCFE_P_REACH)
         return BCFE_TARGET;
     for (k = 0; k < 6; ++k)
@@ -1073,7 +1083,7 @@ const char *bcfe_strerror(int code)
     case BCFE_NON_FINITE: return "fault: non-finite time or measurement";
     case BCFE_Q_RANGE: return "fault: a joint measured beyond its plausible range (joint range +- 0.5 rad)";
     case BCFE_DQ_LIMIT: return "fault: a joint measured faster than 3 x its velocity limit";
-    case BCFE_TARGET: return "fault: implausible target (non-finite, out of reach, or too fast)";
+    case BCFE_TARGET: return "fault: implausible target (non-finite, out of reach, too fast, or R no rotation)";
     case BCFE_NONFINITE_RESULT: return "fault: non-finite controller result";
     case BCFE_HOLD: return "fault latched earlier: holding sat(g(q_good)) until reset";
     case BCFE_E_NOT_RESET: return "step before a successful reset";

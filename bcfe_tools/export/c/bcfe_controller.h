@@ -60,9 +60,10 @@ enum {
     BCFE_NON_FINITE = 1,        /* t, q or dq not finite */
     BCFE_Q_RANGE = 2,           /* q beyond the joint range by more than 0.5 rad */
     BCFE_DQ_LIMIT = 3,          /* |dq| beyond 3 x the velocity limit */
-    BCFE_TARGET = 4,            /* target not finite, out of reach (10 m) or too fast */
-    BCFE_NONFINITE_RESULT = 5,  /* the computation gave a non-finite torque or state */
-    BCFE_HOLD = 6,
+    BCFE_TARGET = 4,            /* target not finite, out of reach (10 m), too fast, or R no rotation */
+    BCFE_SHAPE = 5,             /* (Python only: an input of the wrong shape; C takes arrays of n) */
+    BCFE_NONFINITE_RESULT = 6,  /* the computation gave a non-finite torque or state */
+    BCFE_HOLD = 7,
     BCFE_E_NOT_RESET = -1,      /* step before a successful reset */
     BCFE_E_ARGUMENT = -2,       /* NULL pointer or non-finite reset state */
     BCFE_E_TASK_SPACE = -3,     /* task space needs at least 6 joints */
