@@ -46,14 +46,12 @@ from bcfe_tools.robots.urdf import ASSUMED_GEAR
 
 CONTROL_RATE_HZ = 4000.0  # as the bundled Indy7 config (the real controller's rate)
 #: Bandwidth (K + 1/γ²)/m_eff [rad/s] of the generic NRIC gains at the lightest pose: 800, the
-#: geometric mean of the bundled Indy7 config's — the real robot's vendor gains at 4 kHz, the
-#: only tuned NRIC gains of a real arm bcfe has — at each joint's lightest pose (sampling
-#: ratios 0.107, 0.057, 0.140, 0.365, 0.432, 0.435 at 4 kHz, geometric mean 0.20;
-#: tests/test_any_arm.py recomputes it). Until issue 11's second pass the rule was "sampling
-#: ratio 0.5 at any rate" (2000 rad/s at 4 kHz), above the vendor's value on every joint: on the
-#: UR5 that made nric a 5× stronger friction rejector than on the Indy7 (Exp1 0.078 mm against
-#: 0.41), stiffer than any real tuning bcfe knows of (the plant models no joint elasticity,
-#: which is what bounds a real DOB's bandwidth), and α = 15 (bound-limited) 2.2–2.4× nric.
+#: geometric mean of the bundled Indy7 config's (the real robot's vendor gains at 4 kHz, the
+#: only tuned NRIC gains of a real arm bcfe has) at each joint's lightest pose (sampling ratios
+#: 0.107, 0.057, 0.140, 0.365, 0.432, 0.435 at 4 kHz, geometric mean 0.20; tests/test_any_arm.py
+#: recomputes it). A stiffer rule (sampling ratio 0.5 at any rate) would make nric a far stronger
+#: friction rejector than any real tuning (the plant models no joint elasticity, which is what
+#: bounds a real DOB's bandwidth).
 BANDWIDTH = 800.0
 #: Largest sampling ratio dt·(K + 1/γ²)/m_eff of the generic gains (the earlier rule): where
 #: the rate, not the mechanics, limits the bandwidth (below 1600 Hz).

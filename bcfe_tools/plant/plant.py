@@ -25,13 +25,9 @@ _OUT_BLOCK = 1024    # measurements allocated at once: one (B, 4, n) array and i
                      # made in one C loop (row views one by one in Python cost ~4x more per tick)
 
 #: time constant [s] of the first-order lag through which the load-dependent Coulomb sees the
-#: link-side load τ_load. Friction and load form a loop (τ_load = τ_sat − τ_f − J_rotor q̈, and
-#: τ_f grows with |τ_load|, through σ1 ż by up to k σ1/(σ0 h) per N m at high speed); fed back
-#: unlagged from the previous step it limit-cycled at the 0.25 ms step (UR5 base at 2.5 rad/s:
-#: ±400 N m of friction chatter every 3 steps, mean |τ_load| 160–200 N m instead of < 1, the
-#: sliding friction +3.3 N m). With the lag the loop is stable while
-#: k σ1/(σ0 τ_lag) stays below ~4 (measured onset on that joint), so each joint's lag is the
-#: longer of this and 2 k σ1/σ0 (≤ 0.5 there).
+#: link-side load τ_load (docs/plant.md, "Why the load is lagged"): friction and load form a
+#: loop that limit-cycles at the 0.25 ms step unlagged; each joint's lag is the longer of this
+#: and 2 k σ1/σ0, which keeps k σ1/(σ0 τ_lag) below the measured onset (~4).
 LOAD_LAG_S = 1e-3
 
 

@@ -406,7 +406,7 @@ def prepare(runs: list[RunSpec], config=None, out=None, profile: str | None = No
     from bcfe_tools.plant.plant import plant_steps_per_period
 
     _, cfg_, prof_ = _load(ctx)  # fail fast on a bad profile before spawning workers
-    plant_steps_per_period(prof_, cfg_.control_rate_hz)  # and on a rate the plant cannot run (issue 9 D5)
+    plant_steps_per_period(prof_, cfg_.control_rate_hz)  # and on a rate the plant cannot run
     _check_controller(robot, cfg_, [sc.q0 for sc in scenarios.values()], label)
     out_path = out if out is not None else default_out("run", None if cfg_path is None else cfg_path.parent, root,
                                                        overwrite)
