@@ -30,3 +30,11 @@ def profile():
     from bcfe_tools.plant import load_profile
 
     return load_profile("indy7_default")
+
+
+@pytest.fixture()
+def runs(tmp_path, monkeypatch):
+    """A fresh runs root ($BCFE_RUNS) under tmp_path, and a wide terminal for readable messages."""
+    monkeypatch.setenv("BCFE_RUNS", str(tmp_path / "runs"))
+    monkeypatch.setenv("COLUMNS", "200")
+    return tmp_path / "runs"

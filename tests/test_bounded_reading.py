@@ -16,18 +16,11 @@ from bcfe_tools.config.profile import load_profile
 from bcfe_tools.errors import ConfigError, ProfileError, RunError
 from bcfe_tools.paths import plant_profile_file
 from bcfe_tools.reading import MAX_BYTES, depth
+from cli_checks import one_line_error
 
 DEEP = 100_000
 
 
-def _one_line(capsys, *needles) -> str:
-    cap = capsys.readouterr()
-    err = " ".join(cap.err.split())
-    assert "Traceback" not in cap.err + cap.out
-    assert err.startswith("error:") and err.count("error:") == 1, cap.err
-    for n in needles:
-        assert n in err, (n, err)
-    return err
 
 
 def _deep_toml(base: str, levels: int = DEEP) -> str:
@@ -56,7 +49,7 @@ def test_deep_identification_json_through_the_cli(tmp_path, capsys):
     ident = write_identify_folder(tmp_path / "ident")
     (ident / "identification.json").write_text('{"robot": "indy7", "joints": ' + "[" * DEEP + "]" * DEEP + "}")
     assert run_guarded(app, ["fit-bound", str(ident), "--no-plots", "--out", str(tmp_path / "fb")]) == 2
-    _one_line(capsys, "identification.json", "nested")
+    one_line_error(capsys, "identification.json", "nested")
 
 
 @pytest.mark.parametrize("kind", ["toml", "json"])
@@ -106,7 +99,7 @@ def test_run_with_a_deep_config_is_one_line(tmp_path, capsys):
     p.write_text(_deep_toml(default_config_path("indy7").read_text()))
     assert run_guarded(app, ["run", "--config", str(p), "--scenario", "exp1", "--mode", "none", "--duration", "0.1",
                              "--out", str(tmp_path / "out")]) == 2
-    _one_line(capsys, str(p), "nested")
+    one_line_error(capsys, str(p), "nested")
 
 
 # ---- the tune cache ---------------------------------------------------------------------

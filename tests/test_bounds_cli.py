@@ -13,12 +13,6 @@ from bcfe_tools.config import default_config, load_config
 from bcfe_tools.bounds.synthetic import write_identify_folder
 
 
-@pytest.fixture()
-def runs(tmp_path, monkeypatch):
-    monkeypatch.setenv("BCFE_RUNS", str(tmp_path / "runs"))
-    monkeypatch.setenv("COLUMNS", "200")
-    return tmp_path / "runs"
-
 
 def _err_lines(capsys) -> list[str]:
     return [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]

@@ -11,27 +11,12 @@ from bcfe_cli.main import app
 from bcfe_tools.bounds.synthetic import write_identify_folder
 from bcfe_tools.config import default_config_path, load_config
 from bcfe_tools.errors import ConfigError
+from cli_checks import one_line_error
 
 RUN_SHORT = ["run", "--scenario", "exp1", "--mode", "none", "--duration", "0.1", "--no-traces"]
 
 
-@pytest.fixture()
-def runs(tmp_path, monkeypatch):
-    monkeypatch.setenv("BCFE_RUNS", str(tmp_path / "runs"))
-    monkeypatch.setenv("COLUMNS", "200")
-    return tmp_path / "runs"
 
-
-def _one_line(capsys, *needles, absent=()) -> str:
-    cap = capsys.readouterr()
-    err = " ".join(cap.err.split())
-    assert "Traceback" not in cap.err + cap.out
-    assert err.startswith("error:") and err.count("error:") == 1, cap.err
-    for n in needles:
-        assert n in err, (n, err)
-    for n in absent:
-        assert n not in err, (n, err)
-    return err
 
 
 def _config(tmp_path, edit) -> str:
@@ -47,14 +32,14 @@ def _config(tmp_path, edit) -> str:
 def test_identify_joints_without_a_name(joints, runs, tmp_path, capsys):
     """--joints ',' was answered 'no logs to join'."""
     assert run_guarded(app, ["identify", "--joints", joints, "--out", str(tmp_path / "o")]) == 2
-    _one_line(capsys, "--joints", "no joint name", absent=("no logs to join",))
+    one_line_error(capsys, "--joints", "no joint name", absent=("no logs to join",))
 
 
 def test_config_tcp_is_named_as_the_config_key(runs, tmp_path, capsys):
     """A bad `tcp` in bcfe.toml was reported as `--tcp 'x'`."""
     cfg = _config(tmp_path, lambda d: d.__setitem__("tcp", "no_such_frame"))
     assert run_guarded(app, [*RUN_SHORT, "--config", cfg, "--out", str(tmp_path / "o")]) == 2
-    _one_line(capsys, cfg, "key 'tcp'", "no_such_frame", absent=("--tcp",))
+    one_line_error(capsys, cfg, "key 'tcp'", "no_such_frame", absent=("--tcp",))
 
 
 @pytest.mark.parametrize("gamma", [1e-300, 1e-9])
@@ -74,7 +59,7 @@ def test_config_the_loop_cannot_run_is_refused_naming_the_file_before_any_run(ru
     cfg = _config(tmp_path, lambda d: d.__setitem__("control_rate_hz", 100.0))
     assert run_guarded(app, ["run", "--scenario", "exp1", "--mode", "bounded", "--duration", "0.1", "--config", cfg,
                              "--out", str(tmp_path / "o")]) == 2
-    _one_line(capsys, cfg, "nric.K")
+    one_line_error(capsys, cfg, "nric.K")
 
 
 def test_weights_without_constant_are_refused(runs, tmp_path, capsys):
@@ -82,7 +67,7 @@ def test_weights_without_constant_are_refused(runs, tmp_path, capsys):
     ident = write_identify_folder(tmp_path / "ident")
     assert run_guarded(app, ["fit-bound", str(ident), "--no-plots", "--weights", "1,1,1,1,1,1",
                              "--out", str(tmp_path / "fb")]) == 2
-    _one_line(capsys, "--weights", "--constant")
+    one_line_error(capsys, "--weights", "--constant")
 
 
 @pytest.mark.parametrize("value", ["true", '"10"', "null"])
@@ -92,4 +77,4 @@ def test_identification_parameter_that_is_not_a_number(runs, tmp_path, capsys, v
     p = ident / "identification.json"
     p.write_text(p.read_text().replace('"Fc": 10.0', f'"Fc": {value}', 1))
     assert run_guarded(app, ["fit-bound", str(ident), "--no-plots", "--out", str(tmp_path / "fb")]) == 2
-    _one_line(capsys, "identification.json", "Fc")
+    one_line_error(capsys, "identification.json", "Fc")

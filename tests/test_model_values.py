@@ -11,6 +11,7 @@ from bcfe_cli.main import app
 from bcfe_tools.errors import ModelError
 from bcfe_tools.paths import robot_file
 from bcfe_tools.robot import load_robot
+from cli_checks import one_line_error
 
 LINK = """<link name="{name}"><inertial><origin xyz="0 0 0.1"/><mass value="1"/>
     <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>"""
@@ -33,14 +34,6 @@ def _urdf(velocity: str = "3", effort: str = "40", reduction: str | None = None)
 """
 
 
-def _one_line(capsys, *needles) -> str:
-    cap = capsys.readouterr()
-    err = " ".join(cap.err.split())
-    assert "Traceback" not in cap.err + cap.out
-    assert err.startswith("error:") and err.count("error:") == 1, cap.err
-    for n in needles:
-        assert n in err, (n, err)
-    return err
 
 
 @pytest.mark.parametrize("reduction", ["inf", "nan", "0"])
@@ -52,7 +45,7 @@ def test_unphysical_gear_ratio_is_refused_naming_the_joint(tmp_path, reduction, 
         load_robot(p)
     out = tmp_path / "cfg"
     assert run_guarded(app, ["init-robot", str(p), "--out", str(out)]) == 2
-    _one_line(capsys, "gear ratio")
+    one_line_error(capsys, "gear ratio")
     assert not out.exists()
 
 
@@ -80,7 +73,7 @@ def test_zero_or_nan_velocity_limit_is_refused(tmp_path, vel, capsys):
 def test_init_robot_validates_what_it_writes(tmp_path, monkeypatch, capsys):
     """Any derived value that is not finite or out of range is refused before a file is written
     (the same validation as when the file is read), naming file and key."""
-    from bcfe_tools.robots import defaults
+    from bcfe_tools import arm_defaults as defaults
 
     real = defaults.config_doc
 
@@ -92,7 +85,7 @@ def test_init_robot_validates_what_it_writes(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(defaults, "config_doc", nan_gains)
     out = tmp_path / "cfg"
     assert run_guarded(app, ["init-robot", "indy7", "--out", str(out)]) == 2
-    _one_line(capsys, "bcfe.toml", "nric.gamma")
+    one_line_error(capsys, "bcfe.toml", "nric.gamma")
     assert not out.exists()
 
 
@@ -106,7 +99,7 @@ def test_init_robot_out_checked_before_loading(tmp_path, where, capsys):
         out = tmp_path / "cfg"
         (out / "plant.toml").mkdir(parents=True)
     assert run_guarded(app, ["init-robot", "indy7", "--out", str(out), "--force"]) == 2
-    _one_line(capsys, "--out")
+    one_line_error(capsys, "--out")
     if where == "plant-folder":
         assert sorted(p.name for p in out.iterdir()) == ["plant.toml"]  # no .plant.toml.tmp
 

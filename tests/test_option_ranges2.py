@@ -8,27 +8,14 @@ import pytest
 
 from bcfe_cli._common import run_guarded
 from bcfe_cli.main import app
-
-ID_SHORT = ["identify", "--joints", "joint3", "--speeds", "2", "--plateau-s", "0.3", "--centres", "1",
-            "--workers", "1"]
+from cli_checks import ID_SHORT, one_line_error
 
 
-@pytest.fixture()
-def runs(tmp_path, monkeypatch):
-    monkeypatch.setenv("BCFE_RUNS", str(tmp_path / "runs"))
-    monkeypatch.setenv("COLUMNS", "200")
-    return tmp_path / "runs"
 
 
 def _one_line(capsys, *needles) -> str:
-    cap = capsys.readouterr()
-    err = " ".join(cap.err.split())
-    assert "Traceback" not in cap.err + cap.out
-    assert err.startswith("error:") and err.count("error:") == 1, cap.err
-    for n in needles:
-        assert n in err, (n, err)
-    assert "%" not in cap.out
-    return err
+    return one_line_error(capsys, *needles, no_progress=True)
+
 
 
 def _no_sweep(monkeypatch):

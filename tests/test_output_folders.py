@@ -13,19 +13,12 @@ import pytest
 from bcfe_cli._common import run_guarded
 from bcfe_cli.main import app
 from bcfe_tools.bounds.synthetic import write_identify_folder
+from cli_checks import ID_SHORT
 
 UNWRITABLE = Path("/sys/bcfe-probe/out")  # /sys refuses mkdir even to root (chmod does not stop root)
 RUN_SHORT = ["run", "--scenario", "exp1", "--mode", "none", "--duration", "0.1", "--no-traces"]
 EXPORT = ["export", "--config", "indy7"]
-ID_SHORT = ["identify", "--joints", "joint3", "--speeds", "2", "--plateau-s", "0.3", "--centres", "1",
-            "--workers", "1"]
 
-
-@pytest.fixture()
-def runs(tmp_path, monkeypatch):
-    monkeypatch.setenv("BCFE_RUNS", str(tmp_path / "runs"))
-    monkeypatch.setenv("COLUMNS", "200")
-    return tmp_path / "runs"
 
 
 @pytest.fixture()

@@ -14,17 +14,10 @@ from bcfe_cli.main import app
 from bcfe_tools.bounds.synthetic import write_identify_folder
 from bcfe_tools.runs import MARKER, check_output, write_marker
 from bcfe_tools.errors import RunError
+from cli_checks import ID_SHORT
 
 RUN_SHORT = ["run", "--scenario", "exp1", "--mode", "none", "--duration", "0.1", "--no-traces"]
-ID_SHORT = ["identify", "--joints", "joint3", "--speeds", "2", "--plateau-s", "0.3", "--centres", "1",
-            "--workers", "1"]
 
-
-@pytest.fixture()
-def runs(tmp_path, monkeypatch):
-    monkeypatch.setenv("BCFE_RUNS", str(tmp_path / "runs"))
-    monkeypatch.setenv("COLUMNS", "200")
-    return tmp_path / "runs"
 
 
 @pytest.fixture()

@@ -18,18 +18,11 @@ from bcfe_cli.main import app  # noqa: E402
 from bcfe_tools.bounds.synthetic import write_identify_folder  # noqa: E402
 from bcfe_tools.config import default_config, default_config_path, load_config  # noqa: E402
 from bcfe_tools.errors import ConfigError  # noqa: E402
+from cli_checks import one_line_error
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*rings at the Nyquist")
 
 
-def _one_line(capsys, *needles) -> str:
-    cap = capsys.readouterr()
-    err = " ".join(cap.err.split())
-    assert "Traceback" not in cap.err + cap.out
-    assert err.startswith("error:") and err.count("error:") == 1, cap.err
-    for n in needles:
-        assert n in err, (n, err)
-    return err
 
 
 @pytest.mark.parametrize("joint,key,value", [("joint0", "Fc", 1e300), ("joint3", "Fc", 500.0),
@@ -98,7 +91,7 @@ def test_identification_friction_that_is_infinite_or_beyond_the_limit_is_refused
     ij.write_text(ij.read_text().replace('"Fc": 10.0', f'"Fc": {value}', 1))
     out = tmp_path / "fb"
     assert run_guarded(app, ["fit-bound", str(ident), "--no-plots", "--out", str(out)]) == 2
-    _one_line(capsys, "identification.json", "joint0")
+    one_line_error(capsys, "identification.json", "joint0")
     assert not out.exists()
 
 
