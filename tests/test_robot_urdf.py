@@ -196,3 +196,33 @@ def test_panda_fingers_are_locked_with_a_note():
     assert r.locked == {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
     assert len(r.notes) == 3 and all("locked at 0 m" in n for n in r.notes[:2])
     assert r.notes[2].startswith("<dynamics> of 7 joint(s) ignored") and r.tcp_frame == "panda_hand_tcp"
+
+
+@pytest.mark.parametrize("mesh", ["/etc/passwd", "file:///etc/shadow", "../../../../../../../../etc/passwd",
+                                  "package://mypkg/../../../../../../../etc/passwd", "meshes/link.stl"])
+def test_mesh_paths_outside_the_models_folders_are_refused_unopened(tmp_path, stl, mesh):
+    """A collision mesh that resolves outside the model's folder (the package holding the URDF)
+    and the package folders searched — an absolute system file, ../ out of the tree,
+    package:// with ../, a link inside the tree pointing out — refuses the model with one
+    line naming the mesh and the folder; the URDF is never compiled with it."""
+    pkg = tmp_path / "ws" / "mypkg"
+    (pkg / "urdf").mkdir(parents=True)
+    (pkg / "meshes").mkdir()
+    (pkg / "package.xml").write_text("<package/>")
+    (pkg / "meshes" / "link.stl").symlink_to("/etc/passwd")  # a link out of the tree
+    p = pkg / "urdf" / "arm.urdf"
+    p.write_text(_urdf(mesh if mesh != "meshes/link.stl" else "../meshes/link.stl"))
+    with pytest.raises(ModelError, match="outside the model's folder") as info:
+        load_robot(p).mujoco_model()
+    assert "\n" not in str(info.value) and str(pkg) in str(info.value)
+
+
+def test_meshes_inside_the_model_and_its_packages_still_load(tmp_path, stl):
+    """The usual layouts stay accepted: urdf/ beside meshes/ (../meshes/x.stl) without a
+    package.xml, and package://PKG inside a package."""
+    (tmp_path / "robot" / "urdf").mkdir(parents=True)
+    (tmp_path / "robot" / "meshes").mkdir()
+    shutil.copy(stl, tmp_path / "robot" / "meshes" / "base.stl")
+    p = tmp_path / "robot" / "urdf" / "arm.urdf"
+    p.write_text(_urdf("../meshes/base.stl"))
+    assert load_robot(p).mujoco_model().nmesh == 1

@@ -28,7 +28,7 @@ import numpy as np
 
 from bcfe_tools.errors import ModelError
 from bcfe_tools.robots.origins import rpy_matrix, vec
-from bcfe_tools.robots.packages import resolve_mesh
+from bcfe_tools.robots.packages import MeshOutsideModel, resolve_mesh
 
 SPHERE_MIN, SPHERE_MAX, SPHERE_DEFAULT = 0.01, 0.15, 0.05  # [m]
 
@@ -128,6 +128,8 @@ def replace_unusable_meshes(root: ET.Element, urdf: Path) -> list[MeshReplacemen
             scale = vec(mesh.get("scale"), (1.0, 1.0, 1.0))
             try:
                 file = resolve_mesh(written, urdf)
+            except MeshOutsideModel:
+                raise
             except ModelError as exc:
                 reason = "file not found" + str(exc).split(" not found", 1)[-1]  # where it was expected
                 file = None
