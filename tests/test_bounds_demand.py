@@ -24,7 +24,7 @@ from bcfe_tools.robot import load_robot
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*rings at the Nyquist:RuntimeWarning")
 PARAMS = {"static": StaticParams(12.0, 60.0, 0.5),
-          "lugre": LugreParams(12.0, 16.0, 0.02, 4e4, 300.0, 40.0),
+          "lugre": LugreParams(12.0, 16.0, 0.02, 4e4, 300.0, 15.0),  # under the wrists' 79.79 N m at 3.14 rad/s
           "asymmetric": AsymmetricParams(12.0, 60.0, 0.5, 10.0, 50.0, 0.4)}
 
 
@@ -103,9 +103,10 @@ def test_a_model_column_less_the_removed_offset_is_the_asymmetric_convention():
 
 @pytest.mark.parametrize("model", sorted(PARAMS))
 def test_controller_bound_covers_fit_plus_deficit_and_the_breakaway_floor(model):
-    """The table is ≥ fitted(v) + deficit(v) and ≥ margin·(Fs − |τ̂_f(v)|) at every speed
-    (dense grid; 1e-4 N m: the table is lifted on 32 sub-steps per interval), and equals the
-    fit where neither the deficit nor the floor matters."""
+    """The table is ≥ fitted(v) + deficit(v) at every speed and ≥ margin·(Fs − |τ̂_f(v)|) up
+    to 4 sign widths (dense grid; 1e-4 N m: the table is lifted on 32 sub-steps per interval),
+    and equals the fit above 0.1 rad/s, where neither matters (a sliding joint gets no
+    breakaway floor, also where its feed-forward is still below Fs)."""
     p = PARAMS[model]
     fitted = BoundTable(np.array([0.004, 0.05, 0.3, 2.0]), np.array([3.0, 2.5, 2.5, 2.2]))
     tab = controller_bound(fitted, p, 16.0, 1.2)
@@ -114,7 +115,8 @@ def test_controller_bound_covers_fit_plus_deficit_and_the_breakaway_floor(model)
     need = fitted.evaluate(v) + sign_deficit(p, v)
     ff = np.minimum(np.abs(tick_feedforward(p, v)), np.abs(tick_feedforward(p, -v)))
     assert np.all(f >= need - 1e-4)
-    assert np.all(f >= 1.2 * np.maximum(16.0 - ff, 0) - 1e-4)
+    at_rest = v <= 0.04  # BREAKAWAY_WIDTHS sign widths
+    assert np.all(f[at_rest] >= 1.2 * np.maximum(16.0 - ff[at_rest], 0) - 1e-4)
     assert f[0] == pytest.approx(max(1.2 * 16.0, fitted.evaluate(0.0) + sign_deficit(p, 0.0)), abs=0.01)
     far = v > 0.1
     np.testing.assert_allclose(f[far], fitted.evaluate(v[far]), atol=0.01)

@@ -63,6 +63,12 @@ def sign_deficit(params, abs_dq, width: float = DEFAULT_SIGN_WIDTH) -> np.ndarra
 
 
 
+#: Speeds up to this many sign widths count as "at rest" for the breakaway floor: what a joint at
+#: rest can show as measured velocity (noise ≈ 5e-4 rad/s) and where the smoothed sign still
+#: withholds Coulomb friction (tanh(4) = 0.9993); a joint moving faster is sliding already.
+BREAKAWAY_WIDTHS = 4.0
+
+
 def controller_bound(fitted, params, breakaway: float | None, margin: float,
                      width: float = DEFAULT_SIGN_WIDTH):
     """The table the controller gets: f(v) = max(fitted(v) + deficit(v), margin·(Fs − |τ̂_f(v)|)).
@@ -73,7 +79,8 @@ def controller_bound(fitted, params, breakaway: float | None, margin: float,
     f ≥ |d| wherever ``fitted`` ≥ |friction − model| (|d| ≤ |r| + deficit). ``breakaway``
     = Fs [N m] (None: no floor): a joint at rest, where the feed-forward gives nothing,
     needs up to Fs from the compensation to start moving again (an arm that was pushed
-    returns); at |v| the floor is Fs less the smaller of the two directions' |τ̂_f(±v)|;
+    returns); at |v| the floor is Fs less the smaller of the two directions' |τ̂_f(±v)|, up to
+    :data:`BREAKAWAY_WIDTHS` sign widths (faster, the joint is sliding: no floor);
     ``margin`` as for the fit. Both parts are evaluated on the fitted table's
     breakpoints and on a grid of quarter sign widths up to 4 w [rad/s], and interpolated
     linearly between them; where they are not convex between two breakpoints both ends are
@@ -84,10 +91,11 @@ def controller_bound(fitted, params, breakaway: float | None, margin: float,
         f = fitted.evaluate(v) + sign_deficit(params, v, width)
         if breakaway is not None and breakaway > 0:
             ff = np.minimum(np.abs(tick_feedforward(params, v, width)), np.abs(tick_feedforward(params, -v, width)))
-            f = np.maximum(f, margin * np.maximum(breakaway - ff, 0.0))
+            at_rest = np.abs(v) <= BREAKAWAY_WIDTHS * width  # a joint moving faster is not breaking away
+            f = np.maximum(f, np.where(at_rest, margin * np.maximum(breakaway - ff, 0.0), 0.0))
         return f
 
-    grid = np.union1d(np.asarray(fitted.velocity, float), width * np.linspace(0.0, 4.0, 17))
+    grid = np.union1d(np.asarray(fitted.velocity, float), width * np.linspace(0.0, BREAKAWAY_WIDTHS, 17))
     f = need(grid)
     # where the need is not convex between two breakpoints (the viscous term's curvature near
     # 0), lift both ends by the interval's largest shortfall on 32 sub-steps
