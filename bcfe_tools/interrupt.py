@@ -52,9 +52,7 @@ def _later_press(signum, frame) -> None:  # noqa: ARG001
 
 def _first_press(signum, frame) -> None:  # noqa: ARG001
     """The first press: from now on presses are swallowed; interrupt the work."""
-    global _received
-    _received = True
-    signal.signal(signal.SIGINT, _later_press)
+    swallow_further()
     raise KeyboardInterrupt
 
 

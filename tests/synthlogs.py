@@ -106,16 +106,22 @@ def short_runs(seed: int = 0, mirrored: bool = False, speeds=None) -> pd.DataFra
     return pd.concat(parts, ignore_index=True)
 
 
+def _fourier_velocity(rng, duration: float, f0: float, harmonics: int, amplitude: float, dt: float):
+    """(t [s], q̇ [rad/s]): Σ_k a_k sin(2π k f0 t) + b_k cos(…) with a_k, b_k drawn from ``rng``,
+    scaled to a peak of ``amplitude``."""
+    t = np.arange(int(duration / dt)) * dt
+    a, b = rng.normal(0, 1, harmonics), rng.normal(0, 1, harmonics)
+    w = 2 * np.pi * f0 * np.arange(1, harmonics + 1)
+    v = np.sin(np.outer(t, w)) @ a + np.cos(np.outer(t, w)) @ b
+    return t, v * (amplitude / np.max(np.abs(v)))
+
+
 def fourier(seed: int = 0, duration: float = 30.0, f0: float = 0.1, harmonics: int = 5,
             amplitude: float = 1.0, dt: float = 1e-3) -> pd.DataFrame:
     """A Fourier excitation of the wheel: q̇ = Σ_k a_k sin(2π k f0 t) + b_k cos(…), peak
     velocity ~``amplitude`` [rad/s]; no plateaus anywhere."""
     rng = np.random.default_rng(seed)
-    t = np.arange(int(duration / dt)) * dt
-    a, b = rng.normal(0, 1, harmonics), rng.normal(0, 1, harmonics)
-    w = 2 * np.pi * f0 * np.arange(1, harmonics + 1)
-    v = np.sin(np.outer(t, w)) @ a + np.cos(np.outer(t, w)) @ b
-    v *= amplitude / np.max(np.abs(v))
+    t, v = _fourier_velocity(rng, duration, f0, harmonics, amplitude, dt)
     return wheel_frame(t, v, rng)
 
 
@@ -183,11 +189,7 @@ def excitation(seed: int = 0, duration: float = 50.0, f0: float = 0.02, harmonic
     ``dq_noise`` [rad/s]. Its slow velocity peaks are flat enough, for that noise, to pass a
     plateau's flatness test one by one."""
     rng = np.random.default_rng(seed)
-    t = np.arange(int(duration / dt)) * dt
-    a, b = rng.normal(0, 1, harmonics), rng.normal(0, 1, harmonics)
-    w = 2 * np.pi * f0 * np.arange(1, harmonics + 1)
-    v = np.sin(np.outer(t, w)) @ a + np.cos(np.outer(t, w)) @ b
-    v *= amplitude / np.max(np.abs(v))
+    t, v = _fourier_velocity(rng, duration, f0, harmonics, amplitude, dt)
     return wheel_frame(t, v, rng, dq_noise=dq_noise)
 
 

@@ -13,28 +13,20 @@ import pytest
 from bcfe_cli._common import run_guarded
 from bcfe_cli.main import app
 from bcfe_tools.bounds.synthetic import write_identify_folder
-from cli_checks import ID_SHORT
+from cli_checks import ID_SHORT, one_line_error
 
 UNWRITABLE = Path("/sys/bcfe-probe/out")  # /sys refuses mkdir even to root (chmod does not stop root)
 RUN_SHORT = ["run", "--scenario", "exp1", "--mode", "none", "--duration", "0.1", "--no-traces"]
 EXPORT = ["export", "--config", "indy7"]
 
 
+def _refused(capsys, *needles) -> str:
+    """One error line naming ``needles``, refused before any progress bar (any work)."""
+    return one_line_error(capsys, *needles, no_progress=True)
 
 @pytest.fixture()
 def ident(tmp_path):
     return write_identify_folder(tmp_path / "ident", joints=("joint0",))
-
-
-def _one_line_error(capsys, *needles) -> str:
-    cap = capsys.readouterr()
-    err = " ".join(cap.err.split())
-    assert "Traceback" not in cap.err and "Traceback" not in cap.out
-    assert err.startswith("error:") and err.count("error:") == 1, cap.err
-    for n in needles:
-        assert n in err, (n, err)
-    assert "%" not in cap.out  # refused before any progress bar, i.e. before any work
-    return err
 
 
 def _user_folder(tmp_path) -> Path:
@@ -51,7 +43,7 @@ def test_non_empty_foreign_out_is_refused_and_kept(cmd, runs, tmp_path, ident, c
     args = {"fit-bound": ["fit-bound", str(ident), "--no-plots"], "run": RUN_SHORT, "identify": ID_SHORT,
             "export": EXPORT}[cmd]
     assert run_guarded(app, [*args, "--out", str(mine), "--overwrite"]) == 2
-    _one_line_error(capsys, str(mine), "bcfe did not write")
+    _refused(capsys, str(mine), "bcfe did not write")
     assert [p.name for p in mine.iterdir()] == ["thesis.tex"]
     assert (mine / "thesis.tex").read_text() == "years of work"
 
@@ -63,7 +55,7 @@ def test_previous_output_of_same_stage_needs_overwrite(runs, tmp_path, ident, ca
     first = (out / "bcfe.toml").read_text()
     capsys.readouterr()
     assert run_guarded(app, ["fit-bound", str(ident), "--no-plots", "--margin", "2", "--out", str(out)]) == 2
-    _one_line_error(capsys, str(out), "--overwrite")
+    _refused(capsys, str(out), "--overwrite")
     assert (out / "bcfe.toml").read_text() == first
     assert run_guarded(app, ["fit-bound", str(ident), "--no-plots", "--margin", "2", "--out", str(out),
                              "--overwrite"]) == 0
@@ -74,14 +66,14 @@ def test_previous_output_of_same_stage_needs_overwrite(runs, tmp_path, ident, ca
 def test_overwrite_refuses_other_stage_and_added_files(runs, tmp_path, ident, capsys):
     """--overwrite replaces only the same stage's output, and not when someone added files to it."""
     assert run_guarded(app, ["fit-bound", str(ident), "--no-plots", "--out", str(ident), "--overwrite"]) == 2
-    _one_line_error(capsys, "identify", str(ident))
+    _refused(capsys, "identify", str(ident))
     assert (ident / "residuals.parquet").is_file()
     out = tmp_path / "fb"
     assert run_guarded(app, ["fit-bound", str(ident), "--no-plots", "--out", str(out)]) == 0
     (out / "notes.txt").write_text("mine")
     capsys.readouterr()
     assert run_guarded(app, ["fit-bound", str(ident), "--no-plots", "--out", str(out), "--overwrite"]) == 2
-    _one_line_error(capsys, "notes.txt")
+    _refused(capsys, "notes.txt")
     assert (out / "notes.txt").read_text() == "mine"
 
 
@@ -104,7 +96,7 @@ def test_out_naming_a_file_is_refused_before_work(cmd, runs, tmp_path, ident, ca
     args = {"fit-bound": ["fit-bound", str(ident), "--no-plots"], "run": RUN_SHORT, "identify": ID_SHORT,
             "export": EXPORT}[cmd]
     assert run_guarded(app, [*args, "--out", str(f)]) == 2
-    _one_line_error(capsys, str(f), "is a file")
+    _refused(capsys, str(f), "is a file")
     assert f.read_text() == "keep"
     assert not list(tmp_path.glob(".*tmp*"))
 
@@ -117,9 +109,9 @@ def test_out_under_a_file_or_unwritable_is_refused_before_work(cmd, runs, tmp_pa
     args = {"fit-bound": ["fit-bound", str(ident), "--no-plots"], "run": RUN_SHORT, "identify": ID_SHORT,
             "export": EXPORT}[cmd]
     assert run_guarded(app, [*args, "--out", str(f / "sub")]) == 2
-    _one_line_error(capsys, str(f))
+    _refused(capsys, str(f))
     assert run_guarded(app, [*args, "--out", str(UNWRITABLE)]) == 2
-    _one_line_error(capsys, "cannot write")
+    _refused(capsys, "cannot write")
 
 
 def test_plant_demo_plot_checked_before_simulating(tmp_path, capsys):

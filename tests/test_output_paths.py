@@ -14,26 +14,18 @@ from bcfe_cli.main import app
 from bcfe_tools.bounds.synthetic import write_identify_folder
 from bcfe_tools.runs import MARKER, check_output, write_marker
 from bcfe_tools.errors import RunError
-from cli_checks import ID_SHORT
+from cli_checks import ID_SHORT, one_line_error
 
 RUN_SHORT = ["run", "--scenario", "exp1", "--mode", "none", "--duration", "0.1", "--no-traces"]
 
 
+def _refused(capsys, *needles) -> str:
+    """One error line naming ``needles``, refused before any progress bar (any work)."""
+    return one_line_error(capsys, *needles, no_progress=True)
 
 @pytest.fixture()
 def ident(tmp_path):
     return write_identify_folder(tmp_path / "ident", joints=("joint0",))
-
-
-def _one_line_error(capsys, *needles) -> str:
-    cap = capsys.readouterr()
-    err = " ".join(cap.err.split())
-    assert "Traceback" not in cap.err and "Traceback" not in cap.out
-    assert err.startswith("error:") and err.count("error:") == 1, cap.err
-    for n in needles:
-        assert n in err, (n, err)
-    assert "%" not in cap.out  # before any progress bar
-    return err
 
 
 def _files(folder: Path) -> dict[str, str]:
@@ -72,7 +64,7 @@ def test_look_alike_folder_without_marker_is_never_replaced(kind, runs, tmp_path
         return
     args = {"fit-bound": ["fit-bound", str(ident), "--no-plots"], "run": RUN_SHORT, "identify": ID_SHORT}[kind]
     assert run_guarded(app, [*args, "--out", str(mine), "--overwrite"]) == 2
-    err = _one_line_error(capsys, str(mine), "bcfe did not write")
+    err = _refused(capsys, str(mine), "bcfe did not write")
     assert "--overwrite" not in err
     assert _files(mine) == before
 
@@ -114,7 +106,7 @@ def test_tune_keeps_an_earlier_tune_output_without_overwrite(runs, tmp_path, fit
     (out / "bcfe.toml").write_text("# earlier tune\n")
     write_marker(out, "tune")
     assert run_guarded(app, ["tune", str(fit_bound_folder), "--out", str(out)]) == 2
-    _one_line_error(capsys, str(out), "--overwrite")
+    _refused(capsys, str(out), "--overwrite")
     assert (out / "bcfe.toml").read_text() == "# earlier tune\n"
 
 
@@ -131,7 +123,7 @@ def test_tune_paths_checked_before_simulating(option, where, runs, tmp_path, fit
     if option == "--cache-dir" and where == "dangling-link":
         path = link / "sub"
     assert run_guarded(app, ["tune", str(fit_bound_folder), option, str(path)]) == 2
-    _one_line_error(capsys, option, str(path))
+    _refused(capsys, option, str(path))
     assert f.read_text() == "x"
 
 
@@ -142,7 +134,7 @@ def test_dangling_link_as_out_is_refused_before_work(cmd, runs, tmp_path, ident,
     link.symlink_to(tmp_path / "gone")
     args = {"fit-bound": ["fit-bound", str(ident), "--no-plots"], "run": RUN_SHORT, "identify": ID_SHORT}[cmd]
     assert run_guarded(app, [*args, "--out", str(link)]) == 2
-    _one_line_error(capsys, "dangling symbolic link", str(link))
+    _refused(capsys, "dangling symbolic link", str(link))
     assert link.is_symlink() and not (tmp_path / "gone").exists()
 
 
@@ -153,7 +145,7 @@ def test_link_to_a_folder_as_out_is_left_alone(runs, tmp_path, ident, capsys):
     link = tmp_path / "out"
     link.symlink_to(target)
     assert run_guarded(app, ["fit-bound", str(ident), "--no-plots", "--out", str(link), "--overwrite"]) == 2
-    _one_line_error(capsys, "symbolic link", str(link))
+    _refused(capsys, "symbolic link", str(link))
     assert link.is_symlink() and list(target.iterdir()) == []
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ident", "out", "real"]
 
@@ -173,7 +165,7 @@ def test_current_folder_as_out_is_refused_before_work(out, runs, tmp_path, ident
     here.mkdir(parents=True)
     monkeypatch.chdir(here)
     assert run_guarded(app, ["fit-bound", str(ident), "--no-plots", "--out", out]) == 2
-    _one_line_error(capsys, "current folder")
+    _refused(capsys, "current folder")
     assert here.is_dir() and list(here.iterdir()) == []
 
 
@@ -181,7 +173,7 @@ def test_plant_demo_plot_onto_a_dangling_link_is_refused_before_simulating(tmp_p
     link = tmp_path / "demo.png"
     link.symlink_to(tmp_path / "nowhere" / "x.png")
     assert run_guarded(app, ["plant-demo", "--seconds", "600", "--plot", str(link)]) == 2
-    _one_line_error(capsys, "--plot", "symbolic link")
+    _refused(capsys, "--plot", "symbolic link")
 
 
 def test_write_failure_is_one_line_and_leaves_nothing(runs, tmp_path, ident, monkeypatch, capsys):
@@ -200,7 +192,7 @@ def test_write_failure_is_one_line_and_leaves_nothing(runs, tmp_path, ident, mon
     monkeypatch.setattr(pipeline, "save_config", full)
     out = tmp_path / "fb"
     assert run_guarded(app, ["fit-bound", str(ident), "--no-plots", "--out", str(out)]) == 2
-    _one_line_error(capsys, str(out), "File too large")
+    _refused(capsys, str(out), "File too large")
     assert not out.exists() and not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 
@@ -215,7 +207,7 @@ def test_marker_records_hashes_and_fit_bound_refuses_an_edited_identification(ru
     d["joints"]["joint0"]["static"]["Fc"] = 30.0
     ij.write_text(json.dumps(d))
     assert run_guarded(app, ["fit-bound", str(ident), "--no-plots", "--out", str(tmp_path / "fb")]) == 2
-    _one_line_error(capsys, "identification.json", "changed since")
+    _refused(capsys, "identification.json", "changed since")
 
 
 def test_holdout_of_the_same_residuals_is_refused(runs, tmp_path, ident, capsys):
@@ -227,7 +219,7 @@ def test_holdout_of_the_same_residuals_is_refused(runs, tmp_path, ident, capsys)
     for h in (ident, copy):
         assert run_guarded(app, ["fit-bound", str(ident), "--no-plots", "--out", str(tmp_path / "fb"),
                                  "--holdout", str(h)]) == 2
-        _one_line_error(capsys, "--holdout", "in-sample")
+        _refused(capsys, "--holdout", "in-sample")
 
 
 def test_bundled_names_do_not_reach_outside_the_data_folder(runs, tmp_path, capsys):
@@ -248,7 +240,7 @@ def test_bundled_names_do_not_reach_outside_the_data_folder(runs, tmp_path, caps
     assert not robot_file(rel).exists()
     ident = write_identify_folder(tmp_path / "ident", robot=rel)
     assert run_guarded(app, ["fit-bound", str(ident), "--no-plots", "--out", str(tmp_path / "fb")]) == 2
-    err = _one_line_error(capsys)
+    err = _refused(capsys)
     assert "evil_default" not in err or "no bundled" in err
     assert load_config(src).robot == "indy7"
 
