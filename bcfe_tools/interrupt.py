@@ -19,9 +19,16 @@ also those already pending, do nothing; :func:`leave` runs the ``atexit`` functi
 and ends the process with ``os._exit``, so finalization, and its default SIGINT, never
 comes. How fast the machine is, and when the presses land, no longer matters.
 
-A SIGINT that was ignored when the process started (a background command of a shell without
-job control) stays ignored, as Python itself does. Elsewhere than the main thread, where
-handlers cannot be set, :func:`install` does nothing.
+SIGTERM (``kill``, a service manager, a job scheduler) takes the same path: its handler
+raises SIGINT in this process, so whatever handles Ctrl-C at that moment (the first-press
+handler, or a parallel map's deferred flag checked at its safe point) stops the work, the
+clean-up runs, the command prints ``terminated (SIGTERM); …`` and exits 143 (128 + SIGTERM).
+Without it SIGTERM's default action ends the process mid-work, leaving the clean-up undone
+and multiprocessing's semaphores to its resource tracker ("leaked semaphore objects").
+
+A SIGINT or SIGTERM that was ignored when the process started (a background command of a
+shell without job control) stays ignored, as Python itself does. Elsewhere than the main
+thread, where handlers cannot be set, :func:`install` does nothing.
 """
 from __future__ import annotations
 
@@ -34,11 +41,32 @@ from typing import NoReturn
 
 #: The exit code of a process ended by Ctrl-C (128 + SIGINT), as shells report it.
 EXIT_CODE = 130
+#: The exit code of a process ended by SIGTERM (128 + SIGTERM).
+TERM_EXIT_CODE = 143
 #: The one line an interrupted bcfe command prints (on stderr): output folders are staged
 #: and moved into place only when complete, so an interrupted command leaves none.
 MESSAGE = "interrupted (Ctrl-C); no partial output was kept"
+#: The same line for a command ended by SIGTERM.
+TERM_MESSAGE = "terminated (SIGTERM); no partial output was kept"
 
 _received = False
+_terminated = False
+_previous_term = None
+
+
+def message() -> str:
+    """The line to print for the interruption received (:data:`MESSAGE` or :data:`TERM_MESSAGE`)."""
+    return TERM_MESSAGE if _terminated else MESSAGE
+
+
+def _sigterm(signum, frame) -> None:  # noqa: ARG001
+    """SIGTERM: remembered (exit code 143), then handed on as a Ctrl-C to whatever handles
+    SIGINT now, so it stops the work at the same places and through the same clean-up."""
+    global _terminated
+    _terminated = True
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:  # nothing would stop the work
+        raise KeyboardInterrupt
+    signal.raise_signal(signal.SIGINT)
 
 
 def received() -> bool:
@@ -59,22 +87,30 @@ def _first_press(signum, frame) -> None:  # noqa: ARG001
 def install():
     """Make the first Ctrl-C raise KeyboardInterrupt and every later one do nothing; return
     the handler that was there (for :func:`uninstall`), or None where nothing was set."""
-    global _received
+    global _received, _terminated, _previous_term
     if threading.current_thread() is not threading.main_thread():
         return None
     previous = signal.getsignal(signal.SIGINT)
     if previous is signal.SIG_IGN:
         return None
-    _received = False
+    _received = _terminated = False
     signal.signal(signal.SIGINT, _first_press)
+    term = signal.getsignal(signal.SIGTERM)
+    if term is not signal.SIG_IGN and term is not _sigterm:
+        _previous_term = term
+        signal.signal(signal.SIGTERM, _sigterm)
     return previous
 
 
 def uninstall(previous) -> None:
     """Put back ``previous`` (what :func:`install` returned) after work that was not
     interrupted; after an interrupt, or with None, nothing."""
+    global _previous_term
     if previous is not None and not _received and threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, previous)
+        if _previous_term is not None:
+            signal.signal(signal.SIGTERM, _previous_term)
+            _previous_term = None
 
 
 def swallow_further() -> None:
@@ -90,7 +126,7 @@ def swallow_further() -> None:
 def leave(message: str | None = None, *, stream=None) -> NoReturn:
     """End the interrupted process: presses swallowed, ``message`` printed as one line on
     ``stream`` (stdout by default), the ``atexit`` functions run, both standard streams
-    flushed, then ``os._exit(130)``. Call it once the outputs are consistent (every
+    flushed, then ``os._exit(130)`` (143 after a SIGTERM). Call it once the outputs are consistent (every
     temporary folder removed or moved into place)."""
     swallow_further()
     out = sys.stdout if stream is None else stream
@@ -107,4 +143,4 @@ def leave(message: str | None = None, *, stream=None) -> NoReturn:
                 s.flush()
             except (OSError, ValueError, AttributeError):
                 pass
-        os._exit(EXIT_CODE)
+        os._exit(TERM_EXIT_CODE if _terminated else EXIT_CODE)

@@ -36,6 +36,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import secrets
 import signal
 import sys
 import threading
@@ -262,10 +263,15 @@ def _ray(fn: Callable, items: list, workers: int, label: str, emit: Progress, de
     if not ray.is_initialized():
         if address is not None:
             _check_reachable(address)
+        else:
+            local_ray_auth()
         kw = {"address": address} if address is not None else {"num_cpus": workers}
         try:
             ray.init(include_dashboard=False, log_to_driver=False, **kw)
         except (ConnectionError, RuntimeError, ValueError) as exc:
+            if address is None:
+                raise RunError(f"--engine ray: the local Ray instance did not start ({str(exc)[:200]}); "
+                               "--engine local runs without Ray") from None
             raise RunError(f"--address {address}: cannot connect to a Ray cluster ({str(exc)[:200]}); start one "
                            "with `ray start --head`, or leave --address out for a local instance") from None
         started = True
@@ -294,6 +300,21 @@ def _ray(fn: Callable, items: list, workers: int, label: str, emit: Progress, de
         if started:
             ray.shutdown()
     return [out[i] for i in range(len(items))]
+
+
+def local_ray_auth() -> None:
+    """Switch on Ray's token authentication, with one random token for this process, for the
+    local Ray instances it starts (their servers and workers inherit the environment): Ray's
+    gRPC servers listen on every interface and cannot be bound to localhost, so without a token
+    anyone who reaches the ports could run code here; with it their calls are refused
+    (InvalidAuthToken). The token stays in the environment for the rest of the process: Ray
+    keeps the token it first used in the process, so a later instance started with another
+    token (or with the shared ~/.ray/auth_token) would be refused by its own GCS. Left alone
+    when the environment already chooses a Ray auth mode."""
+    if os.environ.get("RAY_AUTH_MODE"):
+        return
+    os.environ["RAY_AUTH_MODE"] = "token"
+    os.environ["RAY_AUTH_TOKEN"] = secrets.token_hex(32)
 
 
 ENGINES: dict[str, Engine] = {"local": _local, "ray": _ray}

@@ -123,3 +123,51 @@ def test_motor_current_without_a_torque_constant_is_refused(tmp_path, capsys):
     f = S.sweep()
     f = f.rename(columns={"tau_spin": "i_spin"})
     _refused(f, tmp_path, capsys, "i_spin", "--torque-constant")
+
+
+def _geared_two_link(tmp_path, gear: float = 80.0) -> Path:
+    """The two-link arm of synthlogs (gravity on both joints) with a gear ratio on both joints."""
+    text = S.TWO_LINK.read_text().replace(
+        "<worldbody>", f'<custom><numeric name="bcfe_gear_ratio" data="{gear:g} {gear:g}"/></custom>\n  <worldbody>', 1)
+    path = tmp_path / "two_link_geared.xml"
+    path.write_text(text)
+    return path
+
+
+def _current_log(tmp_path, sign: float = 1.0) -> Path:
+    """one_joint_moves logged as motor current: τ = i × 0.2 N m/A × gear 80 (i = τ / 16 A)."""
+    f = S.one_joint_moves(moving="elbow")
+    g = f.drop(columns=[c for c in f if c.startswith("tau_")])
+    for j in ("shoulder", "elbow"):
+        g[f"i_{j}"] = sign * f[f"tau_{j}"] / 16.0
+    path = tmp_path / "cur.csv"
+    g.to_csv(path, index=False)
+    return path
+
+
+@pytest.mark.parametrize("given,sign,hint", [("0.2:joint", 1.0, "=0.2:motor?"), ("16:motor", 1.0, "=16:joint?"),
+                                             ("2", 1.0, None), ("0.2:motor", -1.0, None)])
+def test_a_torque_constant_that_the_model_contradicts_is_refused(tmp_path, capsys, given, sign, hint):
+    """i × K_t against the rigid-body model's gravity and inertia: a constant on the wrong side of
+    the gear (80×), 10× off, or a current of the wrong sign is refused naming the column; the
+    hint names the other side when the factor is the gear ratio."""
+    robot, path = _geared_two_link(tmp_path), _current_log(tmp_path, sign)
+    capsys.readouterr()
+    code = run_guarded(app, ["identify", "--log", str(path), "--robot", str(robot), "--out", str(tmp_path / "o"),
+                             "--torque-constant", given])
+    err = " ".join(capsys.readouterr().err.split())
+    assert code == 2 and err.count("error:") == 1 and "Traceback" not in err, err
+    assert str(path) in err and "column 'i_" in err and "--torque-constant" in err and not (tmp_path / "o").exists()
+    assert (hint in err) if hint else ("did you mean" not in err), err
+
+
+def test_the_right_torque_constant_on_a_geared_arm_is_accepted(tmp_path, capsys):
+    """The same log with the constant on its real side identifies (the elbow's Coulomb level)."""
+    robot, path = _geared_two_link(tmp_path), _current_log(tmp_path)
+    capsys.readouterr()
+    code = run_guarded(app, ["identify", "--log", str(path), "--robot", str(robot), "--out", str(tmp_path / "o"),
+                             "--json", "--joints", "elbow", "--torque-constant", "0.2:motor"])
+    cap = capsys.readouterr()
+    assert code == 0, cap.err
+    got = json.loads(cap.out)["joints"]["elbow"]["static"]
+    assert abs(got["Fc"] - S.TRUTH["Fc"]) < 0.05

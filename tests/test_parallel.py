@@ -139,6 +139,32 @@ def test_a_bcfe_command_pressed_until_it_exits_leaves_one_line_and_nothing_writt
     assert sorted(p.name for p in tmp_path.iterdir()) == [], list(tmp_path.iterdir())
 
 
+def test_sigterm_to_a_bcfe_command_cleans_up_like_ctrl_c(tmp_path):
+    """`bcfe run` with two workers sent SIGTERM (kill, a service manager) once its staged folder
+    exists: exit 143, one line on stderr, no traceback, no "leaked semaphore" warning of
+    multiprocessing's resource tracker (warnings are on), and nothing left in the folder."""
+    out = tmp_path / "res"
+    child = subprocess.Popen(
+        [sys.executable, "-c", "from bcfe_cli.entry import main; main()", "run",
+         "--scenario", "exp1", "--mode", "nric", "--seeds", "2", "--workers", "2", "--duration", "60", "--out", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True, cwd=tmp_path)
+    try:
+        deadline = time.monotonic() + 300  # a hang guard, not a time budget
+        while not list(tmp_path.glob(".res.tmp-*")) and child.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert child.poll() is None, child.communicate()
+        time.sleep(1.0)  # the workers are running their jobs
+        child.send_signal(signal.SIGTERM)
+        stdout, err = child.communicate(timeout=120)
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGKILL)
+    assert child.returncode == 143, (child.returncode, stdout, err)
+    assert err.count("terminated (SIGTERM)") == 1, err
+    assert "Traceback" not in err and "leaked" not in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == [], list(tmp_path.iterdir())
+
+
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux-only")
 def test_killing_the_parent_ends_its_workers():
     """SIGKILL to the parent alone (a killed `bcfe identify`, no clean-up of its own) ends both

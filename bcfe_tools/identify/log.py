@@ -408,6 +408,9 @@ def read_log(path: str | os.PathLike, robot=None, rate: float | None = None,
                                    torque_evidence)
             if w:
                 warnings.append(w)
+    from_current = [n for n in names if f"tau_{n}" not in columns]
+    if from_current and robot is not None:
+        _check_current_scale(path, units.torque_scale(t, sig, robot, from_current), robot, torque_constant)
     if units_given == "rad":
         notes.append("q, dq taken as rad, rad/s (--units rad): the model's position and velocity limits are not "
                      "used as unit hints")
@@ -420,3 +423,21 @@ def read_log(path: str | os.PathLike, robot=None, rate: float | None = None,
     for arr in [t] + [a for j in joints.values() for a in (j.q, j.dq, j.tau, j.ddq, j.temp) if a is not None]:
         arr.setflags(write=False)
     return Log(t=t, joints=joints, source=str(path), notes=tuple(notes), warnings=tuple(warnings))
+
+
+def _check_current_scale(path, scale: dict[str, float], robot, torque_constant) -> None:
+    """Refuse a current-derived torque (i_<joint> × K_t) that the rigid-body model says is off
+    by more than :data:`~.units.SCALE_LIMIT` (:func:`~.units.torque_scale`): a torque constant
+    on the wrong side of the gear, in the wrong unit, or a current of the wrong sign."""
+    for n, s in scale.items():
+        if 1.0 / units.SCALE_LIMIT <= s <= units.SCALE_LIMIT:
+            continue
+        kt, side = torque_constant[n]
+        gear = float(robot.gear_ratio[robot.joint_index(n)])
+        hint = ""
+        if gear > 1.0 and abs(np.log(abs(s) * (gear if side == "joint" else 1.0 / gear))) < np.log(2.0):
+            other = "joint" if side == "motor" else "motor"
+            hint = f"; the gear ratio is {gear:g}: did you mean {n}={kt:g}:{other}?"
+        raise LogError(f"{path}: column 'i_{n}': i_{n} × {kt:g} N m/A ({side} side) gives {s:.3g}× the torque the "
+                       f"robot model needs for the logged motion (expected about 1×: gravity and inertia of "
+                       f"{n}){hint} — check --torque-constant (N m/A, :motor or :joint) and the current's sign")

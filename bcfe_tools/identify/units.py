@@ -126,6 +126,21 @@ def check_ratio(path, joint: str, r: float | None) -> None:
     raise LogError(f"{path}: {what}")
 
 
+def _model_torque(t: np.ndarray, sig: dict, rb, step: int, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Every ``step``-th sample of the logged joints of ``sig`` with q, q̇ × ``scale`` (the
+    other model joints at 0) → (q̇ (T', n) [rad/s], RNEA(q, q̇, q̈) (T', n) [N m]), q̈ the
+    derivative of q̇ over those samples' times; ``rb``: the robot's RigidBody."""
+    ts = t[::step]
+    n = rb.robot.n
+    q = np.zeros((ts.shape[0], n))
+    dq = np.zeros_like(q)
+    for name in sig:
+        k = rb.robot.joint_index(name)
+        q[:, k] = sig[name]["q"][::step] * scale
+        dq[:, k] = sig[name]["dq"][::step] * scale
+    return dq, rb.inverse_dynamics_batch(q, dq, np.gradient(dq, ts, axis=0))
+
+
 def torque_evidence(t: np.ndarray, sig: dict, robot, max_samples: int = 2000) -> float | None:
     """How much better the logged torques fit the rigid-body model with q, q̇ read as rad
     than as degrees [-]: the ratio of the residual sums of squares, degrees over rad, of
@@ -137,8 +152,7 @@ def torque_evidence(t: np.ndarray, sig: dict, robot, max_samples: int = 2000) ->
     from bcfe_tools.dynamics import RigidBody
 
     step = max(t.shape[0] // max_samples, 1)
-    ts = t[::step]
-    if ts.shape[0] < 50:
+    if t[::step].shape[0] < 50:
         return None
     names = list(sig)
     idx = [robot.joint_index(n) for n in names]
@@ -146,13 +160,8 @@ def torque_evidence(t: np.ndarray, sig: dict, robot, max_samples: int = 2000) ->
     rb = RigidBody(robot)
     costs, models = [], []
     for scale in (1.0, 1.0 / DEG):
-        q = np.zeros((ts.shape[0], robot.n))
-        dq = np.zeros_like(q)
-        for k, n in zip(idx, names):
-            q[:, k] = sig[n]["q"][::step] * scale
-            dq[:, k] = sig[n]["dq"][::step] * scale
-        ddq = np.gradient(dq, ts, axis=0)
-        model = rb.inverse_dynamics_batch(q, dq, ddq)[:, idx]
+        dq, model = _model_torque(t, sig, rb, step, scale)
+        model = model[:, idx]
         cost = 0.0
         for c in range(len(names)):
             v = dq[:, idx[c]]
@@ -166,6 +175,43 @@ def torque_evidence(t: np.ndarray, sig: dict, robot, max_samples: int = 2000) ->
     if float(np.sum((models[0] - models[1]) ** 2)) < 0.1 * spread or min(costs) <= 0:
         return None
     return costs[1] / max(costs[0], 1e-300)
+
+
+def torque_scale(t: np.ndarray, sig: dict, robot, joints, max_samples: int = 4000) -> dict[str, float]:
+    """joint → the factor s [-] by which its logged torque exceeds what the rigid-body model
+    needs: least squares τ ≈ s·RNEA(q, q̇, q̈) + Fc sign(q̇) + Fv q̇ over at most ``max_samples``
+    samples (q̈ the derivative of q̇), for the ``joints`` whose model torque tells (the fit explains ≥ half of
+    the logged torque's variance, the model torque ≥ :data:`SCALE_EVIDENCE` of it beyond what
+    the friction terms alone explain; scale-free); others are left out. A mass-parameter error moves s by
+    tens of percent, a torque constant on the wrong side of the gear by the gear ratio.
+
+    ``sig``: joint → {"q", "dq", "tau"} arrays (T,) of the logged joints (q in rad)."""
+    from bcfe_tools.dynamics import RigidBody
+
+    step = max(t.shape[0] // max_samples, 1)
+    joints = [n for n in joints if n in sig]
+    if t[::step].shape[0] < 50 or not joints:
+        return {}
+    dq, model = _model_torque(t, sig, RigidBody(robot), step)
+    out = {}
+    for n in joints:
+        k = robot.joint_index(n)
+        tau, m, v = sig[n]["tau"][::step], model[:, k], dq[:, k]
+        if not (np.all(np.isfinite(tau)) and np.all(np.isfinite(m))):
+            continue
+        total = max(float(np.sum((tau - tau.mean()) ** 2)), 1e-300)
+        A = np.column_stack([m, np.sign(v), v])
+        x, *_ = np.linalg.lstsq(A, tau, rcond=None)
+        explained = 1.0 - float(np.sum((tau - A @ x) ** 2)) / total
+        y, *_ = np.linalg.lstsq(A[:, 1:], tau, rcond=None)
+        by_friction = 1.0 - float(np.sum((tau - A[:, 1:] @ y) ** 2)) / total
+        if explained >= 0.5 and explained - by_friction >= SCALE_EVIDENCE and x[0] != 0.0:
+            out[n] = float(x[0])
+    return out
+
+
+SCALE_EVIDENCE = 0.25  # the model torque must explain this share of the logged torque's variance beyond friction
+SCALE_LIMIT = 3.0     # a current-derived torque off the model's by more than this factor (or negative) is refused
 
 
 EVIDENCE_RATIO = 4.0  # torque evidence stronger than this factor wins over the velocity-limit hint
