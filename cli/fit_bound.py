@@ -10,6 +10,7 @@ import typer
 from rich.table import Table
 
 from bcfe_cli._common import console
+from bcfe_tools.friction import MODELS
 
 
 def _v(x: float) -> str:
@@ -19,8 +20,9 @@ def _v(x: float) -> str:
 def fit_bound(
     folder: Annotated[Path | None, typer.Argument(help="Identification run folder (default: the newest "
                                                   "runs/*/identify holding residuals.parquet).")] = None,
-    model: Annotated[str, typer.Option(help="Feed-forward model whose residuals are bounded: static, lugre or asymmetric "
-                                         "(identify --asymmetric).")] = "static",
+    model: Annotated[str, typer.Option(help="Feed-forward model whose residuals are bounded: one of "
+                                         f"{', '.join(MODELS)} (the friction models registered; asymmetric "
+                                         "needs identify --asymmetric).")] = "static",
     coverage: Annotated[float, typer.Option(help="Requested fraction of samples with |residual| ≤ f, per |q̇| bin.")] = 0.99,
     margin: Annotated[float, typer.Option(help="Safety factor on the fitted envelope.")] = 1.2,
     confidence: Annotated[float, typer.Option(help="Confidence of the per-bin quantile upper bound.")] = 0.95,

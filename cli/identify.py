@@ -117,6 +117,14 @@ def _summary(show, res) -> None:
     show.print("[cyan]static (paper)[/]: Fc [N m], Fv1 [N m], Fv2 \\[rad/s]; [green]LuGre[/]: Fc, Fs [N m], vs \\[rad/s], "
                "σ0 [N m/rad], σ1, σ2 [N m s/rad]; rms over plateau means [N m]; * σ1 from the critical-damping "
                "rule (not resolved by the presliding data)")
+    from bcfe_tools.friction import MODELS
+
+    for m, model in MODELS.items():  # every other fitted model (asymmetric, models registered from outside bcfe)
+        units = {p.name: p.unit for p in model.parameters}
+        for name, j in doc["joints"].items():
+            if m not in ("static", "lugre") and j.get(m):
+                vals = ", ".join(f"{k} {v:.4g} [{units[k]}]" for k, v in j[m].items())
+                show.print(escape(f"{m}: {name} {vals}; rms {j[f'{m}_rms']:.3g} [N m]"))
     for n in res.notices:
         fmt = _STYLE[n.kind] if n.joint is not None or n.kind == "note" else "[yellow]warning:[/] {text}"
         show.print(fmt.format(joint=n.joint, text=escape(n.text)))

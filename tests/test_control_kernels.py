@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from bcfe_tools.config import BoundTable
 from bcfe_tools.control import _kernels as kern
 from bcfe_tools.control.feedforward import friction_feedforward, pack_friction
-from bcfe_tools.friction import MODELS, AsymmetricParams, LugreParams, StaticParams
+from bcfe_tools.friction import MODELS, StaticParams
 from bcfe_tools.friction.kernel import friction_ff
 
 
@@ -69,21 +69,22 @@ def test_bound_interpolation_matches_bound_table(vel, vals, x):
 
 
 def test_friction_kernel_matches_the_friction_laws():
-    """The kernel's feed-forward of every registered model (static, LuGre steady state,
-    asymmetric) equals the numpy friction laws."""
-    names = ("a", "b", "c", "d")
-    fr = {"a": StaticParams(20.0, 111.0, 0.52), "b": LugreParams(5.0, 7.0, 0.02, 1e4, 50.0, 8.0), "c": None,
-          "d": AsymmetricParams(3.0, 10.0, 0.4, 3.6, 12.0, 0.3)}
+    """The kernel's feed-forward of every registered model (its example in
+    tests/test_friction_models.py) equals the numpy friction laws; a joint without a model gets 0."""
+    from test_friction_models import EXAMPLES
+
+    fr = {name: MODELS[name].unflatten(EXAMPLES[name]) for name in MODELS} | {"none": None}
+    names = tuple(fr)
     codes, par = pack_friction(fr, names)
-    assert {fr[j].model.name for j in names if fr[j] is not None} == set(MODELS)
     width = 0.01
     for v in np.linspace(-0.5, 0.5, 101):
-        ref = friction_feedforward(np.full(4, v), fr, names, width)
-        got = [friction_ff(codes[i], par[:, i], v, width) for i in range(4)]
+        ref = friction_feedforward(np.full(len(names), v), fr, names, width)
+        got = [friction_ff(codes[i], par[:, i], v, width) for i in range(len(names))]
         np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12)
+        assert got[-1] == 0.0
     # far from zero the smoothing is gone: the law itself
-    assert friction_feedforward(np.full(4, 0.3), fr, names, width)[0] == pytest.approx(
-        float(fr["a"].steady_state(0.3)), rel=1e-9)
+    assert friction_feedforward(np.full(len(names), 0.3), fr, names, width)[0] == pytest.approx(
+        float(fr["static"].steady_state(0.3)), rel=1e-9)
 
 
 def test_feedforward_is_continuous_through_zero_velocity():

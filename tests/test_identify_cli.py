@@ -46,7 +46,10 @@ def test_identification_json_shape(short_run):
 def test_residuals_match_the_models(short_run):
     """residuals.parquet has the documented columns and model_* are the fitted curves at dq."""
     df = pd.read_parquet(short_run / "residuals.parquet")
-    assert list(df.columns) == ["joint", "t", "dq", "friction", "model_static", "model_lugre", "plateau", "settling"]
+    from bcfe_tools.identify.fit_steady import other_models
+
+    models = ["model_static", "model_lugre", *(f"model_{m}" for m in other_models())]  # every registered model
+    assert list(df.columns) == ["joint", "t", "dq", "friction", *models, "plateau", "settling"]
     doc = json.loads((short_run / "identification.json").read_text())
     s = doc["joints"]["joint3"]["static"]
     want = np.sign(df.dq) * (s["Fc"] + s["Fv1"] * (1 - np.exp(-np.abs(df.dq) / s["Fv2"])))

@@ -40,3 +40,29 @@ def test_consistent_base_parameters_are_kept_and_inconsistent_ones_projected():
     fit2 = reg.consistent_parameters(phi0, G, beta2, H, wsum, n)
     assert not reg.physical_consistency(fit2.phi, n) and fit2.phi[40] > 0
     assert 0 < fit2.cost_data < np.mean((YB @ (beta2 - G @ phi0)) ** 2)
+
+
+def test_a_joint_swept_under_gravity_load_is_flagged():
+    """The two-link arm's shoulder swept with the elbow held (mean link-side load 13 N m, 11×
+    its Coulomb level): its warnings say a typical load-dependent Coulomb term would bias Fc;
+    the elbow (load 2 N m) is not flagged."""
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    import synthlogs as S
+
+    from bcfe_tools.identify.log import read_log
+    from bcfe_tools.identify.pipeline import identify_log
+    from bcfe_tools.robot import load_robot
+
+    rob = load_robot(S.TWO_LINK)
+    flagged = {}
+    for moving in ("shoulder", "elbow"):
+        path = Path(tempfile.mkdtemp()) / "log.csv"
+        S.one_joint_moves(moving=moving).to_csv(path, index=False)
+        ji = identify_log(read_log(path, rob), rob, joints=[moving]).joints[moving]
+        flagged[moving] = [w for w in ji.warnings if "link-side load" in w]
+    assert len(flagged["shoulder"]) == 1 and "--load-coulomb" in flagged["shoulder"][0]
+    assert flagged["elbow"] == []

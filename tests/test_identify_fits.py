@@ -59,7 +59,7 @@ def test_one_direction_fits_the_symmetric_model():
     r = fit_lugre_steady(v, lugre_steady_state(v, 5, 6, 0.03, 2), "j")
     assert abs(r.params["Fc"] - 5) < 0.05 and abs(r.params["sigma2"] - 2) < 0.05
     s = fit_static(v, lugre_steady_state(v, 5, 6, 0.03, 2), "j")
-    assert "offset" not in s.extra and s.extra["both_directions"] == 0.0 and s.params["Fc"] > 4
+    assert s.offset is None and not s.both_directions and s.params["Fc"] > 4
 
 
 def test_solver_noise_is_clipped_into_the_bounds():
@@ -74,8 +74,8 @@ def test_offset_is_recovered_with_its_stderr():
     rng = np.random.default_rng(3)
     f = static_friction(V, 1.0, 2.0, 0.3) + 0.2 + rng.normal(0, 0.01, V.size)
     r = fit_static(V, f, "j")
-    assert abs(r.extra["offset"] - 0.2) < 3 * r.extra["offset_stderr"] + 1e-3
-    assert 0 < r.extra["offset_stderr"] < 0.02 and abs(r.params["Fc"] - 1.0) < 0.03
+    assert abs(r.offset - 0.2) < 3 * r.offset_stderr + 1e-3
+    assert 0 < r.offset_stderr < 0.02 and abs(r.params["Fc"] - 1.0) < 0.03
 
 
 def _presliding(seed=0, s0=5e4, s1=300.0, J=3.0):
@@ -137,3 +137,40 @@ def test_weighted_lugre_steady_fit_equals_repeated_points():
     assert stribeck_resolved(fit, above, 2, "samples", speeds=2.0)[0]
     ok, why = stribeck_resolved(fit, above, 2, "samples", speeds=1.0)
     assert not ok and "0 samples slower than 1 vs" in why
+
+
+def test_fit_result_gives_the_models_parameters():
+    """A LuGre steady-state fit is a FitResult of model 'lugre': to_params() holds σ0, σ1 at
+    their steady_hold until the presliding values are given; curve() is the law itself."""
+    from bcfe_tools.friction import LugreParams
+
+    f = lugre_steady_state(V, 5.0, 6.0, 0.03, 2.0)
+    r = fit_lugre_steady(V, f, "j")
+    assert r.model == "lugre" and r.part == "steady" and set(r.params) == {"Fc", "Fs", "vs", "sigma2"}
+    p = r.to_params()
+    assert isinstance(p, LugreParams) and (p.sigma0, p.sigma1) == (1.0, 0.0)
+    full = r.to_params(sigma0=2e4, sigma1=80.0)
+    assert (full.sigma0, full.sigma1, full.Fs) == (2e4, 80.0, r.params["Fs"])
+    np.testing.assert_array_equal(r.curve(V), p.steady_state(V))
+    assert np.max(np.abs(r.curve(V) - f)) < 1e-4
+
+
+def test_the_fit_searches_where_the_model_says(monkeypatch):
+    """fit_model takes its search range from the model's Parameter: the static model with
+    Fv2's range starting at 200 × the slowest speed (1 rad/s) ends on that bound (at_bound)
+    for data with Fv2 = 0.3 rad/s, and the verdict says Fv2 is not identified."""
+    from dataclasses import replace
+
+    from bcfe_tools.friction import MODELS, StaticParams
+    from bcfe_tools.friction.base import MODELS_BY_PARAMS
+    from bcfe_tools.identify.fit_steady import fit_model
+    from bcfe_tools.identify.identifiability import assess_model
+
+    static = MODELS["static"]
+    monkeypatch.setitem(MODELS_BY_PARAMS, StaticParams, static)  # the copy below claims StaticParams: restored after
+    narrow = replace(static, parameters=(*static.parameters[:2], replace(static.parameters[2], search=(200.0, 20.0))))
+    f = static_friction(V, 3.0, 10.0, 0.3)
+    wide, cut = fit_model(static, V, f, "j"), fit_model(narrow, V, f, "j")
+    assert wide.at_bound == () and abs(wide.params["Fv2"] - 0.3) < 1e-3
+    assert cut.at_bound == ("Fv2",) and cut.params["Fv2"] == pytest.approx(200.0 * 0.005, rel=1e-9)
+    assert not assess_model(cut, V, f)["Fv2"].identified and assess_model(wide, V, f)["Fv2"].identified

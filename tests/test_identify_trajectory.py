@@ -81,7 +81,7 @@ def test_load_start_recovers_a_load_coefficient():
 
 def test_load_coulomb_fits_loaded_joints_at_zero_load(robot, profile, excitation):
     """load_coulomb=True: k is fitted (≥ 0, finite standard error, in the report and in
-    static.extra) for the joints whose link-side load varies (not for joint5, which carries
+    static.load_coeff) for the joints whose link-side load varies (not for joint5, which carries
     almost none); the gravity-loaded joint1's zero-load Coulomb level is below the default
     fit's, and every static curve stays within 15 % of the plant's nominal friction."""
     from bcfe_tools.identify.trajectory import identify_trajectory
@@ -91,7 +91,7 @@ def test_load_coulomb_fits_loaded_joints_at_zero_load(robot, profile, excitation
     assert rep.load_coulomb and "joint1" in rep.load_coeff and "joint5" not in rep.load_coeff
     for name, k in rep.load_coeff.items():
         assert k >= 0 and np.isfinite(rep.load_coeff_stderr[name])
-        assert joints[name].static.extra["load_coeff"] == k
+        assert joints[name].static.load_coeff == k
     assert rep.as_dict()["load_dependent_coulomb"]["coeff"] == rep.load_coeff
     assert rep.load_coeff["joint1"] > 0
     assert joints["joint1"].static.params["Fc"] < plain["joint1"].static.params["Fc"]

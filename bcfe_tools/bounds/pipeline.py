@@ -154,7 +154,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
 
     Args:
         folder: ``runs/<stamp>/identify`` (default: the newest with residuals.parquet).
-        model: feed-forward model whose residuals are bounded: static | lugre | asymmetric.
+        model: feed-forward model whose residuals are bounded (a key of :data:`bcfe_tools.friction.MODELS`).
         coverage, margin, confidence, bins, slack: see :func:`~bcfe_tools.bounds.fit.fit_velocity_bound`.
         constant: α of the paper's constant bound α·w instead of the fit; weights: w (None:
             sized to the arm, :func:`bcfe_tools.arm_defaults.default_weights`).

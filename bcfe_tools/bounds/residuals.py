@@ -1,11 +1,12 @@
 """Read an identification run folder's residuals and fitted friction (docs/architecture.md).
 
 ``residuals.parquet``: one row per friction sample of the constant-velocity sweeps, columns
-``joint`` (str), ``t`` [s], ``dq`` [rad/s], ``friction`` [N m], ``model_static`` [N m],
-``model_lugre`` [N m], ``plateau`` (int), ``settling`` (bool: the start of a plateau, before
-its steady part; optional, all False when absent). The residual of model m is
-``friction − model_<m>``. ``identification.json``: ``{"robot", "seed", "joints": {joint:
-{"static": {...}, "lugre": {...}, "lugre_steady": {...}, ...}}}``.
+``joint`` (str), ``t`` [s], ``dq`` [rad/s], ``friction`` [N m], ``model_<m>`` [N m] for
+each friction model m identify fitted (``model_static``, ``model_lugre``, ...), ``plateau``
+(int), ``settling`` (bool: the start of a plateau, before its steady part; optional, all
+False when absent). The residual of model m is ``friction − model_<m>``.
+``identification.json``: ``{"robot", "seed", "joints": {joint: {"static": {...}, "lugre":
+{...}, "lugre_steady": {...}, ...}}}``, one key per model of :data:`bcfe_tools.friction.MODELS`.
 """
 from __future__ import annotations
 
@@ -18,10 +19,9 @@ import numpy as np
 
 from bcfe_tools.errors import RunError
 from bcfe_tools.friction import MODELS as FRICTION_MODELS
-from bcfe_tools.friction import LugreParams, StaticParams
+from bcfe_tools.friction import Params
 from bcfe_tools.reading import load_json
 
-MODELS = ("static", "lugre", "asymmetric")  # the models `bcfe identify` fits (asymmetric: with --asymmetric)
 COLUMNS = ("joint", "t", "dq", "friction", "plateau")  # + model_<model>
 
 
@@ -55,12 +55,13 @@ class JointResiduals(NamedTuple):
         return self if self.settling is None else self.select(~self.settling)
 
 
-class Identification(NamedTuple):
+class IdentificationSummary(NamedTuple):
     """What fit-bound needs from ``identification.json``.
 
     Attributes:
         robot: robot name or model path; seed: the sweep's seed (None for a log);
-        params: joint -> {"static": StaticParams | None, "lugre": LugreParams | None};
+        params: joint -> model name (every model of :data:`bcfe_tools.friction.MODELS`) ->
+            its parameters, None where identify did not fit it (or not all its parameters);
         temperature: joint -> its ``temperature`` fit (a_coulomb, a_viscous [1/K], their
             standard errors and identified flags, t_ref [°C]) where the log spanned a range;
         breakaway: joint -> (Fs [N m], where it came from) for joints with a LuGre fit
@@ -71,13 +72,13 @@ class Identification(NamedTuple):
 
     robot: str
     seed: int | None
-    params: dict[str, dict[str, StaticParams | LugreParams | None]]
+    params: dict[str, dict[str, Params | None]]
     temperature: dict[str, dict] = {}
     breakaway: dict[str, tuple[float, str]] = {}
     offset: dict[str, float] = {}
 
 
-def _params(path: Path, joint: str, model: str, d) -> StaticParams | LugreParams | None:
+def _params(path: Path, joint: str, model: str, d) -> Params | None:
     if d is None:
         return None
     fm = FRICTION_MODELS[model]
@@ -93,7 +94,7 @@ def _params(path: Path, joint: str, model: str, d) -> StaticParams | LugreParams
         raise RunError(f"{path}: joints.{joint}.{model}: {exc}") from None
 
 
-def read_identification(folder: str | os.PathLike) -> Identification:
+def read_identification(folder: str | os.PathLike) -> IdentificationSummary:
     """Parse ``<folder>/identification.json``; RunError naming the file and key otherwise."""
     path = Path(folder) / "identification.json"
     if not path.is_file():
@@ -105,7 +106,7 @@ def read_identification(folder: str | os.PathLike) -> Identification:
     for joint, d in doc["joints"].items():
         if not isinstance(d, dict):
             raise RunError(f"{path}: joints.{joint} must be an object")
-        params[joint] = {m: _params(path, joint, m, d.get(m)) for m in MODELS}
+        params[joint] = {m: _params(path, joint, m, d.get(m)) for m in FRICTION_MODELS}
         fs = _breakaway(path, joint, params[joint]["lugre"], d.get("lugre_steady"))
         if fs is not None:
             breakaway[joint] = fs
@@ -121,7 +122,7 @@ def read_identification(folder: str | os.PathLike) -> Identification:
                 raise RunError(f"{path}: joints.{joint}.temperature must hold {', '.join(keys)}")
             temps[joint] = tf
     seed = doc.get("seed")
-    return Identification(doc["robot"], seed if isinstance(seed, int) else None, params, temps, breakaway,
+    return IdentificationSummary(doc["robot"], seed if isinstance(seed, int) else None, params, temps, breakaway,
                           offsets)
 
 
@@ -138,11 +139,12 @@ def _breakaway(path: Path, joint: str, lugre, steady) -> tuple[float, str] | Non
 
 
 def read_residuals(folder: str | os.PathLike, model: str) -> dict[str, JointResiduals]:
-    """Per-joint residuals of ``model`` (static | lugre | asymmetric) from ``<folder>/residuals.parquet``."""
+    """Per-joint residuals of ``model`` (a key of :data:`bcfe_tools.friction.MODELS`) from
+    ``<folder>/residuals.parquet``."""
     import pandas as pd
 
-    if model not in MODELS:
-        raise RunError(f"unknown model '{model}' (expected one of: {', '.join(MODELS)})")
+    if model not in FRICTION_MODELS:
+        raise RunError(f"unknown model '{model}' (expected one of: {', '.join(FRICTION_MODELS)})")
     path = Path(folder) / "residuals.parquet"
     if not path.is_file():
         raise RunError(f"{path}: not found (expected the output of `bcfe identify` in {folder})")
@@ -153,7 +155,8 @@ def read_residuals(folder: str | os.PathLike, model: str) -> dict[str, JointResi
     need = COLUMNS + (f"model_{model}",)
     missing = [c for c in need if c not in df.columns]
     if missing:
-        hint = " (run `bcfe identify --asymmetric` for --model asymmetric)" if model == "asymmetric" else ""
+        hint = (f" (identify writes model_<m> for the models it fitted; --model {model} needs an identification "
+                f"that fitted it{', i.e. `bcfe identify --asymmetric`' if model == 'asymmetric' else ''})")
         raise RunError(f"{path}: missing column(s) {', '.join(missing)} (expected {', '.join(need)}){hint}")
     if len(df) == 0:
         raise RunError(f"{path}: no rows")

@@ -11,7 +11,7 @@
 Docs: docs/config.md (``bcfe.toml``), docs/plant.md (profiles).
 """
 from bcfe_tools.config.controller import (
-    FRICTION_MODELS,
+    friction_model_names,
     SCHEMA_VERSION,
     BoundTable,
     ControllerConfig,
@@ -33,7 +33,7 @@ from bcfe_tools.config.controller_file import (
 from bcfe_tools.config.profile import Profile, bundled_profiles, load_profile
 
 __all__ = [
-    "BoundTable", "ControllerConfig", "FRICTION_MODELS", "FrictionParams", "JointGains", "NricGains", "Profile",
+    "BoundTable", "ControllerConfig", "friction_model_names", "FrictionParams", "JointGains", "NricGains", "Profile",
     "SCHEMA_VERSION", "TaskGains", "TemperatureCoeffs", "bundled_profiles", "config_from_dict", "config_to_dict", "default_config",
     "default_config_path", "evaluate_bounds", "load_config", "load_profile", "save_config",
 ]

@@ -191,10 +191,25 @@ def _entry_model(model) -> type[_ConfigModel]:
 
 
 NO_FEEDFORWARD = "none"  # ``model = "none"``: no feed-forward on that joint
-_ENTRIES = {name: _entry_model(m) for name, m in MODELS.items()}
-_ENTRIES[NO_FEEDFORWARD] = create_model("none_friction_entry", __base__=_ConfigModel, model=(String, ...))
-FRICTION_MODELS = tuple(_ENTRIES)
+_NONE_ENTRY = create_model("none_friction_entry", __base__=_ConfigModel, model=(String, ...))
+_ENTRIES: dict[object, type[_ConfigModel]] = {}  # model -> its table's schema, made at its first use
 FrictionParams = Params | None
+
+
+def friction_model_names() -> tuple[str, ...]:
+    """The ``model`` values a ``[friction.<joint>]`` table takes: every registered friction
+    model (:data:`bcfe_tools.friction.MODELS`, read at each call: models registered later
+    count) and ``"none"``."""
+    return (*MODELS, NO_FEEDFORWARD)
+
+
+def _entry(name: str) -> type[_ConfigModel]:
+    if name == NO_FEEDFORWARD:
+        return _NONE_ENTRY
+    model = MODELS[name]
+    if model not in _ENTRIES:
+        _ENTRIES[model] = _entry_model(model)
+    return _ENTRIES[model]
 
 
 def _friction_entry(v: Any) -> FrictionParams:
@@ -204,13 +219,13 @@ def _friction_entry(v: Any) -> FrictionParams:
     if not isinstance(v, dict):
         raise fail((), f"expected a table, got {describe(v)}")
     if "model" not in v:
-        raise fail("model", f"missing (expected one of: {', '.join(FRICTION_MODELS)})")
+        raise fail("model", f"missing (expected one of: {', '.join(friction_model_names())})")
     name = v["model"]
-    if not isinstance(name, str) or name not in _ENTRIES:
-        raise fail("model", f"unknown value {name!r} (expected one of: {', '.join(FRICTION_MODELS)})")
+    if not isinstance(name, str) or name not in friction_model_names():
+        raise fail("model", f"unknown value {name!r} (expected one of: {', '.join(friction_model_names())})")
     try:
         with nested():
-            e = _ENTRIES[name].model_validate(v)
+            e = _entry(name).model_validate(v)
     except ValidationError as exc:
         raise reraise(exc) from None
     if name == NO_FEEDFORWARD:

@@ -25,10 +25,10 @@ import math
 import numpy as np
 from numba import njit
 
-from bcfe_tools.control import plausibility as PL
+from bcfe_tools.control import plausibility
 from bcfe_tools.control._rigid import rigid_body
 from bcfe_tools.friction import N_KERNEL_PARAMS
-from bcfe_tools.friction.kernel import friction_ff
+from bcfe_tools.friction.kernel import BUNDLED_CODES, friction_ff
 
 # Layouts (one prefix per array; rows unless noted):
 # P (N_P_ROWS, n) per-joint constants
@@ -73,9 +73,10 @@ def _dyn_rows(X, n):
 # G (4, 6): rows G_MD, G_KD, G_BD (eq. 8 diagonals), row G_SCALARS holds the SC_ entries
 G_MD, G_KD, G_BD, G_SCALARS = range(4)
 SC_DT, SC_SIGN_WIDTH, SC_MANIP_THRESHOLD, SC_MU2_MAX, SC_COMPENSATE, SC_FF_NOMINAL = range(6)
-# return codes: OK, a plausibility code (PL.NON_FINITE, PL.Q_RANGE, PL.DQ_LIMIT, PL.TARGET, PL.SHAPE), or:
-OK = PL.OK
-NONFINITE_RESULT = max(PL.NON_FINITE, PL.Q_RANGE, PL.DQ_LIMIT, PL.TARGET, PL.SHAPE) + 1
+# return codes: OK, a plausibility code (plausibility.NON_FINITE, Q_RANGE, DQ_LIMIT, TARGET, SHAPE), or:
+OK = plausibility.OK
+NONFINITE_RESULT = max(plausibility.NON_FINITE, plausibility.Q_RANGE, plausibility.DQ_LIMIT, plausibility.TARGET,
+                       plausibility.SHAPE) + 1
 
 
 @njit(cache=True)
@@ -376,14 +377,14 @@ def tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, t, q, dq, P, B, G, X):
     (:mod:`~bcfe_tools.control.plausibility`, limits in the P_LIMITS rows): an implausible
     one returns its code before anything is computed or changed.
     """
-    code = PL.task_shape_code(P.shape[1], q, dq, pd, Rd, vd, ad)
-    if code != PL.OK:
+    code = plausibility.task_shape_code(P.shape[1], q, dq, pd, Rd, vd, ad)
+    if code != plausibility.OK:
         return code
-    code = PL.tick_input_code(t, q, dq, P[P_LIMITS:P_LIMITS + 3])
-    if code != PL.OK:
+    code = plausibility.tick_input_code(t, q, dq, P[P_LIMITS:P_LIMITS + 3])
+    if code != plausibility.OK:
         return code
-    code = PL.task_target_code(pd, Rd, vd, ad)
-    if code != PL.OK:
+    code = plausibility.task_target_code(pd, Rd, vd, ad)
+    if code != plausibility.OK:
         return code
     qdd = X[X_QDD]
     dq_c = X[X_DQN] if G[G_SCALARS, SC_COMPENSATE] != 0.0 else dq
@@ -398,15 +399,15 @@ def tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, t, q, dq, P, B, G, X):
 def tick_joint(M, b, qd, dqd, ddqd, t, q, dq, P, B, G, X):
     """One joint-space tick (eq. 7 then :func:`finish`), after the plausibility checks of
     :func:`tick_task` (the joint-space target against the measurement's range rule)."""
-    code = PL.joint_shape_code(P.shape[1], q, dq, qd, dqd, ddqd)
-    if code != PL.OK:
+    code = plausibility.joint_shape_code(P.shape[1], q, dq, qd, dqd, ddqd)
+    if code != plausibility.OK:
         return code
     L = P[P_LIMITS:P_LIMITS + 3]
-    code = PL.tick_input_code(t, q, dq, L)
-    if code != PL.OK:
+    code = plausibility.tick_input_code(t, q, dq, L)
+    if code != plausibility.OK:
         return code
-    code = PL.joint_target_code(qd, dqd, ddqd, L)
-    if code != PL.OK:
+    code = plausibility.joint_target_code(qd, dqd, ddqd, L)
+    if code != plausibility.OK:
         return code
     qdd = X[X_QDD]
     if G[G_SCALARS, SC_COMPENSATE] != 0.0:
@@ -432,8 +433,8 @@ def rigid_terms(RB, q, dq, G, X, frame):
 def tick_task_rb(RB, pd, Rd, vd, ad, t, q, dq, P, B, G, X):
     """:func:`tick_task` with its rigid-body terms computed here (:func:`rigid_terms`, on the
     model array RB) instead of passed in from pinocchio: one compiled call per tick."""
-    code = PL.task_shape_code(P.shape[1], q, dq, pd, Rd, vd, ad)  # before rigid_terms reads q
-    if code != PL.OK:
+    code = plausibility.task_shape_code(P.shape[1], q, dq, pd, Rd, vd, ad)  # before rigid_terms reads q
+    if code != plausibility.OK:
         return code
     M, b, J, Jdq, p, R = rigid_terms(RB, q, dq, G, X, True)
     return tick_task(M, b, J, Jdq, p, R, pd, Rd, vd, ad, t, q, dq, P, B, G, X)
@@ -442,8 +443,51 @@ def tick_task_rb(RB, pd, Rd, vd, ad, t, q, dq, P, B, G, X):
 @njit(cache=True)
 def tick_joint_rb(RB, qd, dqd, ddqd, t, q, dq, P, B, G, X):
     """:func:`tick_joint` with its M and b computed here (see :func:`tick_task_rb`)."""
-    code = PL.joint_shape_code(P.shape[1], q, dq, qd, dqd, ddqd)  # before rigid_terms reads q
-    if code != PL.OK:
+    code = plausibility.joint_shape_code(P.shape[1], q, dq, qd, dqd, ddqd)  # before rigid_terms reads q
+    if code != plausibility.OK:
         return code
     M, b, _, _, _, _ = rigid_terms(RB, q, dq, G, X, False)
     return tick_joint(M, b, qd, dqd, ddqd, t, q, dq, P, B, G, X)
+
+
+TICK_KERNELS = ("finish", "tick_task", "tick_joint", "tick_task_rb", "tick_joint_rb")  # the tick's path to friction_ff
+_evaluated = set(BUNDLED_CODES)  # kernel codes friction_ff evaluates
+_BUNDLED = {name: globals()[name] for name in ("friction_ff", *TICK_KERNELS)}  # the cached, bundled-model kernels
+
+
+def bundled_kernels() -> bool:
+    """True while the tick runs its cached kernels (no :func:`evaluate_models` recompiled them):
+    compiled code that calls :func:`tick_task_rb` by its compiled address (the scenario loop)
+    sees only those."""
+    return friction_ff is _BUNDLED["friction_ff"]
+
+
+def bundled_models_only() -> None:
+    """Back to the tick's cached kernels for the bundled models (after :func:`evaluate_models`)."""
+    global _evaluated
+    globals().update(_BUNDLED)
+    _evaluated = set(BUNDLED_CODES)
+
+
+def evaluate_models(codes) -> None:
+    """Make the tick evaluate the friction models of kernel ``codes`` (0: none): where one is
+    not a bundled model (registered from outside bcfe), :data:`friction_ff` becomes the
+    dispatch over every registered model (:func:`~bcfe_tools.friction.kernel.friction_ff_for`)
+    and the tick's kernels (:data:`TICK_KERNELS`) are compiled again around it, in this
+    process (not cached: numba's cache would keep the compiled dispatch). ValueError for a
+    code no registered model has."""
+    global friction_ff, _evaluated
+    from bcfe_tools.friction import MODELS
+    from bcfe_tools.friction.kernel import friction_ff_for
+
+    missing = {int(c) for c in codes} - _evaluated - {0}
+    if not missing:
+        return
+    known = {m.kernel_code for m in MODELS.values()}
+    if missing - known:
+        raise ValueError(f"friction kernel code(s) {sorted(missing - known)} belong to no registered friction model")
+    friction_ff = friction_ff_for(MODELS.values())
+    g = globals()
+    for name in TICK_KERNELS:  # each resolves the next (and friction_ff) from this module's globals
+        g[name] = njit(g[name].py_func)
+    _evaluated = set(known)

@@ -25,7 +25,7 @@ import pinocchio as pin
 
 from bcfe_tools.control import _kernels as kern
 from bcfe_tools.control import _rigid
-from bcfe_tools.control import plausibility as PL
+from bcfe_tools.control import plausibility
 from bcfe_tools.control.bound import Bound, FittedBound
 from bcfe_tools.control.checks import ControlError, check_inputs, check_sampling, shape_problem
 from bcfe_tools.control.feedforward import DEFAULT_SIGN_WIDTH, pack_friction
@@ -138,13 +138,13 @@ class BoundedNric:
         self._model, self._data, self._fid = self._body.model, self._body.data, self._body.tcp_id
         self._none = not compensate
         self._task = space == "task"
-        self._ffn = float(FF_VELOCITIES.index(ff_velocity))  # the kernel's SC_FF_NOMINAL code
-        self._ffr = ff_velocity == "reference"
-        self._RB = None
-        if dynamics == "numba" and not self._ffr and _rigid.supported(self._model) is None:
-            self._RB = _rigid.pack(self._model, self._fid)
+        self._ff_mode_code = float(FF_VELOCITIES.index(ff_velocity))  # the kernel's SC_FF_NOMINAL code
+        self._ff_at_reference = ff_velocity == "reference"
+        self._rigid_arrays = None
+        if dynamics == "numba" and not self._ff_at_reference and _rigid.supported(self._model) is None:
+            self._rigid_arrays = _rigid.pack(self._model, self._fid)
         #: where the tick's rigid-body terms come from: ``numba`` or ``pinocchio`` (see ``dynamics``)
-        self.dynamics = "numba" if self._RB is not None else "pinocchio"
+        self.dynamics = "numba" if self._rigid_arrays is not None else "pinocchio"
 
         nr = cfg.nric
         P = np.zeros((kern.N_P_ROWS, n))
@@ -154,17 +154,18 @@ class BoundedNric:
         codes, fpar = pack_friction(cfg.friction, robot.joint_names)
         if not compensate:
             codes[:] = 0
+        kern.evaluate_models(codes)  # a model registered from outside bcfe: the tick compiled with it
         P[kern.P_FRICTION:kern.P_FRICTION + fpar.shape[0]] = fpar
         P[kern.P_FRICTION_CODE] = codes
         P[kern.P_JOINT_KP], P[kern.P_JOINT_KV] = cfg.joint_gains.kp, cfg.joint_gains.kv
         self._B, P[kern.P_BOUND_ROWS] = _pack_bounds(bound.tables(cfg, robot.joint_names))
-        P[kern.P_LIMITS:kern.P_LIMITS + 3] = PL.limits(robot)  # plausible q range and |q̇|
+        P[kern.P_LIMITS:kern.P_LIMITS + 3] = plausibility.limits(robot)  # plausible q range and |q̇|
         self._P = P
         tg = cfg.task_gains
         G = np.zeros((kern.G_SCALARS + 1, 6))
         G[kern.G_MD], G[kern.G_KD], G[kern.G_BD] = tg.M_d, tg.K_d, tg.B_d
         G[kern.G_SCALARS, [kern.SC_DT, kern.SC_SIGN_WIDTH, kern.SC_MANIP_THRESHOLD, kern.SC_MU2_MAX, kern.SC_COMPENSATE, kern.SC_FF_NOMINAL]] = (
-            dt, sign_width, singular_threshold, singular_damping, float(self.compensate), self._ffn)
+            dt, sign_width, singular_threshold, singular_damping, float(self.compensate), self._ff_mode_code)
         self._G = G
         self._X = np.zeros((kern.N_X_ROWS + kern.n_work_rows(n), n))
         self._qn, self._dqn = self._X[kern.X_QN], self._X[kern.X_DQN]
@@ -254,7 +255,7 @@ class BoundedNric:
         plausibility of t, the measurement and the target first (:mod:`._kernels`).
         """
         P, B, G, X = self._P, self._B, self._G, self._X
-        z6, zn, RB = self._z6, self._zn, self._RB
+        z6, zn, RB = self._z6, self._zn, self._rigid_arrays
         if RB is not None:  # the rigid-body terms inside the kernel: one compiled call per tick
             if self._task:
                 tick_rb = kern.tick_task_rb
@@ -274,7 +275,7 @@ class BoundedNric:
         M, b, p, R = self._M, self._b, self._p, self._R
         qn, dqn, none = self._qn, self._dqn, self._none
         crba, nle = pin.crba, pin.nonLinearEffects
-        ffr, dq_ref = self._ffr, kern.X_DQ_REF
+        ff_at_reference, dq_ref = self._ff_at_reference, kern.X_DQ_REF
         if self._task:
             fk, frame, jac_all, jac, acc = (pin.forwardKinematics, pin.updateFramePlacement, pin.computeJointJacobians,
                                             pin.getFrameJacobian, pin.getFrameClassicalAcceleration)
@@ -290,7 +291,7 @@ class BoundedNric:
                 crba(m, d, qs)  # → M
                 nle(m, d, qs, vs)  # → b
                 pd, Rd, vd, ad = target
-                if ffr:  # the reference joint velocity J(q_n)⁻¹ v_d for the feed-forward
+                if ff_at_reference:  # the reference joint velocity J(q_n)⁻¹ v_d for the feed-forward
                     X[dq_ref] = 0.0 if vd is None else (
                         np.linalg.solve(J, vd) if J.shape[1] == 6 else np.linalg.lstsq(J, vd, rcond=None)[0])
                 return tick(M, b, J, Jdq, p, R, pd, Rd, z6 if vd is None else vd, z6 if ad is None else ad,
@@ -303,7 +304,7 @@ class BoundedNric:
                 crba(m, d, qs)
                 nle(m, d, qs, vs)
                 qd, dqd, ddqd = target
-                if ffr:
+                if ff_at_reference:
                     X[dq_ref] = 0.0 if dqd is None else dqd
                 return tick(M, b, qd, zn if dqd is None else dqd, zn if ddqd is None else ddqd, t, q, dq, P, B, G, X)
         return call
@@ -332,10 +333,38 @@ class BoundedNric:
         code = self._call(t, q, dq, target)
         if code != kern.OK:
             self._enter_fault("non-finite controller result" if code == kern.NONFINITE_RESULT
-                              else shape_problem(self._task, self.n, q, dq, target) if code == PL.SHAPE
-                              else PL.describe(code, q, dq, self._L, self.robot.joint_names))
+                              else shape_problem(self._task, self.n, q, dq, target) if code == plausibility.SHAPE
+                              else plausibility.describe(code, q, dq, self._L, self.robot.joint_names))
             return self._hold.copy()
         return self._X[kern.X_TAU].copy()
+
+    def compiled_tick(self, t: float, q: np.ndarray, dq: np.ndarray, target: TaskTarget):
+        """The live arrays (RB, P, B, G, X) of the task-space tick's one compiled call, for a
+        loop that calls :func:`._kernels.tick_task_rb` itself (from compiled code) with the
+        first tick's t [s], q, q̇ and target checked here as :meth:`step` checks them; the
+        command is then X[X_TAU] after each OK code, and a code other than OK must go back
+        through :meth:`step` (which latches the fault). None where the tick is another call
+        (joint space, pinocchio dynamics), a fault has latched, :meth:`step` is not this
+        class's own (a subclass or a patch: it must run as written), or the tick was compiled
+        again around a friction model from outside bcfe (:func:`._kernels.evaluate_models`;
+        a compiled caller holds the cached kernels)."""
+        if type(self).step is not _STEP or "step" in vars(self):
+            return None
+        if not self._ready:
+            raise ControlError("step called before reset(q, dq): the nominal plant has no initial state")
+        if self._fault or not self._task or self._rigid_arrays is None:
+            return None
+        if not kern.bundled_kernels():  # a model from outside bcfe: its recompiled tick is reached by step() only
+            return None
+        if not self._checked:
+            check_inputs(self._task, self.n, q, dq, target)
+            self._checked = True
+        self._t = t
+        return self._rigid_arrays, self._P, self._B, self._G, self._X
+
+    def compiled_ticks_done(self, t: float) -> None:
+        """After ticks run through :meth:`compiled_tick`'s arrays: t [s] of the last one."""
+        self._t = t
 
     def _enter_fault(self, reason: str) -> None:
         self._fault_reason = reason
@@ -388,7 +417,7 @@ class BoundedNric:
     def kernel_arrays(self) -> KernelArrays:
         """Copies of the numbers the tick computes with (:mod:`._kernels`' layouts): what
         :mod:`bcfe_tools.export` packs for the C library, so both read one packing."""
-        RB = self._RB
+        RB = self._rigid_arrays
         if RB is None and _rigid.supported(self._model) is None:
             RB = _rigid.pack(self._model, self._fid)
         return KernelArrays(self._P.copy(), self._B.copy(), self._G.copy(), None if RB is None else RB.copy())
@@ -397,3 +426,6 @@ class BoundedNric:
     def torque_limit(self) -> np.ndarray:
         """The saturation applied to commands [N m] (n,): min of config and model limits."""
         return self._P[kern.P_TORQUE_LIMIT].copy()
+
+
+_STEP = BoundedNric.step  # the tick :meth:`BoundedNric.compiled_tick` stands in for

@@ -130,7 +130,7 @@ class CController:
         self._rb = lib.buffer(8 * lib.rigid_size)
         self._rbp = self._rb.ctypes.data
         self._views = lib.rigid_view(self._rb, n)
-        self._RB = None if RB is None else np.array(RB, dtype=np.float64)
+        self._rigid_arrays = None if RB is None else np.array(RB, dtype=np.float64)
         self._target = np.zeros(24 if space == "task" else 3 * nm)
         self._tp = self._target.ctypes.data
         self._q, self._dq, self._tau = np.zeros(n), np.zeros(n), np.zeros(n)
@@ -156,7 +156,7 @@ class CController:
             def tick(t):
                 return step_model(c, t, qp, dqp, tp, taup)
         else:
-            RBa = self._RB
+            RBa = self._rigid_arrays
 
             def tick(t):
                 qs, vs = (self._qn, self._dqn) if self._compensate else (self._q, self._dq)

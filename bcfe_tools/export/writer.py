@@ -234,6 +234,12 @@ def ros2_yaml(ident: str, cfg, robot, ctrl, block: np.ndarray, ff_velocity: str)
     return "\n".join(lines) + "\n"
 
 
+def c_friction_codes() -> set[int]:
+    """The friction kernel codes the C library evaluates: its header's ``BCFE_FRICTION_*`` enum."""
+    header = (Path(__file__).parent / "c" / "bcfe_controller.h").read_text()
+    return {int(m.group(1)) for m in re.finditer(r"BCFE_FRICTION_[A-Z_]+ = (\d+)", header)}
+
+
 def export(folder: Path | None = None, config: str | None = None, target: str = "c", out: Path | None = None,
            overwrite: bool = False, ff_velocity: str = "nominal", root=None) -> ExportResult:
     """Write the export folder (module docstring) for a config → :class:`ExportResult`.
@@ -257,6 +263,12 @@ def export(folder: Path | None = None, config: str | None = None, target: str = 
     out = check_output(default_out("export", after=src.parent, root=root, overwrite=overwrite) if out is None else out,
                        "export", overwrite)
     cfg = load_config(src)
+    c_codes = c_friction_codes()
+    for j, fp in cfg.friction.items():
+        if fp is not None and fp.model.kernel_code not in c_codes:
+            raise RunError(f"{src}: friction.{j}: model '{fp.model.name}' (kernel code {fp.model.kernel_code}) has no "
+                           "case in the C library's bcfe_friction_ff (bcfe_controller.c/.h): the exported controller "
+                           "could not apply it; add its law there (docs/architecture.md) or export another model")
     robot = load_robot(cfg.robot, tcp=cfg.tcp)
     ctrl = BoundedNric(robot, cfg, bound=FittedBound(), compensate=True, space="task" if robot.n >= 6 else "joint",
                        ff_velocity=ff_velocity)

@@ -18,6 +18,53 @@ from bcfe_tools.friction.static import StaticParams, static_friction
 MODELS: dict[str, FrictionModel] = {m.name: m for m in (static.MODEL, lugre.MODEL, asymmetric.MODEL)}
 
 
+def register(model: FrictionModel) -> FrictionModel:
+    """Add ``model`` to :data:`MODELS` (a model module outside bcfe calls it on its ``MODEL``);
+    TypeError when its name or kernel code is taken, or it has no ``kernel``."""
+    if model.name in MODELS and MODELS[model.name] is not model:
+        raise TypeError(f"friction model '{model.name}' is registered already")
+    taken = {m.kernel_code: m.name for m in MODELS.values() if m is not model}
+    if model.kernel_code in taken or model.kernel_code <= 0:
+        raise TypeError(f"{model.name}: kernel code {model.kernel_code} is taken ({taken.get(model.kernel_code, 'none')}"
+                        f"); the next free one is {max(taken, default=0) + 1}")
+    if model.kernel is None:
+        raise TypeError(f"{model.name}: no kernel(p, v, s) for the tick")
+    MODELS[model.name] = model
+    return model
+
+
+def unregister(name: str) -> None:
+    """Remove the model ``name`` from :data:`MODELS` (tests that register their own)."""
+    from bcfe_tools.friction.base import MODELS_BY_PARAMS
+
+    model = MODELS.pop(name, None)
+    if model is not None and MODELS_BY_PARAMS.get(model.params_type) is model:
+        del MODELS_BY_PARAMS[model.params_type]
+
+
+ENTRY_POINTS = "bcfe.friction_models"  # entry-point group of friction models installed with another package
+
+
+def load_installed() -> list[str]:
+    """Register the friction models other installed packages declare in their metadata,
+    ``[project.entry-points."bcfe.friction_models"] <name> = "<module>:MODEL"``, so every bcfe
+    process (the CLI, parallel workers) knows them; returns their names. A model module that
+    does not load, or whose entry is no FrictionModel, is refused with one TypeError naming it."""
+    from importlib.metadata import entry_points
+
+    names = []
+    for ep in entry_points(group=ENTRY_POINTS):
+        try:
+            model = ep.load()
+        except Exception as exc:  # the other package's import error, with its own message
+            raise TypeError(f"friction model entry point '{ep.name}' ({ep.value}) does not load: {exc}") from None
+        if not isinstance(model, FrictionModel):
+            raise TypeError(f"friction model entry point '{ep.name}' ({ep.value}) is a {type(model).__name__}, "
+                            "expected a bcfe_tools.friction.FrictionModel")
+        names.append(register(model).name)
+    return names
+
+
 def model_of(params: Params) -> FrictionModel:
     """The model of a parameter object (``StaticParams`` -> ``MODELS["static"]``, ...)."""
     return params.model
@@ -36,6 +83,11 @@ __all__ = [
     "lugre_steady_state",
     "lugre_z_step",
     "model_of",
+    "load_installed",
+    "register",
+    "unregister",
     "static_friction",
     "stribeck_g",
 ]
+
+load_installed()

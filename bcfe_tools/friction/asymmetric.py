@@ -57,5 +57,5 @@ MODEL = FrictionModel(
                 Parameter("Fc_neg", "N m", doc="Coulomb level, q̇ < 0", temperature="coulomb"),
                 Parameter("Fv1_neg", "N m", doc="exponential-viscous amplitude, q̇ < 0", temperature="viscous"),
                 Parameter("Fv2_neg", "rad/s", lower_open=True, doc="exponential-viscous velocity scale, q̇ < 0")),
-    params_type=AsymmetricParams, law=_law, kernel_code=3,
+    params_type=AsymmetricParams, law=_law, kernel_code=3, kernel=kernel,
     doc="the static model with per-direction Fc, Fv1, Fv2")

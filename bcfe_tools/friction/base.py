@@ -42,6 +42,28 @@ class Parameter:
     lower_open: bool = False
     doc: str = ""
     temperature: str = ""  # "coulomb" | "viscous": scaled by that temperature factor (:meth:`FrictionModel.at_temperature`)
+    search: tuple[float, float] | None = None  # a steady-state fit's search range on the fit scale (:attr:`fit_scale`)
+    above: str = ""  # fitted as that (earlier) parameter plus a difference ≥ 0 (LuGre's Fs ≥ Fc)
+    steady_hold: float | None = None  # not in the steady-state law: a steady-state fit holds it at this value
+
+    @property
+    def fit_scale(self) -> str:
+        """How a steady-state fit scales it, from its unit: "torque" (N m: × the data's largest
+        |friction| f_max), "speed" (rad/s: log10, searched from ``search[0]`` × the slowest to
+        ``search[1]`` × the fastest |q̇| of the data), "damping" (N m s/rad: × f_max / the
+        fastest |q̇|); "" when it is not in the steady state (``steady_hold``) or has none of
+        these units (a fit then refuses the model)."""
+        if self.steady_hold is not None:
+            return ""
+        return {"N m": "torque", "rad/s": "speed", "N m s/rad": "damping"}.get(self.unit, "")
+
+    @property
+    def search_range(self) -> tuple[float, float]:
+        """The fit's search range on its scale: ``search``, else (0, 10) for torques and
+        dampings (× f_max, × f_max / |q̇|_max), (0.2, 20) for speeds (× |q̇|_min, × |q̇|_max)."""
+        if self.search is not None:
+            return self.search
+        return (0.2, 20.0) if self.fit_scale == "speed" else (0.0, 10.0)
 
     def admits(self, x: float) -> bool:
         """True when ``x`` is a finite number inside the range (±inf and NaN never are)."""
@@ -103,6 +125,8 @@ class FrictionModel:
     law: Callable
     kernel_code: int
     doc: str = ""
+    linear_basis: Callable | None = None  # (v, speed) -> the law's columns in its non-speed steady parameters (fit start)
+    kernel: Callable | None = None  # kernel(p, v, s): the law on the tick's numbers, plain Python + math (:mod:`.kernel`)
 
     def __post_init__(self) -> None:
         names = tuple(f.name for f in fields(self.params_type))
@@ -111,6 +135,11 @@ class FrictionModel:
         if len(self.parameters) > N_KERNEL_PARAMS:
             raise TypeError(f"{self.name}: more than {N_KERNEL_PARAMS} parameters do not fit the tick's layout")
         MODELS_BY_PARAMS[self.params_type] = self
+
+    @property
+    def steady_parameters(self) -> tuple[Parameter, ...]:
+        """The parameters of the steady-state law (the ones a steady-state fit determines)."""
+        return tuple(p for p in self.parameters if p.steady_hold is None)
 
     @property
     def names(self) -> tuple[str, ...]:

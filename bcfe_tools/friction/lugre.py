@@ -14,6 +14,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from bcfe_tools.friction._ops import backend
 from bcfe_tools.friction.base import FrictionModel, Parameter, Params
 
@@ -47,6 +49,13 @@ def _law(qd, p, s, ops):
     return s * stribeck_g(qd, Fc, Fs, vs) + sigma2 * qd
 
 
+def linear_basis(v, vs: float):
+    """The steady state's columns in (Fc, Fs − Fc, σ2) at velocities ``v`` [rad/s] for the
+    Stribeck velocity ``vs`` [rad/s]: (N, 3) = [sign(q̇), sign(q̇) exp(−(q̇/vs)²), q̇]."""
+    sg = np.sign(v)
+    return np.column_stack([sg, sg * np.exp(-((v / vs) ** 2)), v])
+
+
 def kernel(p, v, s):
     """The steady state on the tick's numbers: p = (Fc, Fs, vs, σ0, σ1, σ2), velocity v, sign s."""
     r = v / p[2]
@@ -56,12 +65,13 @@ def kernel(p, v, s):
 MODEL = FrictionModel(
     name="lugre",
     parameters=(Parameter("Fc", "N m", doc="Coulomb level", temperature="coulomb"),
-                Parameter("Fs", "N m", lower_open=True, doc="static (breakaway) level", temperature="coulomb"),
-                Parameter("vs", "rad/s", lower_open=True, doc="Stribeck velocity"),
-                Parameter("sigma0", "N m/rad", lower_open=True, doc="bristle stiffness"),
-                Parameter("sigma1", "N m s/rad", doc="bristle damping"),
+                Parameter("Fs", "N m", lower_open=True, doc="static (breakaway) level", temperature="coulomb",
+                          above="Fc"),
+                Parameter("vs", "rad/s", lower_open=True, doc="Stribeck velocity", search=(0.3, 0.5)),
+                Parameter("sigma0", "N m/rad", lower_open=True, doc="bristle stiffness", steady_hold=1.0),
+                Parameter("sigma1", "N m s/rad", doc="bristle damping", steady_hold=0.0),
                 Parameter("sigma2", "N m s/rad", doc="viscous coefficient", temperature="viscous")),
-    params_type=LugreParams, law=_law, kernel_code=2,
+    params_type=LugreParams, law=_law, kernel_code=2, kernel=kernel, linear_basis=linear_basis,
     doc="LuGre (Canudas de Wit et al. 1995); steady state sign(q̇) g(q̇) + σ2 q̇")
 
 

@@ -20,6 +20,7 @@ import dataclasses
 import numpy as np
 
 from bcfe_tools.errors import FitError
+from bcfe_tools.friction import MODELS
 from bcfe_tools.identify.fit_steady import MIN_POINTS, fit_static
 from bcfe_tools.identify.identifiability import assess_static
 from bcfe_tools.identify.nlp import FitResult
@@ -28,7 +29,7 @@ SIDES = (("pos", 1.0), ("neg", -1.0))
 
 
 def fit_asymmetric(ji):
-    """``ji`` (a plateau-method :class:`~.pipeline.JointIdentification`) with ``asymmetric``
+    """``ji`` (a plateau-method :class:`~.pipeline.JointIdentification`) with ``fits["asymmetric"]``
     set: a FitResult with Fc_pos … Fv2_neg [N m, N m, rad/s] and their standard errors, and
     verdicts in ``parameters["asymmetric"]``."""
     v = np.array([p.velocity for p in ji.points])
@@ -45,7 +46,7 @@ def fit_asymmetric(ji):
 
 
 def fit_asymmetric_samples(ji, v: np.ndarray, f: np.ndarray, w: np.ndarray):
-    """Trajectory mode: ``ji`` with ``asymmetric`` set from the friction samples ``f`` [N m]
+    """Trajectory mode: ``ji`` with ``fits["asymmetric"]`` set from the friction samples ``f`` [N m]
     (offset included) at velocities ``v`` [rad/s] with weights ``w`` (the samples the
     symmetric fit used); a side with fewer than 10 × MIN_POINTS weighted samples falls back
     to the symmetric fit, with a warning."""
@@ -81,18 +82,13 @@ def _with_fits(ji, fits: dict, v: np.ndarray, f: np.ndarray, what: str):
             for k, r in assess_static(fit, v[sel], f[sel]).items():
                 if k != "offset":
                     reports[f"{k}_{side}"] = r
-        model = np.sign(v[sel]) * (fit.params["Fc"] + fit.params["Fv1"] * (1 - np.exp(-np.abs(v[sel]) / fit.params["Fv2"])))
+        model = MODELS["static"].steady_state(v[sel], fit.params)
         res2.append((f[sel] - model) ** 2)
     rms = float(np.sqrt(np.mean(np.concatenate(res2)))) if res2 else float("nan")
     status = "; ".join(f"{s}: {fits[s].status}" for s, _ in SIDES)
     result = FitResult("asymmetric", params, stderr, rms, int(v.size), status,
-                       sum(fits[s].iterations for s, _ in SIDES))
-    return dataclasses.replace(ji, asymmetric=result, parameters=dict(ji.parameters, asymmetric=reports),
+                       sum(fits[s].iterations for s, _ in SIDES), raw=True)
+    return dataclasses.replace(ji, fits={**ji.fits, "asymmetric": result},
+                               parameters=dict(ji.parameters, asymmetric=reports),
                                warnings=tuple(warnings))
 
-
-def asymmetric_curve(params: dict, dq: np.ndarray) -> np.ndarray:
-    """The per-direction static model [N m] at velocities ``dq`` [rad/s]."""
-    from bcfe_tools.friction import MODELS
-
-    return np.asarray(MODELS["asymmetric"].steady_state(np.asarray(dq, float), params), float)

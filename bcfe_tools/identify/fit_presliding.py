@@ -121,6 +121,5 @@ def fit_presliding(segments: list[tuple[np.ndarray, np.ndarray, np.ndarray]], st
     T[0, 0], T[1, 1] = np.log(10) * sigma0, SIGMA1_SCALE
     se_p = propagated_stderr(covariance(J, r), T)
     se = {"sigma0": float(se_p[0]), "sigma1": float(se_p[1])}
-    return FitResult("lugre_presliding", {"sigma0": float(sigma0), "sigma1": float(sigma1)}, se,
-                     float(np.sqrt(np.mean(r ** 2))), int(r.shape[0]), status, it,
-                     extra={"segments": float(m)})
+    return FitResult("lugre", {"sigma0": float(sigma0), "sigma1": float(sigma1)}, se,
+                     float(np.sqrt(np.mean(r ** 2))), int(r.shape[0]), status, it, part="presliding", segments=m)

@@ -17,12 +17,15 @@ relaxation, e.g. Fc = −3e-8): every solution is clipped into its bounds before
 """
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import casadi as ca
 import numpy as np
 from scipy.optimize import nnls
 
 from bcfe_tools.errors import FitError
 from bcfe_tools.friction import MODELS
+from bcfe_tools.friction._ops import _NUMPY
 from bcfe_tools.identify.nlp import FitResult, casadi_jacobian, covariance, propagated_stderr, solve_least_squares
 
 MIN_POINTS = 6
@@ -81,6 +84,132 @@ def _grid_start(v: np.ndarray, f: np.ndarray, scales: np.ndarray, basis, sw=None
     return best[1], best[2]
 
 
+def _unit_basis(model):
+    """A model's columns in its non-speed steady parameters (fit start) from its law alone:
+    the law at each such parameter 1 and the others 0, less the law at all 0 (exact for a law
+    linear in them; only a start for IPOPT otherwise). For a model without ``linear_basis``."""
+    steady = model.steady_parameters
+    linear = [p for p in steady if p.fit_scale != "speed"]
+    speeds = [p.name for p in steady if p.fit_scale == "speed"]
+
+    def basis(v, *speed):
+        def law(on):
+            vals = {p.name: 0.0 for p in linear} | dict(zip(speeds, speed))
+            if on is not None:
+                vals[on.name] = 1.0
+                for p in linear:  # a parameter fitted above another moves with it
+                    if p.above == on.name:
+                        vals[p.name] = 1.0
+            args = [vals.get(p.name, p.steady_hold) for p in model.parameters]
+            return np.asarray(model.law(v, args, np.sign(v), _NUMPY), float)
+
+        zero = law(None)
+        return np.column_stack([law(p) - zero for p in linear])
+
+    return basis
+
+
+def fit_model(model, v: np.ndarray, f: np.ndarray, joint: str = "?", weights: np.ndarray | None = None,
+              offset: bool = False) -> FitResult:
+    """Fit the steady-state law of friction model ``model`` (a :class:`~bcfe_tools.friction.FrictionModel`)
+    to points (``v`` [rad/s], ``f`` [N m]), in the scaling and search ranges its parameters
+    declare (:attr:`~bcfe_tools.friction.Parameter.fit_scale`, ``search_range``, ``above``):
+
+        f = τ_f(v; θ) [+ b],   θ the model's steady parameters, its others at ``steady_hold``
+
+    Torques are searched as multiples of f_max = max |f|, dampings of f_max / max |v|, velocity
+    scales in log10 from ``search[0]`` × min |v| to ``search[1]`` × max |v|; a parameter
+    ``above`` another is fitted as that one plus a difference ≥ 0. With one velocity scale
+    the start is the best non-negative linear least squares on a log grid of it (60 points;
+    the columns: the model's ``linear_basis``, else :func:`_unit_basis`), then IPOPT refines
+    every parameter. ``offset``: also a torque offset b in [−f_max, f_max] (only with both
+    directions); with one direction the symmetric model is fitted to |f| sign(v).
+    ``weights``: per-point weights ≥ 0 (trajectory mode's samples), default equal.
+    """
+    v, f = np.asarray(v, float), np.asarray(f, float)
+    both = _check(v, f, joint, model.name)
+    with_b = bool(offset and both)
+    steady = model.steady_parameters
+    odd = [p.name for p in steady if not p.fit_scale]
+    if odd:
+        raise FitError(f"joint '{joint}', model {model.name}: parameter(s) {', '.join(odd)} have no fit scale "
+                       "(unit N m, rad/s or N m s/rad, or a steady_hold)")
+    av = np.abs(v)
+    fmax = max(float(np.max(np.abs(f))), 1e-9)
+    sg = np.sign(v)
+    if not both:  # one direction: the symmetric model on |f|
+        f = np.abs(f) * sg
+    scale = {"torque": fmax, "damping": fmax / av.max()}
+    ranges = {p.name: (p.search_range[0] * av.min(), p.search_range[1] * av.max()) for p in steady
+              if p.fit_scale == "speed"}
+    speeds = [p for p in steady if p.fit_scale == "speed"]
+    linear = [p for p in steady if p.fit_scale != "speed"]
+    sw = None if weights is None else np.sqrt(np.asarray(weights, float))
+    basis = model.linear_basis or _unit_basis(model)
+    if len(speeds) == 1:
+        s0, coef = _grid_start(v, f, np.geomspace(*ranges[speeds[0].name], 60), basis, sw)
+        start_speed = {speeds[0].name: s0}
+    else:  # several velocity scales: each at the geometric middle of its range
+        start_speed = {k: float(np.sqrt(lo * hi)) for k, (lo, hi) in ranges.items()}
+        A = basis(v, *start_speed.values())
+        coef, _ = nnls(A, f) if sw is None else nnls(A * sw[:, None], f * sw)
+    coef = dict(zip((p.name for p in linear), coef))
+    u = _sym(v.shape[0]).sym("u", len(steady) + with_b)
+    sym, u0, lb, ub = {}, [], [], []
+    for k, p in enumerate(steady):
+        if p.fit_scale == "speed":
+            lo, hi = ranges[p.name]
+            sym[p.name] = 10 ** u[k]
+            u0.append(np.log10(start_speed[p.name]))
+            lb.append(np.log10(lo))
+            ub.append(np.log10(hi))
+            continue
+        c = scale[p.fit_scale]
+        sym[p.name] = sym[p.above] + u[k] * c if p.above else u[k] * c
+        u0.append(coef[p.name] / c)
+        lo, hi = p.search_range
+        lb.append(max(float(lo), p.lower / c if not p.above else 0.0))
+        ub.append(min(float(hi), p.upper / c))
+    args = tuple(sym[p.name] if p.name in sym else p.steady_hold for p in model.parameters)
+    r = model.steady_state(ca.DM(v), args, sign=ca.DM(sg)) - ca.DM(f)
+    if with_b:
+        r = r + u[len(steady)] * fmax
+        u0, lb, ub = u0 + [0.0 / fmax], lb + [-1.0], ub + [1.0]
+    if sw is not None:
+        r = r * ca.DM(sw)
+    x, status, it = solve_least_squares(u, r, u0, lb, ub, joint=joint, model=model.name)
+    x = np.clip(x, lb, ub)  # IPOPT's bound relaxation (e.g. Fc = -3e-8)
+    J, res = casadi_jacobian(u, r, x)
+    cov = covariance(J, res)
+    T = np.zeros((len(steady) + with_b,) * 2)  # T = ∂p/∂u at the optimum
+    index = {p.name: k for k, p in enumerate(steady)}
+    values, at_bound, above_se = [], [], {}
+    for k, p in enumerate(steady):
+        if p.fit_scale == "speed":
+            values.append(10 ** x[k])
+            T[k, k] = np.log(10) * values[k]
+            if x[k] <= lb[k] + 1e-6 or x[k] >= ub[k] - 1e-6:
+                at_bound.append(p.name)
+        elif p.above:
+            j = index[p.above]
+            c = scale[p.fit_scale]
+            values.append((x[j] + x[k]) * c)
+            T[k, j], T[k, k] = c, c
+            above_se[p.name] = float(np.sqrt(max(cov[k, k], 0.0)) * c)
+        else:
+            c = scale[p.fit_scale]
+            values.append(x[k] * c)
+            T[k, k] = c
+    if with_b:
+        T[-1, -1] = fmax
+    se = propagated_stderr(cov, T)
+    names = [p.name for p in steady]
+    return FitResult(model.name, dict(zip(names, map(float, values))), dict(zip(names, map(float, se[:len(steady)]))),
+                     _rms(res, sw), int(v.shape[0]), status, it, at_bound=tuple(at_bound), above_stderr=above_se,
+                     offset=float(x[-1] * fmax) if with_b else None,
+                     offset_stderr=float(se[-1]) if with_b else float("nan"), both_directions=both)
+
+
 def fit_static(v: np.ndarray, f: np.ndarray, joint: str = "?", offset: bool | None = None,
                weights: np.ndarray | None = None) -> FitResult:
     """Fit Fc [N m], Fv1 [N m], Fv2 [rad/s] of the paper's static model to plateau points,
@@ -90,104 +219,32 @@ def fit_static(v: np.ndarray, f: np.ndarray, joint: str = "?", offset: bool | No
 
     Args: v: plateau velocities [rad/s] (m,); f: plateau mean friction [N m] (m,);
     weights: per-point weights ≥ 0 (m,) (trajectory mode's samples), default equal.
-    The offset and its standard error are in ``extra["offset"]``, ``extra["offset_stderr"]``;
-    ``extra["Fv2_at_bound"]`` is 1 when Fv2 ended on a bound of its search range.
+    The offset and its standard error are ``offset``, ``offset_stderr`` of the result;
+    ``at_bound`` holds "Fv2" when Fv2 ended on a bound of its search range (:func:`fit_model`).
     """
-    v, f = np.asarray(v, float), np.asarray(f, float)
-    both = _check(v, f, joint, "static")
-    with_b = both if offset is None else bool(offset and both)
-    av = np.abs(v)
-    fmax = max(float(np.max(np.abs(f))), 1e-9)
-    s_lo, s_hi = 0.2 * av.min(), 20.0 * av.max()
-    sg = np.sign(v)
-    f_fit = f if both else np.abs(f) * sg  # one direction: the symmetric model on |f|
-
-    def basis(vv, s):
-        cols = [np.sign(vv), np.sign(vv) * -np.expm1(-np.abs(vv) / s)]
-        return np.column_stack(cols)
-
-    b0 = 0.0  # start of the offset; IPOPT refines it with the rest
-    sw = None if weights is None else np.sqrt(np.asarray(weights, float))
-    s0, (c0, c1) = _grid_start(v, f_fit, np.geomspace(s_lo, s_hi, 60), basis, sw)
-    n_u = 4 if with_b else 3
-    u = _sym(v.shape[0]).sym("u", n_u)  # Fc/fmax, Fv1/fmax, log10(Fv2)[, b/fmax]
-    Fc, Fv1, Fv2 = u[0] * fmax, u[1] * fmax, 10 ** u[2]
-    r = MODELS["static"].steady_state(ca.DM(v), (Fc, Fv1, Fv2), sign=ca.DM(sg)) - ca.DM(f_fit)
-    u0 = [c0 / fmax, c1 / fmax, np.log10(s0)]
-    lb = [0.0, 0.0, np.log10(s_lo)]
-    ub = [10.0, 50.0, np.log10(s_hi)]
-    if with_b:
-        r = r + u[3] * fmax
-        u0, lb, ub = u0 + [b0 / fmax], lb + [-1.0], ub + [1.0]
-    if sw is not None:
-        r = r * ca.DM(sw)
-    x, status, it = solve_least_squares(u, r, u0, lb, ub, joint=joint, model="static")
-    x = np.clip(x, lb, ub)  # IPOPT's bound relaxation (e.g. Fc = -3e-8)
-    p = np.array([x[0] * fmax, x[1] * fmax, 10 ** x[2]])
-    J, res = casadi_jacobian(u, r, x)
-    # p = (Fc, Fv1, Fv2[, b]) = (u0 fmax, u1 fmax, 10^u2[, u3 fmax]): diagonal ∂p/∂u
-    se_all = propagated_stderr(covariance(J, res), np.diag([fmax, fmax, np.log(10) * p[2]] + [fmax] * with_b))
-    se = se_all[:3]
-    rms = _rms(res, sw)
-    names = ("Fc", "Fv1", "Fv2")
-    at_bound = float(x[2] <= lb[2] + 1e-6 or x[2] >= ub[2] - 1e-6)
-    extra = {"Fv2_at_bound": at_bound, "both_directions": float(both)}
-    if with_b:
-        extra.update(offset=float(x[3] * fmax), offset_stderr=float(se_all[3]))
-    return FitResult("static", dict(zip(names, map(float, p))), dict(zip(names, map(float, se))),
-                     rms, int(v.shape[0]), status, it, extra=extra)
+    return fit_model(MODELS["static"], v, f, joint, weights, offset=both_directions(v) if offset is None else offset)
 
 
 def fit_lugre_steady(v: np.ndarray, f: np.ndarray, joint: str = "?", no_hump: bool = False,
                      weights: np.ndarray | None = None) -> FitResult:
     """Fit Fc, Fs [N m], vs [rad/s], σ2 [N m s/rad] of LuGre's steady state to plateau points
-    (``f`` with any torque offset already removed; one direction: the symmetric model).
+    (``f`` with any torque offset already removed; one direction: the symmetric model),
+    :func:`fit_model` (the hump Fs − Fc's standard error in ``above_stderr["Fs"]``).
 
     ``no_hump=True`` fits Fc and σ2 only, with Fs = Fc (no Stribeck effect) and vs fixed at
     the slowest point's speed (a plateau's, or trajectory mode's slowest used sample's): the
     fallback when the data have nothing slow enough to see a hump (:mod:`.identifiability`).
     ``weights``: per-point weights ≥ 0 (trajectory mode's samples), default equal."""
+    if not no_hump:
+        return fit_model(MODELS["lugre"], v, f, joint, weights)
     v, f = np.asarray(v, float), np.asarray(f, float)
     both = _check(v, f, joint, "lugre")
     if not both:
         f = np.abs(f) * np.sign(v)
     av = np.abs(v)
     fmax = max(float(np.max(np.abs(f))), 1e-9)
-    s2_scale = fmax / av.max()
-    vs_lo, vs_hi = 0.3 * av.min(), 0.5 * av.max()
     sw = None if weights is None else np.sqrt(np.asarray(weights, float))
-    if no_hump:
-        return _fit_lugre_flat(v, f, joint, fmax, s2_scale, float(av.min()), sw)
-
-    def basis(vv, s):
-        sg = np.sign(vv)
-        return np.column_stack([sg, sg * np.exp(-((vv / s) ** 2)), vv])
-
-    vs0, (c0, d0, k0) = _grid_start(v, f, np.geomspace(vs_lo, vs_hi, 60), basis, sw)
-    u = _sym(v.shape[0]).sym("u", 4)  # Fc/fmax, (Fs-Fc)/fmax, log10(vs), sigma2/s2_scale
-    Fc, dF, vs, s2 = u[0] * fmax, u[1] * fmax, 10 ** u[2], u[3] * s2_scale
-    # σ0, σ1 do not enter the steady state (placeholders 1, 0)
-    r = MODELS["lugre"].steady_state(ca.DM(v), (Fc, Fc + dF, vs, 1.0, 0.0, s2), sign=ca.DM(np.sign(v))) - ca.DM(f)
-    if sw is not None:
-        r = r * ca.DM(sw)
-    u0 = [c0 / fmax, d0 / fmax, np.log10(vs0), k0 / s2_scale]
-    lb = [0.0, 0.0, np.log10(vs_lo), 0.0]
-    ub = [10.0, 10.0, np.log10(vs_hi), 10.0]
-    x, status, it = solve_least_squares(u, r, u0, lb, ub, joint=joint, model="lugre")
-    x = np.clip(x, lb, ub)  # IPOPT's bound relaxation
-    J, res = casadi_jacobian(u, r, x)
-    cov_u = covariance(J, res)
-    # p = T(u): Fc, Fs = Fc + dF, vs, sigma2 — propagate the covariance through T's Jacobian
-    vs_v = 10 ** x[2]
-    T = np.array([[fmax, 0, 0, 0], [fmax, fmax, 0, 0], [0, 0, np.log(10) * vs_v, 0], [0, 0, 0, s2_scale]])
-    se = propagated_stderr(cov_u, T)
-    vals = np.array([x[0] * fmax, (x[0] + x[1]) * fmax, vs_v, x[3] * s2_scale])
-    rms = _rms(res, sw)
-    names = ("Fc", "Fs", "vs", "sigma2")
-    extra = {"hump_se": float(np.sqrt(max(cov_u[1, 1], 0.0)) * fmax),
-             "vs_at_bound": float(x[2] <= lb[2] + 1e-6 or x[2] >= ub[2] - 1e-6)}
-    return FitResult("lugre_steady", dict(zip(names, map(float, vals))), dict(zip(names, map(float, se))),
-                     rms, int(v.shape[0]), status, it, extra=extra)
+    return _fit_lugre_flat(v, f, joint, fmax, fmax / av.max(), float(av.min()), sw)
 
 
 def _rms(res: np.ndarray, sw: np.ndarray | None) -> float:
@@ -213,8 +270,29 @@ def _fit_lugre_flat(v, f, joint, fmax, s2_scale, vs_fixed, sw=None) -> FitResult
     Fc, s2 = float(x[0] * fmax), float(x[1] * s2_scale)
     params = {"Fc": Fc, "Fs": Fc, "vs": vs_fixed, "sigma2": s2}
     stderr = {"Fc": float(se_p[0]), "Fs": float("nan"), "vs": float("nan"), "sigma2": float(se_p[1])}
-    return FitResult("lugre_steady", params, stderr, _rms(res, sw), int(v.shape[0]),
-                     status, it, extra={"no_hump": 1.0})
+    return FitResult("lugre", params, stderr, _rms(res, sw), int(v.shape[0]), status, it, no_hump=True,
+                     both_directions=both_directions(v))
+
+
+#: The models identify fits in steps of their own: the paper's static model first (with the
+#: torque offset the others are fitted without), LuGre (no-hump fallback, presliding fit of
+#: σ0, σ1), the per-direction static model (with --asymmetric). Every other registered model
+#: is fitted by :func:`fit_model`, or by the function a model's module puts in ``STEADY_FITS``.
+OWN_STEPS = ("static", "lugre", "asymmetric")
+#: model name → fit(model, v, f, joint, weights) -> FitResult, replacing :func:`fit_model` for it
+STEADY_FITS: dict[str, Callable] = {}
+
+
+def other_models() -> tuple[str, ...]:
+    """The registered models without steps of their own (:data:`OWN_STEPS`), in registry order."""
+    return tuple(m for m in MODELS if m not in OWN_STEPS)
+
+
+def fit_other_models(v: np.ndarray, f: np.ndarray, joint: str = "?",
+                     weights: np.ndarray | None = None) -> dict[str, FitResult]:
+    """model → the steady-state fit of every model of :func:`other_models` to the points
+    (``v`` [rad/s], ``f`` [N m], torque offset removed; ``weights`` as :func:`fit_model`)."""
+    return {m: STEADY_FITS.get(m, fit_model)(MODELS[m], v, f, joint, weights) for m in other_models()}
 
 
 def static_curve(params: dict, v: np.ndarray) -> np.ndarray:

@@ -86,7 +86,7 @@ def assess_static(fit: FitResult, v: np.ndarray, f: np.ndarray) -> dict[str, Par
     for k in ("Fc", "Fv1", "Fv2"):
         ok, why = _generic(fit.params[k], fit.stderr[k], scale if k != "Fv2" else 0.0)
         fb = ""
-        if k in ("Fv1", "Fv2") and fit.extra.get("Fv2_at_bound"):
+        if k in ("Fv1", "Fv2") and "Fv2" in fit.at_bound:
             upper = fit.params["Fv2"] >= 10 * av.max()
             ok = False
             why = (f"{FV2_UPPER}: the viscous part is linear over the data's speeds" if upper else
@@ -100,10 +100,26 @@ def assess_static(fit: FitResult, v: np.ndarray, f: np.ndarray) -> dict[str, Par
         elif not ok:
             fb = "kept at the fit; the curve holds only within the data's speeds"
         out[k] = ParameterReport(fit.params[k], fit.stderr[k], ok, why, fb)
-    if "offset" in fit.extra:
-        b, se = fit.extra["offset"], fit.extra["offset_stderr"]
+    if fit.offset is not None:
+        b, se = fit.offset, fit.offset_stderr
         ok = bool(np.isfinite(se))
         out["offset"] = ParameterReport(b, se, ok, "" if ok else "no standard error")
+    return out
+
+
+def assess_model(fit: FitResult, v: np.ndarray, f: np.ndarray) -> dict[str, ParameterReport]:
+    """Verdicts on every parameter of a steady-state fit (:func:`.fit_steady.fit_model`) to
+    points at ``v`` [rad/s], ``f`` [N m]: the standard-error rule (torques against 1 % of the
+    largest friction as well), a velocity scale on a bound of its search range never identified."""
+    scale = float(np.max(np.abs(f))) if len(f) else 1.0
+    units = {p.name: p.unit for p in fit.friction_model.parameters}
+    out = {}
+    for k, value in fit.params.items():
+        ok, why = _generic(value, fit.stderr[k], scale if units[k] == "N m" else 0.0)
+        if k in fit.at_bound:
+            ok, why = False, f"{k} on a bound of its search range: not determined by the data's speeds"
+        out[k] = ParameterReport(value, fit.stderr[k], ok, why,
+                                 "" if ok else "kept at the fit; the curve holds only within the data's speeds")
     return out
 
 
@@ -116,12 +132,12 @@ def stribeck_resolved(fit: FitResult, v: np.ndarray, min_points: int = MIN_HUMP_
     av = np.abs(np.asarray(v, float))
     vs, hump = fit.params["vs"], fit.params["Fs"] - fit.params["Fc"]
     below = int(np.sum(av < speeds * vs))
-    if fit.extra.get("vs_at_bound"):
+    if "vs" in fit.at_bound:
         return False, f"vs = {vs:.3g} rad/s is on a bound of its search range"
     if below < min_points:
         return False, (f"only {below} {what} slower than {speeds:g} vs = {speeds * vs:.3g} rad/s "
                        f"(the slowest is {av.min():.3g} rad/s): the hump is not seen")
-    se = fit.extra.get("hump_se", np.nan)
+    se = fit.above_stderr.get("Fs", np.nan)
     if not (np.isfinite(se) and hump > 2 * se):
         return False, f"the hump Fs - Fc = {hump:.3g} N m is within 2 standard errors ({se:.3g}) of 0"
     return True, ""
@@ -155,7 +171,7 @@ def assess_lugre(steady: FitResult, pre: FitResult | None, v: np.ndarray, f: np.
     ok, why = _generic(pre.params["sigma0"], pre.stderr["sigma0"], 0.0)
     out["sigma0"] = ParameterReport(pre.params["sigma0"], pre.stderr["sigma0"], ok, why,
                                     "" if ok else "kept at the fit")
-    if pre.extra.get("sigma1_rule"):
+    if pre.sigma1_rule:
         out["sigma1"] = ParameterReport(pre.params["sigma1"], float("nan"), False,
                                         "not resolved by the presliding data (estimate below 2 standard errors)",
                                         "critical-damping rule sigma1 = 2 sqrt(sigma0 J) - sigma2")

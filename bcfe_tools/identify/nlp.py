@@ -8,6 +8,7 @@ optimum: cov(p) = s² (JᵀJ)⁻¹ with s² = Σ r² / (N − p).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -27,12 +28,24 @@ class FitResult:
     """One fitted model of one joint.
 
     Attributes:
-        model: "static", "lugre_steady" or "lugre_presliding".
-        params: name → value (SI units).
+        model: the friction model's name (a key of :data:`bcfe_tools.friction.MODELS`).
+        params: name → value (SI units) of the parameters this fit determines.
         stderr: name → standard error (same units; nan where not identifiable).
         rms: RMS residual of the fitted data [N m].
         n: number of residuals.
         status: IPOPT's return status; iterations: IPOPT iterations.
+        part: "steady" (the steady-state law) or "presliding" (LuGre's σ0, σ1).
+        at_bound: the velocity scales (e.g. Fv2, vs) that ended on a bound of their search range.
+        above_stderr: name → standard error [N m] of its difference to the parameter it is
+            fitted above (LuGre's hump Fs − Fc).
+        offset, offset_stderr: the torque offset b [N m] fitted with the model (None: not fitted).
+        both_directions: the data held both directions of motion (else the symmetric model).
+        no_hump: the fallback without a Stribeck hump (Fs = Fc, vs fixed) was fitted.
+        raw: fitted to the friction with the torque offset in it (the per-direction model).
+        sigma1_rule, sigma1_fitted, inertia: σ1 from the critical-damping rule, the fitted σ1
+            it replaced [N m s/rad] and the inertia J [kg m²] the rule used (presliding).
+        segments: presliding segments fitted.
+        load_coeff, load_coeff_stderr: the load-dependent Coulomb coefficient k [-] (None: not fitted).
     """
 
     model: str
@@ -42,7 +55,41 @@ class FitResult:
     n: int
     status: str
     iterations: int
-    extra: dict[str, float] = field(default_factory=dict)
+    part: str = "steady"
+    at_bound: tuple[str, ...] = ()
+    above_stderr: dict[str, float] = field(default_factory=dict)
+    offset: float | None = None
+    offset_stderr: float = math.nan
+    both_directions: bool = True
+    no_hump: bool = False
+    raw: bool = False
+    sigma1_rule: bool = False
+    sigma1_fitted: float = math.nan
+    inertia: float = math.nan
+    segments: int = 0
+    load_coeff: float | None = None
+    load_coeff_stderr: float = math.nan
+
+    @property
+    def friction_model(self):
+        """The :class:`~bcfe_tools.friction.FrictionModel` fitted."""
+        from bcfe_tools.friction import MODELS
+
+        return MODELS[self.model]
+
+    def to_params(self, **more: float):
+        """The model's (validated) parameter object: ``params``, then ``more`` (e.g. the
+        presliding fit's σ0, σ1), then each remaining parameter's ``steady_hold``."""
+        return self.friction_model.params_type(**self._values(more))
+
+    def _values(self, more: dict | None = None) -> dict[str, float]:
+        vals = {**self.params, **(more or {})}
+        return {p.name: vals[p.name] if p.name in vals else p.steady_hold for p in self.friction_model.parameters}
+
+    def curve(self, v) -> np.ndarray:
+        """The fitted steady-state law [N m] at velocities ``v`` [rad/s] (without the offset;
+        not validated, so a fit at a range's edge, e.g. Fs = 0, still draws)."""
+        return np.asarray(self.friction_model.steady_state(np.asarray(v, float), self._values()), float)
 
 
 def solve_least_squares(u: ca.SX, residual: ca.SX, u0, lb, ub, *, joint: str, model: str,

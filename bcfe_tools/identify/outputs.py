@@ -25,6 +25,35 @@ def _clean(x):
     return x
 
 
+def model_entries(ji) -> dict:
+    """The keys of every fitted model m of a joint: ``m`` (all its parameters, SI; null when
+    some are unknown, LuGre's σ0, σ1 without presliding data), ``m_stderr``, ``m_rms`` (the
+    steady-state fit's RMS residual [N m]), and ``m_steady`` (the steady-state fit's
+    parameters) for a model whose steady state leaves some out."""
+    out = {}
+    for m, fit in ji.fits.items():
+        out[m] = ji.model_params(m)
+        out[f"{m}_stderr"] = ji.model_stderr(m)
+        out[f"{m}_rms"] = fit.rms
+        if not ji.complete(m):
+            out[f"{m}_steady"] = fit.params
+    return out
+
+
+def solver_status(ji) -> dict:
+    """IPOPT's status of every fit: ``m`` (``m_steady`` and ``m_presliding`` for a model whose
+    steady state leaves parameters to a presliding fit; null without presliding data)."""
+    out = {}
+    pre = ji.presliding
+    for m, fit in ji.fits.items():
+        if ji.complete(m):
+            out[m] = fit.status
+        else:
+            out[f"{m}_steady"] = fit.status
+            out[f"{m}_presliding"] = pre.status if pre is not None and pre.model == m else None
+    return out
+
+
 def identification_dict(ident: Identification, seed: int | None, source: str, extra: dict | None = None,
                         log: Log | None = None) -> dict:
     """The content of ``identification.json`` (SI units; non-finite numbers become null)."""
@@ -33,29 +62,22 @@ def identification_dict(ident: Identification, seed: int | None, source: str, ex
         v = np.array([p.velocity for p in ji.points])
         pre = ji.presliding
         joints[name] = {
-            "static": ji.static.params,
-            "lugre": ji.lugre,
-            "lugre_steady": ji.lugre_steady.params,
-            "static_stderr": ji.static.stderr,
-            "lugre_stderr": ji.lugre_stderr,
-            "static_rms": ji.static.rms,
-            "lugre_rms": ji.lugre_steady.rms,
+            **model_entries(ji),
             "presliding_rms": pre.rms if pre is not None else None,
             "n_plateaus": len(ji.plateaus),
             "n_presliding_segments": len(ji.presliding_segments),
             "n_presliding_samples": pre.n if pre is not None else 0,
             "sigma1_source": ("no presliding data" if pre is None else
                               "critical-damping rule 2*sqrt(sigma0*J) - sigma2 (not resolved by the presliding data)"
-                              if pre.extra.get("sigma1_rule") else "presliding fit"),
+                              if pre.sigma1_rule else "presliding fit"),
             "velocity_range": [float(np.min(np.abs(v))), float(np.max(np.abs(v)))],
-            "solver_status": {"static": ji.static.status, "lugre_steady": ji.lugre_steady.status,
-                              "lugre_presliding": pre.status if pre is not None else None},
+            "solver_status": solver_status(ji),
             "warnings": list(ji.warnings) + ([] if pre is not None else [
                 "no presliding segment found: LuGre sigma0, sigma1 unknown ('lugre' is null, "
                 "'lugre_steady' holds Fc, Fs, vs, sigma2); log a slow torque ramp below breakaway to get them"]),
             "method": ji.method,
-            "offset": ({"value": ji.offset, "stderr": ji.static.extra.get("offset_stderr")}
-                       if "offset" in ji.static.extra else None),
+            "offset": ({"value": ji.offset, "stderr": ji.static.offset_stderr}
+                       if ji.static.offset is not None else None),
             "parameters": {m: {k: r.as_dict() for k, r in reps.items()} for m, reps in ji.parameters.items()},
             "not_identified": [f"{m}.{k}" for m, reps in ji.parameters.items() for k, r in reps.items()
                                if not r.identified],
@@ -65,8 +87,6 @@ def identification_dict(ident: Identification, seed: int | None, source: str, ex
                            "accepted": c.accepted, "reason": c.reason} for c in ji.scan.candidates]
                          if ji.scan is not None else []),
             "temperature": ji.temperature.as_dict() if ji.temperature is not None else None,
-            **({"asymmetric": ji.asymmetric.params, "asymmetric_stderr": ji.asymmetric.stderr,
-                "asymmetric_rms": ji.asymmetric.rms} if ji.asymmetric is not None else {}),
             "velocity_noise": ji.scan.noise if ji.scan is not None else None,
             "plateau_coverage": ji.scan.coverage if ji.scan is not None else None,
         }

@@ -12,9 +12,10 @@ import numpy as np
 
 from bcfe_tools.errors import FitError, LogError
 from bcfe_tools.identify.fit_presliding import fit_presliding
-from bcfe_tools.identify.fit_steady import both_directions, fit_lugre_steady, fit_static, lugre_curve, static_curve
-from bcfe_tools.identify.identifiability import (ParameterReport, assess_lugre, assess_static, one_direction_flags,
-                                                 stribeck_resolved)
+from bcfe_tools.identify.fit_steady import (both_directions, fit_lugre_steady, fit_other_models, fit_static,
+                                           static_curve)
+from bcfe_tools.identify.identifiability import (ParameterReport, assess_lugre, assess_model, assess_static,
+                                                 one_direction_flags, stribeck_resolved)
 from bcfe_tools.identify.log import Log
 from bcfe_tools.identify.results import Identification, JointIdentification
 from bcfe_tools.identify.samples import FrictionSamples, friction_samples, plateau_point
@@ -76,7 +77,7 @@ def identify_joint(joint: str, s: FrictionSamples, scan: PlateauScan | None = No
     f = np.array([p.friction for p in points])
     warnings = []
     static = fit_static(v, f, joint)
-    offset = float(static.extra.get("offset", 0.0))
+    offset = 0.0 if static.offset is None else float(static.offset)
     if not both_directions(v):
         side = "positive" if v[0] > 0 else "negative"
         warnings.append(f"plateaus in the {side} direction only: the symmetric model is assumed "
@@ -95,7 +96,9 @@ def identify_joint(joint: str, s: FrictionSamples, scan: PlateauScan | None = No
     segs = find_presliding(s.t, s.dq, friction, breakaway, exclude=plateaus)
     pre = fit_presliding([(s.t[a.start:a.stop], s.q[a.start:a.stop], friction[a.start:a.stop]) for a in segs],
                          steady.params, joint) if segs else None
-    params = {"static": assess_static(static, v, f), "lugre": assess_lugre(steady, pre, v, f_c, hump_reason if not ok else "")}
+    others = fit_other_models(v, f_c, joint)
+    params = {"static": assess_static(static, v, f), "lugre": assess_lugre(steady, pre, v, f_c, hump_reason if not ok else ""),
+              **{m: assess_model(fit, v, f_c) for m, fit in others.items()}}
     if not both_directions(v):
         params = one_direction_flags(params, "positive" if v[0] > 0 else "negative")
     temp_fit = None
@@ -109,7 +112,8 @@ def identify_joint(joint: str, s: FrictionSamples, scan: PlateauScan | None = No
 
         temps = np.array([float(np.mean(s.temp[p.steady:p.stop])) for p in plateaus])
         temp_fit = fit_temperature(v, f, temps, static.params)
-    return JointIdentification(joint, s, plateaus, points, static, steady, pre, segs, scan=scan, offset=offset,
+    fits = {"static": static, "lugre": steady, **others}
+    return JointIdentification(joint, s, plateaus, points, fits, pre, segs, scan=scan, offset=offset,
                                parameters=params, warnings=tuple(warnings), temperature=temp_fit)
 
 
@@ -185,7 +189,7 @@ def identify_log(log: Log, robot, pose: np.ndarray | None = None, workers: int =
         from bcfe_tools.identify.asymmetric import fit_asymmetric
 
         results = [fit_asymmetric(r) for r in results]
-    results = [_share_warning(r, log) for r in results]
+    results = [_load_warning(_share_warning(r, log), log) for r in results]
     t2 = time.perf_counter()
     return Identification(robot=robot.name, joints={r.joint: r for r in results},
                           timings={"friction_samples": t1 - t0, "fits": t2 - t1}, method="plateaus",
@@ -225,6 +229,38 @@ def plausible_friction(r: JointIdentification, robot, source: str | None = None)
     return r
 
 
+#: Load-dependent Coulomb friction of a harmonic drive, as a share of the transmitted load torque
+#: (a typical value; the static model has no such term): the scale of the bias :func:`_load_warning` flags.
+TYPICAL_LOAD_COEFF = 0.02
+#: Flag a joint whose load would bias its Coulomb level by more than this share (the Fc target).
+LOAD_BIAS_SHARE = 0.05
+
+
+def _load_warning(ji: JointIdentification, log: Log) -> JointIdentification:
+    """Flag a joint swept under a large link-side load: τ_L = τ − friction = the rigid-body
+    model's torque (gravity and inertia) over its moving samples (|q̇| ≥ 0.01 rad/s). Harmonic
+    drives add a Coulomb term of about :data:`TYPICAL_LOAD_COEFF` × |τ_L|, which the static and
+    LuGre models take as Coulomb friction: where that would be more than
+    :data:`LOAD_BIAS_SHARE` of the fitted Fc, the joint's warnings say so."""
+    import dataclasses
+
+    s = ji.samples
+    tau = log.joints[ji.joint].tau
+    moving = np.abs(s.dq) >= 0.01
+    fc = float(ji.static.params.get("Fc", 0.0))
+    if not moving.any() or not fc > 0.0 or tau.shape != s.friction.shape:
+        return ji
+    load = float(np.mean(np.abs(tau[moving] - s.friction[moving])))
+    bias = TYPICAL_LOAD_COEFF * load / fc
+    if bias <= LOAD_BIAS_SHARE:
+        return ji
+    return dataclasses.replace(ji, warnings=ji.warnings + (
+        f"swept under a mean link-side load of {load:.3g} N m ({load / fc:.1f}× its Coulomb level {fc:.3g} N m): a "
+        f"load-dependent Coulomb term of {100 * TYPICAL_LOAD_COEFF:g} % of the load, typical of harmonic drives, would "
+        f"raise the fitted Fc by ~{100 * bias:.0f} %, which the models take as Coulomb friction; sweep from a pose "
+        "with less gravity load (--pose), or fit the term along a trajectory (--method trajectory --load-coulomb)",))
+
+
 def _share_warning(ji: JointIdentification, log: Log) -> JointIdentification:
     """The plateau method's flag on a joint whose plateaus hold a small share of its motion."""
     import dataclasses
@@ -238,8 +274,33 @@ def _share_warning(ji: JointIdentification, log: Log) -> JointIdentification:
         "whole motion",))
 
 
-def _identify_job(job: tuple[str, FrictionSamples, PlateauScan | None]) -> JointIdentification:
-    return identify_joint(*job)
+def model_modules() -> tuple[str, ...]:
+    """The modules of the registered friction models that are not bcfe's: a worker process
+    (spawned: it imports bcfe afresh, and entry points, but nothing else) imports them, so it
+    fits the same models as this process."""
+    from bcfe_tools.friction import MODELS
+
+    return tuple(sorted({m.law.__module__ for m in MODELS.values() if not m.law.__module__.startswith("bcfe_tools.")}))
+
+
+def _import_models(modules: tuple[str, ...]) -> None:
+    """Import the friction model ``modules`` of the parent process (:func:`model_modules`); a
+    FitError naming one a worker cannot import."""
+    import importlib
+
+    for name in modules:
+        try:
+            importlib.import_module(name)
+        except ImportError as exc:
+            raise FitError(f"friction model module '{name}' (registered in the main process) cannot be imported by a "
+                           f"worker process ({exc}): put its folder on the Python path, install it with a "
+                           "'bcfe.friction_models' entry point, or use --workers 1") from None
+
+
+def _identify_job(job: tuple[str, FrictionSamples, PlateauScan | None, tuple[str, ...]]) -> JointIdentification:
+    *args, modules = job
+    _import_models(modules)
+    return identify_joint(*args)
 
 
 def _identify_all(names: list[str], samples: dict, workers: int,
@@ -247,7 +308,8 @@ def _identify_all(names: list[str], samples: dict, workers: int,
     from bcfe_tools.parallel import parallel_map
 
     scans = scans or {}
-    return parallel_map(_identify_job, [(n, samples[n], scans.get(n)) for n in names], workers=workers,
+    modules = model_modules()
+    return parallel_map(_identify_job, [(n, samples[n], scans.get(n), modules) for n in names], workers=workers,
                         label="joint fit")
 
 
@@ -255,7 +317,7 @@ def _sigma1_rule(ji: JointIdentification, robot, log: Log, pose) -> JointIdentif
     """Where the presliding data cannot resolve σ1 (estimate below twice its standard error,
     typical for slow ramps: σ1 ż is tiny), use the critical-damping rule of Åström and
     Canudas de Wit (2008), σ1 = 2 √(σ0 J) − σ2 (≥ 0), with J = M_jj from the model at the
-    presliding pose; the result records which was used (``extra['sigma1_rule']``)."""
+    presliding pose; the result records which was used (``sigma1_rule``)."""
     import dataclasses
 
     from bcfe_tools.dynamics import RigidBody
@@ -276,8 +338,7 @@ def _sigma1_rule(ji: JointIdentification, robot, log: Log, pose) -> JointIdentif
     rule = max(2.0 * np.sqrt(pre.params["sigma0"] * J) - ji.lugre_steady.params["sigma2"], 0.0)
     params = dict(pre.params, sigma1=float(rule))
     stderr = dict(pre.stderr, sigma1=float("nan"))
-    extra = dict(pre.extra, sigma1_rule=1.0, sigma1_fitted=float(s1), inertia=J)
-    pre = dataclasses.replace(pre, params=params, stderr=stderr, extra=extra)
+    pre = dataclasses.replace(pre, params=params, stderr=stderr, sigma1_rule=True, sigma1_fitted=float(s1), inertia=J)
     reports = dict(ji.parameters)
     if "lugre" in reports:
         lug = dict(reports["lugre"])
@@ -289,7 +350,8 @@ def _sigma1_rule(ji: JointIdentification, robot, log: Log, pose) -> JointIdentif
 
 
 def residual_table(ident: Identification):
-    """The residual samples (docs/architecture.md): one row per sample of every plateau."""
+    """The residual samples (docs/architecture.md): one row per sample of every plateau, a
+    ``model_<m>`` column per fitted model m (its steady-state law, offset-free like ``friction``)."""
     import pandas as pd
 
     parts = []
@@ -300,17 +362,15 @@ def residual_table(ident: Identification):
             dq = s.dq[sl]
             settling = np.zeros(p.stop - p.start, dtype=bool)
             settling[: p.steady - p.start] = True
-            parts.append(pd.DataFrame({  # friction with the fitted torque offset removed
-                "joint": name, "t": s.t[sl], "dq": dq, "friction": s.friction[sl] - ji.offset,
-                "model_static": static_curve(ji.static.params, dq),
-                "model_lugre": lugre_curve(ji.lugre_steady.params, dq),
-                "plateau": pid, "settling": settling}))
-            if ji.asymmetric is not None:  # fitted to the raw friction: its offset-free column
-                from bcfe_tools.identify.asymmetric import asymmetric_curve
-
-                parts[-1]["model_asymmetric"] = asymmetric_curve(ji.asymmetric.params, dq) - ji.offset
+            cols = {"joint": name, "t": s.t[sl], "dq": dq, "friction": s.friction[sl] - ji.offset}
+            for m, fit in ji.fits.items():  # a fit to the raw friction: its offset-free column
+                cols[f"model_{m}"] = fit.curve(dq) - ji.offset if fit.raw else fit.curve(dq)
+            parts.append(pd.DataFrame({**cols, "plateau": pid, "settling": settling}))
     if not parts:
-        return pd.DataFrame(columns=["joint", "t", "dq", "friction", "model_static", "model_lugre",
+        from bcfe_tools.identify.fit_steady import OWN_STEPS, other_models
+
+        always = [m for m in OWN_STEPS if m != "asymmetric"] + list(other_models())
+        return pd.DataFrame(columns=["joint", "t", "dq", "friction", *(f"model_{m}" for m in always),
                                      "plateau", "settling"])
     df = pd.concat(parts, ignore_index=True)
     df["joint"] = df["joint"].astype(str)

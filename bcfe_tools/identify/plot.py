@@ -1,5 +1,5 @@
-"""The Fig-4-style figure: friction samples against velocity with both fitted curves, one
-panel per joint, and a log-velocity inset of the low-speed (Stribeck) region.
+"""The Fig-4-style figure: friction samples against velocity with every fitted model's curve
+(offset-free, like the samples), one panel per joint, and a log-velocity inset of the low-speed (Stribeck) region.
 
 Curves are solid only over the velocity range the plateaus cover; beyond it (towards 0
 and past the fastest plateau) they are drawn dashed, thin and labelled "extrapolated"."""
@@ -9,8 +9,18 @@ from pathlib import Path
 
 import numpy as np
 
-from bcfe_tools.identify.fit_steady import lugre_curve, static_curve
 from bcfe_tools.identify.pipeline import Identification
+
+COLORS = {"static": "tab:orange", "lugre": "tab:green", "asymmetric": "tab:purple"}  # other models: the cycle
+LABELS = {"static": "static (paper)", "lugre": "LuGre steady state"}  # other models: their name
+
+
+def _curves(ji, v: np.ndarray):
+    """(model, curve [N m] at ``v``, colour, label) of every fit of the joint."""
+    spare = iter(("tab:red", "tab:brown", "tab:pink", "tab:olive", "tab:cyan"))
+    for m, fit in ji.fits.items():
+        y = fit.curve(v) - (ji.offset if fit.raw else 0.0)
+        yield m, y, COLORS.get(m) or next(spare, "0.3"), LABELS.get(m, m)
 
 
 def friction_figure(ident: Identification, path: Path) -> Path:
@@ -41,9 +51,7 @@ def friction_figure(ident: Identification, path: Path) -> Path:
         both = np.any(v > 0) and np.any(v < 0)
         if not both:  # one direction: the other side is the symmetric model's extrapolation
             inside &= np.sign(grid) == np.sign(v[0])
-        for fun, params, color, label in ((static_curve, ji.static.params, "tab:orange", "static (paper)"),
-                                          (lugre_curve, ji.lugre_steady.params, "tab:green", "LuGre steady state")):
-            y = fun(params, grid)
+        for _, y, color, label in _curves(ji, grid):
             ax.plot(grid, np.where(inside, y, np.nan), color=color, lw=1.4, label=label)
             ax.plot(grid, np.where(inside, np.nan, y), color=color, lw=0.8, ls=(0, (3, 3)), alpha=0.8)
         ax.plot([], [], color="0.4", lw=0.8, ls=(0, (3, 3)), label="extrapolated (no data)")
@@ -56,9 +64,7 @@ def friction_figure(ident: Identification, path: Path) -> Path:
         va = np.abs(v[pos])
         ins.semilogx(va, np.abs(f[pos]), "o", ms=2.5, color="tab:blue")
         gp = np.geomspace(1e-4, vmax, 300)
-        for fun, params, color in ((static_curve, ji.static.params, "tab:orange"),
-                                   (lugre_curve, ji.lugre_steady.params, "tab:green")):
-            y = fun(params, gp)
+        for _, y, color, _ in _curves(ji, gp):
             ok = (gp >= lo) & (gp <= hi)
             ins.semilogx(gp, np.where(ok, y, np.nan), color=color, lw=1)
             ins.semilogx(gp, np.where(ok, np.nan, y), color=color, lw=0.7, ls=(0, (3, 3)))

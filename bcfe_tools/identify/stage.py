@@ -68,7 +68,7 @@ class IdentifyResult:
         """True when ``joint``'s LuGre σ1 is the critical-damping rule's, not a fit (the
         presliding data did not resolve it)."""
         pre = self.identification.joints[joint].presliding
-        return bool(pre is not None and pre.extra.get("sigma1_rule"))
+        return bool(pre is not None and pre.sigma1_rule)
 
 
 def _chosen_joints(robot, joints: Sequence[str] | None) -> list[str] | None:

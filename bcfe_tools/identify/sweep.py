@@ -21,8 +21,8 @@ import numpy as np
 from bcfe_tools.control.checks import gains_for_rate
 from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.errors import ModelError
-from bcfe_tools.identify.design import (Reference, SweepDesign, centre_offsets, plateau_reference, return_move,
-                                        torque_ramp, warmup_reference)
+from bcfe_tools.identify.design import (MIN_SWEEP_SPAN, Reference, SweepDesign, centre_offsets, plateau_reference,
+                                        return_move, torque_ramp, warmup_reference)
 from bcfe_tools.identify.log import JointLog, Log, concat_logs
 from bcfe_tools.identify.tuning import PlateauLoop, check_damping, probe_reference
 
@@ -30,9 +30,6 @@ Progress = Callable[[str, str, int, int], None]  # (joint, label, ticks done, ti
 _REPORT_EVERY = 500  # ticks
 KD_INERTIA_FLOOR = 0.2  # [kg m²]
 KD_FLOOR_DT = 0.5  # [-] the floor's Kd is at most this × J/dt
-#: Least travel [rad] of a speed series: below it the plateaus would last no control tick
-#: at the faster speeds (a gripper finger's or a nearly locked joint's range)
-MIN_SWEEP_SPAN = 0.1
 
 
 def joint_seed(seed: int, k: int) -> int:

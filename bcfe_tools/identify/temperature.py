@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bcfe_tools.friction import static as static_law
+
 MIN_SPAN_K = 3.0  # [K] plateau temperatures must span at least this
 
 
@@ -49,14 +51,13 @@ def fit_temperature(v: np.ndarray, f: np.ndarray, temp: np.ndarray, static: dict
         return None
     t_ref = float(np.median(temp))
     dT = temp - t_ref
-    sg = np.sign(v)
     av_ = np.abs(v)
     best = None
     # Fv2 refitted on a grid (speed and temperature are often correlated in a log)
     for fv2 in np.geomspace(0.2 * av_.min(), 20 * av_.max(), 80) if static is None else \
             np.concatenate([[static["Fv2"]], np.geomspace(0.2 * av_.min(), 20 * av_.max(), 80)]):
-        shape = 1 - np.exp(-av_ / fv2)
-        cols = [sg, sg * dT, sg * shape, sg * shape * dT]
+        coulomb, viscous, _ = static_law.jacobian(v, (1.0, 1.0, fv2)).T  # ∂τ_f/∂Fc, ∂τ_f/∂Fv1 at this Fv2
+        cols = [coulomb, coulomb * dT, viscous, viscous * dT]
         if np.any(v > 0) and np.any(v < 0):
             cols.append(np.ones_like(v))  # the torque offset b (with one direction it is Fc's twin)
         A = np.column_stack(cols)

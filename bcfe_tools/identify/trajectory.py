@@ -45,16 +45,19 @@ The plant is never used: q, q̇, τ of the log and the robot model (the prior) o
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from bcfe_tools.errors import FitError
 from bcfe_tools.identify import regressor as reg
 from bcfe_tools.friction import MODELS
-from bcfe_tools.identify.fit_steady import fit_lugre_steady, fit_static
-from bcfe_tools.identify.identifiability import assess_lugre, assess_static, one_direction_flags, stribeck_resolved
+from bcfe_tools.friction import static as static_law
+from bcfe_tools.identify.fit_steady import fit_lugre_steady, fit_other_models, fit_static
+from bcfe_tools.identify.identifiability import (assess_lugre, assess_model, assess_static, one_direction_flags,
+                                                 stribeck_resolved)
 from bcfe_tools.identify.log import Log
+from bcfe_tools.identify.results import JointIdentification
 from bcfe_tools.identify.nlp import FitResult, covariance, propagated_stderr
 from bcfe_tools.identify.samples import FrictionSamples, PlateauPoint, filtered_ddq
 from bcfe_tools.identify.segments import Plateau, _runs
@@ -141,7 +144,7 @@ class InertialReport:
 
 
 @dataclass(frozen=True)
-class Prepared:
+class TrajectorySignals:
     """Filtered, decimated signals of every model joint, arrays (T, n); ``logged``: indices
     of the fitted joints; ``inner``: samples clear of the pieces' edges."""
 
@@ -183,13 +186,13 @@ def log_pieces(t: np.ndarray, log: Log) -> list[tuple[int, int]]:
     return [(a, b) for a, b in zip(edges[:-1], edges[1:]) if b > a]
 
 
-def prepare(log: Log, robot, pose: np.ndarray | None = None, fit=None) -> Prepared:
+def prepare(log: Log, robot, pose: np.ndarray | None = None, fit=None) -> TrajectorySignals:
     """Stage 1 of the module docstring: every logged joint's state; ``fit``: the joints
-    whose torque rows are fitted (``Prepared.logged``; default every logged joint).
+    whose torque rows are fitted (``TrajectorySignals.logged``; default every logged joint).
 
     The log is cut at time gaps and resets (:func:`log_pieces`); each piece is resampled
     and filtered on its own, and samples within ``EDGE_S`` of a piece's ends (where the
-    filters' start-up transients are) are marked in ``Prepared.inner`` = False."""
+    filters' start-up transients are) are marked in ``TrajectorySignals.inner`` = False."""
     n = robot.n
     pose = np.zeros(n) if pose is None else np.asarray(pose, float)
     t_all = np.asarray(log.t, float)
@@ -221,7 +224,7 @@ def prepare(log: Log, robot, pose: np.ndarray | None = None, fit=None) -> Prepar
         sl = slice(0, T, step)
         parts.append((grid[sl], q[sl], dq[sl], ddq[sl], tau[sl], spread[sl], inner[sl]))
     cat = [np.concatenate([p[i] for p in parts]) for i in range(7)]
-    return Prepared(*cat[:6], logged, inner=cat[6], pieces=len(parts))
+    return TrajectorySignals(*cat[:6], logged, inner=cat[6], pieces=len(parts))
 
 
 def _friction_columns(dq: np.ndarray, logged: list[int], offsets: list[bool] | None = None) -> np.ndarray:
@@ -277,9 +280,12 @@ def _wls(A: np.ndarray, y: np.ndarray, w: np.ndarray) -> np.ndarray:
 
 def _static_columns(v: np.ndarray, p: dict) -> np.ndarray:
     """∂τ_f/∂(Fc, Fv1, Fv2, b) of the static model with offset at velocities v (T, 4)."""
-    sg, av = np.sign(v), np.abs(v)
-    e = np.exp(-av / p["Fv2"])
-    return np.column_stack([sg, sg * (1 - e), -sg * p["Fv1"] * e * av / p["Fv2"] ** 2, np.ones_like(v)])
+    return np.column_stack([static_law.jacobian(v, p), np.ones_like(v)])
+
+
+def _offset(fit: FitResult) -> float:
+    """The torque offset b [N m] fitted with ``fit`` (0 when none was)."""
+    return 0.0 if fit.offset is None else float(fit.offset)
 
 
 def _static_torque(v: np.ndarray, p: dict, b: float) -> np.ndarray:
@@ -291,10 +297,10 @@ def _load_start(v: np.ndarray, r: np.ndarray, lc: np.ndarray, w: np.ndarray) -> 
     """k ≥ 0 of the weighted linear least squares r ≈ Fc sign(v) + Fv1 sign(v)(1 − e^{−|v|/Fv2}) + b + k lc
     over a log grid of Fv2 (the best kept): the start of the load coefficient."""
     sw = np.sqrt(w)
-    sg, av = np.sign(v), np.abs(v)
+    av = np.abs(v)
     best = (np.inf, 0.0)
     for fv2 in np.geomspace(0.2 * av.min(), 20 * av.max(), 60):
-        A = np.column_stack([sg, sg * -np.expm1(-av / fv2), np.ones_like(v), lc]) * sw[:, None]
+        A = np.column_stack([static_law.linear_basis(v, fv2), np.ones_like(v), lc]) * sw[:, None]
         x, *_ = np.linalg.lstsq(A, r * sw, rcond=None)
         rr = float(np.sum((A @ x - r * sw) ** 2))
         if rr < best[0]:
@@ -322,34 +328,94 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
         consistent: enforce physical consistency (stage 5 of the module docstring); False:
             the unconstrained base parameters, only checked.
         load_coulomb: fit a load-dependent Coulomb term (stage 8); the static models are
-            then the friction at zero load, k in the report and in ``static.extra``.
+            then the friction at zero load, k in the report and in ``static.load_coeff``.
 
     Returns (joints: name → JointIdentification, report: :class:`InertialReport`).
     """
-    from bcfe_tools.identify.results import JointIdentification
-
     model = robot.pinocchio_model() if model is None else model
+    rows = _stack_rows(log, robot, pose, model, list(log.joint_names) if joints is None else list(joints))
+    load_cols = _load_columns(rows, robot.n) if load_coulomb else {}
+    beta, w, cond = _linear_stage(rows, load_cols)
+    for _ in range(ITERATIONS):  # stage 4: the static fits on τ − Y_B β, then β with that friction removed
+        ff = _fit_friction(rows, w, beta, load_cols)
+        beta = _wls(rows.YB, rows.y - ff.torque, w)
     n = robot.n
-    names = list(log.joint_names) if joints is None else list(joints)
+    G = rows.base.full_map(rows.phi0.size)
+    pscale = reg.parameter_scale(rows.phi0, n)
+    phi_free = reg.consistent_completion(rows.phi0, G, beta, pscale)
+    cons, rms_free = None, None
+    if consistent:  # stage 5: the nearest physically consistent parameters, friction refitted with them
+        ff = _fit_friction(rows, w, beta, load_cols)
+        rms_free = _weighted_rms(rows, w, beta, ff.torque)
+        H = (rows.YB * w[:, None]).T @ rows.YB
+        cons = reg.consistent_parameters(rows.phi0, G, beta, H, float(np.sum(w)), n, pscale,
+                                         start=phi_free if warm_start else None)
+        beta = cons.beta
+        ff = _fit_friction(rows, w, beta, load_cols)
+    se, first, res = _standard_errors(rows, w, beta, ff, load_cols)
+    results, fit_rms = {}, {}
+    for i, nm in enumerate(rows.names):
+        static = _static_result(rows, i, ff, se, first[nm], res, w, load_cols)
+        fit_rms[nm] = static.rms
+        load = _load_torque(rows, ff, load_cols, nm) if nm in load_cols else None
+        results[nm] = _joint_result(rows, i, beta, static, w, load)
+        if asymmetric:
+            from bcfe_tools.identify.asymmetric import fit_asymmetric_samples
+
+            sel = rows.moving[i::rows.m]
+            f_i = (rows.y - rows.YB @ beta)[i::rows.m] - _load_torque(rows, ff, load_cols, nm)
+            results[nm] = fit_asymmetric_samples(results[nm], rows.v_rows[i::rows.m][sel], f_i[sel],
+                                                 w[i::rows.m][sel])
+    report = _inertial_report(rows, n, beta, ff, cons, phi_free, cond, fit_rms, rms_free, se, first, load_cols,
+                              load_coulomb)
+    return results, report
+
+
+@dataclass(frozen=True)
+class _Rows:
+    """The stacked torque rows of the fitted joints (stages 1–2): row k m + i is joint i's at
+    sample k. ``Y`` (T m, 11 n) the regressor, ``YB`` its base columns (``base``), ``y`` the
+    measured torques [N m], ``v_rows`` the filtered velocities [rad/s], ``Mjj`` the prior
+    model's inertias [kg m²], ``moving`` the rows that may carry weight, ``spread`` the q̈
+    uncertainty [rad/s²]; ``direction``: joint → 0 (both ways) or the sign of its only direction;
+    ``trimmed``: samples within EDGE_S of a log piece's ends."""
+
+    names: list[str]
+    P: TrajectorySignals
+    T: int
+    m: int
+    Y: np.ndarray
+    y: np.ndarray
+    v_rows: np.ndarray
+    base: object
+    YB: np.ndarray
+    phi0: np.ndarray
+    beta0: np.ndarray
+    Mjj: np.ndarray
+    moving: np.ndarray
+    direction: dict[str, int]
+    spread: np.ndarray
+    trimmed: int
+
+
+def _stack_rows(log: Log, robot, pose, model, names: list[str]) -> _Rows:
+    """Stages 1–2 up to the weights: the filtered signals, the regressor and its base columns,
+    the used rows (reversals, edges, a one-way joint's other direction left out). FitError
+    for a joint with fewer than ``MIN_SAMPLES`` used samples."""
+    import pinocchio as pin
+
     P = prepare(log, robot, pose, names)
     m = len(names)
     T = P.t.shape[0]
     Y = reg.regressor_rows(model, P.q, P.dq, P.ddq, P.logged)  # (T m, 11 n)
-    y = P.tau[:, P.logged].reshape(T * m)
     v_rows = P.dq[:, P.logged].reshape(T * m)
     base = reg.base_parameters(Y)
-    YB = Y[:, base.base]
     phi0 = reg.standard_parameters(model)
-    beta0 = base.reduce(phi0)
-    # weights: none at reversals; q̈ uncertainty × the joint's inertia against the residual scale
     data = model.createData()
-    import pinocchio as pin
-
     Mjj = np.array([pin.crba(model, data, P.q[k]).diagonal()[P.logged] for k in range(T)]).reshape(T * m)
     moving = used_mask(P.q[:, P.logged], P.dq[:, P.logged])
-    trimmed = int(np.sum(~P.inner))
     moving = (moving & P.inner[:, None]).reshape(T * m)
-    direction = {}  # joint → 0 (both ways) or the sign of its only direction
+    direction = {}
     for i, nm in enumerate(names):
         direction[nm] = one_way(v_rows[i::m][moving[i::m]])
         if direction[nm]:  # the few samples of the other direction carry no weight: no offset column
@@ -359,88 +425,116 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
             raise FitError(f"joint '{nm}', trajectory mode: only {int(moving[i::m].sum())} samples faster than "
                            f"{REVERSAL_SPEED:g} rad/s and {1e3 * REVERSAL_TRAVEL:g} mrad past a reversal at "
                            f"{RATE_HZ:g} Hz (at least {MIN_SAMPLES}); move the joint more")
-    spread = P.ddq_spread[:, P.logged].reshape(T * m)
-    # stage 8: sign(q̇)|τ_L| per joint, τ_L the prior model's link-side torque (no armatures)
-    load_cols: dict[str, np.ndarray] = {}
-    if load_coulomb:
-        tau_link = Y[:, : 10 * n] @ phi0[: 10 * n]
-        for i, nm in enumerate(names):
-            a = np.abs(tau_link[i::m])[moving[i::m]]
-            if float(np.percentile(a, 95) - np.percentile(a, 5)) >= LOAD_SPAN:
-                load_cols[nm] = np.sign(v_rows[i::m]) * np.abs(tau_link[i::m])
-    F = _friction_columns(P.dq, P.logged, [not direction[nm] for nm in names])
+    return _Rows(names, P, T, m, Y, P.tau[:, P.logged].reshape(T * m), v_rows, base, Y[:, base.base], phi0,
+                 base.reduce(phi0), Mjj, moving, direction, P.ddq_spread[:, P.logged].reshape(T * m),
+                 int(np.sum(~P.inner)))
+
+
+def _load_columns(rows: _Rows, n: int) -> dict[str, np.ndarray]:
+    """Stage 8: joint → sign(q̇)|τ_L| over its rows (T,), τ_L the prior model's link-side
+    torque (no armatures), for the joints whose |τ_L| spans at least ``LOAD_SPAN``."""
+    m = rows.m
+    tau_link = rows.Y[:, : 10 * n] @ rows.phi0[: 10 * n]
+    out = {}
+    for i, nm in enumerate(rows.names):
+        a = np.abs(tau_link[i::m])[rows.moving[i::m]]
+        if float(np.percentile(a, 95) - np.percentile(a, 5)) >= LOAD_SPAN:
+            out[nm] = np.sign(rows.v_rows[i::m]) * np.abs(tau_link[i::m])
+    return out
+
+
+def _linear_stage(rows: _Rows, load_cols: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, float]:
+    """Stages 2–3: the weighted linear least squares on [Y_B, friction columns], twice (the
+    second with σ_τ from the first's residual); returns (β, the weights (T m,), the condition
+    number of the column-scaled weighted problem)."""
+    T, m, names = rows.T, rows.m, rows.names
+    F = _friction_columns(rows.P.dq, rows.P.logged, [not rows.direction[nm] for nm in names])
     if load_cols:
         extra_cols = np.zeros((T * m, len(load_cols)))
         for c, nm in enumerate(load_cols):
-            i = names.index(nm)
-            extra_cols[i::m, c] = load_cols[nm]
+            extra_cols[names.index(nm)::m, c] = load_cols[nm]
         F = np.hstack([F, extra_cols])
     sigma = np.full(m, 1.0)
+    moving = rows.moving
     w = moving.astype(float)
-    A = np.hstack([YB, F])
+    A = np.hstack([rows.YB, F])
     x = np.zeros(A.shape[1])
-    for _ in range(2):  # linear stage, twice: the second with σ_τ from the first's residual
-        x = _wls(A, y, w)
-        r = y - A @ x
+    for _ in range(2):
+        x = _wls(A, rows.y, w)
+        r = rows.y - A @ x
         for i in range(m):
             ri = r[i::m][moving[i::m]]
             sigma[i] = 1.4826 * np.median(np.abs(ri - np.median(ri))) + 1e-9
-        w = moving / (1.0 + (Mjj * spread / np.tile(sigma, T)) ** 2)
+        w = moving / (1.0 + (rows.Mjj * rows.spread / np.tile(sigma, T)) ** 2)
     scale = np.linalg.norm(A * np.sqrt(w)[:, None], axis=0)
     cond = float(np.linalg.cond(A * np.sqrt(w)[:, None] / np.where(scale > 0, scale, 1.0)))
-    beta = x[: YB.shape[1]]
-    fits: dict[str, FitResult] = {}
-    loadk: dict[str, float] = {}
+    return x[: rows.YB.shape[1]], w, cond
 
-    def load_part(i: int, nm: str) -> np.ndarray:
-        """k sign(q̇)|τ_L| of joint i over the log (zero without the term)."""
-        return loadk[nm] * load_cols[nm] if nm in load_cols else np.zeros(T)
 
-    def friction_fits(beta):
-        resid = y - YB @ beta  # friction + offset samples of every joint
-        fr = np.zeros(T * m)
-        for i, nm in enumerate(names):
-            sel = moving[i::m]
-            vi, ri, wi = v_rows[i::m][sel], resid[i::m][sel], w[i::m][sel]
-            if nm in load_cols:
-                lc = load_cols[nm][sel]
-                k = _load_start(vi, ri, lc, wi)
-                for _ in range(LOAD_ALTERNATIONS):
-                    fit = fit_static(vi, ri - k * lc, nm, offset=not direction[nm], weights=wi)
-                    rest = ri - _static_torque(vi, fit.params, fit.extra.get("offset", 0.0))
-                    k = max(float(np.sum(wi * lc * rest) / max(np.sum(wi * lc * lc), 1e-300)), 0.0)
-                loadk[nm] = k
-                ri = ri - k * lc
-            fit = fit_static(vi, ri, nm, offset=not direction[nm], weights=wi)
-            fits[nm] = fit
-            fr[i::m] = _static_torque(v_rows[i::m], fit.params, fit.extra.get("offset", 0.0)) + load_part(i, nm)
-        return fr
+@dataclass(frozen=True)
+class _FrictionFit:
+    """Stage 4's friction for one β: joint → static fit, joint → load coefficient k (stage 8),
+    and the friction torque of every row (T m,) [N m], offsets and load terms included."""
 
-    for _ in range(ITERATIONS):
-        fr = friction_fits(beta)
-        beta = _wls(YB, y - fr, w)
-    G = base.full_map(phi0.size)
-    pscale = reg.parameter_scale(phi0, n)
-    phi_free = reg.consistent_completion(phi0, G, beta, pscale)
-    free_problems = reg.physical_consistency(phi_free, n)
-    cons = None
-    if consistent:  # stage 5: the nearest physically consistent parameters, friction refitted with them
-        wrms = lambda b, f: {nm: float(np.sqrt(np.sum(w[i::m] * (y - YB @ b - f)[i::m] ** 2)  # noqa: E731
-                                               / max(np.sum(w[i::m]), 1e-300))) for i, nm in enumerate(names)}
-        rms_free = wrms(beta, friction_fits(beta))
-        H = (YB * w[:, None]).T @ YB
-        cons = reg.consistent_parameters(phi0, G, beta, H, float(np.sum(w)), n, pscale,
-                                         start=phi_free if warm_start else None)
-        beta = cons.beta
-        fr = friction_fits(beta)
-    # standard errors of everything from the joint Jacobian
-    cols = [YB]
-    first = {}  # joint → its first column in J
-    at = YB.shape[1]
-    for i, nm in enumerate(names):
+    fits: dict[str, FitResult]
+    load_coeff: dict[str, float]
+    torque: np.ndarray
+
+
+def _fit_friction(rows: _Rows, w: np.ndarray, beta: np.ndarray, load_cols: dict[str, np.ndarray]) -> _FrictionFit:
+    """The static model (with the offset where both directions are used, and the load term
+    alternated with it, stage 8) of every joint fitted to its samples of τ − Y_B β."""
+    T, m = rows.T, rows.m
+    resid = rows.y - rows.YB @ beta  # friction + offset samples of every joint
+    fits, loadk = {}, {}
+    torque = np.zeros(T * m)
+    for i, nm in enumerate(rows.names):
+        sel = rows.moving[i::m]
+        vi, ri, wi = rows.v_rows[i::m][sel], resid[i::m][sel], w[i::m][sel]
+        both = not rows.direction[nm]
+        if nm in load_cols:
+            lc = load_cols[nm][sel]
+            k = _load_start(vi, ri, lc, wi)
+            for _ in range(LOAD_ALTERNATIONS):
+                fit = fit_static(vi, ri - k * lc, nm, offset=both, weights=wi)
+                rest = ri - _static_torque(vi, fit.params, _offset(fit))
+                k = max(float(np.sum(wi * lc * rest) / max(np.sum(wi * lc * lc), 1e-300)), 0.0)
+            loadk[nm] = k
+            ri = ri - k * lc
+        fits[nm] = fit_static(vi, ri, nm, offset=both, weights=wi)
+    ff = _FrictionFit(fits, loadk, torque)
+    for i, nm in enumerate(rows.names):
+        torque[i::m] = (_static_torque(rows.v_rows[i::m], fits[nm].params, _offset(fits[nm]))
+                        + _load_torque(rows, ff, load_cols, nm))
+    return ff
+
+
+def _load_torque(rows: _Rows, ff: _FrictionFit, load_cols: dict[str, np.ndarray], nm: str) -> np.ndarray:
+    """k sign(q̇)|τ_L| [N m] of joint ``nm`` over the log (T,) (zero without the term)."""
+    return ff.load_coeff[nm] * load_cols[nm] if nm in load_cols else np.zeros(rows.T)
+
+
+def _weighted_rms(rows: _Rows, w: np.ndarray, beta: np.ndarray, friction: np.ndarray) -> dict[str, float]:
+    """joint → the weighted RMS [N m] of τ − Y_B β − τ_f over its rows."""
+    m = rows.m
+    r = rows.y - rows.YB @ beta - friction
+    return {nm: float(np.sqrt(np.sum(w[i::m] * r[i::m] ** 2) / max(np.sum(w[i::m]), 1e-300)))
+            for i, nm in enumerate(rows.names)}
+
+
+def _standard_errors(rows: _Rows, w: np.ndarray, beta: np.ndarray, ff: _FrictionFit,
+                     load_cols: dict[str, np.ndarray]) -> tuple[np.ndarray, dict[str, int], np.ndarray]:
+    """Stage 6: standard errors of β and every joint's (Fc, Fv1, Fv2, b[, k]) from the joint
+    Jacobian [Y_B, ∂τ_f/∂θ]; returns (standard errors, joint → its first column, the
+    weighted residual (T m,))."""
+    T, m = rows.T, rows.m
+    cols = [rows.YB]
+    first = {}
+    at = rows.YB.shape[1]
+    for i, nm in enumerate(rows.names):
         D = np.zeros((T * m, 5 if nm in load_cols else 4))
-        D[i::m, :4] = _static_columns(v_rows[i::m], fits[nm].params)
-        if direction[nm]:
+        D[i::m, :4] = _static_columns(rows.v_rows[i::m], ff.fits[nm].params)
+        if rows.direction[nm]:
             D[i::m, 3] = 0.0  # no offset: one direction (its column is Fc's)
         if nm in load_cols:
             D[i::m, 4] = load_cols[nm]
@@ -448,52 +542,50 @@ def identify_trajectory(log: Log, robot, pose: np.ndarray | None = None, model=N
         first[nm] = at
         at += D.shape[1]
     J = np.hstack(cols) * np.sqrt(w)[:, None]
-    fr = np.zeros(T * m)
-    for i, nm in enumerate(names):
-        fr[i::m] = _static_torque(v_rows[i::m], fits[nm].params, fits[nm].extra.get("offset", 0.0)) + load_part(i, nm)
-    res = (y - YB @ beta - fr) * np.sqrt(w)
-    se = propagated_stderr(covariance(J, res, dof=int(np.sum(w > 0)) - J.shape[1]))
-    nb = YB.shape[1]
-    corr = YB @ (beta - beta0)
-    prior_res = y - YB @ beta0 - fr
-    fit_rms, corr_rms, prior_rms = {}, {}, {}
-    joints = {}
-    for i, nm in enumerate(names):
-        sel = moving[i::m]
-        wi = w[i::m]
-        ri = res[i::m]
-        fit_rms[nm] = float(np.sqrt(np.sum(ri ** 2) / max(np.sum(wi), 1e-300)))
+    res = (rows.y - rows.YB @ beta - ff.torque) * np.sqrt(w)
+    return propagated_stderr(covariance(J, res, dof=int(np.sum(w > 0)) - J.shape[1])), first, res
+
+
+def _static_result(rows: _Rows, i: int, ff: _FrictionFit, se: np.ndarray, first: int, res: np.ndarray,
+                   w: np.ndarray, load_cols: dict[str, np.ndarray]) -> FitResult:
+    """Joint i's static fit with the joint Jacobian's standard errors (stage 6), its weighted
+    RMS residual, used samples, and its load coefficient where fitted."""
+    m, nm = rows.m, rows.names[i]
+    static_se = se[first: first + 4]
+    f0 = ff.fits[nm]
+    return replace(f0, stderr={"Fc": float(static_se[0]), "Fv1": float(static_se[1]), "Fv2": float(static_se[2])},
+                   rms=float(np.sqrt(np.sum(res[i::m] ** 2) / max(np.sum(w[i::m]), 1e-300))),
+                   n=int(rows.moving[i::m].sum()),
+                   offset_stderr=f0.offset_stderr if rows.direction[nm] else float(static_se[3]),
+                   **({"load_coeff": ff.load_coeff[nm], "load_coeff_stderr": float(se[first + 4])}
+                      if nm in load_cols else {}))
+
+
+def _inertial_report(rows: _Rows, n: int, beta: np.ndarray, ff: _FrictionFit, cons, phi_free: np.ndarray,
+                     cond: float, fit_rms: dict[str, float], rms_free: dict[str, float] | None, se: np.ndarray,
+                     first: dict[str, int], load_cols: dict[str, np.ndarray], load_coulomb: bool) -> InertialReport:
+    """The :class:`InertialReport` of the final β (``cons``: the consistent solve, or None)."""
+    m = rows.m
+    corr = rows.YB @ (beta - rows.beta0)
+    prior_res = rows.y - rows.YB @ rows.beta0 - ff.torque
+    corr_rms, prior_rms = {}, {}
+    for i, nm in enumerate(rows.names):
+        sel = rows.moving[i::m]
         corr_rms[nm] = float(np.sqrt(np.mean(corr[i::m][sel] ** 2)))
         prior_rms[nm] = float(np.sqrt(np.mean(prior_res[i::m][sel] ** 2)))
-        s4 = se[first[nm]: first[nm] + 4]
-        f0 = fits[nm]
-        extra = dict(f0.extra, Fv2_at_bound=f0.extra.get("Fv2_at_bound", 0.0))
-        if not direction[nm]:
-            extra["offset_stderr"] = float(s4[3])
-        if nm in load_cols:
-            extra.update(load_coeff=loadk[nm], load_coeff_stderr=float(se[first[nm] + 4]))
-        static = FitResult("static", f0.params, {"Fc": float(s4[0]), "Fv1": float(s4[1]), "Fv2": float(s4[2])},
-                           fit_rms[nm], int(sel.sum()), f0.status, f0.iterations, extra=extra)
-        joints[nm] = _joint_result(JointIdentification, nm, P, i, m, y, YB, beta, static, w, robot,
-                                   load_part(i, nm) if nm in load_cols else None)
-        if asymmetric:
-            from bcfe_tools.identify.asymmetric import fit_asymmetric_samples
-
-            f_i = (y - YB @ beta)[i::m] - load_part(i, nm)
-            joints[nm] = fit_asymmetric_samples(joints[nm], v_rows[i::m][sel], f_i[sel], w[i::m][sel])
     phi = cons.phi if cons is not None else phi_free
-    report = InertialReport(n_standard=int(phi0.size), n_base=int(nb), condition=cond, correction_rms=corr_rms,
-                            prior_rms=prior_rms, fit_rms=fit_rms,
-                            relative_correction=float(np.linalg.norm(beta - beta0) / max(np.linalg.norm(beta0), 1e-300)),
-                            problems=reg.physical_consistency(phi, n), enforced=cons is not None,
-                            unconstrained_problems=free_problems,
-                            fit_rms_unconstrained=rms_free if cons is not None else dict(fit_rms),
-                            consistency_status="" if cons is None else cons.status, load_coulomb=load_coulomb,
-                            load_coeff={nm: loadk[nm] for nm in load_cols},
-                            load_coeff_stderr={nm: float(se[first[nm] + 4]) for nm in load_cols},
-                            used_samples={nm: int(moving[i::m].sum()) for i, nm in enumerate(names)}, samples=int(T),
-                            pieces=P.pieces, edge_samples=trimmed)
-    return joints, report
+    beta0 = rows.beta0
+    return InertialReport(n_standard=int(rows.phi0.size), n_base=int(rows.YB.shape[1]), condition=cond,
+                          correction_rms=corr_rms, prior_rms=prior_rms, fit_rms=fit_rms,
+                          relative_correction=float(np.linalg.norm(beta - beta0) / max(np.linalg.norm(beta0), 1e-300)),
+                          problems=reg.physical_consistency(phi, n), enforced=cons is not None,
+                          unconstrained_problems=reg.physical_consistency(phi_free, n),
+                          fit_rms_unconstrained=rms_free if cons is not None else dict(fit_rms),
+                          consistency_status="" if cons is None else cons.status, load_coulomb=load_coulomb,
+                          load_coeff={nm: ff.load_coeff[nm] for nm in load_cols},
+                          load_coeff_stderr={nm: float(se[first[nm] + 4]) for nm in load_cols},
+                          used_samples={nm: int(rows.moving[i::m].sum()) for i, nm in enumerate(rows.names)},
+                          samples=int(rows.T), pieces=rows.P.pieces, edge_samples=rows.trimmed)
 
 
 def _binned_points(v: np.ndarray, f: np.ndarray, w: np.ndarray) -> list[PlateauPoint]:
@@ -514,15 +606,19 @@ def _binned_points(v: np.ndarray, f: np.ndarray, w: np.ndarray) -> list[PlateauP
     return sorted(pts, key=lambda p: p.velocity)
 
 
-def _joint_result(JointIdentification, nm, P: Prepared, i, m, y, YB, beta, static: FitResult, w, robot,
-                  load: np.ndarray | None = None):
+def _joint_result(rows: _Rows, i: int, beta: np.ndarray, static: FitResult, w: np.ndarray,
+                  load: np.ndarray | None = None) -> JointIdentification:
+    """Joint i's identification from its friction samples τ − Y_B β (less the load term
+    ``load`` [N m] (T,) where fitted): the static fit ``static``, LuGre's steady state and every
+    other registered model fitted to the weighted samples, verdicts on binned points."""
+    P, m, nm = rows.P, rows.m, rows.names[i]
     k = P.logged[i]
     v = P.dq[:, k]
-    f = y[i::m] - (YB @ beta)[i::m]  # friction + offset samples with the identified inertia
+    f = rows.y[i::m] - (rows.YB @ beta)[i::m]  # friction + offset samples with the identified inertia
     if load is not None:
         f = f - load  # the load-dependent Coulomb part (stage 8): samples at zero load
     wi = w[i::m]
-    b = float(static.extra.get("offset", 0.0))
+    b = _offset(static)
     samples = FrictionSamples(t=P.t, q=P.q[:, k], dq=v, friction=f, temp=None)
     segs = [Plateau(int(a), int(a), int(c), float(np.mean(v[a:c]))) for a, c in _runs(wi > 0) if c - a >= 2]
     points = _binned_points(v, f, wi)
@@ -537,9 +633,9 @@ def _joint_result(JointIdentification, nm, P: Prepared, i, m, y, YB, beta, stati
         warnings.append("motion in one direction only (the other direction's few samples carry no weight): the "
                         "symmetric model is assumed and no torque offset is fitted: Fc is Fc plus the offset "
                         "(flagged)")
-    if "load_coeff" in static.extra:
-        warnings.append(f"load-dependent Coulomb k = {static.extra['load_coeff']:.3g} ± "
-                        f"{static.extra['load_coeff_stderr']:.2g} per N m of link-side load fitted: the static "
+    if static.load_coeff is not None:
+        warnings.append(f"load-dependent Coulomb k = {static.load_coeff:.3g} ± "
+                        f"{static.load_coeff_stderr:.2g} per N m of link-side load fitted: the static "
                         "model is the friction at zero load (a feed-forward from it adds no load term)")
     # LuGre's steady state on the weighted samples themselves (bins would hide how few are slow)
     used = wi > 0
@@ -549,8 +645,11 @@ def _joint_result(JointIdentification, nm, P: Prepared, i, m, y, YB, beta, stati
     if not ok:
         steady = fit_lugre_steady(vu, fu, nm, no_hump=True, weights=wu)
     lugre = assess_lugre(steady, None, pv, pf - b, "" if ok else why, "the slowest used sample's speed")
-    params = {"static": assess_static(static, pv, pf), "lugre": lugre}
+    others = fit_other_models(vu, fu, nm, weights=wu)
+    params = {"static": assess_static(static, pv, pf), "lugre": lugre,
+              **{name: assess_model(fit, pv, pf - b) for name, fit in others.items()}}
     if one_direction:
         params = one_direction_flags(params, "positive" if pv[0] > 0 else "negative")
-    return JointIdentification(nm, samples, segs, points, static, steady, None, [], scan=None, offset=b,
+    fits = {"static": static, "lugre": steady, **others}
+    return JointIdentification(nm, samples, segs, points, fits, None, [], scan=None, offset=b,
                                parameters=params, warnings=tuple(warnings), method="trajectory")
