@@ -281,11 +281,19 @@ def mj_step_address() -> int:
 
     if not (hasattr(mujoco.MjModel, "_address") and hasattr(mujoco.MjData, "_address")):
         return 0
+    return c_function_address("mj_step")
+
+
+def c_function_address(name: str) -> int:
+    """Address of the C function ``name`` in the MuJoCo library the ``mujoco`` package loaded
+    (0: the library or the function not found)."""
+    import mujoco
+
     here = os.path.dirname(mujoco.__file__)
     for pattern in ("libmujoco.so*", "libmujoco*.dylib", "mujoco.dll"):
         for path in sorted(glob.glob(os.path.join(here, pattern))):
             try:
-                return int(ctypes.cast(ctypes.CDLL(path).mj_step, ctypes.c_void_p).value or 0)
+                return int(ctypes.cast(getattr(ctypes.CDLL(path), name), ctypes.c_void_p).value or 0)
             except (OSError, AttributeError):
                 continue
     return 0

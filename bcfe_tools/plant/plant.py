@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 
 from bcfe_tools.errors import ConfigError, ProfileError
+from bcfe_tools.plant import _contacts as contacts
 from bcfe_tools.plant import _kernels as kern
 from bcfe_tools.config.profile import Profile
 from bcfe_tools.plant.scene import PLATE_NAME, Scene, build_model
@@ -77,6 +78,39 @@ class Measurement(NamedTuple):
     dq: np.ndarray
     tau: np.ndarray
     temp: np.ndarray
+
+
+class CompiledAccess(NamedTuple):
+    """The arrays a compiled loop steps the plant and reads its ground truth with
+    (:func:`bcfe_tools.scenarios._loop.run_block`): the kernels' P, F, S, this noise block,
+    the latency ring, MJ (:func:`._kernels.mj_pack`) and CL (:func:`._contacts.layout`); the
+    push packed as PU (PU_ON 0: none) with its force buffer and the live site position, body
+    COM and xfrc_applied it writes; the plate geom (−1: none), geom → body ids, the TCP site
+    and its live pose; the port power's start velocity and scratch arrays. Valid until the
+    next :meth:`Plant.reset` or noise block (:meth:`Plant.noise_room`)."""
+
+    P: np.ndarray
+    F: np.ndarray
+    S: np.ndarray
+    noise: np.ndarray
+    delay: np.ndarray
+    MJ: np.ndarray
+    CL: np.ndarray
+    PU: np.ndarray
+    push_force: np.ndarray
+    site_pos: np.ndarray
+    com: np.ndarray
+    xfrc: np.ndarray
+    gid: int
+    geom_body: np.ndarray
+    site: int
+    site_p: np.ndarray
+    site_R: np.ndarray
+    v_port: np.ndarray
+    f6: np.ndarray
+    jac: np.ndarray
+    v_mid: np.ndarray
+    pout: np.ndarray
 
 
 class Plant:
@@ -192,6 +226,11 @@ class Plant:
             self._push_t1 = self._push.t_start + self._push.duration + 1e-6
         step_c = kern.mj_step_address()  # mj_step called from the kernel (None: from Python)
         self._mj = None if not step_c else kern.mj_pack(step_c, m, d, self._substeps)
+        # the compiled contact reads (plate force, port power), where MuJoCo's layout is known
+        self._cl = None if self._mj is None else contacts.layout()
+        self._geom_body = np.ascontiguousarray(m.geom_bodyid, dtype=np.int64)
+        self._v_mid = np.zeros(n)
+        self._port_out = np.zeros(3)
         kern.warm_up(n)
         self.reset(np.zeros(n))
 
@@ -242,6 +281,46 @@ class Plant:
         self._port_v = dq0.copy()   # true velocity at the start of the next step (port_power)
         self._port_tick = 0
         return Measurement(0.0, qm.copy(), dq0.copy(), np.zeros(n), temp)
+
+    # ------------------------------------------------- compiled loops
+    def compiled_access(self) -> CompiledAccess | None:
+        """The arrays of :class:`CompiledAccess`, or None where the step is not the compiled
+        one, MuJoCo's contact layout is unknown, the model has no TCP site, or one of the
+        methods a compiled loop stands in for (step, tcp_pose, plate_force, port_power) is
+        not this class's own (a subclass or a patch: it must run as written)."""
+        if self._mj is None or self._cl is None or self._tcp_site < 0:
+            return None
+        if any(getattr(type(self), k, None) is not f or k in vars(self) for k, f in _COMPILED_METHODS.items()):
+            return None
+        push = self._push
+        if push is not None:
+            PU = np.array([1.0, self._push_t0, self._push_t1, push.t_start, push.duration, push.ramp, *push.force])
+            force, pos, com, xfrc = self._push_force, self._site_pos, self._com, self._xfrc
+        else:
+            PU = np.zeros(9)
+            force, pos, com, xfrc = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(6)
+        return CompiledAccess(self._P, self._F, self._S, self._noise, self._delay, self._mj, self._cl, PU, force,
+                              pos, com, xfrc, int(self._plate_geom), self._geom_body, int(self._tcp_site),
+                              self._site_p, self._site_R, self._port_v, self._f6, self._jac3, self._v_mid,
+                              self._port_out)
+
+    def noise_room(self) -> int:
+        """Plant steps left in this noise block (a new block is drawn when none is)."""
+        if self._k_noise >= self._noise.shape[0]:
+            self._refill_noise()
+        return self._noise.shape[0] - self._k_noise
+
+    def counters(self) -> np.ndarray:
+        """[tick, noise row, push on, last port-power tick] as float64 (a compiled loop's PST)."""
+        return np.array([self._tick, self._k_noise, float(self._push_on) if self._push is not None else 0.0,
+                         self._port_tick], dtype=float)
+
+    def set_counters(self, counters) -> None:
+        """Take the counters back from a compiled loop that stepped this plant."""
+        self._tick, self._k_noise, self._port_tick = int(counters[0]), int(counters[1]), int(counters[3])
+        if self._push is not None:
+            self._push_on = bool(counters[2])
+        self.t = self._tick * self.dt
 
     def _refill_noise(self) -> None:
         if self._noisy:
@@ -390,8 +469,17 @@ class Plant:
         m, d = self.model, self.data
         v_end = d.qvel
         gid = self._plate_geom
-        ncon = d.ncon if gid >= 0 else 0
         pushing = self._push is not None and self._push_on and self._push_force.any()
+        if self._cl is not None:  # the compiled reads (the same sums, in C order)
+            if self._port_tick != self._tick - 1:
+                self._port_v[:] = v_end  # a missed step: the end velocity alone
+            contacts.port_power(self._mj, self._cl, gid, self._geom_body, self._tcp_site, self._port_v,
+                                self._push_force if self._push is not None else self._port_out, pushing,
+                                self._f6, self._jac3, self._v_mid, self._port_out)
+            self._port_tick = self._tick
+            out = self._port_out
+            return float(out[0]), float(out[1]), float(out[2])
+        ncon = d.ncon if gid >= 0 else 0
         v = None  # q̇ of the step, (start + end)/2 (else its end): only when a contact or the push needs it
         if ncon or pushing:
             v = 0.5 * (self._port_v + v_end) if self._port_tick == self._tick - 1 else v_end.copy()
@@ -426,6 +514,8 @@ class Plant:
         """Normal contact force on the plate [N] (sum over its contacts; 0 without a plate)."""
         if self._plate_geom < 0:
             return 0.0
+        if self._cl is not None:
+            return contacts.plate_force(self._mj, self._cl, self._plate_geom, self._f6)
         d, gid = self.data, self._plate_geom
         total = 0.0
         if not d.ncon:
@@ -438,3 +528,7 @@ class Plant:
                 mujoco.mj_contactForce(self.model, d, i, f6)
                 total += f6[0]
         return float(total)
+
+
+#: The methods a compiled loop stands in for (:meth:`Plant.compiled_access`), as defined here.
+_COMPILED_METHODS = {k: getattr(Plant, k) for k in ("step", "tcp_pose", "plate_force", "port_power")}
