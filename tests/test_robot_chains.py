@@ -324,3 +324,32 @@ def test_z1_is_six_arm_joints_each_sweepable_and_its_urdf_friction_ignored():
                for n in r.notes)
     m = r.mujoco_model()
     assert np.all(m.dof_damping == 0) and np.all(m.dof_frictionloss == 0)
+
+
+ERD_ARMS = ["ur_description/urdf/ur3_robot.urdf", "ur_description/urdf/ur10_robot.urdf",
+            "panda_description/urdf/panda.urdf", "xarm_description/urdf/xarm7.urdf", "z1_description/urdf/z1.urdf",
+            "so_arm_description/urdf/so100.urdf", "so_arm_description/urdf/so101.urdf",
+            "kinova_description/robots/kinova.urdf", "double_pendulum_description/urdf/double_pendulum.urdf",
+            "asr_twodof_description/urdf/TwoDofs.urdf"]
+
+
+@pytest.mark.parametrize("rel", ERD_ARMS)
+def test_the_configs_joint_reader_agrees_with_the_loader(rel, tmp_path, capsys):
+    """The config and profile checks read a model's joints from its XML (no simulator built);
+    they must be the loader's joints, the locked ones (a jaw at the chain's end, fingers off it)
+    left out too — the Z1's and SO-100's init-robot refused the config it had just made
+    ('nric.K': wrong length, expected one per joint incl. the locked jaw). Then init-robot
+    writes files that load."""
+    from bcfe_tools.config._joints import joint_names
+
+    root = example_robot_data_dir()
+    if root is None:
+        pytest.skip("example-robot-data not installed")
+    path = root / rel
+    assert joint_names(str(path)) == load_robot(path).joint_names
+    if "z1" in rel or "so100" in rel:
+        capsys.readouterr()
+        assert run_guarded(app, ["init-robot", str(path), "--out", str(tmp_path / "gen")]) == 0, capsys.readouterr().err
+        from bcfe_tools.config import load_config
+
+        assert load_config(tmp_path / "gen" / "bcfe.toml").joint_names == load_robot(path).joint_names

@@ -49,8 +49,9 @@ def _mjcf_names(path: Path) -> tuple[str, ...]:
 
 
 def _urdf_names(path: Path) -> tuple[str, ...]:
-    """The joints bcfe drives (revolute or continuous, no ``<mimic>``; the others are locked by
-    :mod:`bcfe_tools.robots.urdf`), depth-first from the root link, children in file order."""
+    """The joints bcfe drives (revolute or continuous, no ``<mimic>``, on the arm's chain and not
+    a jaw at its end; the others are locked by :mod:`bcfe_tools.robots.urdf`), depth-first from
+    the root link, children in file order."""
     root = _parse(path)
     joints = [j for j in root.findall("joint") if j.get("type") in ("revolute", "continuous") and j.find("mimic") is None]
     every = root.findall("joint")
@@ -78,7 +79,12 @@ def _urdf_names(path: Path) -> tuple[str, ...]:
         if id(j) in movable:
             out.append(j.get("name"))
         stack.extend(reversed(children.get(child, [])))
-    return tuple(out)
+    # the loader's chain rules (robots/chain.py): hinges off the arm's serial chain and a jaw at
+    # its end are locked there, so they are no joints of the config either
+    from bcfe_tools.robots.chain import select_chain
+
+    locked = select_chain(root, [j.get("name") for j in joints], path)
+    return tuple(n for n in out if n not in locked)
 
 
 @functools.lru_cache(maxsize=16)

@@ -108,17 +108,26 @@ def plateau_reference(design: SweepDesign, v_limit: float, dt: float, span: floa
 
 def centre_offsets(design: SweepDesign, lower: float, upper: float, pose: float, multi: bool) -> tuple[np.ndarray, float]:
     """Centres of the speed series (offsets from the pose, [rad]) and the span [rad] that
-    keeps every plateau inside the joint range [lower, upper] with a 0.05 rad margin."""
+    keeps every plateau inside the joint range [lower, upper] with a 0.05 rad margin. The
+    centres spaced 2π/``design.centres`` are used only where each leaves room for a span of
+    at least :data:`MIN_SWEEP_SPAN`; otherwise the series runs about the pose alone."""
     if not multi or design.centres <= 1:
         offs = np.zeros(1)
     else:
         step = 2 * np.pi / design.centres
         offs = (np.arange(design.centres) - (design.centres - 1) / 2) * step
     room = np.min(np.minimum(upper - (pose + offs), (pose + offs) - lower)) - 0.05
-    if room < 0.1:  # the range is too small for several centres: sweep about the pose only
+    if 2 * room - SPEED_CHANGE_TRAVEL < MIN_SWEEP_SPAN:  # too little room at some centre: sweep about the pose only
         offs = np.zeros(1)
         room = min(upper - pose, pose - lower) - 0.05
-    return offs, float(min(design.span, 2 * room - 0.7))
+    return offs, float(min(design.span, 2 * room - SPEED_CHANGE_TRAVEL))
+
+
+#: Least travel [rad] of a speed series: below it the plateaus would last no control tick
+#: at the faster speeds (a gripper finger's or a nearly locked joint's range)
+MIN_SWEEP_SPAN = 0.1
+#: Travel [rad] the speed changes of a series add beyond its span (0.35 each side)
+SPEED_CHANGE_TRAVEL = 0.7
 
 
 def warmup_reference(design: SweepDesign, v_limit: float, centre: float, amplitude: float, dt: float) -> Reference:
