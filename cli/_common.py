@@ -6,6 +6,7 @@ import sys
 from rich.console import Console
 from rich.markup import escape
 
+from bcfe_cli.scenario_options import invoked
 from bcfe_tools import interrupt
 from bcfe_tools.errors import BcfeError
 
@@ -34,6 +35,7 @@ def run_guarded(app, args: list[str] | None = None) -> int:
     else is pressed; the command prints one line and the process exits 130.
     """
     previous = interrupt.install()
+    invoked(sys.argv[1:] if args is None else list(args))  # only that command reads the scenario registry
     try:
         app(args=args, prog_name="bcfe")
     except SystemExit as exc:
@@ -52,9 +54,10 @@ def run_guarded(app, args: list[str] | None = None) -> int:
         return 1
     finally:
         interrupt.uninstall(previous)
+        invoked(None)
     return 0
 
 
 def _leave_interrupted() -> None:
     """The one line of an interrupted command, then exit 130 (never returns)."""
-    interrupt.leave(interrupt.MESSAGE, stream=sys.stderr)
+    interrupt.leave(interrupt.message(), stream=sys.stderr)

@@ -15,5 +15,5 @@ def main() -> None:  # pragma: no cover - console entry
         from bcfe_cli._common import run_guarded
         from bcfe_cli.main import app
     except KeyboardInterrupt:
-        interrupt.leave(interrupt.MESSAGE, stream=sys.stderr)
+        interrupt.leave(interrupt.message(), stream=sys.stderr)
     sys.exit(run_guarded(app))

@@ -23,9 +23,9 @@ app = typer.Typer(
 )
 app.command("identify")(identify.identify)
 app.command("fit-bound")(fit_bound.fit_bound)
-app.command("run")(run.run)
+app.command("run")(run.command)
 app.command("plant-demo")(plant_demo.plant_demo)
-app.command("tune")(tune.tune)
+app.command("tune")(tune.command)
 app.command("init-robot")(init_robot.init_robot)
 app.command("export")(export.export)
 

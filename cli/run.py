@@ -1,5 +1,7 @@
-"""`bcfe run`: the paper's Exp1 (tracking) and Exp2 (compliance) on the simulated robot with
-the bounded NRIC controller; writes metrics.json, metrics.md, Fig-6/Fig-7 PNGs and traces."""
+"""`bcfe run`: the registered scenarios (the paper's tracking and compliance experiments, and
+any other registered one) on the simulated robot with the bounded NRIC controller; writes
+metrics.json, metrics.md, the scenarios' figures and traces. The scenarios' own options
+(``--speed``, ``--push-force``, ...) come from the registry (:mod:`bcfe_cli.scenario_options`)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -11,12 +13,13 @@ from rich.markup import escape
 from rich.table import Table
 
 from bcfe_cli._common import console
+from bcfe_cli.scenario_options import WithScenarioOptions
 
 
 def run(
     config: Annotated[Path | None, typer.Option(help="bcfe.toml (or a folder holding one); default: the newest "
                                                  "runs/*/fit-bound/bcfe.toml, else the bundled defaults.")] = None,
-    scenario: Annotated[str, typer.Option(help="A registered scenario (exp1: tracking, exp2: plate + push) or all.")] = "all",
+    scenario: Annotated[str, typer.Option(help="A registered scenario or all.")] = "all",
     mode: Annotated[str | None, typer.Option(help="Only this mode: none, ff, bounded or nric.")] = None,
     alpha: Annotated[list[float] | None, typer.Option(help="Constant bound alpha*w in N m (repeatable); "
                                                        "runs mode bounded with these instead of the default set.")] = None,
@@ -37,22 +40,14 @@ def run(
     profile: Annotated[str | None, typer.Option(help="Plant profile: bundled name or .toml path (default: the "
                                                 "config's robot's <robot>_default, else the generic profile of "
                                                 "`bcfe init-robot`).")] = None,
-    speed: Annotated[float | None, typer.Option(help="Mean TCP speed along each edge in m/s (default 0.03: the "
-                                                 "paper's regime, peak joint speed ~0.15 rad/s; 0.06: twice that).")] = None,
-    plate_intrusion: Annotated[float | None, typer.Option(
-        help="Exp2: how far the desired path runs into the plate, in m (default 0.02).")] = None,
-    push_force: Annotated[tuple[float, float, float] | None, typer.Option(
-        help="Exp2: peak push force at the TCP, world x y z in N (default 0 40 -40).")] = None,
-    push_duration: Annotated[float | None, typer.Option(help="Exp2: push length incl. ramps in s (default 2).")] = None,
-    push_ramp: Annotated[float | None, typer.Option(help="Exp2: rise and fall time of the push in s (default 0.2; "
-                                                    "`bcfe tune` pushes with --push-ramp 2 --push-duration 4).")] = None,
     tcp: Annotated[str | None, typer.Option(help="TCP frame (a link or site of the model) the scenarios place, "
                                             "control and measure; default: the config's tcp, else a 'tcp' site "
                                             "or link, a link ending in 'tcp', else the last link.")] = None,
     traces: Annotated[bool, typer.Option(help="Write every run's signals (first seed) to traces/*.parquet "
                                             "(~18 MB a run at 4 kHz).")] = True,
+    **scenario_options,
 ) -> None:
-    """Run Exp1 and/or Exp2 and print the metrics table."""
+    """Run the registered scenarios (--scenario; default all) and print the metrics table."""
     from bcfe_tools.errors import RunError
     from bcfe_tools.parallel import rich_progress
     from bcfe_tools.scenarios.plan import plan_runs
@@ -64,8 +59,7 @@ def run(
         raise RunError(f"--workers must be >= 1, got {workers}")
     prep = prepare(runs, config=config, out=out, overwrite=overwrite, profile=profile, seed=seed, duration=duration, save_traces=traces,
                    seeds=seeds, payload_kg=payload, friction_scale=friction_scale, model_error=model_error,
-                   tcp=tcp, speed=speed, plate_intrusion=plate_intrusion, push_force=push_force, push_duration=push_duration,
-                   push_ramp=push_ramp)
+                   tcp=tcp, **scenario_options)
     index = {r.key: i for i, r in enumerate(runs)}
     with rich_progress([r.key for r in runs], console=console, width=22) as bar:
         outcome = run_prepared(prep, workers=workers, on_progress=lambda key, k, n: bar(index[key], k, n, ""))
@@ -87,3 +81,20 @@ def run(
         console.print(f"[yellow]controller warning:[/] {escape(w)}", highlight=False)
     console.print(f"wrote {outcome.out}/metrics.json, metrics.md, {len(outcome.figures)} figures"
                   + (", traces/" if traces else ""))
+
+
+def _scenario_help() -> dict[str, str]:
+    from bcfe_tools.scenarios.registry import SCENARIOS
+
+    listed = "; ".join(f"{n}: {sc.summary}" for n, sc in SCENARIOS.items())
+    return {"scenario": f"A registered scenario ({listed}) or all."}
+
+
+def _option_specs():
+    from bcfe_tools.scenarios.registry import option_table
+
+    return [(spec._replace(default=None), takers) for spec, takers in option_table().values()]
+
+
+#: the command Typer registers: `run` with every registered scenario's options
+command = WithScenarioOptions("run", run, _option_specs, _scenario_help)

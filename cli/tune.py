@@ -1,6 +1,7 @@
 """`bcfe tune`: choose the compensation bound on the tracking–compliance Pareto front from
 families of bounds (constant α·w, fitted f(q̇) at several settings, f(q̇) scaled per joint
-group), evaluated on Exp1/Exp2 over seeds, locally or on a Ray cluster."""
+group), evaluated over seeds on the registered scenarios that measure the study's objectives
+(tracking, compliance), locally or on a Ray cluster; their options come from the registry."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -13,6 +14,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from bcfe_cli._common import console
+from bcfe_cli.scenario_options import WithScenarioOptions
 
 
 def tune(
@@ -25,23 +27,16 @@ def tune(
     engine: Annotated[str, typer.Option(help="local (processes on this machine) or ray (pip install 'bcfe[ray]').")] = "local",
     address: Annotated[str | None, typer.Option(help="--engine ray: address of a running Ray cluster, e.g. "
                                                 "HEAD:6379 or 'auto' (default: start a local instance).")] = None,
-    max_force: Annotated[float | None, typer.Option(help="Requirement: Exp2 peak plate force at most this, in N; "
+    max_force: Annotated[float | None, typer.Option(help="Requirement: peak plate force at most this, in N; "
                                                     "chooses the best tracking that meets it.")] = None,
     max_tracking_error: Annotated[float | None, typer.Option(
-        help="Requirement: Exp1 RMS error at most this, in mm; chooses the lowest force that meets it.")] = None,
+        help="Requirement: tracking RMS error at most this, in mm; chooses the lowest force that meets it.")] = None,
     n_alpha: Annotated[int, typer.Option(help="Coarse grid size of the constant bound α (plus 5, 10, 15, 30).")] = 8,
     refine: Annotated[int, typer.Option(help="Rounds of α refinement next to the front points.")] = 2,
     families: Annotated[str, typer.Option(help="Candidate families, comma-separated: alpha, fitted, scaled.")] =
         "alpha,fitted,scaled",
     fit_settings: Annotated[str, typer.Option(help="Fitted family: coverage:margin pairs, comma-separated.")] =
         "0.95:1,0.99:1,0.99:1.2,0.999:1.5",
-    speed: Annotated[float | None, typer.Option(help="Mean TCP speed along each edge in m/s (as `bcfe run --speed`; "
-                                                "default: the scenarios' own).")] = None,
-    push_force: Annotated[tuple[float, float, float], typer.Option(
-        help="Exp2: peak push force at the TCP, world x y z in N (as `bcfe run --push-force`).")] = (0.0, 80.0, -80.0),
-    push_duration: Annotated[float, typer.Option(help="Exp2: push length incl. ramps in s.")] = 4.0,
-    push_ramp: Annotated[float, typer.Option(help="Exp2: rise and fall time of the push in s (the push force for "
-                                             "10 mm is read off the rising ramp).")] = 2.0,
     profile: Annotated[str, typer.Option(help="Plant profile: bundled name or .toml path.")] = "indy7_default",
     payload: Annotated[str, typer.Option(help="Variations: unmodelled payloads at the TCP in kg, comma-separated "
                                          "(as `bcfe run --payload`), e.g. 0,3.5,7.")] = "0",
@@ -56,20 +51,21 @@ def tune(
                                             "a folder bcfe did not write).")] = False,
     all_rows: Annotated[bool, typer.Option("--all", help="Print every candidate, not only the front and the marked "
                                            "points.")] = False,
+    **scenario_options,
 ) -> None:
     """Evaluate bound candidates, find the Pareto front, write pareto.parquet, pareto.png and the chosen bcfe.toml."""
     from bcfe_tools.studies.adapter import StudyScenarios
     from bcfe_tools.studies.report import HEADER, row_cells, selected_rows
-    from bcfe_tools.studies.tune import StudySettings, run_study, seeds_note
-
-    from bcfe_tools.studies.tune import parse_fit_settings, parse_list, reproduce_commands, variation_grid
+    from bcfe_tools.studies.parsing import parse_fit_settings, parse_list, variation_grid
+    from bcfe_tools.studies.settings import StudySettings
+    from bcfe_tools.studies.tune import run_study
+    from bcfe_tools.studies.writing import reproduce_commands, seeds_note
 
     variations = variation_grid(parse_list(payload, "--payload"), parse_list(friction_scale, "--friction-scale"),
                                 parse_list(model_error, "--model-error"))
     settings = StudySettings(seeds=seeds, n_alpha=n_alpha, refine=refine, fit_settings=parse_fit_settings(fit_settings),
                              families=tuple(f.strip() for f in families.split(",") if f.strip()),
-                             options=StudyScenarios(speed=speed, push_force=tuple(push_force), push_duration=push_duration,
-                                                    push_ramp=push_ramp),
+                             options=StudyScenarios(**scenario_options),
                              profile=profile, variations=variations)
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[note]}"),
                   TimeElapsedColumn(), console=console, transient=False) as bar:
@@ -94,7 +90,7 @@ def tune(
     for note in study.notes:
         console.print(f"note: {escape(note)}", highlight=False, soft_wrap=True)
     console.print(f"note: {seeds_note(study)}", highlight=False)
-    console.print(f"constant α·w stops binding in Exp1 above α = {study.alpha_free:.1f} N m (unbounded NRIC's "
+    console.print(f"constant α·w stops binding in the tracking runs above α = {study.alpha_free:.1f} N m (unbounded NRIC's "
                   "largest |τ_a,i|/w_i)", highlight=False)
     console.print(f"[bold]chosen:[/] {escape(chosen.candidate)} — {chosen.tracking_rms_m * 1e3:.3f} mm, "
                   f"{chosen.peak_plate_force_n:.1f} N: {escape(study.choice.reason)}", highlight=False)
@@ -102,3 +98,13 @@ def tune(
         console.print(f"reproduce: {escape(cmd)}", highlight=False, soft_wrap=True)
     console.print(f"wrote {study.out}/bcfe.toml, pareto.parquet, pareto.png, table.md, study.json, candidates/",
                   highlight=False, soft_wrap=True)
+
+
+def _option_specs():
+    from bcfe_tools.studies.adapter import study_option_specs
+
+    return study_option_specs()
+
+
+#: the command Typer registers: `tune` with the study scenarios' options (their study defaults)
+command = WithScenarioOptions("tune", tune, _option_specs)

@@ -83,12 +83,12 @@ def test_marker_of_another_shape_or_oversized_proves_nothing(tmp_path):
 
 def _tune_without_runs(monkeypatch):
     """Make any simulation of tune fail loudly: the checks must come before it."""
-    from bcfe_tools.studies import tune as tune_mod
+    from bcfe_tools.studies.evaluation import CandidateRuns
 
     def no_runs(self, cands):
         raise AssertionError("tune simulated before checking its output paths")
 
-    monkeypatch.setattr(tune_mod._Runner, "evaluate", no_runs)
+    monkeypatch.setattr(CandidateRuns, "evaluate", no_runs)
 
 
 @pytest.fixture()

@@ -12,7 +12,7 @@ from bcfe_tools.scenarios.ik import solve_ik
 from bcfe_tools.scenarios.path import rectangle
 from bcfe_tools.scenarios.plan import plan_runs
 from bcfe_tools.scenarios.report import expectations
-from bcfe_tools.scenarios import build_scenario
+from bcfe_tools.scenarios import SCENARIOS, build_scenario
 from bcfe_tools.scenarios.rectangle import tool_lowest_point
 
 
@@ -94,7 +94,7 @@ def test_exp2_plate_top_is_the_intrusion_above_the_tools_lowest_point(robot, bod
 
 def test_unknown_scenario_is_a_run_error(robot):
     """An unknown scenario name raises RunError naming the choices."""
-    with pytest.raises(RunError, match="exp1, exp2"):
+    with pytest.raises(RunError, match=", ".join(SCENARIOS)):
         build_scenario("exp3", robot)
 
 
@@ -161,7 +161,9 @@ def test_alpha_option_selects_constant_bounds():
 
 def test_mode_filter_drops_scenarios_without_that_mode():
     """--mode ff keeps Exp1's ff run and leaves Exp2 (which has none) out entirely."""
-    assert [r.key for r in plan_runs("all", "ff")] == ["exp1/ideal", "exp1/ff"]
+    with_ff = [n for n, sc in SCENARIOS.items() if any(r.mode == "ff" for r in sc.runs())]
+    assert "exp2" not in with_ff
+    assert [r.key for r in plan_runs("all", "ff")] == [f"{n}/{label}" for n in with_ff for label in ("ideal", "ff")]
     with pytest.raises(RunError, match="no such runs"):
         plan_runs("exp2", "none")
 

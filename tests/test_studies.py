@@ -67,7 +67,7 @@ def test_variations_grid_labels_and_checks():
     """Every combination once; the nominal plant has no pairs (its cache key is the one without
     variations); `bcfe run`'s range checks refuse a bad value naming the option."""
     from bcfe_tools.studies.adapter import NOMINAL, Variation
-    from bcfe_tools.studies.tune import parse_list, variation_grid
+    from bcfe_tools.studies.parsing import parse_list, variation_grid
 
     g = variation_grid(parse_list("0,3.5", "--payload"), (1.0, 1.5), (0.0,))
     assert len(g) == 4 and g[0] == NOMINAL and NOMINAL.pairs == () and NOMINAL.label == "nominal"

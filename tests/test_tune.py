@@ -12,7 +12,7 @@ from bcfe_cli._common import run_guarded
 from bcfe_cli.main import app
 from bcfe_tools.bounds.pipeline import fit_bounds
 from bcfe_tools.bounds.synthetic import write_identify_folder
-from bcfe_tools.studies import tune as tune_mod
+from bcfe_tools.studies import evaluation
 from bcfe_tools.studies.adapter import StudyScenarios
 from bcfe_tools.studies.cache import RunCache
 from bcfe_tools.studies.tune import StudySettings, run_study
@@ -124,7 +124,7 @@ def test_objectives_are_over_seeds_and_variations(fb):
 
     v = Variation(payload_kg=2.0)
     s = StudySettings(seeds=3, variations=(NOMINAL, v))
-    runner = tune_mod._Runner(s, RunCache(None), 1, "local", None, None)
+    runner = evaluation.CandidateRuns(s, RunCache(None), 1, "local", None, None)
     c = alpha_candidate(load_config(fb / "bcfe.toml"), 15.0)
     vals = {NOMINAL: [1.0, 2.0, 3.0], v: [10.0, 20.0, 40.0]}
     for var, xs in vals.items():
@@ -143,7 +143,7 @@ def test_objectives_are_over_seeds_and_variations(fb):
 def test_tune_resumes_after_an_interruption(fb, study, tmp_path, monkeypatch):
     """Interrupted after 6 runs, a re-run reuses those 6, computes the rest, and gives the table of an
     uninterrupted study; a third run takes everything from the cache."""
-    real = tune_mod.run_scenario
+    real = evaluation.run_scenario
     calls = {"n": 0}
 
     def flaky(task):
@@ -152,12 +152,12 @@ def test_tune_resumes_after_an_interruption(fb, study, tmp_path, monkeypatch):
             raise KeyboardInterrupt
         return real(task)
 
-    monkeypatch.setattr(tune_mod, "run_scenario", flaky)
+    monkeypatch.setattr(evaluation, "run_scenario", flaky)
     cache = tmp_path / "cache"
     with pytest.raises(KeyboardInterrupt):
         run_study(fb, tmp_path / "a", SMALL, cache=cache)
     assert len(RunCache(cache)) == 6 and not (tmp_path / "a").exists()
-    monkeypatch.setattr(tune_mod, "run_scenario", real)
+    monkeypatch.setattr(evaluation, "run_scenario", real)
     resumed = run_study(fb, tmp_path / "b", SMALL, cache=cache)
     assert resumed.n_cached == 6 and resumed.n_runs > 6
     ref = run_study(fb, tmp_path / "ref", SMALL, cache=study[1])  # the CLI study's uninterrupted runs
@@ -173,6 +173,9 @@ def test_ray_engine_matches_local(fb, study, tmp_path):
 
     s = SMALL
     local = run_study(fb, tmp_path / "local", s, workers=1, cache=study[1])  # the local runs, from the CLI study
+    from bcfe_tools.parallel import local_ray_auth
+
+    local_ray_auth()  # the process's token, as bcfe's own instances use (Ray keeps a process's first token)
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     try:
         remote = run_study(fb, tmp_path / "ray", s, engine="ray", cache=None)
@@ -209,7 +212,7 @@ def _fake_run(task):
 def test_refinement_reaches_every_family(fb, tmp_path, monkeypatch):
     """With every family on the front, one refinement round adds constant, fitted (new coverage or
     margin) and scaled (new group scales) candidates, each marked with its round."""
-    monkeypatch.setattr(tune_mod, "run_scenario", _fake_run)
+    monkeypatch.setattr(evaluation, "run_scenario", _fake_run)
     s = StudySettings(seeds=1, n_alpha=3, refine=1, fit_settings=((0.95, 1.0), (0.99, 1.2)), options=OPTIONS)
     t = run_study(fb, tmp_path / "t", s, cache=None).table
     new = t[t.refine_round == 1]

@@ -1,22 +1,81 @@
-"""What a scenario is: one object carrying its geometry, its runs, its metrics, its figures
-and its expectations (:class:`Scenario`), and what it builds for one robot (:class:`Setup`).
+"""What a scenario is: one object carrying its geometry, its options, its runs, its metrics,
+its figures and its expectations (:class:`Scenario`), and what it builds for one robot
+(:class:`Setup`, following a :class:`ReferencePath`).
 
 A concrete scenario is one module that subclasses :class:`Scenario` and registers it with
 :func:`bcfe_tools.scenarios.registry.register` (see ``exp1.py``, ``exp2.py`` and
-docs/architecture.md, "How to add a scenario").
+docs/architecture.md, "How to add a scenario"). Its options are a frozen dataclass
+(:attr:`Scenario.Options`) whose fields are made with :func:`option`: `bcfe run` and
+`bcfe tune` turn every registered scenario's fields into command-line options.
 """
 from __future__ import annotations
 
+import dataclasses
+import typing
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import ClassVar, NamedTuple
+from typing import TYPE_CHECKING, ClassVar, NamedTuple, Protocol
 
 import numpy as np
 
 from bcfe_tools.errors import RunError
-from bcfe_tools.plant.scene import Plate, Push
 from bcfe_tools.scenarios.ik import StartPose
 from bcfe_tools.scenarios.trace import RunSpec, Trace
+
+if TYPE_CHECKING:
+    from bcfe_tools.plant.scene import Plate, Push
+    from bcfe_tools.scenarios.path import PathSample
+
+
+class ReferencePath(Protocol):
+    """The desired TCP motion a scenario's :class:`Setup` follows (held rotation aside).
+
+    ``t_end`` [s]: when the motion ends (held at its last point after); ``sample(t)`` → a
+    ``PathSample`` (p [m], v [m/s], a [m/s²], each (3,)) at one time [s]; ``sample_grid(t)``
+    the same at every time of t (each (len(t), 3)); ``sample_many(t)`` the positions [m]
+    (len(t), 3); ``describe()`` its geometry as JSON-ready data (SI-unit key suffixes),
+    written into ``metrics.json`` beside the setup.
+    """
+
+    @property
+    def t_end(self) -> float: ...
+
+    def sample(self, t: float) -> PathSample: ...
+
+    def sample_grid(self, t: np.ndarray) -> PathSample: ...
+
+    def sample_many(self, t: np.ndarray) -> np.ndarray: ...
+
+    def describe(self) -> dict: ...
+
+
+def option(default, help: str):
+    """One scenario option: a field of a scenario's :attr:`~Scenario.Options` dataclass with
+    its default and its command-line help (state the unit and the default in it). The field
+    ``push_ramp`` becomes `bcfe run --push-ramp`; its type (``float``, ``int``, ``bool``,
+    ``str`` or a tuple of them) is the option's type."""
+    return field(default=default, metadata={"help": help})
+
+
+@dataclass(frozen=True)
+class NoOptions:
+    """The options of a scenario that has none."""
+
+
+class OptionSpec(NamedTuple):
+    """One scenario option as the command line shows it: field name, type, default, help."""
+
+    name: str
+    type: object
+    default: object
+    help: str
+
+
+def option_specs(options_type: type) -> list[OptionSpec]:
+    """The fields of an options dataclass as :class:`OptionSpec` (types resolved)."""
+    hints = typing.get_type_hints(options_type)
+    return [OptionSpec(f.name, hints[f.name], f.default, f.metadata.get("help", ""))
+            for f in dataclasses.fields(options_type)]
 
 
 @dataclass(frozen=True)
@@ -26,7 +85,7 @@ class Setup:
     None when absent)."""
 
     name: str
-    path: object  # RectanglePath or any path with sample / sample_grid / sample_many / t_end
+    path: ReferencePath
     R: np.ndarray = field(repr=False)
     start: StartPose = field(repr=False)
     duration: float
@@ -55,7 +114,7 @@ class Setup:
         """The setup as JSON-ready data (SI units), as written into ``metrics.json``."""
         push = None if self.push is None else {"t_start": self.push.t_start, "duration": self.push.duration,
                                                "force": self.push.force.tolist(), "ramp": self.push.ramp}
-        return {"duration_s": self.duration, "q0_rad": self.q0.tolist(), "corners_m": self.path.corners.tolist(),
+        return {"duration_s": self.duration, "q0_rad": self.q0.tolist(), **self.path.describe(),
                 "plate": None if self.plate is None else {"center_m": self.plate.pos.tolist(),
                                                           "half_size_m": self.plate.half_size.tolist()},
                 "push": push}
@@ -78,15 +137,25 @@ class Scenario:
     """One experiment. Subclasses set ``name`` and ``summary`` and implement :meth:`setup`
     and :meth:`runs`; :meth:`metrics`, :meth:`figures` and :meth:`expectations` default to
     nothing beyond the tracking metrics every run gets (``report.run_metrics``).
+
+    ``Options``: the scenario's options, a frozen dataclass whose fields are made with
+    :func:`option` (:class:`NoOptions`: none); :meth:`check_options` checks their ranges.
+    ``study_objectives``: the `bcfe tune` objectives this scenario's runs measure (objective
+    key of :data:`bcfe_tools.studies.objectives.OBJECTIVES` -> this scenario's metric key);
+    `bcfe tune` runs the scenarios that name some. ``study_options``: the option values of
+    `bcfe tune`'s runs where they differ from the ``Options`` defaults.
     """
 
     name: ClassVar[str] = ""
     summary: ClassVar[str] = ""
+    Options: ClassVar[type] = NoOptions
+    study_objectives: ClassVar[dict[str, str]] = {}
+    study_options: ClassVar[dict[str, object]] = {}
 
     def build(self, robot, duration: float | None = None, **options) -> Setup:
         """The :class:`Setup` for ``robot``; ``duration`` [s] overrides the default length;
         ``options`` are the scenario's parameters (RunError names a bad one)."""
-        sc = self.setup(robot, **options)
+        sc = self.setup(robot, self.options(robot, **options))
         if duration is None and not sc.duration <= MAX_DURATION:
             raise RunError(f"{self.name} would last {sc.duration:.0f} s with these options (at most "
                            f"{MAX_DURATION:g} s); choose a higher --speed or a --duration")
@@ -97,8 +166,25 @@ class Scenario:
             sc = replace(sc, duration=float(duration))
         return sc
 
-    def setup(self, robot, **options) -> Setup:
-        """Geometry, start configuration, scene and full duration for ``robot``."""
+    def options(self, robot, **given):
+        """``Options`` with the ``given`` values (the others at their defaults), checked by
+        :meth:`check_options`; RunError names an option this scenario does not have."""
+        names = [s.name for s in option_specs(self.Options)]
+        unknown = sorted(set(given) - set(names))
+        if unknown:
+            raise RunError(f"unknown scenario option(s) {', '.join(unknown)} of {self.name} "
+                           f"(expected: {', '.join(names) or 'none'})")
+        return self.check_options(robot, self.Options(**given), set(given))
+
+    def check_options(self, robot, options, given: set[str]):
+        """``options`` checked for ``robot`` (RunError naming the command-line option, e.g.
+        ``--speed``), possibly completed (e.g. a default scaled to the arm; ``given``: the
+        names the caller set) -> the options :meth:`setup` receives."""
+        return options
+
+    def setup(self, robot, options) -> Setup:
+        """Geometry, start configuration, scene and full duration for ``robot`` with the
+        checked ``options`` (an ``Options`` instance)."""
         raise NotImplementedError
 
     def runs(self) -> list[RunSpec]:
@@ -113,7 +199,7 @@ class Scenario:
                 bands: dict | None = None) -> list[Path]:
         """Figures of the non-ideal ``traces`` written into ``out_dir`` → their paths.
         ``bands``: run label → (t, err_lo, err_hi, p_lo, p_hi), the range over the plant
-        seeds (``runner.band``) to shade around the first seed's curves."""
+        seeds (:func:`.bands.band`) to shade around the first seed's curves."""
         return []
 
     def expectations(self, entries: list[dict], fitted_is_constant: bool = False) -> list[Check]:

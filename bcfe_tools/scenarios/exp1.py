@@ -29,11 +29,17 @@ class Exp1(Scenario):
 
     name = "exp1"
     summary = "tracking: the rectangle in free space"
+    Options = rect.RectangleOptions
+    study_objectives = {"tracking_rms_m": "rms_position_error_m"}
 
-    def setup(self, robot, **options) -> Setup:
-        o = rect.options(robot, **options)
-        path, start = rect.start_pose(robot, o.speed)
-        return Setup(self.name, path, np.array(rect.TCP_ROTATION), start, duration=path.t_end + 1.5)
+    def check_options(self, robot, options: rect.RectangleOptions, given: set[str]) -> rect.RectangleOptions:
+        options = rect.check_speed(options)
+        rect.check_arm(robot)
+        return options
+
+    def setup(self, robot, options: rect.RectangleOptions) -> Setup:
+        pl = rect.placement(robot, options.speed, options.tool_axis)
+        return Setup(self.name, pl.path, pl.rotation.copy(), pl.start, duration=pl.path.t_end + 1.5)
 
     def runs(self) -> list[RunSpec]:
         n = self.name

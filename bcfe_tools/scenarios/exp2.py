@@ -11,19 +11,37 @@ far to the push and returns within 2 mm; the fitted bound is as compliant as α 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from bcfe_tools.dynamics import RigidBody
-from bcfe_tools.plant.scene import Plate, Push
+from bcfe_tools.plant.scene import Push
 from bcfe_tools.scenarios import rectangle as rect
-from bcfe_tools.scenarios.base import Check, Scenario, Setup
-from bcfe_tools.scenarios.ik import solve_ik
+from bcfe_tools.errors import RunError
+from bcfe_tools.scenarios.base import Check, Scenario, Setup, option
 from bcfe_tools.scenarios.registry import register
 from bcfe_tools.scenarios.trace import RunSpec, Trace, bounded_run, fitted_run, nric_run
 
 ALPHAS = (15.0,)
+MAX_PUSH_N = 1000.0  # [N] per world axis
+MAX_PUSH_S = 60.0  # [s]
+
+
+@dataclass(frozen=True)
+class Exp2Options(rect.RectangleOptions):
+    """The rectangle's speed, and the plate and the push: how far the path runs into the plate
+    [m], peak push force (3,) [N] (world x y z), push length including its two ramps [s] and
+    the rise (and fall) time of each ramp [s]."""
+
+    plate_intrusion: float = option(rect.PLATE_INTRUSION, "How far the desired path runs into the plate, in m "
+                                                          "(default 0.02).")
+    push_force: tuple[float, float, float] = option((0.0, 40.0, -40.0), "Peak push force at the TCP, world x y z in "
+                                                    "N (default 0 40 -40, scaled down to the arm's payload class).")
+    push_duration: float = option(2.0, "Push length incl. ramps in s (default 2).")
+    push_ramp: float = option(0.2, "Rise and fall time of the push in s (default 0.2; `bcfe tune` pushes with "
+                                   "--push-ramp 2 --push-duration 4).")
 
 
 def _get(entries, run, key):
@@ -47,12 +65,35 @@ class Exp2(Scenario):
     name = "exp2"
     summary = "compliance: plate contact along the lower edge, then a push"
 
-    def setup(self, robot, **options) -> Setup:
-        o = rect.options(robot, **options)
-        path, start = rect.start_pose(robot, o.speed)
-        R = np.array(rect.TCP_ROTATION)
-        pl = rect.placement(robot, o.speed)  # the paper's plate, moved and scaled with the rectangle
-        plate = rect.plate_for(robot, RigidBody(robot), path, start.q0, pl.scale, o.plate_intrusion)
+    Options = Exp2Options
+    study_objectives = {"peak_plate_force_n": "peak_plate_force_n", "free_rms_m": "rms_position_error_free_m",
+                        "push_force_10mm_n": "push_force_10mm_n", "push_force_10mm_censored": "push_force_10mm_censored"}
+    # the study reads the force for 10 mm off a slow, nearly quasi-static ramp (docs/tune.md)
+    study_options = {"push_force": (0.0, 80.0, -80.0), "push_duration": 4.0, "push_ramp": 2.0}
+
+    def check_options(self, robot, options: Exp2Options, given: set[str]) -> Exp2Options:
+        o = options
+        if "push_force" not in given:  # scaled to the arm's payload class (1 on the Indy7)
+            o = replace(o, push_force=tuple(float(f) * rect.force_scale(robot) for f in o.push_force))
+        o = rect.check_speed(o)
+        if not (0.0 <= o.plate_intrusion <= 0.1):
+            raise RunError(f"--plate-intrusion must be in [0, 0.1] m, got {o.plate_intrusion}")
+        if not (0.01 <= o.push_ramp <= MAX_PUSH_S / 2):
+            raise RunError(f"--push-ramp must be in [0.01, {MAX_PUSH_S / 2:g}] s, got {o.push_ramp}")
+        if not (2.0 * o.push_ramp <= o.push_duration <= MAX_PUSH_S):
+            raise RunError(f"--push-duration must be in [{2.0 * o.push_ramp:g}, {MAX_PUSH_S:g}] s (two "
+                           f"{o.push_ramp:g} s ramps; equal to two ramps: a triangle), got {o.push_duration}")
+        if len(tuple(o.push_force)) != 3 or not np.all(np.abs(np.asarray(o.push_force, dtype=float)) <= MAX_PUSH_N):
+            raise RunError(f"--push-force must be three finite numbers within ±{MAX_PUSH_N:g} N (world x y z), "
+                           f"got {o.push_force}")
+        rect.check_arm(robot)
+        return replace(o, push_force=tuple(map(float, o.push_force)))
+
+    def setup(self, robot, o: Exp2Options) -> Setup:
+        pl = rect.placement(robot, o.speed, o.tool_axis)
+        path, start, R = pl.path, pl.start, pl.rotation.copy()
+        # the paper's plate, moved and scaled with the rectangle
+        plate = rect.plate_for(robot, RigidBody(robot), path, start.q0, pl.scale, o.plate_intrusion, R)
         push = Push(t_start=path.t_end + 1.0, duration=o.push_duration, force=np.array(o.push_force),
                     ramp=o.push_ramp)
         return Setup(self.name, path, R, start, duration=push.t_release + 3.0, plate=plate, push=push)

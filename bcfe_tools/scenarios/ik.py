@@ -23,6 +23,16 @@ class IkResult(NamedTuple):
     converged: bool
 
 
+class UnreachablePath(RunError):
+    """The path cannot be followed from the seed: ``point`` is the index of the first point
+    that fails (the points before it pass), ``residual`` the IK residual there [m, rad] (0
+    when the pose is reached but too close to a singularity or a joint limit)."""
+
+    def __init__(self, message: str, point: int, residual: float = 0.0):
+        super().__init__(message)
+        self.point, self.residual = point, residual
+
+
 class StartPose(NamedTuple):
     """A checked start configuration.
 
@@ -66,7 +76,7 @@ def start_configuration(body: RigidBody, points: np.ndarray, R: np.ndarray,
     Walks IK from ``q_seed`` through every point (so the check follows the branch the
     controller will follow) and raises RunError naming the point when the pose cannot be
     reached, the Jacobian's smallest singular value drops below ``min_singular`` or a joint
-    comes within ``min_margin`` [rad] of its limit.
+    comes within ``min_margin`` [rad] of its limit (:class:`UnreachablePath`, a RunError).
     """
     q = np.asarray(q_seed, dtype=float)
     q0 = None
@@ -74,15 +84,15 @@ def start_configuration(body: RigidBody, points: np.ndarray, R: np.ndarray,
     for k, p in enumerate(np.asarray(points, dtype=float)):
         res = solve_ik(body, p, R, q)
         if not res.converged:
-            raise RunError(f"scenario start pose: TCP point {k} {np.round(p, 3).tolist()} m is not reachable "
-                           f"(IK residual {res.residual:.2e})")
+            raise UnreachablePath(f"scenario start pose: TCP point {k} {np.round(p, 3).tolist()} m is not "
+                                  f"reachable (IK residual {res.residual:.2e})", k, res.residual)
         q = res.q
         q0 = q.copy() if q0 is None else q0
         s = float(np.linalg.svd(body.tcp_jacobian(q), compute_uv=False)[-1])
         m = float(np.min(np.minimum(q - body.robot.lower, body.robot.upper - q)))
         sig, margin = min(sig, s), min(margin, m)
         if s < min_singular or m < min_margin:
-            raise RunError(f"scenario start pose: at TCP point {k} {np.round(p, 3).tolist()} m the arm is near "
-                           f"a singularity (min singular value {s:.3f} < {min_singular}) or a joint limit "
-                           f"(margin {m:.3f} rad < {min_margin})")
+            raise UnreachablePath(f"scenario start pose: at TCP point {k} {np.round(p, 3).tolist()} m the arm is "
+                                  f"near a singularity (min singular value {s:.3f} < {min_singular}) or a joint "
+                                  f"limit (margin {m:.3f} rad < {min_margin})", k)
     return StartPose(q0, sig, margin)

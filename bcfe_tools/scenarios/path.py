@@ -52,6 +52,10 @@ class RectanglePath:
         """Time [s] the TCP reaches the last corner."""
         return self.t_start + float(np.sum(self.edge_durations))
 
+    def describe(self) -> dict:
+        """The corners [m] as JSON-ready data (the :class:`~.base.ReferencePath` protocol)."""
+        return {"corners_m": self.corners.tolist()}
+
     def edge_times(self) -> np.ndarray:
         """Start time [s] of every edge and the end time, shape (k + 1,)."""
         return self.t_start + np.concatenate([[0.0], np.cumsum(self.edge_durations)])

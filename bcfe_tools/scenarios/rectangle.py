@@ -1,7 +1,8 @@
 """The paper's rectangle setting (Section IV, Fig. 5), shared by Exp1 and Exp2.
 
 The TCP traces a 0.24 m × 0.18 m rectangle in the vertical y–z plane in front of the
-robot, tool pointing down, holding that orientation; mean edge speed 0.03 m/s by default
+robot, tool pointing down (its approach axis from the arm or ``tool_axis``,
+:mod:`bcfe_tools.scenarios.tool_axis`), holding that orientation; mean edge speed 0.03 m/s by default
 (peak 0.056 m/s TCP, peak joint speed 0.153 rad/s: the paper's "about 0.15 rad/s", checked
 by IK); ``speed=0.06`` is the earlier, twice as fast setting (peak joint speed 0.31 rad/s).
 See docs/scenarios.md.
@@ -9,6 +10,7 @@ See docs/scenarios.md.
 from __future__ import annotations
 
 import functools
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -16,59 +18,45 @@ import numpy as np
 from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.errors import RunError
 from bcfe_tools.robot import Robot
-from bcfe_tools.scenarios.ik import StartPose, start_configuration
+from bcfe_tools.scenarios.base import option
+from bcfe_tools.scenarios.ik import StartPose, UnreachablePath, start_configuration
 from bcfe_tools.scenarios.path import RectanglePath, rectangle
+from bcfe_tools.scenarios.tool_axis import AUTO, TOOL_DOWN, ToolAxis, check_axis, held_rotation, tool_axis
 
-#: Rectangle's first (top) corner [m], the width direction, and the held TCP rotation
-#: (tool z axis pointing down). The IK seed picks the elbow-up, wrist-down branch.
+#: Rectangle's first (top) corner [m], the width direction, and the held TCP rotation of a
+#: tool along the TCP frame's z (:func:`~bcfe_tools.scenarios.tool_axis.held_rotation` for the
+#: others). The IK seed picks the elbow-up, wrist-down branch.
 START_CORNER = (0.50, -0.12, 0.50)
 WIDTH_AXIS = (0.0, 1.0, 0.0)
-TCP_ROTATION = ((-1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, -1.0))
+TCP_ROTATION = TOOL_DOWN
 IK_SEED = (0.0, -0.3, -1.5, 0.0, -1.3, 0.0)
-MAX_PUSH_N = 1000.0  # [N] per world axis
-MAX_PUSH_S = 60.0  # [s]
 
 
-class Options(NamedTuple):
-    """The rectangle scenarios' parameters (``bcfe run`` options): mean edge speed [m/s],
-    how far Exp2's path runs into the plate [m], peak push force (3,) [N] (world x y z) and
-    push length including its two ramps [s] and the rise (and fall) time of each ramp [s]."""
+@dataclass(frozen=True)
+class RectangleOptions:
+    """The options of every rectangle scenario: the mean TCP speed along each edge [m/s] and
+    the TCP-frame axis the tool points along (held pointing down)."""
 
-    speed: float = 0.03
-    plate_intrusion: float = 0.020
-    push_force: tuple[float, float, float] = (0.0, 40.0, -40.0)
-    push_duration: float = 2.0
-    push_ramp: float = 0.2
+    speed: float = option(0.03, "Mean TCP speed along each edge in m/s (default 0.03: the paper's regime, peak "
+                                "joint speed ~0.15 rad/s; 0.06: twice that).")
+    tool_axis: str = option(AUTO, "The TCP-frame axis the tool points along, held pointing down: x, y, z, -x, -y, "
+                                  "-z, or auto (default: the axis along the last joint-to-TCP offset, else the "
+                                  "last joint's axis).")
 
 
-def options(robot: Robot, **given) -> Options:
-    """Checked :class:`Options` (defaults for the ones not given); RunError names the option.
-
-    Every option is checked for either scenario, so a bad value is refused whichever runs.
-    """
-    unknown = set(given) - set(Options._fields)
-    if unknown:
-        raise RunError(f"unknown scenario option(s) {', '.join(sorted(unknown))} "
-                       f"(expected: {', '.join(Options._fields)})")
-    o = Options(**given)
-    if "push_force" not in given:  # scaled to the arm's payload class (1 on the Indy7)
-        o = o._replace(push_force=tuple(float(f) * force_scale(robot) for f in o.push_force))
+def check_speed(o: RectangleOptions) -> RectangleOptions:
+    """``o`` with its tool axis normalised; RunError unless 0 < ``o.speed`` <= 0.5 m/s and
+    the tool axis is one of auto, x, y, z, -x, -y, -z."""
     if not (0.0 < o.speed <= 0.5):
         raise RunError(f"--speed must be in (0, 0.5] m/s, got {o.speed}")
-    if not (0.0 <= o.plate_intrusion <= 0.1):
-        raise RunError(f"--plate-intrusion must be in [0, 0.1] m, got {o.plate_intrusion}")
-    if not (0.01 <= o.push_ramp <= MAX_PUSH_S / 2):
-        raise RunError(f"--push-ramp must be in [0.01, {MAX_PUSH_S / 2:g}] s, got {o.push_ramp}")
-    if not (2.0 * o.push_ramp <= o.push_duration <= MAX_PUSH_S):
-        raise RunError(f"--push-duration must be in [{2.0 * o.push_ramp:g}, {MAX_PUSH_S:g}] s (two "
-                       f"{o.push_ramp:g} s ramps; equal to two ramps: a triangle), got {o.push_duration}")
-    if len(tuple(o.push_force)) != 3 or not np.all(np.abs(np.asarray(o.push_force, dtype=float)) <= MAX_PUSH_N):
-        raise RunError(f"--push-force must be three finite numbers within ±{MAX_PUSH_N:g} N (world x y z), "
-                       f"got {o.push_force}")
+    return replace(o, tool_axis=check_axis(o.tool_axis))
+
+
+def check_arm(robot: Robot) -> None:
+    """RunError unless ``robot`` has the 6 joints the rectangle's task-space control needs."""
     if robot.n < 6:
         raise RunError(f"{robot.path}: the rectangle scenarios need an arm with at least 6 joints "
                        f"(task-space control of position and orientation), got {robot.n}")
-    return o._replace(push_force=tuple(map(float, o.push_force)))
 
 
 def tool_lowest_point(robot: Robot, q: np.ndarray) -> float:
@@ -119,12 +107,15 @@ REFERENCE_EFFORT = 431.97  # [N m] the Indy7's largest effort limit (payload cla
 
 class Placement(NamedTuple):
     """The rectangle placed for one arm: path, checked start pose, size scale [-] (1 on the
-    Indy7) and the try that succeeded (0: the paper's corner and IK seed)."""
+    Indy7), the try that succeeded (0: the paper's corner and IK seed), the held TCP
+    rotation (3, 3) and the tool axis it points down."""
 
     path: RectanglePath
     start: StartPose
     scale: float
     attempt: int
+    rotation: np.ndarray
+    tool: ToolAxis
 
 
 def reach(body: RigidBody, samples: int = 200, seed: int = 0) -> float:
@@ -181,18 +172,18 @@ def _candidates(body: RigidBody, speed: float):
 #: seeded poses of the second pass of :func:`_candidates` (IK from them, after the first
 #: pass's q = 0 and four seeds found no placement)
 MORE_SEEDS = 12
-PLATE_INTRUSION = 0.020  # [m] the default of Options.plate_intrusion
+PLATE_INTRUSION = 0.020  # [m] the default of Exp2's plate_intrusion option
 
 
 def plate_for(robot: Robot, body: RigidBody, path: RectanglePath, q0: np.ndarray, scale: float,
-              intrusion: float = PLATE_INTRUSION):
+              intrusion: float = PLATE_INTRUSION, rotation=TCP_ROTATION):
     """Exp2's plate for this placement: the paper's 0.20 × 0.18 × 0.01 m box (× ``scale`` in
     x, y) under the first part of the lower edge, its top ``intrusion`` [m] above the lowest
-    point of the tool at the lower corner (:func:`tool_lowest_point`)."""
+    point of the tool (held at ``rotation``) at the lower corner (:func:`tool_lowest_point`)."""
     from bcfe_tools.plant.scene import Plate
     from bcfe_tools.scenarios.ik import solve_ik
 
-    R = np.array(TCP_ROTATION)
+    R = np.asarray(rotation, dtype=float)
     corner = path.corners[int(np.argmin(path.corners[:, 2]))]
     q_low = solve_ik(body, corner, R, q0).q
     top = tool_lowest_point(robot, q_low) + intrusion
@@ -202,7 +193,7 @@ def plate_for(robot: Robot, body: RigidBody, path: RectanglePath, q0: np.ndarray
 
 
 def clear_of_plate(robot: Robot, body: RigidBody, path: RectanglePath, q0: np.ndarray, scale: float,
-                   points: int = 60) -> bool:
+                   points: int = 60, rotation=TCP_ROTATION) -> bool:
     """True when, along the rectangle (IK walked from ``q0`` through ``points`` points), only
     the tool (the TCP's body and the bodies welded to it) touches Exp2's plate. On the UR5 the
     paper's corner puts the forearm through the plate (4.7 kN at t = 0) without this check."""
@@ -212,13 +203,13 @@ def clear_of_plate(robot: Robot, body: RigidBody, path: RectanglePath, q0: np.nd
     from bcfe_tools.plant.scene import Scene, build_model
     from bcfe_tools.scenarios.ik import solve_ik
 
-    plate = plate_for(robot, body, path, q0, scale)
+    plate = plate_for(robot, body, path, q0, scale, rotation=rotation)
     m = build_model(robot, Scene(plate=plate), PlateMaterial(), 0.001)
     d = mujoco.MjData(m)
     pid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "bcfe_plate")
     sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, robot.tcp_frame)
     tool = m.body_weldid[m.site_bodyid[sid]]
-    R = np.array(TCP_ROTATION)
+    R = np.asarray(rotation, dtype=float)
     q = np.asarray(q0, float)
     for p in path.sample_many(np.linspace(0.0, path.t_end, points)):
         q = solve_ik(body, p, R, q).q
@@ -232,37 +223,52 @@ def clear_of_plate(robot: Robot, body: RigidBody, path: RectanglePath, q0: np.nd
 
 
 @functools.lru_cache(maxsize=4)
-def _start_pose(robot_path: str, tcp: str, speed: float) -> Placement:
+def _start_pose(robot_path: str, tcp: str, speed: float, axis_choice: str) -> Placement:
     from bcfe_tools.robot import load_robot
 
     body = RigidBody(load_robot(robot_path, tcp=tcp))
-    R = np.array(TCP_ROTATION)
-    last = None
+    tool = tool_axis(body, axis_choice)
+    R = held_rotation(tool.axis)
+    nearest: tuple[tuple[int, float], int, RunError] | None = None  # (points passed, -residual), try, why
+    tries = 0
     for k, (path, seed, scale) in enumerate(_candidates(body, speed)):
+        tries += 1
         pts = path.sample_many(np.linspace(0.0, path.t_end, 400))
         try:
             start = start_configuration(body, pts, R, seed)
-        except RunError as exc:
-            last = exc
+        except UnreachablePath as exc:
+            rank = (exc.point, -exc.residual)
+            if nearest is None or rank > nearest[0]:
+                nearest = (rank, k, exc)
             continue
-        if clear_of_plate(body.robot, body, path, start.q0, scale):
-            return Placement(path, start, scale, k)
-        last = RunError(f"placement {k}: a link other than the tool touches Exp2's plate")
-    raise RunError(f"{robot_path}: no placement of the rectangle in the workspace passes the IK checks "
-                   f"(Jacobian conditioning, joint-limit margins, only the tool on Exp2's plate); last: {last}")
+        if clear_of_plate(body.robot, body, path, start.q0, scale, rotation=R):
+            return Placement(path, start, scale, k, R, tool)
+        rank = (len(pts), 0.0)
+        if nearest is None or rank > nearest[0]:
+            nearest = (rank, k, RunError("the whole path passes the IK checks but a link other than the tool "
+                                         "touches Exp2's plate"))
+    others = ", ".join(a for a in ("x", "y", "z", "-x", "-y", "-z") if a != tool.axis)
+    miss = f"placement {nearest[1]}: {nearest[2]}" if nearest is not None else "none"
+    raise RunError(f"{robot_path}: the rectangle cannot be placed with the tool's {tool.axis} axis (TCP "
+                   f"'{tcp}', {tool.source}) pointing down: none of {tries} placements passes the IK checks "
+                   f"(Jacobian conditioning, joint-limit margins, only the tool on Exp2's plate); nearest miss: "
+                   f"{miss}; if the tool points along another axis of the TCP frame, pass --tool-axis "
+                   f"({others}), or name another TCP frame with --tcp")
 
 
-def start_pose(robot: Robot, speed: float) -> tuple[RectanglePath, StartPose]:
+def start_pose(robot: Robot, speed: float, axis_choice: str = AUTO) -> tuple[RectanglePath, StartPose]:
     """The rectangle at mean edge ``speed`` [m/s] and the IK start configuration (cached):
     the paper's placement when the arm passes its checks there, else the first placement of
-    :func:`_candidates` that does."""
-    pl = placement(robot, speed)
+    :func:`_candidates` that does; ``axis_choice``: the ``tool_axis`` option."""
+    pl = placement(robot, speed, axis_choice)
     return pl.path, pl.start
 
 
-def placement(robot: Robot, speed: float) -> Placement:
-    """:class:`Placement` of the rectangle for ``robot`` (cached per model, TCP and speed)."""
-    return _start_pose(str(robot.path), robot.tcp_frame, float(speed))
+def placement(robot: Robot, speed: float, axis_choice: str = AUTO) -> Placement:
+    """:class:`Placement` of the rectangle for ``robot`` with the tool along ``axis_choice``
+    ('auto' or one of x, y, z, -x, -y, -z) pointing down (cached per model, TCP, speed and
+    axis); RunError saying the axis, the tries and the nearest miss when none passes."""
+    return _start_pose(str(robot.path), robot.tcp_frame, float(speed), check_axis(axis_choice))
 
 
 def force_scale(robot: Robot) -> float:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 
@@ -73,11 +74,7 @@ def make_target(scenario: Setup, dt: float | None = None, steps: int = 0):
 
     if dt is None or steps <= 0:
         return exact
-    g = scenario.path.sample_grid(np.arange(steps) * dt)
-    P = np.ascontiguousarray(g.p)
-    V = np.zeros((steps, 6))
-    A = np.zeros((steps, 6))
-    V[:, :3], A[:, :3] = g.v, g.a
+    P, _, V, A = target_grid(scenario, dt, steps)
     inv = 1.0 / dt
 
     def grid(t: float):
@@ -89,10 +86,97 @@ def make_target(scenario: Setup, dt: float | None = None, steps: int = 0):
     return grid
 
 
+def target_grid(scenario: Setup, dt: float, steps: int):
+    """The reference on the grid k·dt, k < ``steps``: p (steps, 3) [m], R (3, 3) (constant),
+    v and a (steps, 6) [m/s, m/s²] (angular parts 0), all C-contiguous float64."""
+    g = scenario.path.sample_grid(np.arange(steps) * dt)
+    P = np.ascontiguousarray(g.p, dtype=float)
+    V = np.zeros((steps, 6))
+    A = np.zeros((steps, 6))
+    V[:, :3], A[:, :3] = g.v, g.a
+    return P, np.ascontiguousarray(scenario.R, dtype=float), V, A
+
+
+class _Record(NamedTuple):
+    """The run's preallocated record arrays (rows: ticks), as :class:`Trace` names them."""
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    tau: np.ndarray
+    tau_a: np.ndarray
+    to_real: np.ndarray
+    bound: np.ndarray
+    p: np.ndarray
+    R: np.ndarray
+    p_des: np.ndarray
+    force: np.ndarray
+    port: np.ndarray | None
+
+
+#: Ticks of one compiled block at most (the Python loop is touched once per block).
+BLOCK_TICKS = 500
+
+
+def _compiled_ticks(plant, ctrl, m, scenario: Setup, dt: float, steps: int, temp_every: int,
+                    on_tick, rec: _Record):
+    """Run ticks 0, 1, … in compiled blocks (:func:`._loop.run_block`) → (k, m): the first
+    tick left to the Python loop (``steps`` when all ran) and the measurement at it.
+
+    Python between blocks: progress, the feed-forward's temperature, a new block of plant
+    noise; the blocks end where those fall due. Nothing runs compiled unless the controller
+    exposes its compiled tick (:meth:`BoundedNric.compiled_tick`) and the plant its compiled
+    step and contact reads.
+    """
+    from bcfe_tools.plant.plant import Measurement
+    from bcfe_tools.scenarios import _loop
+
+    from bcfe_tools.control import BoundedNric, TaskTarget
+
+    if plant.compiled_access() is None or not isinstance(ctrl, BoundedNric):
+        return 0, m
+    Pg, Rg, Vg, Ag = target_grid(scenario, dt, steps)
+
+    arrays = ctrl.compiled_tick(m.t, m.q, m.dq, TaskTarget(Pg[0], Rg, Vg[0], Ag[0]))
+    if arrays is None:
+        return 0, m
+    RB, CP, CB, CG, CX = arrays
+    meas = np.empty((1, 4, plant.n))
+    meas[0, 0], meas[0, 1], meas[0, 2], meas[0, 3] = m.q, m.dq, m.tau, m.temp
+    port = rec.port if rec.port is not None else np.zeros((1, 3))
+    k = 0
+    while k < steps:
+        if on_tick is not None and k % 500 == 0:
+            on_tick(k, steps)
+        if temp_every and k % temp_every == 0:
+            ctrl.set_temperature(meas[0, 3].copy())
+        room = plant.noise_room()
+        acc = plant.compiled_access()
+        k1 = min(steps, (k // BLOCK_TICKS + 1) * BLOCK_TICKS, k + room)
+        if temp_every:
+            k1 = min(k1, (k // temp_every + 1) * temp_every)
+        PST = plant.counters()
+        k, status = _loop.run_block(
+            k, k1, steps, RB, CP, CB, CG, CX, Pg, Rg, Vg, Ag,
+            acc.P, acc.F, acc.S, acc.noise, acc.delay, meas, acc.MJ, acc.CL, PST, acc.PU, acc.push_force,
+            acc.site_pos, acc.com, acc.xfrc, acc.gid, acc.geom_body, acc.site, acc.site_p, acc.site_R,
+            acc.v_port, acc.f6, acc.jac, acc.v_mid, acc.pout, rec.port is not None,
+            rec.t, rec.q, rec.dq, rec.tau, rec.tau_a, rec.to_real, rec.bound, rec.p, rec.R, rec.p_des,
+            rec.force, port)
+        plant.set_counters(PST)
+        if status != _loop.DONE:
+            if status == _loop.BAD_COMMAND:  # the controller saturates and checks its command: never
+                raise ValueError(f"non-finite torque command at t = {plant.t - plant.dt:g} s (applied as 0 N m)")
+            break
+    if k:
+        ctrl.compiled_ticks_done(rec.t[k - 1])
+    return k, Measurement(plant.t, meas[0, 0].copy(), meas[0, 1].copy(), meas[0, 2].copy(), meas[0, 3].copy())
+
+
 def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: int,
              on_tick: Callable[[int, int], None] | None = None, ff_velocity: str = FF_VELOCITY,
              payload_kg: float = 0.0, model_error: float = 0.0, sign_width: float | None = None,
-             controller: Callable | None = None) -> Trace:
+             controller: Callable | None = None, loop: str = "compiled") -> Trace:
     """Run ``spec`` on ``scenario`` for ``scenario.duration`` seconds at the config's rate.
 
     Args:
@@ -107,6 +191,11 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
             ideal motion).
         controller: builds the controller from BoundedNric's arguments (default
             :class:`~bcfe_tools.control.BoundedNric`; e.g. the exported C library's binding).
+        loop: ``compiled``: blocks of ticks in one compiled call each (:mod:`._loop`) where the
+            controller's tick and the plant's step are compiled kernels and MuJoCo's contact
+            layout is known, the Python loop for the rest of the run from the first tick
+            that is not (another controller, a latched fault); ``python``: the Python loop
+            throughout. Both give the same trace (tests/test_scenarios_compiled_loop.py).
     """
     from bcfe_tools.control import BoundedNric
     from bcfe_tools.plant import Plant
@@ -143,13 +232,19 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
     live_a, live_real, live_bound = ctrl.live("tau_a"), ctrl.live("to_real"), ctrl.live("bound")
     ctrl_step, plant_step, tcp_pose, plate_force = ctrl.step, plant.step, plant.tcp_pose, plant.plate_force
     port = np.zeros((steps, 3)) if (scene.plate is not None or scene.push is not None) else None
+    rec = _Record(t, q, dq, tau_rec, tau_a, to_real, bound, p, R, p_des, force, port)
     # the feed-forward at the measured motor temperature, where the config has [temperature.*]
     # coefficients: re-packed every TEMPERATURE_PERIOD_S (the motors' thermal
     # time constant is minutes; re-packing is Python, not for every tick)
     temp_every = (max(1, int(round(TEMPERATURE_PERIOD_S / dt)))
                   if cfg.temperature and spec.compensate and not spec.ideal else 0)
-    wall = time.perf_counter()
-    for k in range(steps):
+    if loop not in ("compiled", "python"):
+        raise ValueError(f"loop must be 'compiled' or 'python', got {loop!r}")
+    wall, cpu = time.perf_counter(), time.thread_time()
+    k = 0
+    if loop == "compiled":
+        k, m = _compiled_ticks(plant, ctrl, m, scenario, dt, steps, temp_every, on_tick, rec)
+    for k in range(k, steps):
         tk = m.t
         if temp_every and k % temp_every == 0:
             ctrl.set_temperature(m.temp)
@@ -168,8 +263,8 @@ def simulate(spec: RunSpec, scenario: Setup, robot: Robot, cfg, profile, seed: i
             on_tick(k, steps)
         if k + 1 < steps:
             m = plant_step(tau)
-    wall = time.perf_counter() - wall
+    wall, cpu = time.perf_counter() - wall, time.thread_time() - cpu
     return Trace(spec=spec, joint_names=robot.joint_names, seed=seed, t=t, q=q, dq=dq,
                  tau=tau_rec, p=p, R=R, p_des=p_des, plate_force=force, tau_a=tau_a,
-                 to_real=to_real, bound=bound, fault=fault, wall_time_s=wall, port_power=port,
+                 to_real=to_real, bound=bound, fault=fault, wall_time_s=wall, cpu_time_s=cpu, port_power=port,
                  warnings=tuple(dict.fromkeys(str(w.message) for w in caught)), sim_warnings=plant.sim_warnings())

@@ -108,7 +108,8 @@ class Trace:
     p (T, 3) true TCP position [m]; R (T, 3, 3) true TCP rotation; p_des (T, 3) desired
     TCP position [m]; plate_force (T,) [N]; tau_a, to_real, bound (T, n) [N m] (the
     auxiliary input of eq. (3), its share sent to the real plant, eq. (10), and the bound
-    f(q̇)); fault (T,) bool; wall_time_s [s] of the loop; warnings the controller raised;
+    f(q̇)); fault (T,) bool; wall_time_s [s] of the loop and cpu_time_s [s], the CPU time
+    this thread spent in it (the cost without other jobs' share of the machine); warnings the controller raised;
     sim_warnings: MuJoCo's instability warnings over the run ({name: count}, e.g. BADQACC);
     port_power (T, 3) [W] or None (no plate, no push): the power the plate (all, its
     tangential part) and the push delivered to the robot over the step ending at t[k]
@@ -131,6 +132,7 @@ class Trace:
     bound: np.ndarray = field(repr=False)
     fault: np.ndarray = field(repr=False)
     wall_time_s: float = 0.0
+    cpu_time_s: float = 0.0
     warnings: tuple[str, ...] = ()
     sim_warnings: dict = field(default_factory=dict)
     port_power: np.ndarray | None = field(default=None, repr=False)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -23,39 +23,93 @@ from bcfe_tools.errors import RunError
 MODES = ("bounded", "nric")
 
 
-@dataclass(frozen=True)
-class StudyScenarios:
-    """The scenario options of the study's runs: `bcfe run`'s Exp1 and Exp2 with these options.
+def study_scenarios() -> tuple[str, ...]:
+    """The registered scenarios a study runs: those that measure some of its objectives
+    (``Scenario.study_objectives``), in registration order."""
+    from bcfe_tools.scenarios.registry import SCENARIOS
 
-    speed: mean TCP edge speed [m/s] (both experiments; None: the scenarios' default);
-    push_force: peak push force at the TCP, world x y z [N]; push_duration: push length [s];
-    push_ramp: rise and fall time [s]. The default push is a triangle rising in 2 s to
-    (0, 80, −80) N and falling in 2 s, so the force at which the TCP has moved 10 mm
-    (`push_force_10mm_n`) is read off a slow, nearly quasi-static ramp. Every run is
+    return tuple(n for n, sc in SCENARIOS.items() if sc.study_objectives)
+
+
+def objective_sources() -> dict[str, str]:
+    """Objective key -> the study scenario that measures it (the first that declares it);
+    RunError when no registered scenario measures one of the study's objectives."""
+    from bcfe_tools.scenarios.registry import SCENARIOS
+    from bcfe_tools.studies.objectives import OBJECTIVES
+
+    out: dict[str, str] = {}
+    for name in study_scenarios():
+        for key in SCENARIOS[name].study_objectives:
+            out.setdefault(key, name)
+    missing = [k for k in OBJECTIVES if k not in out]
+    if missing:
+        raise RunError(f"no registered scenario measures the study objective(s) {', '.join(missing)} "
+                       "(Scenario.study_objectives)")
+    return out
+
+
+def study_option_specs() -> list[tuple]:
+    """The options of the study's scenarios as (spec, scenarios taking it) pairs (the
+    registry's :func:`~bcfe_tools.scenarios.registry.option_table`), each spec's default the
+    scenarios' ``study_options`` value, else None (the scenario's own default)."""
+    from bcfe_tools.scenarios.registry import SCENARIOS, option_table
+
+    names = study_scenarios()
+    out = []
+    for spec, takers in option_table(names).values():
+        values = [SCENARIOS[n].study_options[spec.name] for n in takers if spec.name in SCENARIOS[n].study_options]
+        if values:
+            spec = spec._replace(default=values[0], help=f"{spec.help} The study's runs: the default shown.")
+        out.append((spec if values else spec._replace(default=None), takers))
+    return out
+
+
+def _plain(value):
+    return tuple(value) if isinstance(value, list | tuple) else value
+
+
+@dataclass(frozen=True, init=False)
+class StudyScenarios:
+    """The scenario options of the study's runs: `bcfe run`'s runs of the study scenarios
+    (:func:`study_scenarios`) with these options.
+
+    ``StudyScenarios(**options)``: every option of the study scenarios
+    (:func:`study_option_specs`), the ones not given at the scenarios' ``study_options``
+    (the contact scenario's push: a triangle rising in 2 s to (0, 80, −80) N and falling
+    in 2 s, so the force at which the TCP has moved 10 mm, `push_force_10mm_n`, is read off
+    a slow, nearly quasi-static ramp), else None: the scenario's own default. Every run is
     exactly `bcfe run`'s with the same options (:meth:`run_options`), so `bcfe run
     --push-force 0 80 -80 --push-duration 4 --push-ramp 2` reproduces every objective.
     """
 
-    speed: float | None = None
-    push_force: tuple[float, float, float] = (0.0, 80.0, -80.0)
-    push_duration: float = 4.0
-    push_ramp: float = 2.0
+    values: tuple = ()
+
+    def __init__(self, **options):
+        specs = [spec for spec, _ in study_option_specs()]
+        unknown = sorted(set(options) - {s.name for s in specs})
+        if unknown:
+            raise RunError(f"unknown scenario option(s) {', '.join(unknown)} of the study's scenarios "
+                           f"(expected: {', '.join(s.name for s in specs)})")
+        merged = {s.name: options.get(s.name, s.default) for s in specs}
+        object.__setattr__(self, "values", tuple((k, _plain(v)) for k, v in merged.items()))
 
     def as_dict(self) -> dict:
-        return {"speed": self.speed, "push_force": list(self.push_force), "push_duration": self.push_duration,
-                "push_ramp": self.push_ramp}
+        """Every option (None: the scenario's default), tuples as lists (JSON)."""
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in self.values}
 
     def scenario_options(self) -> dict:
-        """Keyword arguments of :func:`bcfe_tools.scenarios.build_scenario` (`bcfe run`'s options)."""
-        out = {"push_force": tuple(map(float, self.push_force)), "push_duration": float(self.push_duration),
-               "push_ramp": float(self.push_ramp)}
-        return out if self.speed is None else {"speed": float(self.speed), **out}
+        """The options set (not None): keyword arguments of :func:`bcfe_tools.scenarios.build_scenario`
+        (each scenario takes its own part, :func:`~bcfe_tools.scenarios.registry.options_for`)."""
+        return {k: v for k, v in self.values if v is not None}
 
     def run_options(self) -> list[str]:
         """The `bcfe run` command-line options that make the same scenarios."""
-        out = [] if self.speed is None else ["--speed", f"{self.speed:g}"]
-        return out + ["--push-force", *(f"{f:g}" for f in self.push_force), "--push-duration",
-                      f"{self.push_duration:g}", "--push-ramp", f"{self.push_ramp:g}"]
+        from bcfe_tools.scenarios.registry import flag
+
+        out: list[str] = []
+        for k, v in self.scenario_options().items():
+            out += [flag(k), *(f"{x:g}" for x in v)] if isinstance(v, tuple) else [flag(k), f"{v:g}"]
+        return out
 
 
 class Variation(NamedTuple):
@@ -104,7 +158,7 @@ class RunTask:
     mode: str
     scenario: str
     seed: int
-    options: StudyScenarios = StudyScenarios()
+    options: StudyScenarios = field(default_factory=StudyScenarios)
     profile: str = "indy7_default"
     variation: tuple = ()
 
@@ -138,8 +192,9 @@ def _loaded(config_toml: str, profile: str, friction_scale: float = 1.0):
 def _scenario(name: str, robot, options: StudyScenarios):
     """The registered scenario ``name`` (its :class:`~bcfe_tools.scenarios.base.Setup`) with the study's options."""
     from bcfe_tools.scenarios import build_scenario
+    from bcfe_tools.scenarios.registry import options_for
 
-    return build_scenario(name, robot, **options.scenario_options())
+    return build_scenario(name, robot, **options_for(name, options.scenario_options()))
 
 
 #: Plant seed of the ideal motion (noise-free, so any seed; `bcfe run` makes it once with its first seed, 0).

@@ -6,7 +6,8 @@ written to a temporary name and renamed when complete, as soon as the run finish
 interruption loses at most the runs still in flight, and a half-written file is never read.
 The code version is bcfe's version plus a hash of every ``bcfe_tools`` source file a run
 executes: every module except the study's own bookkeeping (:data:`NOT_IN_A_RUN`: candidates,
-refinement, front, choice, cache, figure, report, none of which is imported by
+refinement, front, choice, cache, figure, report, the study loop and its settings, parsing,
+evaluation and writing, none of which is imported by
 :func:`~bcfe_tools.studies.adapter.run_scenario`; a candidate's config is in the key by its
 content). A change to anything a run does starts a fresh cache rather than mixing results
 of two programs; a change to how the study picks or reports candidates reuses the runs.
@@ -23,8 +24,9 @@ from bcfe_tools.studies.adapter import RunTask, config_hash
 
 
 #: Study modules a run does not execute (relative to ``bcfe_tools``), left out of the code version.
-NOT_IN_A_RUN = tuple(f"studies/{m}.py" for m in ("__init__", "cache", "candidates", "figure", "pareto", "refine",
-                                                 "report", "tune"))
+NOT_IN_A_RUN = tuple(f"studies/{m}.py" for m in ("__init__", "cache", "candidates", "evaluation", "figure",
+                                                 "front_table", "pareto", "parsing", "refine", "report", "settings",
+                                                 "tune", "writing"))
 
 
 @functools.lru_cache(maxsize=1)
@@ -57,13 +59,9 @@ def run_key(task: RunTask) -> str:
 
 
 #: What a cached result of each scenario holds (:func:`~bcfe_tools.studies.adapter.run_scenario`):
-#: key -> "number" (a number or null: undefined), "count" (an integer ≥ 0), "flag" (a boolean),
-#: "numbers" (an array of numbers), "texts" (an array of strings).
-RESULT_KEYS = {
-    "exp1": {"tracking_rms_m": "number"},
-    "exp2": {"peak_plate_force_n": "number", "free_rms_m": "number", "push_force_10mm_n": "number",
-             "push_force_10mm_censored": "flag"},
-}
+#: its ``study_objectives`` keys, of their kind in :data:`~bcfe_tools.studies.objectives.KINDS`,
+#: and these: key -> "number" (a number or null: undefined), "count" (an integer ≥ 0), "flag"
+#: (a boolean), "numbers" (an array of numbers), "texts" (an array of strings).
 _COMMON_KEYS = {"fault_ticks": "count", "peak_abs_tau_a_n_m": "numbers", "warnings": "texts"}
 
 
@@ -82,7 +80,11 @@ def result_problem(doc, scenario: str) -> str | None:
     """Why ``doc`` is not a cached result of ``scenario`` (the first wrong key), or None."""
     if not isinstance(doc, dict):
         return "not a JSON object"
-    for key, kind in {**RESULT_KEYS.get(scenario, {}), **_COMMON_KEYS}.items():
+    from bcfe_tools.scenarios.registry import SCENARIOS
+    from bcfe_tools.studies.objectives import KINDS
+
+    own = SCENARIOS[scenario].study_objectives if scenario in SCENARIOS else {}
+    for key, kind in {**{k: KINDS[k] for k in own}, **_COMMON_KEYS}.items():
         if key not in doc:
             return f"key '{key}' missing"
         if not _KINDS[kind](doc[key]):

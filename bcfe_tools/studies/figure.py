@@ -1,4 +1,4 @@
-"""The study's figure: tracking (Exp1 RMS error) against compliance (Exp2 peak plate force),
+"""The study's figure: tracking (RMS error) against compliance (peak plate force),
 every candidate with its interval over seeds, the front, α = 15, the fit-bound bound, the choice."""
 from __future__ import annotations
 
@@ -56,8 +56,8 @@ def front_figure(table, path: Path, note: str = "") -> Path:
             ax.plot(t.peak_plate_force_n, t.tracking_rms_m * 1e3, mk, ms=14 if mk == "*" else 11, mfc="none",
                     mec="k" if mk != "*" else "tab:purple", mew=1.6, label=label)
     _clip_outliers(ax, table)
-    ax.set_xlabel("Exp2 peak plate force [N] (compliance: lower is better)")
-    ax.set_ylabel("Exp1 RMS error to the ideal motion [mm] (lower is better)")
+    ax.set_xlabel("peak plate force [N] (compliance: lower is better)")
+    ax.set_ylabel("tracking RMS error to the ideal motion [mm] (lower is better)")
     ax.set_title("bcfe tune: tracking vs compliance", fontsize=10)
     if note:
         fig.text(0.01, 0.005, note, fontsize=6, wrap=True, va="bottom")

@@ -2,8 +2,8 @@
 
 Per run (SI units):
 
-- exp1 ``tracking_rms_m`` — RMS TCP position error to the ideal motion (the paper's Exp1).
-- exp2 ``peak_plate_force_n`` — peak normal force on the plate; ``free_rms_m`` — RMS error
+- ``tracking_rms_m`` — RMS TCP position error to the ideal motion (the paper's tracking experiment).
+- ``peak_plate_force_n`` (the contact experiment) — peak normal force on the plate; ``free_rms_m`` — RMS error
   to the ideal motion away from the plate and the push; ``push_force_10mm_n`` — the push
   force [N] at which the TCP has moved 10 mm (relative to the ideal motion, from where it
   was at push onset) on the push's rising ramp; when it never moves 10 mm, the peak force
@@ -21,25 +21,33 @@ from typing import NamedTuple
 
 import numpy as np
 
-#: Objective key -> (scenario it comes from, label, display scale, display unit).
+#: Objective key -> (label, display scale, display unit). Which scenario measures an
+#: objective is the scenario's own declaration (``Scenario.study_objectives``,
+#: :func:`bcfe_tools.studies.adapter.objective_sources`).
 OBJECTIVES = {
-    "tracking_rms_m": ("exp1", "Exp1 RMS error", 1e3, "mm"),
-    "peak_plate_force_n": ("exp2", "Exp2 peak plate force", 1.0, "N"),
-    "push_force_10mm_n": ("exp2", "push force for 10 mm", 1.0, "N"),
-    "free_rms_m": ("exp2", "Exp2 free-motion RMS", 1e3, "mm"),
+    "tracking_rms_m": ("tracking RMS error", 1e3, "mm"),
+    "peak_plate_force_n": ("peak plate force", 1.0, "N"),
+    "push_force_10mm_n": ("push force for 10 mm", 1.0, "N"),
+    "free_rms_m": ("free-motion RMS error", 1e3, "mm"),
 }
+#: What each per-run value is (:mod:`.cache` checks a cached result by it): the objectives are
+#: numbers (None: undefined), ``push_force_10mm_censored`` a flag.
+KINDS = {**{key: "number" for key in OBJECTIVES}, "push_force_10mm_censored": "flag"}
 
 
-def run_objectives(scenario, trace, ideal, metrics: dict) -> dict:
-    """The objectives of one run from its ``run_metrics`` entry (`bcfe run`'s metrics of the
-    same run: Exp1 ``rms_position_error_m``; Exp2 ``peak_plate_force_n``,
-    ``rms_position_error_free_m``, ``push_force_10mm_n`` and its censored flag)."""
-    if scenario.name == "exp1":
-        return {"tracking_rms_m": metrics["rms_position_error_m"], "fault_ticks": metrics["fault_ticks"]}
-    return {"peak_plate_force_n": metrics["peak_plate_force_n"], "free_rms_m": metrics["rms_position_error_free_m"],
-            "push_force_10mm_n": metrics["push_force_10mm_n"],
-            "push_force_10mm_censored": bool(metrics["push_force_10mm_censored"]),
-            "fault_ticks": metrics["fault_ticks"]}
+def run_objectives(setup, trace, ideal, metrics: dict) -> dict:
+    """The objectives of one run (``setup``: its scenario's Setup) from its ``run_metrics``
+    entry (`bcfe run`'s metrics of the same run), as the scenario names them
+    (``Scenario.study_objectives``: objective -> metric key;
+    the tracking scenario's ``rms_position_error_m``, the contact scenario's
+    ``peak_plate_force_n``, ``rms_position_error_free_m``, ``push_force_10mm_n`` and its
+    censored flag), and the run's fault ticks."""
+    from bcfe_tools.scenarios.registry import get_scenario
+
+    out = {key: bool(metrics[m]) if KINDS[key] == "flag" else metrics[m]
+           for key, m in get_scenario(setup.name).study_objectives.items()}
+    out["fault_ticks"] = metrics["fault_ticks"]
+    return out
 
 
 class SeedStat(NamedTuple):

@@ -1,6 +1,6 @@
 """Pareto front of two objectives to minimise, its knee, and the choice for a requirement.
 
-Points are (tracking, force) pairs — Exp1 RMS error [m] and Exp2 peak plate force [N] — at
+Points are (tracking, force) pairs — tracking RMS error [m] and peak plate force [N] — at
 their medians over seeds. A point is on the front when no other point is at least as good in
 both and better in one.
 """
@@ -97,7 +97,7 @@ def choose(points: np.ndarray, upper: np.ndarray, mask: np.ndarray, names: list[
     if not ok.any():
         want = " and ".join(s for s in (None if max_force is None else f"peak plate force <= {max_force:g} N",
                                         None if max_tracking is None else
-                                        f"Exp1 RMS error <= {max_tracking * 1e3:g} mm") if s)
+                                        f"tracking RMS error <= {max_tracking * 1e3:g} mm") if s)
         c = np.flatnonzero(choosable)
         best_f, best_t = c[np.argmin(U[c, 1])], c[np.argmin(U[c, 0])]
         raise RunError(f"no candidate meets {want} (upper end of its interval over seeds); the lowest force is "
@@ -107,11 +107,11 @@ def choose(points: np.ndarray, upper: np.ndarray, mask: np.ndarray, names: list[
     fm = front_mask(P[sub])
     if max_force is not None and max_tracking is None:
         i = int(sub[fm][np.argmin(P[sub[fm], 0])])
-        return Choice(i, f"best Exp1 tracking ({P[i, 0] * 1e3:.3f} mm) among the candidates whose peak plate force "
+        return Choice(i, f"best tracking ({P[i, 0] * 1e3:.3f} mm) among the candidates whose peak plate force "
                          f"stays <= {max_force:g} N ({U[i, 1]:.1f} N at the top of its interval)")
     if max_tracking is not None and max_force is None:
         i = int(sub[fm][np.argmin(P[sub[fm], 1])])
-        return Choice(i, f"lowest peak plate force ({P[i, 1]:.1f} N) among the candidates whose Exp1 RMS error "
+        return Choice(i, f"lowest peak plate force ({P[i, 1]:.1f} N) among the candidates whose tracking RMS error "
                          f"stays <= {max_tracking * 1e3:g} mm ({U[i, 0] * 1e3:.3f} mm at the top of its interval)")
     i = int(sub[knee_index(P[sub], fm)])
     what = "the candidates meeting both requirements" if max_force is not None else "all candidates"

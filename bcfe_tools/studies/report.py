@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from bcfe_tools.studies.objectives import OBJECTIVES
 
-HEADER = ["candidate", "family", "Exp1 RMS [mm]", "peak plate [N]", "push 10 mm [N]", "free RMS [mm]",
+HEADER = ["candidate", "family", "tracking RMS [mm]", "peak plate [N]", "push 10 mm [N]", "free RMS [mm]",
           "front", "dominated by, gives away", "marks"]
 
 
 def _stat(r, key: str) -> str:
-    _, _, scale, unit = OBJECTIVES[key]
+    _, scale, unit = OBJECTIVES[key]
     m, lo, hi = r[key] * scale, r[f"{key}_lo"] * scale, r[f"{key}_hi"] * scale
     digits = 3 if unit == "mm" else 1
     s = f"{m:.{digits}f}"
