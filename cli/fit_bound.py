@@ -10,6 +10,7 @@ import typer
 from rich.table import Table
 
 from bcfe_cli._common import console
+from bcfe_tools.bounds.noise import NOISE_WINDOW_S
 from bcfe_tools.friction import MODELS
 
 
@@ -43,6 +44,9 @@ def fit_bound(
     plots: Annotated[bool, typer.Option(help="Write one bound_<joint>.png per joint.")] = True,
     holdout: Annotated[Path | None, typer.Option(help="Another identify folder (e.g. a sweep with another seed): "
                                                  "report the new config's coverage on its samples.")] = None,
+    noise_window: Annotated[float, typer.Option(help="Bound the residual's local mean over this centred window [s]: "
+                                                "the torque reading's white noise is not friction the compensation "
+                                                "supplies (0: bound the raw samples).")] = NOISE_WINDOW_S,
 ) -> None:
     """Fit compensation bounds and write bcfe.toml for the controller."""
     from rich.markup import escape
@@ -51,7 +55,7 @@ def fit_bound(
 
     res = fit_bounds(folder, model=model, coverage=coverage, margin=margin, confidence=confidence, bins=bins, slack=slack,
                      constant=constant, weights=None if weights is None else parse_weights(weights), gains=gains,
-                     out=out, plots=plots, holdout=holdout, overwrite=overwrite)
+                     out=out, plots=plots, holdout=holdout, overwrite=overwrite, noise_window=noise_window)
     if constant is None:
         table = Table(title=f"bcfe fit-bound: achieved coverage per |q̇| bin ({model} model, requested "
                       f"{coverage:.1%} at {confidence:.0%} confidence, margin {margin:g})")

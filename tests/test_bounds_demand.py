@@ -94,7 +94,7 @@ def test_a_model_column_less_the_removed_offset_is_the_asymmetric_convention():
     p = PARAMS["asymmetric"]
     dq = np.linspace(-1.0, 1.0, 501)
     raw = p.steady_state(dq) + 0.3
-    jd = joint_demand(_res(dq, raw - 2.0, p.steady_state(dq) - 2.0), p, "x", removed_offset=2.0)
+    jd = joint_demand(_res(dq, raw - 2.0, p.steady_state(dq) - 2.0), p, "x", removed_offset=2.0, noise_window=0.0)
     assert jd.offset == pytest.approx(-2.0)
     with pytest.raises(RunError, match="different identifications"):  # an offset identify did not remove
         joint_demand(_res(dq, raw - 2.0, p.steady_state(dq) - 2.0), p, "x", removed_offset=1.0)

@@ -26,6 +26,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from bcfe_tools.bounds.noise import NOISE_WINDOW_S, local_mean, white_rms
 from bcfe_tools.control.feedforward import DEFAULT_SIGN_WIDTH
 
 
@@ -123,7 +124,10 @@ class JointDemand(NamedTuple):
         settling_dq, settling_demand: the left-out settling samples' |q̇| [rad/s] and d [N m];
         offset: the constant by which the residual table's model column differs from the
             identified model (0 for static and LuGre; the torque offset identify removed, for
-            the asymmetric model fitted to the raw friction) [N m].
+            the asymmetric model fitted to the raw friction) [N m];
+        noise_rms: σ of the raw steady residual's white part (the torque reading's noise,
+            :func:`~bcfe_tools.bounds.noise.white_rms`) [N m]; ``steady.r`` and ``demand``
+            are local means over the noise window, with that noise averaged down.
     """
 
     steady: object
@@ -131,10 +135,11 @@ class JointDemand(NamedTuple):
     settling_dq: np.ndarray
     settling_demand: np.ndarray
     offset: float
+    noise_rms: float = math.nan
 
 
 def joint_demand(res, params, source: str, removed_offset: float = 0.0,
-                 width: float = DEFAULT_SIGN_WIDTH) -> JointDemand:
+                 width: float = DEFAULT_SIGN_WIDTH, noise_window: float = NOISE_WINDOW_S) -> JointDemand:
     """Split ``res`` (a :class:`~bcfe_tools.bounds.residuals.JointResiduals`) into steady and
     settling samples and compute the demand against ``params``' tick feed-forward.
 
@@ -149,6 +154,10 @@ def joint_demand(res, params, source: str, removed_offset: float = 0.0,
     differentiated from the lagging, filtered velocity estimate, so they carry the
     acceleration-estimation error (tens of N m on the base joints), not friction the
     controller will face; they are reported (:func:`parts`), not bounded.
+
+    The steady residual and demand are their local means over ``noise_window`` [s]
+    (:func:`~bcfe_tools.bounds.noise.local_mean`: the torque reading's white noise is not
+    friction, :mod:`.noise`); ``noise_rms`` is that noise's σ on the raw steady residual.
     """
     from bcfe_tools.errors import RunError
 
@@ -162,7 +171,11 @@ def joint_demand(res, params, source: str, removed_offset: float = 0.0,
                        "from different identifications (rerun `bcfe identify`, or keep the folder's files together)")
     d_all = res.friction - offset - tick_feedforward(params, res.dq, width)
     settling = np.zeros(len(res.dq), bool) if res.settling is None else res.settling
-    return JointDemand(res.steady(), d_all[~settling], np.abs(res.dq[settling]), d_all[settling], offset)
+    s = res.steady()
+    noise = white_rms(s.r, s.t, s.plateau)
+    steady = s._replace(r=local_mean(s.r, s.t, s.plateau, noise_window))
+    demand = local_mean(d_all[~settling], s.t, s.plateau, noise_window)
+    return JointDemand(steady, demand, np.abs(res.dq[settling]), d_all[settling], offset, noise)
 
 
 class DemandParts(NamedTuple):
@@ -172,15 +185,19 @@ class DemandParts(NamedTuple):
         misfit_rms: RMS over plateaus of the plateau-mean residual (the model missing the
             true curve at that speed: Stribeck dip, load-dependent Coulomb averaged over the
             plateau, temperature at the sweep);
-        within_rms: RMS of the residual about its plateau's mean (reducer ripple, noise,
-            load and temperature changing along the plateau);
+        within_rms: RMS of the residual's local mean about its plateau's mean (reducer
+            ripple, load and temperature changing along the plateau);
+        noise_rms: σ of the raw residual's white part, the torque reading's noise
+            (averaged down by the noise window, not bounded);
         deficit_max: the largest sign-smoothing deficit over the steady samples (exact);
-        steady_q99, settling_q99: 99 % quantiles of |d| on the steady and on the settling
-            samples (the settling transient, left out of the bound).
+        steady_q99, settling_q99: 99 % quantiles of |d| on the steady samples (local means:
+            what is bounded) and on the settling samples (raw: the settling transient, left
+            out of the bound).
     """
 
     misfit_rms: float
     within_rms: float
+    noise_rms: float
     deficit_max: float
     steady_q99: float
     settling_q99: float
@@ -197,5 +214,6 @@ def parts(jd: JointDemand, params, width: float = DEFAULT_SIGN_WIDTH) -> DemandP
 
     return DemandParts(float(np.sqrt(np.mean(means ** 2))) if len(ids) else math.nan,
                        float(np.sqrt(np.mean((s.r - means[inv]) ** 2))) if len(s.r) else math.nan,
+                       jd.noise_rms,
                        float(np.max(sign_deficit(params, s.dq, width))) if len(s.dq) else math.nan,
                        q99(jd.demand), q99(jd.settling_demand))

@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 
 from bcfe_tools.bounds.demand import compensation_demand
+from bcfe_tools.bounds.noise import NOISE_WINDOW_S, local_mean
 from bcfe_tools.bounds.residuals import read_residuals
 from bcfe_tools.config import ControllerConfig
 from bcfe_tools.errors import RunError
@@ -37,8 +38,11 @@ class HeldOut(NamedTuple):
 
 
 def held_out_coverage(cfg: ControllerConfig, folder: str | os.PathLike,
-                      bins: dict[str, list[tuple[float, float]]] | None = None) -> dict[str, HeldOut]:
-    """Coverage of ``cfg.bound`` on the samples of ``folder``'s residuals.parquet, per joint.
+                      bins: dict[str, list[tuple[float, float]]] | None = None,
+                      noise_window: float = NOISE_WINDOW_S) -> dict[str, HeldOut]:
+    """Coverage of ``cfg.bound`` on the steady samples of ``folder``'s residuals.parquet, per
+    joint: of the demand's local mean over ``noise_window`` [s], as fit-bound bounds it
+    (:func:`~bcfe_tools.bounds.demand.joint_demand`).
 
     ``bins``: per joint the (lo, hi) |q̇| bins of the fit, for the worst-bin figure.
     """
@@ -51,7 +55,7 @@ def held_out_coverage(cfg: ControllerConfig, folder: str | os.PathLike,
         if j not in cfg.bound:
             raise RunError(f"{folder}/residuals.parquet: joint '{j}' is not in the config's robot")
         jr = jr.steady()
-        r = compensation_demand(jr.friction, jr.dq, cfg.friction[j])
+        r = local_mean(compensation_demand(jr.friction, jr.dq, cfg.friction[j]), jr.t, jr.plateau, noise_window)
         a, x = np.abs(jr.dq), np.abs(r)
         inside = x <= cfg.bound[j].evaluate(a)
         worst, edges = np.nan, None

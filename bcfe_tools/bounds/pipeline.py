@@ -25,6 +25,7 @@ from bcfe_tools.bounds.fit import (
 )
 from bcfe_tools.bounds.demand import DemandParts, controller_bound, joint_demand, parts
 from bcfe_tools.bounds.holdout import HeldOut, held_out_coverage
+from bcfe_tools.bounds.noise import NOISE_WINDOW_S
 from bcfe_tools.bounds.report import BinCoverage, bin_coverage, plot_joint
 from bcfe_tools.bounds.residuals import read_identification, read_residuals
 from bcfe_tools.config import BoundTable, ControllerConfig
@@ -80,10 +81,11 @@ def parse_weights(text: str) -> tuple[float, ...]:
 MAX_BINS = 100  # log-spaced |q̇| bins over ~3 decades; more only costs time (10^6: > 10 min)
 MAX_MARGIN = 100.0
 MAX_CONSTANT = 1e4  # [N m], far above any joint's torque limit
+MAX_NOISE_WINDOW_S = 1.0  # [s]: longer would average the plateau's own friction changes away
 
 
 def check_options(coverage: float, margin: float, confidence: float, bins: int, slack: float,
-                  constant: float | None, weights: tuple[float, ...]) -> None:
+                  constant: float | None, weights: tuple[float, ...], noise_window: float = NOISE_WINDOW_S) -> None:
     """RunError naming the option (``--bins`` …) when a fit-bound option is out of its range."""
     def need(ok: bool, option: str, value, expected: str) -> None:
         if not ok:
@@ -94,6 +96,8 @@ def check_options(coverage: float, margin: float, confidence: float, bins: int, 
     need(0 < margin <= MAX_MARGIN, "--margin", margin, f"a finite safety factor in (0, {MAX_MARGIN:g}], normally ≥ 1")
     need(isinstance(bins, int | np.integer) and 1 <= bins <= MAX_BINS, "--bins", bins, f"an integer in [1, {MAX_BINS}]")
     need(0 < slack <= 1, "--slack", slack, "a number in (0, 1]")
+    need(0 <= noise_window <= MAX_NOISE_WINDOW_S, "--noise-window", noise_window,
+         f"a window in [0, {MAX_NOISE_WINDOW_S:g}] s (0: bound the raw samples)")
     if constant is not None:
         need(0 <= constant <= MAX_CONSTANT, "--constant", constant, f"a finite α in [0, {MAX_CONSTANT:g}] N m")
     if weights is not None and constant is None:
@@ -149,7 +153,8 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
                constant: float | None = None,
                weights: tuple[float, ...] | None = None, gains: str | os.PathLike | None = None,
                out: str | os.PathLike | None = None, plots: bool = True,
-               holdout: str | os.PathLike | None = None, overwrite: bool = False) -> FitBoundResult:
+               holdout: str | os.PathLike | None = None, overwrite: bool = False,
+               noise_window: float = NOISE_WINDOW_S) -> FitBoundResult:
     """Fit the bounds of an identification run and write ``bcfe.toml`` (+ plots, ``bounds.json``).
 
     Args:
@@ -163,8 +168,10 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         holdout: another identify folder; the coverage of the new config on its samples is
             reported (:mod:`.holdout`).
         overwrite: replace ``out`` when it holds a previous fit-bound output (else RunError).
+        noise_window: the bounded demand is its local mean over this window [s]
+            (:mod:`.noise`: the torque reading's white noise is not friction); 0: raw samples.
     """
-    check_options(coverage, margin, confidence, bins, slack, constant, weights)
+    check_options(coverage, margin, confidence, bins, slack, constant, weights, noise_window)
     folder = latest_stage("identify", required_file="residuals.parquet") if folder is None else Path(folder)
     if not folder.is_dir():
         raise RunError(f"{folder}: identification folder not found (expected the output folder of `bcfe identify`)")
@@ -204,7 +211,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
                 raise RunError(f"{folder}/identification.json: joints.{j}.{model}.{par.name} = {x:g} N m exceeds the "
                                f"joint's torque limit {base.torque_limit[i]:g} N m; not a physical friction")
         friction[j] = p
-        jd = joint_demand(res, p, f"{folder}/residuals.parquet", ident.offset.get(j, 0.0))
+        jd = joint_demand(res, p, f"{folder}/residuals.parquet", ident.offset.get(j, 0.0), noise_window=noise_window)
         demands[j] = jd
         a, x = np.abs(jd.steady.dq), np.abs(jd.demand)
         if const is not None:
@@ -230,7 +237,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
     else:
         uncert = [j for j, jb in joints.items() if not jb.fit.certified]
         prov.update(kind="velocity", coverage=coverage, margin=margin, confidence=confidence, bins=bins, slack=slack,
-                    method=METHOD, uncertified_joints=",".join(uncert))
+                    noise_window_s=noise_window, method=METHOD, uncertified_joints=",".join(uncert))
     prov["kept_from_gains_file"] = ",".join(kept)  # joints not identified: feed-forward (and fit bound) from the gains file
     if temperature or t_notes:
         prov["temperature_joints"] = ",".join(temperature)
@@ -241,7 +248,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
     held = None
     if holdout is not None:
         bins_of = {j: [(b.lo, b.hi) for b in jb.bins] for j, jb in joints.items() if jb.bins}
-        held = held_out_coverage(cfg, holdout, bins_of)
+        held = held_out_coverage(cfg, holdout, bins_of, noise_window)
         prov["holdout"] = str(Path(holdout).resolve())
         cfg = cfg.replace(provenance=prov)
     files = ["bcfe.toml", "bounds.json"]
