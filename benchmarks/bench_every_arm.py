@@ -6,8 +6,11 @@ truth, scaled from the model's effort limits and gear ratios); `identify` sweeps
 of that plant and fits; this script then compares the identified LuGre parameters with the
 profile (the targets of docs/identify.md and tests/test_identify_accuracy.py: Fc, Fs, σ2
 within 5 %, vs within 20 %, σ0 within 30 %). An arm that init-robot or identify refuses is
-listed with its one-line reason. Prints a markdown table (docs/robots.md) and, with
---details, every joint's errors.
+listed with its one-line reason. A parameter identification.json flags as not identified,
+or as biased by the sweep pose (``pose_bias``: the load and the one sweep position, with its
+estimated bias), is listed as flagged, not as a miss — the pose-biased one only while its
+error stays within the larger of the target and the flag's stated bias. Prints a markdown
+table (docs/robots.md) and, with --details, every joint's errors.
 
     python -W ignore benchmarks/bench_every_arm.py [--arms ur5,panda] [--workers 2] [--out /tmp/every-arm] [--details] [--reuse]
 
@@ -83,30 +86,40 @@ def run_arm(name: str, root: Path, out: Path, workers: int, reuse: bool = False)
             return {"name": name, "refused": f"identify: {_last_line(p.stderr)}", "wall_s": wall}
         doc = json.loads(p.stdout)
     truth = load_profile(str(gen / "plant.toml"))
-    errors, flagged = {}, {}
+    errors, flagged, biased = {}, {}, {}
     for joint, res in doc["joints"].items():
         got, true = res.get("lugre") or res.get("lugre_steady") or {}, truth.joints[joint]
         flagged[joint] = [k for k in TOL if f"lugre.{k}" in (res.get("not_identified") or []) or got.get(k) is None]
+        pb = res.get("pose_bias") or {}
+        biased[joint] = {k: float(pb["bound"]) for k in pb.get("parameters", []) if pb.get("flagged")}
         errors[joint] = {k: ((got[k] - getattr(true, k)) / getattr(true, k)) if got.get(k) is not None else None
                          for k in TOL}
     return {"name": name, "joints": len(errors), "wall_s": wall, "errors": errors, "flagged": flagged,
-            "method": doc.get("method"), "refused": None}
+            "biased": biased, "method": doc.get("method"), "refused": None}
 
 
 def _verdict(res: dict) -> tuple[str, list[str]]:
     """"all targets met", or the misses; a parameter identification.json flags as not
-    identified is reported as flagged, not as a miss (its value is not claimed)."""
-    misses, flags = [], []
+    identified is reported as flagged, not as a miss (its value is not claimed); one it flags
+    as pose-biased (``pose_bias``) likewise while its error is within the larger of the target
+    and the flag's stated bias (beyond that the flag does not explain it: a miss)."""
+    misses, flags, biased = [], [], []
     for joint, errs in res["errors"].items():
         for k, tol in TOL.items():
             e = errs[k]
+            bound = res.get("biased", {}).get(joint, {}).get(k)
             if k in res["flagged"][joint]:
                 flags.append(f"{joint} {k}")
+            elif abs(e) > tol and bound is not None and abs(e) <= bound:
+                biased.append(f"{joint} {k} {100 * e:+.1f} % (flag ≤ {100 * bound:.1f} %)")
             elif abs(e) > tol:
-                misses.append(f"{joint} {k} {100 * e:+.1f} %")
+                misses.append(f"{joint} {k} {100 * e:+.1f} %" + ("" if bound is None else
+                                                                 f" (beyond its pose-bias flag {100 * bound:.1f} %)"))
     text = "all targets met" if not misses else f"{len(misses)} miss(es): " + "; ".join(misses)
+    if biased:
+        text += f"{'' if misses else ' where not pose-biased'}; flagged pose-biased: " + "; ".join(biased)
     if flags:
-        text += f"{'' if misses else ' where identified'}; flagged not identified: " + ", ".join(flags)
+        text += f"{'' if misses or biased else ' where identified'}; flagged not identified: " + ", ".join(flags)
     return text, misses
 
 
@@ -150,7 +163,9 @@ def main() -> None:
         for res in results:
             for joint, errs in (res.get("errors") or {}).items():
                 cells = " ".join(f"{k} {'n/a' if e is None else f'{100 * e:+.1f}'}" for k, e in errs.items())
-                print(f"{res['name']} {joint}: {cells}")
+                bound = next(iter(res.get("biased", {}).get(joint, {}).values()), None)
+                flag = "" if bound is None else f" (pose-bias flag on Fc, Fs: ≤ {100 * bound:.1f} %)"
+                print(f"{res['name']} {joint}: {cells}{flag}")
 
 
 if __name__ == "__main__":

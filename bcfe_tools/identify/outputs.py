@@ -87,6 +87,7 @@ def identification_dict(ident: Identification, seed: int | None, source: str, ex
                            "accepted": c.accepted, "reason": c.reason} for c in ji.scan.candidates]
                          if ji.scan is not None else []),
             "temperature": ji.temperature.as_dict() if ji.temperature is not None else None,
+            "pose_bias": ji.pose_bias.as_dict() if ji.pose_bias is not None else None,
             "velocity_noise": ji.scan.noise if ji.scan is not None else None,
             "plateau_coverage": ji.scan.coverage if ji.scan is not None else None,
         }

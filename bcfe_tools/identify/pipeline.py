@@ -6,7 +6,7 @@
 from __future__ import annotations
 
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -230,35 +230,101 @@ def plausible_friction(r: JointIdentification, robot, source: str | None = None)
 
 
 #: Load-dependent Coulomb friction of a harmonic drive, as a share of the transmitted load torque
-#: (a typical value; the static model has no such term): the scale of the bias :func:`_load_warning` flags.
+#: (a typical value, the one `bcfe init-robot`'s generic profile also uses; the models have no such
+#: term): the scale of the load part of :func:`pose_bias`.
 TYPICAL_LOAD_COEFF = 0.02
-#: Flag a joint whose load would bias its Coulomb level by more than this share (the Fc target).
+#: Position ripple of a harmonic drive's Coulomb level, first + second harmonic amplitude per
+#: output revolution (typical: 3 % + 1.5 %, as in the generic profile): a joint swept about one
+#: position measures the level *there*, off its mean over a revolution by up to this share.
+TYPICAL_RIPPLE = 0.045
+#: Plateaus whose positions spread less than this [rad] ran about one position: the default
+#: sweep's centres are 2π/3 apart (:class:`.design.SweepDesign` ``centres``), which averages the
+#: ripple's first two harmonics; one centre does not.
+ONE_POSITION_SPREAD = 2 * np.pi / 3
+#: Flag a joint whose Coulomb level may be biased by more than this share (the Fc target).
 LOAD_BIAS_SHARE = 0.05
 
 
-def _load_warning(ji: JointIdentification, log: Log) -> JointIdentification:
-    """Flag a joint swept under a large link-side load: τ_L = τ − friction = the rigid-body
-    model's torque (gravity and inertia) over its moving samples (|q̇| ≥ 0.01 rad/s). Harmonic
-    drives add a Coulomb term of about :data:`TYPICAL_LOAD_COEFF` × |τ_L|, which the static and
-    LuGre models take as Coulomb friction: where that would be more than
-    :data:`LOAD_BIAS_SHARE` of the fitted Fc, the joint's warnings say so."""
-    import dataclasses
+@dataclass(frozen=True)
+class PoseBias:
+    """How far the pose a joint was swept in may bias its Coulomb level Fc (and Fs).
 
+    Attributes:
+        load: mean link-side load |τ_L| = |τ − friction| over the plateaus [N m] (the rigid-body
+            model's gravity and inertia torque); load_min, load_max: of the plateau means [N m].
+        fc: the LuGre (steady-state) Coulomb level it is compared with [N m].
+        load_bias: :data:`TYPICAL_LOAD_COEFF` × load / fc [-]: what a typical load-dependent
+            Coulomb term adds to the fitted Fc.
+        one_position: the plateaus spread less than :data:`ONE_POSITION_SPREAD` (spread [rad]),
+            so the reducer's position ripple is not averaged.
+        bound: load_bias + (:data:`TYPICAL_RIPPLE` if one_position) [-]: the bias "up to".
+        flagged: bound > :data:`LOAD_BIAS_SHARE`.
+    """
+
+    load: float
+    load_min: float
+    load_max: float
+    fc: float
+    load_bias: float
+    one_position: bool
+    spread: float
+    bound: float
+    flagged: bool
+
+    def as_dict(self) -> dict:
+        from dataclasses import asdict
+
+        return {**asdict(self), "parameters": ["Fc", "Fs"] if self.flagged else [],
+                "assumed": {"load_coeff": TYPICAL_LOAD_COEFF, "ripple": TYPICAL_RIPPLE}}
+
+
+def pose_bias(ji: JointIdentification, log: Log) -> PoseBias | None:
+    """The pose bias of a plateau-method joint (:class:`PoseBias`), from the data alone:
+    τ_L = τ − friction (= the rigid-body model's torque) on the plateaus' steady parts and
+    the plateaus' mean positions. None without plateaus, a positive Fc or the torque column.
+
+    Neither part is removable from these data: Fc' = Fc (1 + r(q)) + k |τ_L(q)| with one
+    sweep pose makes |τ_L| ≈ |g_k(q_k)| = a |sin(q_k + ψ)| a first harmonic of q_k, the same
+    column as the ripple's first harmonic, so k and the ripple are not separable; the flag
+    says how large a typical reducer's would be."""
     s = ji.samples
     tau = log.joints[ji.joint].tau
-    moving = np.abs(s.dq) >= 0.01
-    fc = float(ji.static.params.get("Fc", 0.0))
-    if not moving.any() or not fc > 0.0 or tau.shape != s.friction.shape:
+    fit = ji.fits.get("lugre") or ji.static
+    fc = float(fit.params.get("Fc", 0.0))
+    if not ji.plateaus or not fc > 0.0 or tau.shape != s.friction.shape:
+        return None
+    loads = np.array([np.mean(np.abs(tau[p.steady:p.stop] - s.friction[p.steady:p.stop])) for p in ji.plateaus])
+    where = np.array([np.mean(s.q[p.steady:p.stop]) for p in ji.plateaus])
+    spread = float(where.max() - where.min())
+    one = spread < ONE_POSITION_SPREAD
+    load = float(np.mean(loads))
+    lb = TYPICAL_LOAD_COEFF * load / fc
+    bound = lb + (TYPICAL_RIPPLE if one else 0.0)
+    return PoseBias(load=load, load_min=float(loads.min()), load_max=float(loads.max()), fc=fc, load_bias=lb,
+                    one_position=bool(one), spread=spread, bound=bound, flagged=bool(bound > LOAD_BIAS_SHARE))
+
+
+def _load_warning(ji: JointIdentification, log: Log) -> JointIdentification:
+    """Attach :func:`pose_bias` to the joint; a flagged one gets a warning that says at
+    which load and about how many positions its Fc and Fs were measured, and by up to how
+    much a typical reducer's load-dependent Coulomb term and position ripple bias them."""
+    b = pose_bias(ji, log)
+    if b is None:
         return ji
-    load = float(np.mean(np.abs(tau[moving] - s.friction[moving])))
-    bias = TYPICAL_LOAD_COEFF * load / fc
-    if bias <= LOAD_BIAS_SHARE:
+    ji = replace(ji, pose_bias=b)
+    if not b.flagged:
         return ji
-    return dataclasses.replace(ji, warnings=ji.warnings + (
-        f"swept under a mean link-side load of {load:.3g} N m ({load / fc:.1f}× its Coulomb level {fc:.3g} N m): a "
-        f"load-dependent Coulomb term of {100 * TYPICAL_LOAD_COEFF:g} % of the load, typical of harmonic drives, would "
-        f"raise the fitted Fc by ~{100 * bias:.0f} %, which the models take as Coulomb friction; sweep from a pose "
-        "with less gravity load (--pose), or fit the term along a trajectory (--method trajectory --load-coulomb)",))
+    parts = [f"a load-dependent Coulomb term of {100 * TYPICAL_LOAD_COEFF:g} % of the load would add "
+             f"~{100 * b.load_bias:.1f} %"]
+    if b.one_position:
+        parts.append(f"the plateaus ran about one position (spread {b.spread:.2f} rad), so a reducer ripple of "
+                     f"~{100 * TYPICAL_RIPPLE:g} % is not averaged")
+    return replace(ji, warnings=ji.warnings + (
+        f"Fc and Fs measured under a mean link-side load of {b.load:.3g} N m ({b.load_min:.3g}–{b.load_max:.3g} N m "
+        f"over the plateaus; Fc {b.fc:.3g} N m): biased by up to ~{100 * b.bound:.1f} % at typical harmonic-drive "
+        f"values ({'; '.join(parts)}), which the models take as Coulomb friction; sweep from a pose with less "
+        "gravity load (--pose) or about several --centres, or fit the load term along a trajectory "
+        "(--method trajectory --load-coulomb)",))
 
 
 def _share_warning(ji: JointIdentification, log: Log) -> JointIdentification:

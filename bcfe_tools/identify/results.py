@@ -24,7 +24,8 @@ class JointIdentification:
         presliding_segments: the segments used for σ0, σ1; scan: every candidate plateau with
         its verdict; offset: the torque offset b [N m] removed before the other fits (0 with
         one direction); parameters: model → parameter → :class:`ParameterReport`;
-        warnings: for the user.
+        warnings: for the user; pose_bias: how far the sweep pose (load, one position) may
+        bias Fc and Fs (:class:`.pipeline.PoseBias`, plateau method; None otherwise).
     """
 
     joint: str
@@ -40,6 +41,7 @@ class JointIdentification:
     warnings: tuple[str, ...] = ()
     method: str = "plateaus"
     temperature: object | None = None  # :class:`.temperature.TemperatureFit` where temp_ spans a range
+    pose_bias: object | None = None  # :class:`.pipeline.PoseBias` (plateau method)
 
     @property
     def static(self) -> FitResult:
