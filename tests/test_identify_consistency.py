@@ -55,7 +55,8 @@ def test_a_joint_swept_under_gravity_load_is_flagged():
     import synthlogs as S
 
     from bcfe_tools.identify.log import read_log
-    from bcfe_tools.identify.pipeline import LOAD_BIAS_SHARE, identify_log
+    from bcfe_tools.identify.pipeline import identify_log
+    from bcfe_tools.identify.pose_bias import LOAD_BIAS_SHARE
     from bcfe_tools.robot import load_robot
 
     rob = load_robot(S.TWO_LINK)

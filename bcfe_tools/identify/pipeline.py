@@ -6,7 +6,7 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
@@ -17,6 +17,7 @@ from bcfe_tools.identify.fit_steady import (both_directions, fit_lugre_steady, f
 from bcfe_tools.identify.identifiability import (ParameterReport, assess_lugre, assess_model, assess_static,
                                                  one_direction_flags, stribeck_resolved)
 from bcfe_tools.identify.log import Log
+from bcfe_tools.identify.pose_bias import TYPICAL_LOAD_COEFF, TYPICAL_RIPPLE, pose_bias
 from bcfe_tools.identify.results import Identification, JointIdentification
 from bcfe_tools.identify.samples import FrictionSamples, friction_samples, plateau_point
 from bcfe_tools.identify.segments import PlateauScan, find_presliding, scan_plateaus, steady_share
@@ -227,81 +228,6 @@ def plausible_friction(r: JointIdentification, robot, source: str | None = None)
              f"limit {effort:g} N m: implausibly small for a geared joint (a torque column of zeros, or in kN m?)")
         return replace(r, warnings=(*r.warnings, w))
     return r
-
-
-#: Load-dependent Coulomb friction of a harmonic drive, as a share of the transmitted load torque
-#: (a typical value, the one `bcfe init-robot`'s generic profile also uses; the models have no such
-#: term): the scale of the load part of :func:`pose_bias`.
-TYPICAL_LOAD_COEFF = 0.02
-#: Position ripple of a harmonic drive's Coulomb level, first + second harmonic amplitude per
-#: output revolution (typical: 3 % + 1.5 %, as in the generic profile): a joint swept about one
-#: position measures the level *there*, off its mean over a revolution by up to this share.
-TYPICAL_RIPPLE = 0.045
-#: Plateaus whose positions spread less than this [rad] ran about one position: the default
-#: sweep's centres are 2π/3 apart (:class:`.design.SweepDesign` ``centres``), which averages the
-#: ripple's first two harmonics; one centre does not.
-ONE_POSITION_SPREAD = 2 * np.pi / 3
-#: Flag a joint whose Coulomb level may be biased by more than this share (the Fc target).
-LOAD_BIAS_SHARE = 0.05
-
-
-@dataclass(frozen=True)
-class PoseBias:
-    """How far the pose a joint was swept in may bias its Coulomb level Fc (and Fs).
-
-    Attributes:
-        load: mean link-side load |τ_L| = |τ − friction| over the plateaus [N m] (the rigid-body
-            model's gravity and inertia torque); load_min, load_max: of the plateau means [N m].
-        fc: the LuGre (steady-state) Coulomb level it is compared with [N m].
-        load_bias: :data:`TYPICAL_LOAD_COEFF` × load / fc [-]: what a typical load-dependent
-            Coulomb term adds to the fitted Fc.
-        one_position: the plateaus spread less than :data:`ONE_POSITION_SPREAD` (spread [rad]),
-            so the reducer's position ripple is not averaged.
-        bound: load_bias + (:data:`TYPICAL_RIPPLE` if one_position) [-]: the bias "up to".
-        flagged: bound > :data:`LOAD_BIAS_SHARE`.
-    """
-
-    load: float
-    load_min: float
-    load_max: float
-    fc: float
-    load_bias: float
-    one_position: bool
-    spread: float
-    bound: float
-    flagged: bool
-
-    def as_dict(self) -> dict:
-        from dataclasses import asdict
-
-        return {**asdict(self), "parameters": ["Fc", "Fs"] if self.flagged else [],
-                "assumed": {"load_coeff": TYPICAL_LOAD_COEFF, "ripple": TYPICAL_RIPPLE}}
-
-
-def pose_bias(ji: JointIdentification, log: Log) -> PoseBias | None:
-    """The pose bias of a plateau-method joint (:class:`PoseBias`), from the data alone:
-    τ_L = τ − friction (= the rigid-body model's torque) on the plateaus' steady parts and
-    the plateaus' mean positions. None without plateaus, a positive Fc or the torque column.
-
-    Neither part is removable from these data: Fc' = Fc (1 + r(q)) + k |τ_L(q)| with one
-    sweep pose makes |τ_L| ≈ |g_k(q_k)| = a |sin(q_k + ψ)| a first harmonic of q_k, the same
-    column as the ripple's first harmonic, so k and the ripple are not separable; the flag
-    says how large a typical reducer's would be."""
-    s = ji.samples
-    tau = log.joints[ji.joint].tau
-    fit = ji.fits.get("lugre") or ji.static
-    fc = float(fit.params.get("Fc", 0.0))
-    if not ji.plateaus or not fc > 0.0 or tau.shape != s.friction.shape:
-        return None
-    loads = np.array([np.mean(np.abs(tau[p.steady:p.stop] - s.friction[p.steady:p.stop])) for p in ji.plateaus])
-    where = np.array([np.mean(s.q[p.steady:p.stop]) for p in ji.plateaus])
-    spread = float(where.max() - where.min())
-    one = spread < ONE_POSITION_SPREAD
-    load = float(np.mean(loads))
-    lb = TYPICAL_LOAD_COEFF * load / fc
-    bound = lb + (TYPICAL_RIPPLE if one else 0.0)
-    return PoseBias(load=load, load_min=float(loads.min()), load_max=float(loads.max()), fc=fc, load_bias=lb,
-                    one_position=bool(one), spread=spread, bound=bound, flagged=bool(bound > LOAD_BIAS_SHARE))
 
 
 def _load_warning(ji: JointIdentification, log: Log) -> JointIdentification:

@@ -25,7 +25,7 @@ class JointIdentification:
         its verdict; offset: the torque offset b [N m] removed before the other fits (0 with
         one direction); parameters: model → parameter → :class:`ParameterReport`;
         warnings: for the user; pose_bias: how far the sweep pose (load, one position) may
-        bias Fc and Fs (:class:`.pipeline.PoseBias`, plateau method; None otherwise).
+        bias Fc and Fs (:class:`.pose_bias.PoseBias`, plateau method; None otherwise).
     """
 
     joint: str
@@ -41,7 +41,7 @@ class JointIdentification:
     warnings: tuple[str, ...] = ()
     method: str = "plateaus"
     temperature: object | None = None  # :class:`.temperature.TemperatureFit` where temp_ spans a range
-    pose_bias: object | None = None  # :class:`.pipeline.PoseBias` (plateau method)
+    pose_bias: object | None = None  # :class:`.pose_bias.PoseBias` (plateau method)
 
     @property
     def static(self) -> FitResult:
