@@ -249,8 +249,7 @@ def _load_warning(ji: JointIdentification, log: Log) -> JointIdentification:
         f"Fc and Fs measured under a mean link-side load of {b.load:.3g} N m ({b.load_min:.3g}–{b.load_max:.3g} N m "
         f"over the plateaus; Fc {b.fc:.3g} N m): biased by up to ~{100 * b.bound:.1f} % at typical harmonic-drive "
         f"values ({'; '.join(parts)}), which the models take as Coulomb friction; sweep from a pose with less "
-        "gravity load (--pose) or about several --centres, or fit the load term along a trajectory "
-        "(--method trajectory --load-coulomb)",))
+        "gravity load (--pose), or fit the load term along a trajectory (--method trajectory --load-coulomb)",))
 
 
 def _share_warning(ji: JointIdentification, log: Log) -> JointIdentification:
