@@ -17,6 +17,7 @@ from bcfe_tools.identify.fit_steady import (both_directions, fit_lugre_steady, f
 from bcfe_tools.identify.identifiability import (ParameterReport, assess_lugre, assess_model, assess_static,
                                                  one_direction_flags, stribeck_resolved)
 from bcfe_tools.identify.log import Log
+from bcfe_tools.identify.pose_bias import TYPICAL_LOAD_COEFF, TYPICAL_RIPPLE, pose_bias
 from bcfe_tools.identify.results import Identification, JointIdentification
 from bcfe_tools.identify.samples import FrictionSamples, friction_samples, plateau_point
 from bcfe_tools.identify.segments import PlateauScan, find_presliding, scan_plateaus, steady_share
@@ -229,36 +230,26 @@ def plausible_friction(r: JointIdentification, robot, source: str | None = None)
     return r
 
 
-#: Load-dependent Coulomb friction of a harmonic drive, as a share of the transmitted load torque
-#: (a typical value; the static model has no such term): the scale of the bias :func:`_load_warning` flags.
-TYPICAL_LOAD_COEFF = 0.02
-#: Flag a joint whose load would bias its Coulomb level by more than this share (the Fc target).
-LOAD_BIAS_SHARE = 0.05
-
-
 def _load_warning(ji: JointIdentification, log: Log) -> JointIdentification:
-    """Flag a joint swept under a large link-side load: τ_L = τ − friction = the rigid-body
-    model's torque (gravity and inertia) over its moving samples (|q̇| ≥ 0.01 rad/s). Harmonic
-    drives add a Coulomb term of about :data:`TYPICAL_LOAD_COEFF` × |τ_L|, which the static and
-    LuGre models take as Coulomb friction: where that would be more than
-    :data:`LOAD_BIAS_SHARE` of the fitted Fc, the joint's warnings say so."""
-    import dataclasses
-
-    s = ji.samples
-    tau = log.joints[ji.joint].tau
-    moving = np.abs(s.dq) >= 0.01
-    fc = float(ji.static.params.get("Fc", 0.0))
-    if not moving.any() or not fc > 0.0 or tau.shape != s.friction.shape:
+    """Attach :func:`pose_bias` to the joint; a flagged one gets a warning that says at
+    which load and about how many positions its Fc and Fs were measured, and by up to how
+    much a typical reducer's load-dependent Coulomb term and position ripple bias them."""
+    b = pose_bias(ji, log)
+    if b is None:
         return ji
-    load = float(np.mean(np.abs(tau[moving] - s.friction[moving])))
-    bias = TYPICAL_LOAD_COEFF * load / fc
-    if bias <= LOAD_BIAS_SHARE:
+    ji = replace(ji, pose_bias=b)
+    if not b.flagged:
         return ji
-    return dataclasses.replace(ji, warnings=ji.warnings + (
-        f"swept under a mean link-side load of {load:.3g} N m ({load / fc:.1f}× its Coulomb level {fc:.3g} N m): a "
-        f"load-dependent Coulomb term of {100 * TYPICAL_LOAD_COEFF:g} % of the load, typical of harmonic drives, would "
-        f"raise the fitted Fc by ~{100 * bias:.0f} %, which the models take as Coulomb friction; sweep from a pose "
-        "with less gravity load (--pose), or fit the term along a trajectory (--method trajectory --load-coulomb)",))
+    parts = [f"a load-dependent Coulomb term of {100 * TYPICAL_LOAD_COEFF:g} % of the load would add "
+             f"~{100 * b.load_bias:.1f} %"]
+    if b.one_position:
+        parts.append(f"the plateaus ran about one position (spread {b.spread:.2f} rad), so a reducer ripple of "
+                     f"~{100 * TYPICAL_RIPPLE:g} % is not averaged")
+    return replace(ji, warnings=ji.warnings + (
+        f"Fc and Fs measured under a mean link-side load of {b.load:.3g} N m ({b.load_min:.3g}–{b.load_max:.3g} N m "
+        f"over the plateaus; Fc {b.fc:.3g} N m): biased by up to ~{100 * b.bound:.1f} % at typical harmonic-drive "
+        f"values ({'; '.join(parts)}), which the models take as Coulomb friction; sweep from a pose with less "
+        "gravity load (--pose), or fit the load term along a trajectory (--method trajectory --load-coulomb)",))
 
 
 def _share_warning(ji: JointIdentification, log: Log) -> JointIdentification:
