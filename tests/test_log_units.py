@@ -171,3 +171,22 @@ def test_the_right_torque_constant_on_a_geared_arm_is_accepted(tmp_path, capsys)
     assert code == 0, cap.err
     got = json.loads(cap.out)["joints"]["elbow"]["static"]
     assert abs(got["Fc"] - S.TRUTH["Fc"]) < 0.05
+
+
+def test_a_jump_that_is_no_multiple_of_2pi_is_not_unwrapped():
+    """A position step of −3.63 rad at rest (logs joined end to end, a reset) is no wrap: it is
+    left as logged and counted; a wrap at ±π on a moving joint is still removed."""
+    from bcfe_tools.identify.units import unwrap
+
+    t = np.arange(2000) * 1e-3
+    dq = np.zeros_like(t)
+    q = np.where(t < 1.0, 1.2, 1.2 - 3.63)
+    w = unwrap(q, dq, t)
+    assert w.jumps == 0 and w.other == 1
+    np.testing.assert_array_equal(w.q, q)
+    dq = np.full_like(t, 2.0)
+    true = 2.5 + 2.0 * t  # from 2.5 to 6.5 rad: crosses π once
+    wrapped = (true + np.pi) % (2 * np.pi) - np.pi
+    w = unwrap(wrapped, dq, t)
+    assert w.jumps == 1 and w.other == 0
+    np.testing.assert_allclose(w.q, true, atol=1e-9)

@@ -389,6 +389,9 @@ def read_log(path: str | os.PathLike, robot=None, rate: float | None = None,
             sig[n]["q"] = w.q
             notes.append(f"q_{n}: {w.jumps} jump(s) of a multiple of 2π that dq_{n} does not explain were "
                          f"unwrapped (a continuous joint read in [0, 2π)?)")
+        if w.other:
+            notes.append(f"q_{n}: {w.other} jump(s) of more than π rad that dq_{n} does not explain and that are "
+                         f"no multiple of 2π were left as logged (a reset, or logs joined end to end?)")
     ratios = {n: r for n in names if (r := units.derivative_ratio(t, sig[n]["q"], sig[n]["dq"])) is not None}
     if unit is None and not ratios and float(np.median(np.diff(t))) >= 0.5:
         raise LogError(f"{path}: column 't': the median sample interval is {np.median(np.diff(t)):.6g} s and no "

@@ -36,23 +36,33 @@ DIFF_SPAN_S = 0.01  # [s] half-span of the central difference of q (averages enc
 
 @dataclass(frozen=True)
 class Unwrapped:
-    """Positions with their 2π wraps removed [rad] (T,) and how many jumps were removed."""
+    """Positions with their 2π wraps removed [rad] (T,), how many jumps were removed, and how
+    many other jumps of more than π the velocity does not explain were left as logged."""
 
     q: np.ndarray
     jumps: int
+    other: int = 0
+
+
+#: A jump is a wrap only if, less its multiple of 2π, the velocity explains it to within this [rad].
+WRAP_TOLERANCE = np.pi / 4
 
 
 def unwrap(q: np.ndarray, dq: np.ndarray, t: np.ndarray) -> Unwrapped:
     """Remove jumps of a multiple of 2π that the velocity does not explain: where
-    |Δq − q̇ Δt| > π, Δq is replaced by Δq − 2π k, k = round((Δq − q̇ Δt)/2π)."""
+    |Δq − q̇ Δt| > π and |Δq − q̇ Δt − 2π k| ≤ :data:`WRAP_TOLERANCE` for k = round((Δq − q̇ Δt)/2π),
+    Δq is replaced by Δq − 2π k. Other unexplained jumps (a reset, logs joined end to end)
+    are left as logged and counted in ``other``."""
     dqs = np.diff(q)
     pred = 0.5 * (dq[1:] + dq[:-1]) * np.diff(t)
     k = np.round((dqs - pred) / (2 * np.pi))
-    jump = (np.abs(dqs - pred) > np.pi) & (k != 0)
+    unexplained = np.abs(dqs - pred) > np.pi
+    jump = unexplained & (k != 0) & (np.abs(dqs - pred - 2 * np.pi * k) <= WRAP_TOLERANCE)
+    other = int((unexplained & ~jump).sum())
     if not jump.any():
-        return Unwrapped(q, 0)
+        return Unwrapped(q, 0, other)
     corr = np.concatenate([[0.0], np.cumsum(np.where(jump, -2 * np.pi * k, 0.0))])
-    return Unwrapped(q + corr, int(jump.sum()))
+    return Unwrapped(q + corr, int(jump.sum()), other)
 
 
 def derivative_ratio(t: np.ndarray, q: np.ndarray, dq: np.ndarray) -> float | None:
