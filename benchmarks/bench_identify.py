@@ -11,6 +11,11 @@ truth (this script, like the accuracy tests, may read the profile):
 
     python benchmarks/bench_identify.py [--robot indy7] [--plant indy7_default] [--workers 2] [--seed 0]
     python benchmarks/bench_identify.py --robot ur5 --from DIR   # the table of an existing identify output
+    python benchmarks/bench_identify.py --sweeps [--joints joint0,joint5]   # + the sweep loops timed
+
+With ``--sweeps`` it first times each joint's simulated sweep (``sweep.sweep_joint``, default
+design) with the compiled tick loop and with the Python loop in this process, one after the
+other, and prints both times, their ratio and whether the two logs are bit-identical.
 """
 from __future__ import annotations
 
@@ -77,6 +82,46 @@ def time_fits(log_path: Path, doc: dict) -> dict[str, float]:
     return out
 
 
+def load_average() -> str:
+    """The 1, 5 and 15-min load averages of /proc/loadavg ("n/a" where there is none)."""
+    try:
+        return " ".join(Path("/proc/loadavg").read_text().split()[:3])
+    except OSError:
+        return "n/a"
+
+
+def time_sweeps(robot_name: str, plant: str, joints: list[str] | None, seed: int) -> None:
+    """Per joint: wall time [s] of the sweep with the compiled and with the Python tick loop."""
+    from bcfe_tools.identify.design import SweepDesign
+    from bcfe_tools.identify.sweep import sweep_joint
+    from bcfe_tools.robot import load_robot
+
+    robot, profile = load_robot(robot_name), load_profile(plant)
+    names = joints or list(robot.joint_names)
+    tiny = SweepDesign(n_speeds=2, plateau_s=0.1, centres=1, probe_levels=1, probe_s=0.2, ramp_s=0.1)
+    for mode in ("compiled", "python"):  # compile / load the kernels outside the timings
+        sweep_joint(robot, profile, 0, tiny, seed, loop_mode=mode)
+    print(f"sweep tick loop per joint ({robot_name}, {plant}, default design, seed {seed}; wall [s]):")
+    print("joint     ticks   compiled   python   python/compiled  same log")
+    tot = {"compiled": 0.0, "python": 0.0}
+    for name in names:
+        k = robot.joint_index(name)
+        logs, wall = {}, {}
+        for mode in ("compiled", "python"):
+            t0 = time.perf_counter()
+            logs[mode] = sweep_joint(robot, profile, k, SweepDesign(), seed, loop_mode=mode)
+            wall[mode] = time.perf_counter() - t0
+            tot[mode] += wall[mode]
+        a, b = logs["compiled"], logs["python"]
+        same = np.array_equal(a.t, b.t) and all(
+            np.array_equal(getattr(a.joints[j], f), getattr(b.joints[j], f))
+            for j in robot.joint_names for f in ("q", "dq", "tau", "temp"))
+        print(f"{name:8s} {a.t.size:6d} {wall['compiled']:10.2f} {wall['python']:8.2f} "
+              f"{wall['python'] / wall['compiled']:17.2f}  {'yes' if same else 'NO'}")
+    print(f"{'all':8s} {'':6s} {tot['compiled']:10.2f} {tot['python']:8.2f} {tot['python'] / tot['compiled']:17.2f}"
+          f"  (load average {load_average()})")
+
+
 def print_table(rows: list[dict], title: str) -> bool:
     print(f"\n{title}")
     head = "joint    " + " ".join(f"{k:>8s}" for k in TARGETS) + "  static_rms  true_fit_rms  ratio"
@@ -102,6 +147,9 @@ def main() -> None:
     ap.add_argument("--plant", default=None, help="plant profile (default: <robot>_default)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--sweeps", action="store_true",
+                    help="first time each joint's sweep with the compiled and the Python tick loop")
+    ap.add_argument("--joints", default=None, help="with --sweeps: comma-separated joints to time (default all)")
     ap.add_argument("--from", dest="src", type=Path, default=None,
                     help="compare this identify output folder's identification.json instead of running identify")
     args = ap.parse_args()
@@ -112,6 +160,9 @@ def main() -> None:
         print("plateaus: " + ", ".join(f"{n} {j['n_plateaus']}" for n, j in doc["joints"].items()))
         print("all targets met" if ok else "some targets missed")
         return
+    if args.sweeps:
+        time_sweeps(args.robot, plant, args.joints.split(",") if args.joints else None, args.seed)
+    load = load_average()
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "identify"
         t0 = time.perf_counter()
@@ -125,7 +176,8 @@ def main() -> None:
     t = doc["timings_s"]
     print(f"bcfe identify --robot {args.robot} --plant {plant} --workers {args.workers}: wall {wall:.1f} s "
           f"(simulation {t['simulation']:.1f} s, fitting {t['fitting']:.1f} s of which friction samples "
-          f"{t['friction_samples']:.1f} s; targets: total ≤ 60 s, fitting ≤ 10 s)")
+          f"{t['friction_samples']:.1f} s; targets: total ≤ 60 s, fitting ≤ 10 s)"
+          + f"; load average before {load}, after {load_average()}")
     print("per-joint fit times (median of 3 calls, this machine): " + "; ".join(
         f"{k} {1e3 * v:.0f} ms" for k, v in fit_times.items()))
     print("sweep damping check (gain on the swept joint's PID, Kd [N m s/rad], probe trials): " + "; ".join(

@@ -10,7 +10,8 @@ quickly. A damping check (:func:`.tuning.check_damping`) first raises the swept 
 gains where its slowest plateaus stick-slip; it is not logged, the sweep's facts
 (``Log.sweep``) record the gains used.
 Joints are independent experiments, each from a reset at the pose with its own seed, so
-they run in parallel processes (pinocchio holds the GIL); their logs are joined in order.
+they run in parallel processes; their logs are joined in order. Each phase's ticks (law,
+plant step, log rows) run in compiled blocks (:mod:`.ticks`, :mod:`._sweep_loop`).
 """
 from __future__ import annotations
 
@@ -23,11 +24,12 @@ from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.errors import ModelError
 from bcfe_tools.identify.design import (MIN_SWEEP_SPAN, Reference, SweepDesign, centre_offsets, plateau_reference,
                                         return_move, torque_ramp, warmup_reference)
+from bcfe_tools.identify._sweep_loop import Gravity
 from bcfe_tools.identify.log import JointLog, Log, concat_logs
+from bcfe_tools.identify.ticks import PD, PID, RELEASE, Record, SweepTicks
 from bcfe_tools.identify.tuning import PlateauLoop, check_damping, probe_reference
 
 Progress = Callable[[str, str, int, int], None]  # (joint, label, ticks done, ticks total)
-_REPORT_EVERY = 500  # ticks
 KD_INERTIA_FLOOR = 0.2  # [kg m²]
 KD_FLOOR_DT = 0.5  # [-] the floor's Kd is at most this × J/dt
 
@@ -149,15 +151,12 @@ def check_sweepable(robot, ks: list[int], design: SweepDesign, pose: np.ndarray 
         joint_reference(robot, rb, k, p, design, dt)
 
 
-def _ramp_to(plant, m, k: int, q_ref: np.ndarray, target: float, kp, kd, grav, dt: float):
+def _ramp_to(ticks: SweepTicks, m, k: int, q_ref: np.ndarray, target: float, dt: float):
     """Move joint k from where it is to ``target`` [rad] (minimum jerk, ≥ 0.5 s, 1.5 s/rad),
     then hold 0.3 s, under PD + gravity; not logged. Returns the last measurement."""
     dist = abs(target - m.q[k])
-    move = return_move(m.q[k], target, max(0.5, 1.5 * dist), dt)
-    for x in np.concatenate([move, np.full(int(round(0.3 / dt)), target)]):
-        q_ref[k] = x
-        m = plant.step(grav(m.q) + kp * (q_ref - m.q) - kd * m.dq)
-    return m
+    move = np.concatenate([return_move(m.q[k], target, max(0.5, 1.5 * dist), dt), np.full(int(round(0.3 / dt)), target)])
+    return ticks.run(PD, m, q_ref, move, Record.empty(move.shape[0], q_ref.shape[0]))
 
 
 #: a plateau settles when no sample exceeds SPEED_LIMIT_MARGIN × the velocity limit and, at
@@ -189,11 +188,13 @@ def unsettled_levels(ref: Reference, dq: np.ndarray, v_limit: float) -> list[flo
 
 
 def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np.ndarray | None = None,
-                progress: Progress | None = None, rate_hz: float | None = None) -> Log:
+                progress: Progress | None = None, rate_hz: float | None = None, loop_mode: str = "compiled") -> Log:
     """Sweep joint ``k`` on a fresh :class:`~bcfe_tools.plant.Plant` and return its log.
 
     ``rate_hz``: the sweep loop's (and the log's) rate [Hz], an integer fraction of the
-    plant's step rate (ConfigError otherwise); None: the plant's own step rate."""
+    plant's step rate (ConfigError otherwise); None: the plant's own step rate.
+    ``loop_mode``: ``compiled`` (blocks of ticks in one compiled call each, where the plant
+    and the model allow it) or ``python``, the same numbers (:mod:`.ticks`)."""
     from bcfe_tools.plant import Plant  # the simulated robot: the only place a profile is used
 
     plant = Plant(robot, profile, seed=joint_seed(seed, k), rate_hz=rate_hz)
@@ -219,59 +220,56 @@ def sweep_joint(robot, profile, k: int, design: SweepDesign, seed: int, pose: np
     n_plateau = ref.q.shape[0]
     n_back = int(round(max(1.0, 1.5 * abs(ref.q[-1] - pose[k])) / dt))
     n_settle = int(round(0.5 / dt))
-    total = n_plateau + n_back + n_settle + torque_ramp(1.0, design.ramp_s, dt).shape[0]
-    T = np.empty(total)
-    Q, DQ, TAU, TEMP = (np.empty((total, n)) for _ in range(4))
+    n_ramp = torque_ramp(1.0, design.ramp_s, dt).shape[0]
+    total = n_plateau + n_back + n_settle + n_ramp
+    rec = Record.empty(total, n)
     m = plant.reset(q_ref)
-    grav = rb.gravity
+    grav = Gravity.of(rb) or rb.gravity  # g(q) of the numba rigid-body terms, which the compiled loop runs
     loop = PlateauLoop(k, kp, kd, ki, J[k], grav)
+    ticks = SweepTicks(plant, loop, grav, mode=loop_mode)
     n_probe = probe_reference(design, robot.velocity_limit[k], dt).q.shape[0] if design.probe_levels > 0 else 0
 
     def probe_progress(label, done):  # the time left assumes one more probe, then the sweep
         if progress is not None:
             progress(name, label, done, (done // max(n_probe, 1) + 1) * n_probe + total)
 
-    check, m = check_damping(plant, m, loop, design, robot.velocity_limit[k], q_ref.copy(), probe_progress)
-    kd, kp = loop.kd, loop.kp  # the damping check may have raised joint k's gains
-    m = _ramp_to(plant, m, k, q_ref, ref.q[0], kp, kd, grav, dt)  # no step into the sweep
+    check, m = check_damping(plant, m, loop, design, robot.velocity_limit[k], q_ref.copy(), probe_progress, ticks)
+    m = _ramp_to(ticks, m, k, q_ref, ref.q[0], dt)  # no step into the sweep
     loop.set_gain(loop.gain)  # fresh integral for the plateaus
-    low_friction: list[float] = []
-    n_low = max(np.argmax(ref.level >= 2), 1)  # ticks of the two slowest levels
-    label = ""
     # which centre each tick belongs to: a new centre starts where the speed level drops back
     centre_of = np.cumsum(np.concatenate([[0], (np.diff(np.maximum.accumulate(ref.level)) == 0)
                                           & (np.diff(ref.level) < -1)]))
+    label = ""
 
-    def record(i, m):
-        T[i], Q[i], DQ[i], TAU[i], TEMP[i] = m.t, m.q, m.dq, m.tau, m.temp
-
-    for i in range(total):
-        if i < n_plateau:  # constant-velocity plateaus
-            q_ref[k] = ref.q[i]
-            tau = loop.torque(m, q_ref, ref.dq[i], ref.ddq[i], dt)
-            if i < n_low and abs(ref.dq[i]) > 0 and ref.level[i] >= 0:
-                low_friction.append(abs(tau[k] - grav(m.q)[k]))
-            if i % _REPORT_EVERY == 0 and ref.level[i] >= 0:
+    def report(i0):  # progress before tick i0 + j of the phase starting at tick i0
+        def on_block(j):
+            nonlocal label
+            i = i0 + j
+            if i < n_plateau and ref.level[i] >= 0:
                 where = f"centre {centre_of[i] + 1}/{len(centres)}, " if len(centres) > 1 else ""
                 label = f"{where}plateau {ref.level[i] + 1}/{design.n_speeds} ({abs(ref.dq[i]):.3g} rad/s)"
-        elif i < n_plateau + n_back:  # back to the pose
-            if i == n_plateau:
-                back = return_move(m.q[k], pose[k], n_back * dt, dt)
-            q_ref[k] = back[i - n_plateau]
-            tau = grav(m.q) + kp * (q_ref - m.q) - kd * m.dq
-            label = "presliding"
-        elif i < n_plateau + n_back + n_settle:  # settle, then release
-            tau = grav(m.q) + kp * (q_ref - m.q) - kd * m.dq
-            if i == n_plateau + n_back + n_settle - 1:
-                amp = design.presliding_level * float(np.median(low_friction)) if low_friction else 0.0
-                ramp = torque_ramp(amp, design.ramp_s, dt)
-        else:  # presliding: joint k released, gravity-compensated, torque ramp
-            tau = grav(m.q) + kp * (q_ref - m.q) - kd * m.dq
-            tau[k] = grav(m.q)[k] + ramp[i - n_plateau - n_back - n_settle]
-        m = plant.step(tau)
-        record(i, m)
-        if progress is not None and (i % _REPORT_EVERY == 0 or i == total - 1):
-            progress(name, label, check.ticks + i + 1, check.ticks + total)
+            elif i >= n_plateau:
+                label = "presliding"
+            progress(name, label, check.ticks + i, check.ticks + total)
+        return None if progress is None else on_block
+
+    # constant-velocity plateaus, |τ_k − g_k| kept for the breakaway estimate of the ramp
+    low = np.zeros(n_plateau)
+    m = ticks.run(PID, m, q_ref, ref.q, rec, dqref=ref.dq, ddqref=ref.ddq, aux=low, on_block=report(0))
+    back = return_move(m.q[k], pose[k], n_back * dt, dt)  # back to the pose, settle, then release
+    m = ticks.run(PD, m, q_ref, back, rec, row0=n_plateau, on_block=report(n_plateau))
+    m = ticks.run(PD, m, q_ref, np.full(n_settle, q_ref[k]), rec, row0=n_plateau + n_back,
+                  on_block=report(n_plateau + n_back))
+    n_low = max(np.argmax(ref.level >= 2), 1)  # ticks of the two slowest levels
+    sel = (np.abs(ref.dq[:n_low]) > 0) & (ref.level[:n_low] >= 0)
+    amp = design.presliding_level * float(np.median(low[:n_low][sel])) if sel.any() else 0.0
+    ramp = torque_ramp(amp, design.ramp_s, dt)
+    # presliding: joint k released, gravity-compensated, torque ramp
+    m = ticks.run(RELEASE, m, q_ref, ramp, rec, row0=n_plateau + n_back + n_settle, ramp=ramp,
+                  on_block=report(n_plateau + n_back + n_settle))
+    if progress is not None:
+        progress(name, label, check.ticks + total, check.ticks + total)
+    T, Q, DQ, TAU, TEMP = rec
     bad = plant.sim_warnings()
     if bad:  # MuJoCo reset the state: the log holds jumps, not friction
         from bcfe_tools.errors import SimulationError

@@ -111,32 +111,33 @@ def coverage(t: np.ndarray, q: np.ndarray, dq: np.ndarray, level: np.ndarray) ->
 
 
 def check_damping(plant, m, loop: PlateauLoop, design: SweepDesign, v_limit: float, q_hold: np.ndarray,
-                  progress=None):
+                  progress=None, ticks=None):
     """Run the probe on ``plant`` from measurement ``m`` (joint k at rest at ``q_hold[k]``),
     raising ``loop.kd[k]`` until every probe speed is accepted. Sets ``loop.kd[k]`` to the
     chosen gain and returns (DampingCheck, last measurement). ``progress(label, ticks)`` is
-    called now and then."""
+    called now and then. ``ticks``: the :class:`~bcfe_tools.identify.ticks.SweepTicks` that
+    runs the probes (default: the compiled loop with ``loop.gravity``)."""
+    from bcfe_tools.identify.ticks import PID, Record, SweepTicks
+
     k, dt = loop.k, plant.dt
     if design.probe_levels <= 0:
         return DampingCheck(loop.gain, float(loop.kd[k]), (), True, 0), m
+    ticks = SweepTicks(plant, loop, loop.gravity) if ticks is None else ticks
     ref = probe_reference(design, v_limit, dt)
+    qref = q_hold[k] + ref.q
     r_cap = max(KD_DT_LIMIT * loop.jk / dt / loop.base[1], 1.0)
     trials: list[tuple[float, float, float]] = []
-    ticks = 0
+    done = 0
     r = 1.0
+    T = ref.q.shape[0]
+    rec = Record.empty(T, plant.n)
     while True:
         loop.set_gain(r)
-        q_ref = q_hold.copy()
-        T = ref.q.shape[0]
-        t, q, dq = np.empty(T), np.empty(T), np.empty(T)
-        for i in range(T):
-            q_ref[k] = q_hold[k] + ref.q[i]
-            m = plant.step(loop.torque(m, q_ref, ref.dq[i], ref.ddq[i], dt))
-            t[i], q[i], dq[i] = m.t, m.q[k], m.dq[k]
-            if progress is not None and i % 500 == 0:
-                progress(f"damping check (Kd {loop.kd[k]:.3g} N m s/rad)", ticks + i)
-        ticks += T
-        worst = float(np.min(coverage(t, q, dq, ref.level)))
+        label = f"damping check (Kd {loop.kd[k]:.3g} N m s/rad)"
+        m = ticks.run(PID, m, q_hold.copy(), qref, rec, dqref=ref.dq, ddqref=ref.ddq,
+                      on_block=None if progress is None else (lambda j: progress(label, done + j)))
+        done += T
+        worst = float(np.min(coverage(rec.t, rec.q[:, k].copy(), rec.dq[:, k].copy(), ref.level)))
         trials.append((r, float(loop.kd[k]), worst))
         if worst >= MIN_COVERAGE or r >= r_cap * (1 - 1e-9):
             break
@@ -144,4 +145,4 @@ def check_damping(plant, m, loop: PlateauLoop, design: SweepDesign, v_limit: flo
     accepted = trials[-1][2] >= MIN_COVERAGE
     best = trials[-1] if accepted else max(trials, key=lambda x: x[2])
     loop.set_gain(best[0])
-    return DampingCheck(best[0], best[1], tuple((kd, c) for _, kd, c in trials), accepted, ticks), m
+    return DampingCheck(best[0], best[1], tuple((kd, c) for _, kd, c in trials), accepted, done), m
