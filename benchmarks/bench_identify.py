@@ -165,19 +165,20 @@ def main() -> None:
     load = load_average()
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "identify"
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         code = run_guarded(app, ["identify", "--robot", args.robot, "--plant", plant, "--workers", str(args.workers),
                                  "--seed", str(args.seed), "--out", str(out)])
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         if code != 0:
             raise SystemExit(f"bcfe identify failed with exit code {code}")
         doc = json.loads((out / "identification.json").read_text())
         fit_times = time_fits(out / "log.parquet", doc)
     t = doc["timings_s"]
-    print(f"bcfe identify --robot {args.robot} --plant {plant} --workers {args.workers}: wall {wall:.1f} s "
-          f"(simulation {t['simulation']:.1f} s, fitting {t['fitting']:.1f} s of which friction samples "
-          f"{t['friction_samples']:.1f} s; targets: total ≤ 60 s, fitting ≤ 10 s)"
-          + f"; load average before {load}, after {load_average()}")
+    print(f"bcfe identify --robot {args.robot} --plant {plant} --workers {args.workers}: wall {wall:.1f} s, "
+          f"CPU of this process {cpu:.1f} s (simulation {t['simulation']:.1f} s, fitting {t['fitting']:.1f} s "
+          f"of which friction samples "
+          f"{t['friction_samples']:.1f} s; targets: total ≤ 60 s, fitting ≤ 10 s); "
+          f"load average before {load}, after {load_average()}")
     print("per-joint fit times (median of 3 calls, this machine): " + "; ".join(
         f"{k} {1e3 * v:.0f} ms" for k, v in fit_times.items()))
     print("sweep damping check (gain on the swept joint's PID, Kd [N m s/rad], probe trials): " + "; ".join(

@@ -155,7 +155,8 @@ def _ramp_to(ticks: SweepTicks, m, k: int, q_ref: np.ndarray, target: float, dt:
     """Move joint k from where it is to ``target`` [rad] (minimum jerk, ≥ 0.5 s, 1.5 s/rad),
     then hold 0.3 s, under PD + gravity; not logged. Returns the last measurement."""
     dist = abs(target - m.q[k])
-    move = np.concatenate([return_move(m.q[k], target, max(0.5, 1.5 * dist), dt), np.full(int(round(0.3 / dt)), target)])
+    move = np.concatenate([return_move(m.q[k], target, max(0.5, 1.5 * dist), dt),
+                           np.full(int(round(0.3 / dt)), target)])
     return ticks.run(PD, m, q_ref, move, Record.empty(move.shape[0], q_ref.shape[0]))
 
 
