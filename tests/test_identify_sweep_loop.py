@@ -60,3 +60,17 @@ def test_numba_gravity_matches_pinocchio(indy7):
     for _ in range(20):
         q = rng.uniform(robot.lower, robot.upper)
         assert np.max(np.abs(g(q) - rb.gravity(q))) < 1e-12 * max(1.0, np.max(np.abs(rb.gravity(q))))
+
+
+def test_sweep_without_the_numba_model_falls_back_to_pinocchio(indy7, monkeypatch):
+    """A model the numba rigid-body terms cannot represent is swept by the Python loop with
+    pinocchio's g(q): the same log to rounding (the loop amplifies the 1e-14 N m difference)."""
+    from bcfe_tools.identify import sweep
+
+    robot, profile = indy7
+    design = SweepDesign(n_speeds=2, plateau_s=0.2, centres=1, probe_levels=0, ramp_s=0.1)
+    a = sweep_joint(robot, profile, 3, design, seed=1)
+    monkeypatch.setattr(sweep.Gravity, "of", classmethod(lambda cls, rb: None))
+    b = sweep_joint(robot, profile, 3, design, seed=1)
+    assert np.array_equal(a.t, b.t)
+    assert np.max(np.abs(a.joints["joint3"].q - b.joints["joint3"].q)) < 1e-3  # [rad]
