@@ -11,6 +11,7 @@ from rich.table import Table
 
 from bcfe_cli._common import console
 from bcfe_tools.bounds.noise import NOISE_WINDOW_S
+from bcfe_tools.bounds.near_rest import DEFAULT_DEFICIT
 from bcfe_tools.friction import MODELS
 
 
@@ -47,6 +48,11 @@ def fit_bound(
     noise_window: Annotated[float, typer.Option(help="Bound the residual's local mean over this centred window [s]: "
                                                 "the torque reading's white noise is not friction the compensation "
                                                 "supplies (0: bound the raw samples).")] = NOISE_WINDOW_S,
+    deficit: Annotated[str, typer.Option(help="Near rest: 'compensate' — the bound also covers what the "
+                                         "feed-forward's smoothed sign withholds (up to Fc at rest) and the "
+                                         "breakaway floor (1.2·Fs), sent to the real plant; 'nominal' — the bound "
+                                         "covers the model's misfit only and the rest goes to the nominal plant "
+                                         "(docs/bounds.md, \"Near rest\").")] = DEFAULT_DEFICIT,
 ) -> None:
     """Fit compensation bounds and write bcfe.toml for the controller."""
     from rich.markup import escape
@@ -55,7 +61,7 @@ def fit_bound(
 
     res = fit_bounds(folder, model=model, coverage=coverage, margin=margin, confidence=confidence, bins=bins, slack=slack,
                      constant=constant, weights=None if weights is None else parse_weights(weights), gains=gains,
-                     out=out, plots=plots, holdout=holdout, overwrite=overwrite, noise_window=noise_window)
+                     out=out, plots=plots, holdout=holdout, overwrite=overwrite, noise_window=noise_window, deficit=deficit)
     if constant is None:
         table = Table(title=f"bcfe fit-bound: achieved coverage per |q̇| bin ({model} model, requested "
                       f"{coverage:.1%} at {confidence:.0%} confidence, margin {margin:g})")

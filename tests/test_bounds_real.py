@@ -36,9 +36,15 @@ def test_held_out_coverage_real_sweep(sweeps):
 
 
 def test_mean_bound_below_equal_coverage_constant_real_sweep(sweeps):
-    """On the real seed-3 sweep of joint3 the mean fitted bound (log-uniform over |q̇|) is below the equal-coverage constant."""
+    """On the real seed-3 sweep of joint3 the mean bound that compensates the sign deficit
+    (log-uniform over |q̇|) is below the constant of equal coverage of the demand; the bound that
+    leaves the deficit to the nominal plant covers the residual with the exact sign at ≥ 99 %."""
     root, ident = sweeps
     out = root / "fit-bound-2"
-    assert run_guarded(app, ["fit-bound", str(ident[3]), "--out", str(out), "--no-plots"]) == 0
+    assert run_guarded(app, ["fit-bound", str(ident[3]), "--out", str(out), "--no-plots", "--deficit", "compensate"]) == 0
     j3 = json.loads((out / "bounds.json").read_text())["joints"]["joint3"]
     assert j3["ratio_log"] < 1.0 and j3["ratio_samples"] < 1.0
+    out = root / "fit-bound-3"
+    assert run_guarded(app, ["fit-bound", str(ident[3]), "--out", str(out), "--no-plots", "--deficit", "nominal"]) == 0
+    doc = json.loads((out / "bounds.json").read_text())
+    assert doc["provenance"]["deficit"] == "nominal" and doc["joints"]["joint3"]["coverage"] >= 0.99

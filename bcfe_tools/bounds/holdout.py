@@ -39,10 +39,13 @@ class HeldOut(NamedTuple):
 
 def held_out_coverage(cfg: ControllerConfig, folder: str | os.PathLike,
                       bins: dict[str, list[tuple[float, float]]] | None = None,
-                      noise_window: float = NOISE_WINDOW_S) -> dict[str, HeldOut]:
+                      noise_window: float = NOISE_WINDOW_S, with_deficit: bool = True) -> dict[str, HeldOut]:
     """Coverage of ``cfg.bound`` on the steady samples of ``folder``'s residuals.parquet, per
-    joint: of the demand's local mean over ``noise_window`` [s], as fit-bound bounds it
-    (:func:`~bcfe_tools.bounds.demand.joint_demand`).
+    joint, of the local mean over ``noise_window`` [s] (as fit-bound bounds it,
+    :func:`~bcfe_tools.bounds.demand.joint_demand`) of the demand against ``cfg``'s tick
+    feed-forward (``with_deficit``: a table that compensates the sign deficit), else of the
+    residual against ``cfg``'s model with the exact sign (the deficit goes to the nominal
+    plant, :mod:`~bcfe_tools.bounds.near_rest`).
 
     ``bins``: per joint the (lo, hi) |q̇| bins of the fit, for the worst-bin figure.
     """
@@ -55,7 +58,10 @@ def held_out_coverage(cfg: ControllerConfig, folder: str | os.PathLike,
         if j not in cfg.bound:
             raise RunError(f"{folder}/residuals.parquet: joint '{j}' is not in the config's robot")
         jr = jr.steady()
-        r = local_mean(compensation_demand(jr.friction, jr.dq, cfg.friction[j]), jr.t, jr.plateau, noise_window)
+        p = cfg.friction[j]
+        raw = compensation_demand(jr.friction, jr.dq, p) if with_deficit or p is None else \
+            jr.friction - np.asarray(p.steady_state(jr.dq), float)
+        r = local_mean(raw, jr.t, jr.plateau, noise_window)
         a, x = np.abs(jr.dq), np.abs(r)
         inside = x <= cfg.bound[j].evaluate(a)
         worst, edges = np.nan, None

@@ -23,8 +23,9 @@ from bcfe_tools.bounds.fit import (
     fit_velocity_bound,
     paper_constant_bounds,
 )
-from bcfe_tools.bounds.demand import DemandParts, controller_bound, joint_demand, parts
+from bcfe_tools.bounds.demand import DemandParts, JointDemand, controller_bound, joint_demand, parts
 from bcfe_tools.bounds.holdout import HeldOut, held_out_coverage
+from bcfe_tools.bounds.near_rest import COMPENSATE, DEFAULT_DEFICIT, DEFICITS
 from bcfe_tools.bounds.noise import NOISE_WINDOW_S
 from bcfe_tools.bounds.report import BinCoverage, bin_coverage, plot_joint
 from bcfe_tools.bounds.residuals import read_identification, read_residuals
@@ -148,13 +149,20 @@ def _generic_gains_note(folder: Path, base: ControllerConfig) -> str:
             + ": pass --gains with your controller's bcfe.toml before running it on the robot")
 
 
+def bounded(jd: JointDemand, deficit: str) -> np.ndarray:
+    """The quantity the table bounds [N m]: the demand d against the tick's feed-forward when
+    the table compensates the sign deficit, the residual r against the model with the exact
+    sign when the deficit goes to the nominal plant (:mod:`.near_rest`); local means both."""
+    return jd.demand if deficit == COMPENSATE else jd.steady.r
+
+
 def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", coverage: float = 0.99,
                margin: float = 1.2, confidence: float = 0.95, bins: int = 6, slack: float = 0.7,
                constant: float | None = None,
                weights: tuple[float, ...] | None = None, gains: str | os.PathLike | None = None,
                out: str | os.PathLike | None = None, plots: bool = True,
                holdout: str | os.PathLike | None = None, overwrite: bool = False,
-               noise_window: float = NOISE_WINDOW_S) -> FitBoundResult:
+               noise_window: float = NOISE_WINDOW_S, deficit: str = DEFAULT_DEFICIT) -> FitBoundResult:
     """Fit the bounds of an identification run and write ``bcfe.toml`` (+ plots, ``bounds.json``).
 
     Args:
@@ -170,8 +178,15 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         overwrite: replace ``out`` when it holds a previous fit-bound output (else RunError).
         noise_window: the bounded demand is its local mean over this window [s]
             (:mod:`.noise`: the torque reading's white noise is not friction); 0: raw samples.
+        deficit: ``"compensate"``: the table also covers the feed-forward's sign deficit and the
+            breakaway floor (:func:`~.demand.controller_bound`), so the real plant gets them;
+            ``"nominal"``: the table is the fitted bound on the model's misfit alone, and
+            what the smoothed sign withholds near rest goes to the nominal plant with the
+            rest of the excess (docs/bounds.md, "Near rest").
     """
     check_options(coverage, margin, confidence, bins, slack, constant, weights, noise_window)
+    if deficit not in DEFICITS:
+        raise RunError(f"--deficit {deficit}: expected one of {', '.join(DEFICITS)}")
     folder = latest_stage("identify", required_file="residuals.parquet") if folder is None else Path(folder)
     if not folder.is_dir():
         raise RunError(f"{folder}: identification folder not found (expected the output folder of `bcfe identify`)")
@@ -213,14 +228,14 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         friction[j] = p
         jd = joint_demand(res, p, f"{folder}/residuals.parquet", ident.offset.get(j, 0.0), noise_window=noise_window)
         demands[j] = jd
-        a, x = np.abs(jd.steady.dq), np.abs(jd.demand)
+        a, x = np.abs(jd.steady.dq), np.abs(bounded(jd, deficit))
         if const is not None:
             table = const[j]
             joints[j] = JointBound(j, table, None, None, achieved_coverage(table, a, x), None, parts(jd, p), None)
         else:
             vb = fit_velocity_bound(jd.steady, coverage, confidence, margin, bins, slack)
             fs, fs_source = ident.breakaway.get(j, (None, "none (no LuGre fit)"))
-            table = controller_bound(vb.table, p, fs, margin)
+            table = controller_bound(vb.table, p, fs, margin) if deficit == COMPENSATE else vb.table
             final = vb._replace(table=table)
             joints[j] = JointBound(j, table, vb, compare_to_constant(final, a, x), achieved_coverage(table, a, x),
                                    bin_coverage(final, table, a, x), parts(jd, p), fs_source)
@@ -237,7 +252,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
     else:
         uncert = [j for j, jb in joints.items() if not jb.fit.certified]
         prov.update(kind="velocity", coverage=coverage, margin=margin, confidence=confidence, bins=bins, slack=slack,
-                    noise_window_s=noise_window, method=METHOD, uncertified_joints=",".join(uncert))
+                    noise_window_s=noise_window, deficit=deficit, method=METHOD, uncertified_joints=",".join(uncert))
     prov["kept_from_gains_file"] = ",".join(kept)  # joints not identified: feed-forward (and fit bound) from the gains file
     if temperature or t_notes:
         prov["temperature_joints"] = ",".join(temperature)
@@ -248,7 +263,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
     held = None
     if holdout is not None:
         bins_of = {j: [(b.lo, b.hi) for b in jb.bins] for j, jb in joints.items() if jb.bins}
-        held = held_out_coverage(cfg, holdout, bins_of, noise_window)
+        held = held_out_coverage(cfg, holdout, bins_of, noise_window, with_deficit=deficit == COMPENSATE)
         prov["holdout"] = str(Path(holdout).resolve())
         cfg = cfg.replace(provenance=prov)
     files = ["bcfe.toml", "bounds.json"]
@@ -261,7 +276,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
         if plots:
             for j, jb in joints.items():
                 jd = demands[j]
-                a, x = np.abs(jd.steady.dq), np.abs(jd.demand)
+                a, x = np.abs(jd.steady.dq), np.abs(bounded(jd, deficit))
                 c = jb.comparison
                 label = f"{jb.coverage:.2%} in-sample"
                 plot_joint(tmp / f"bound_{j}.png", j, a, x, jb.table, None if c is None else c.constant, label,
