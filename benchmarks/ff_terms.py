@@ -20,9 +20,9 @@ sweep's model). A term is **kept** for a joint when it lowers the held-out resid
 least `--keep` (default 5 %); the RMS is that of the residual's local mean over fit-bound's
 noise window (bcfe_tools/bounds/noise.py), so the torque reading's white noise, which no
 term can explain, does not hide what a term removes. For each term and for the kept set the script refits the bound
-exactly as `bcfe fit-bound` does (`fit_velocity_bound` on the steady samples, then
-`controller_bound`: sign deficit and breakaway floor) on the fit sweep's residual less the
-term, and prints per joint the mean bound over Exp1's speed range (|q̇| from 0.005 to
+exactly as `bcfe fit-bound` does (`fit_velocity_bound` on the steady samples; with
+`--deficit compensate` then `controller_bound`: sign deficit and breakaway floor) on the fit
+sweep's residual less the term, and prints per joint the mean bound over Exp1's speed range (|q̇| from 0.005 to
 0.15 rad/s, uniform in log |q̇|) with the held-out coverage of the demand less the term.
 
     python -W ignore benchmarks/ff_terms.py                       # seeds 3 (fit) and 4 (held out), static model
@@ -150,16 +150,19 @@ def prediction(terms: tuple[str, ...], js: JointSamples, coef: np.ndarray, t_ref
 
 
 def bound_figures(fit: JointSamples, held: JointSamples, params, breakaway, margin: float,
-                  fit_less: np.ndarray, held_less: np.ndarray) -> tuple[float, float]:
+                  fit_less: np.ndarray, held_less: np.ndarray, deficit: str = "nominal") -> tuple[float, float]:
     """(mean f over Exp1's speed range [N m], held-out coverage) of the bound fit-bound would fit
     to the fit sweep's residual less ``fit_less``, checked on the held demand less ``held_less``."""
     from bcfe_tools.bounds.demand import controller_bound
     from bcfe_tools.bounds.fit import achieved_coverage, fit_velocity_bound
 
     vb = fit_velocity_bound(fit.res._replace(r=smoothed(fit.res.r - fit_less, fit)), margin=margin)
-    table = controller_bound(vb.table, params, breakaway, margin)
     v = np.geomspace(*EXP1_RANGE, 400)
-    cov = achieved_coverage(table, np.abs(held.res.dq), np.abs(smoothed(held.demand - held_less, held)))
+    if deficit == "nominal":  # fit-bound's default: the table is the fit, it bounds the residual r
+        table, held_x = vb.table, held.res.r
+    else:
+        table, held_x = controller_bound(vb.table, params, breakaway, margin), held.demand
+    cov = achieved_coverage(table, np.abs(held.res.dq), np.abs(smoothed(held_x - held_less, held)))
     return float(np.mean(table.evaluate(v))), cov
 
 
@@ -170,6 +173,8 @@ def main() -> None:
     ap.add_argument("--model", default="static", help="the feed-forward model (static | lugre | ...)")
     ap.add_argument("--margin", type=float, default=1.2)
     ap.add_argument("--keep", type=float, default=0.05, help="least relative held-out RMS drop to keep a term")
+    ap.add_argument("--deficit", default="nominal", choices=("nominal", "compensate"),
+                    help="fit-bound's near-rest mode for the bound figures")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=Path("benchmarks/out/bounds"))
     args = ap.parse_args()
@@ -219,7 +224,8 @@ def main() -> None:
               f"{'—' if both is None else f'{both.rms_held_after:.3f}'} | {coef_txt} |")
 
     print(f"\nmean bound f over |q̇| ∈ [{EXP1_RANGE[0]}, {EXP1_RANGE[1]}] rad/s (log-uniform) [N m], "
-          "held-out coverage of the demand in brackets; each term subtracted from the fit and held-out "
+          "held-out coverage (of r for --deficit nominal, of the demand d for compensate) in brackets; each "
+          "term subtracted from the fit and held-out "
           "samples as the feed-forward would supply it\n")
     print("| joint | model | " + " | ".join(f"+ {t}" for t in TERMS) + " | + the kept |")
     print("|---|---|" + "---|" * len(TERMS) + "---|")
@@ -227,7 +233,7 @@ def main() -> None:
         f, h = fit_s[j], held_s[j]
         p, fs = params_of[j], ident.breakaway.get(j, (None, ""))[0]
         zero_f, zero_h = np.zeros(len(f.res.r)), np.zeros(len(h.res.r))
-        m, c = bound_figures(f, h, p, fs, args.margin, zero_f, zero_h)
+        m, c = bound_figures(f, h, p, fs, args.margin, zero_f, zero_h, args.deficit)
         cells = [f"{m:.3g} ({c:.2%})"]
         for terms in [(t,) for t in TERMS] + [kept_of[j]]:
             tf = fit_term(terms, f, h, tref_of[j]) if terms else None
@@ -235,7 +241,7 @@ def main() -> None:
                 cells.append("—")
                 continue
             m, c = bound_figures(f, h, p, fs, args.margin, prediction(terms, f, tf.coef, tref_of[j]),
-                                 prediction(terms, h, tf.coef, tref_of[j]))
+                                 prediction(terms, h, tf.coef, tref_of[j]), args.deficit)
             cells.append(f"{m:.3g} ({c:.2%})")
         print(f"| {j} | " + " | ".join(cells) + " |")
 
