@@ -83,7 +83,7 @@ def main() -> None:
     # the paper's constant bound for reference, against the static feed-forward fitted on the fit sweep
     res = fit_bounds(fit_dir, constant=15.0, out=args.out / "fit-bound-constant15", plots=False,
                      overwrite=True)
-    held = held_out_coverage(res.config, held_dir)
+    held = held_out_coverage(res.config, held_dir, with_deficit=False)  # what fit-bound's default table bounds: r
     print("## the paper's constant bound α = 15, w = (1, 1, 1, .5, .5, .5), static feed-forward\n")
     print("| joint | bound [N m] | in-sample cov. | held-out cov. |")
     print("|---|---|---|---|")
