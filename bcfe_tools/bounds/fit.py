@@ -28,6 +28,7 @@ from bcfe_tools.bounds.quantile import QuantileBound, min_samples, quantile_boun
 from bcfe_tools.bounds.residuals import JointResiduals
 from bcfe_tools.config import BoundTable
 from bcfe_tools.errors import FitError
+from bcfe_tools.bounds.noise import contiguous_runs
 from bcfe_tools.masks import true_runs
 
 
@@ -67,8 +68,7 @@ def _runs(mask: np.ndarray, res: JointResiduals, x: np.ndarray) -> list[np.ndarr
     dt = np.median(np.diff(res.t)) if len(res.t) > 1 else 1.0
     out: list[np.ndarray] = []
     for a, b in true_runs(mask):  # contiguous in index, then split at plateau changes and time gaps
-        brk = (np.diff(res.plateau[a:b]) != 0) | (np.diff(res.t[a:b]) > 1.5 * dt)
-        out += np.split(x[a:b], np.nonzero(brk)[0] + 1)
+        out += [x[a + c:a + d] for c, d in contiguous_runs(res.t[a:b], res.plateau[a:b], dt)]
     return out
 
 

@@ -21,29 +21,23 @@ from __future__ import annotations
 
 import numpy as np
 
-from bcfe_tools.masks import true_runs
-
 #: Width of the centred window the bounded demand is averaged over [s] (0: no averaging).
 NOISE_WINDOW_S = 0.0025
 
 
-def contiguous_runs(t: np.ndarray, plateau: np.ndarray) -> list[tuple[int, int]]:
-    """[start, stop) index pairs of the runs contiguous in time (no step longer than 1.5× the
-    median sample interval) on one plateau, for samples ``t`` [s] (n,) with ids ``plateau`` (n,)."""
+def contiguous_runs(t: np.ndarray, plateau: np.ndarray, dt: float | None = None) -> list[tuple[int, int]]:
+    """[start, stop) index pairs, in order, of the runs contiguous in time (no step longer than
+    1.5 × ``dt`` [s], default the median sample interval of ``t``) on one plateau, for samples
+    ``t`` [s] (n,) with ids ``plateau`` (n,)."""
     t = np.asarray(t, float)
-    if len(t) < 2:
-        return [(0, len(t))] if len(t) else []
-    dt = float(np.median(np.diff(t)))
-    same = (np.diff(np.asarray(plateau)) == 0) & (np.diff(t) <= 1.5 * dt)
-    return [(a, b + 1) for a, b in true_runs(same)] + \
-        [(i, i + 1) for i in _isolated(same, len(t))]
-
-
-def _isolated(same: np.ndarray, n: int) -> list[int]:
-    """Samples linked to neither neighbour (runs of one)."""
-    left = np.concatenate([[False], same])
-    right = np.concatenate([same, [False]])
-    return list(np.flatnonzero(~left & ~right))
+    n = len(t)
+    if n < 2:
+        return [(0, n)] if n else []
+    if dt is None:
+        dt = float(np.median(np.diff(t)))
+    brk = np.flatnonzero((np.diff(np.asarray(plateau)) != 0) | (np.diff(t) > 1.5 * dt)) + 1
+    edges = np.concatenate([[0], brk, [n]])
+    return [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])]
 
 
 def local_mean(x: np.ndarray, t: np.ndarray, plateau: np.ndarray, window_s: float = NOISE_WINDOW_S) -> np.ndarray:

@@ -86,7 +86,8 @@ MAX_NOISE_WINDOW_S = 1.0  # [s]: longer would average the plateau's own friction
 
 
 def check_options(coverage: float, margin: float, confidence: float, bins: int, slack: float,
-                  constant: float | None, weights: tuple[float, ...], noise_window: float = NOISE_WINDOW_S) -> None:
+                  constant: float | None, weights: tuple[float, ...], noise_window: float = NOISE_WINDOW_S,
+                  deficit: str = DEFAULT_DEFICIT) -> None:
     """RunError naming the option (``--bins`` …) when a fit-bound option is out of its range."""
     def need(ok: bool, option: str, value, expected: str) -> None:
         if not ok:
@@ -99,6 +100,7 @@ def check_options(coverage: float, margin: float, confidence: float, bins: int, 
     need(0 < slack <= 1, "--slack", slack, "a number in (0, 1]")
     need(0 <= noise_window <= MAX_NOISE_WINDOW_S, "--noise-window", noise_window,
          f"a window in [0, {MAX_NOISE_WINDOW_S:g}] s (0: bound the raw samples)")
+    need(deficit in DEFICITS, "--deficit", deficit, f"one of {', '.join(DEFICITS)}")
     if constant is not None:
         need(0 <= constant <= MAX_CONSTANT, "--constant", constant, f"a finite α in [0, {MAX_CONSTANT:g}] N m")
     if weights is not None and constant is None:
@@ -184,9 +186,7 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
             what the smoothed sign withholds near rest goes to the nominal plant with the
             rest of the excess (docs/bounds.md, "Near rest").
     """
-    check_options(coverage, margin, confidence, bins, slack, constant, weights, noise_window)
-    if deficit not in DEFICITS:
-        raise RunError(f"--deficit {deficit}: expected one of {', '.join(DEFICITS)}")
+    check_options(coverage, margin, confidence, bins, slack, constant, weights, noise_window, deficit)
     folder = latest_stage("identify", required_file="residuals.parquet") if folder is None else Path(folder)
     if not folder.is_dir():
         raise RunError(f"{folder}: identification folder not found (expected the output folder of `bcfe identify`)")
