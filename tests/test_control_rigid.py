@@ -127,3 +127,38 @@ def test_reference_feedforward_keeps_pinocchio():
     """ff_velocity='reference' needs J before the kernel: that mode keeps the pinocchio path."""
     robot, cfg = load_robot("indy7"), default_config("indy7")
     assert BoundedNric(robot, cfg, dt=2.5e-4, ff_velocity="reference").dynamics == "pinocchio"
+
+
+@pytest.mark.parametrize("name", ["indy7", "panda"])
+def test_log_inverse_dynamics_equals_pinocchio_rnea(name):
+    """identify's inverse dynamics over a log's rows (the numba terms: M q̈ + C q̇ + g) equals
+    pinocchio's RNEA row by row to 1e-13 relative, at 300 random states with accelerations."""
+    from bcfe_tools.identify.rigid_rows import inverse_dynamics_rows
+
+    body = RigidBody(load_robot(name))
+    rng = np.random.default_rng(5)
+    pin.seed(5)
+    q = np.array([pin.randomConfiguration(body.model) for _ in range(300)])
+    dq, ddq = 2.0 * rng.normal(size=q.shape), 10.0 * rng.normal(size=q.shape)
+    got = inverse_dynamics_rows(body, q, dq, ddq)
+    want = body.inverse_dynamics_batch(q, dq, ddq)
+    assert np.max(np.abs(got - want)) / np.max(np.abs(want)) < 1e-13
+
+
+def test_log_inverse_dynamics_keeps_pinocchio_where_the_terms_do_not_reach():
+    """A model the numba terms cannot represent (a prismatic joint) goes through pinocchio's RNEA."""
+    from bcfe_tools.identify.rigid_rows import inverse_dynamics_rows
+
+    class Body:  # the two attributes inverse_dynamics_rows reads, and pinocchio's batch
+        model = pin.Model()
+        j = model.addJoint(0, pin.JointModelPZ(), pin.SE3.Identity(), "slide")
+        model.appendBodyToJoint(j, pin.Inertia.Random(), pin.SE3.Identity())
+        tcp_id = model.addFrame(pin.Frame("tcp", j, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+        n = 1
+        data = model.createData()
+        inverse_dynamics_batch = RigidBody.inverse_dynamics_batch
+
+    body = Body()
+    q, dq, ddq = np.array([[0.1], [0.2]]), np.array([[0.0], [1.0]]), np.array([[1.0], [0.0]])
+    want = np.array([pin.rnea(body.model, body.data, q[k], dq[k], ddq[k]) for k in range(2)])
+    np.testing.assert_allclose(inverse_dynamics_rows(body, q, dq, ddq), want, rtol=1e-15)

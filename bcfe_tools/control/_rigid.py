@@ -353,3 +353,17 @@ def rigid_body(RB, q, v, frame, M, b, J, Jdq, p, R):
     Jdq[1] = rf[W_AO + 1] + ey + hy
     Jdq[2] = rf[W_AO + 2] + ez + hz
     Jdq[3], Jdq[4], Jdq[5] = alx, aly, alz
+
+
+@njit(cache=True)
+def inverse_dynamics_rows(RB, Q, DQ, DDQ, out, M, b, J, Jdq, p, R):
+    """τ = M(q) q̈ + C(q, q̇) q̇ + g(q) [N m] of every row of (T, n) arrays Q, DQ, DDQ
+    [rad, rad/s, rad/s²] into ``out`` (T, n), from :func:`rigid_body` (M, b, J … scratch)."""
+    T, n = Q.shape
+    for k in range(T):
+        rigid_body(RB, Q[k], DQ[k], False, M, b, J, Jdq, p, R)
+        for i in range(n):
+            s = b[i]
+            for j in range(n):
+                s += M[i, j] * DDQ[k, j]
+            out[k, i] = s

@@ -14,6 +14,7 @@ import numpy as np
 from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.errors import LogError
 from bcfe_tools.identify.log import Log
+from bcfe_tools.identify.rigid_rows import inverse_dynamics_rows
 
 DDQ_WINDOW_S = 0.031  # [s] Savitzky–Golay window for q̈ from q̇
 
@@ -109,7 +110,7 @@ def friction_samples(log: Log, robot, pose: np.ndarray | None = None,
     """Measured friction τ − RNEA [N m] of every logged joint at every sample."""
     rb = rigid_body if rigid_body is not None else RigidBody(robot)
     q, dq, ddq = full_state(log, robot, pose)
-    rnea = rb.inverse_dynamics_batch(q, dq, ddq)  # [N m] (T, n)
+    rnea = inverse_dynamics_rows(rb, q, dq, ddq)  # [N m] (T, n)
     out = {}
     for name, j in log.joints.items():
         k = robot.joint_index(name)
