@@ -55,6 +55,15 @@ Engine = Callable[..., list]  # (fn, items, workers, label, emit, deliver, **opt
 _EMIT: Callable[[int, int, str], None] | None = None
 
 
+def default_workers(cap: int = 8) -> int:
+    """The commands' default worker count: the CPUs this process may use, at most ``cap``."""
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cpus = os.cpu_count() or 1
+    return max(1, min(cap, cpus))
+
+
 def report(done: int, total: int, text: str = "") -> None:
     """Progress of the current job (``done`` of ``total`` steps, with a short ``text``);
     a no-op outside :func:`parallel_map`. Cheap enough to call every few hundred ticks."""

@@ -11,6 +11,7 @@ import typer
 from rich.table import Table
 
 from bcfe_cli._common import console, err_console
+from bcfe_tools.parallel import default_workers
 
 
 def _parse_floats(text: str, what: str) -> np.ndarray:
@@ -46,7 +47,8 @@ def identify(
     out: Optional[Path] = typer.Option(None, help="Output folder (default runs/<stamp>/identify): new, empty, or "
                                                   "a previous identify output with --overwrite."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace --out when it holds a previous identify output."),
-    workers: int = typer.Option(2, min=1, max=64, help="Processes for the sweeps and fits (joints are independent)."),
+    workers: int = typer.Option(default_workers(), min=1, max=64, help="Processes for the sweeps and fits (joints "
+                                                                         "are independent; default: the CPUs this process may use, at most 8)."),
     as_json: bool = typer.Option(False, "--json", help="Print identification.json to stdout."),
     method: str = typer.Option("auto", "--method", help="auto | plateaus | trajectory: constant-velocity plateaus, "
                                                          "or τ − RNEA along any motion with the base inertial "

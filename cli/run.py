@@ -14,6 +14,7 @@ from rich.table import Table
 
 from bcfe_cli._common import console
 from bcfe_cli.scenario_options import WithScenarioOptions
+from bcfe_tools.parallel import default_workers
 
 
 def run(
@@ -36,7 +37,8 @@ def run(
     out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/run beside the config's run); "
                                               "new, empty, or a previous run output with --overwrite.")] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace --out when it holds a previous run output.")] = False,
-    workers: Annotated[int, typer.Option(max=64, help="Worker processes for the runs.")] = 1,
+    workers: Annotated[int, typer.Option(max=64, help="Worker processes for the runs (default: the CPUs "
+                                         "this process may use, at most 8).")] = default_workers(),
     profile: Annotated[str | None, typer.Option(help="Plant profile: bundled name or .toml path (default: the "
                                                 "config's robot's <robot>_default, else the generic profile of "
                                                 "`bcfe init-robot`).")] = None,

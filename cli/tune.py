@@ -15,6 +15,7 @@ from rich.table import Table
 
 from bcfe_cli._common import console
 from bcfe_cli.scenario_options import WithScenarioOptions
+from bcfe_tools.parallel import default_workers
 
 
 def tune(
@@ -23,7 +24,8 @@ def tune(
     seeds: Annotated[int, typer.Option(help="Plant seeds per candidate and scenario (0..N-1).")] = 3,
     out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/tune beside the fit-bound "
                                              "folder).")] = None,
-    workers: Annotated[int, typer.Option(help="Parallel runs: local processes, or CPUs of a new local Ray instance.")] = 1,
+    workers: Annotated[int, typer.Option(help="Parallel runs: local processes, or CPUs of a new local Ray instance "
+                                        "(default: the CPUs this process may use, at most 8).")] = default_workers(),
     engine: Annotated[str, typer.Option(help="local (processes on this machine) or ray (pip install 'bcfe[ray]').")] = "local",
     address: Annotated[str | None, typer.Option(help="--engine ray: address of a running Ray cluster, e.g. "
                                                 "HEAD:6379 or 'auto' (default: start a local instance).")] = None,

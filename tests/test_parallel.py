@@ -201,3 +201,14 @@ def test_killing_the_parent_ends_its_workers():
         except ProcessLookupError:
             pass
     assert not left, f"workers {left} outlived their killed parent"
+
+
+def test_default_workers_is_the_usable_cpus_capped(monkeypatch):
+    """The commands' default --workers: the CPUs this process may use (its affinity, not the
+    machine's count), at least 1 and at most the cap."""
+    from bcfe_tools.parallel import default_workers
+
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(16)), raising=False)
+    assert default_workers() == 8 and default_workers(cap=4) == 4
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {3}, raising=False)
+    assert default_workers() == 1
