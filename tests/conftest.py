@@ -6,6 +6,8 @@ import blas_kernels
 
 blas_kernels.pin()  # before numpy loads: the same OpenBLAS kernels on every CPU (tests/blas_kernels.py)
 
+import fcntl  # noqa: E402
+
 import pytest  # noqa: E402
 
 from bcfe_tools.dynamics import RigidBody  # noqa: E402
@@ -38,3 +40,15 @@ def runs(tmp_path, monkeypatch):
     monkeypatch.setenv("BCFE_RUNS", str(tmp_path / "runs"))
     monkeypatch.setenv("COLUMNS", "200")
     return tmp_path / "runs"
+
+
+@pytest.fixture
+def one_ray_instance(tmp_path_factory):
+    """Held while a test starts a local Ray instance: the suite's worker processes
+    (pytest-xdist) take turns, so two instances never start side by side on a small machine."""
+    lock = tmp_path_factory.getbasetemp().parent / "bcfe-ray.lock"  # shared by the xdist workers
+    with open(lock, "w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        yield
+        fcntl.flock(fh, fcntl.LOCK_UN)
+

@@ -44,7 +44,7 @@ def _join_without_the_token(_) -> tuple[str, int, str]:
     return os.environ.get("RAY_AUTH_MODE", ""), r.returncode, r.stdout + r.stderr
 
 
-def test_the_local_instance_refuses_a_client_without_its_token():
+def test_the_local_instance_refuses_a_client_without_its_token(one_ray_instance):
     """Ray's gRPC servers listen on every interface; the local instance `--engine ray` starts
     must refuse whoever reaches its ports without the process's random token — and a second
     local instance in the same process must work (Ray keeps the token it first used in a

@@ -167,7 +167,7 @@ def test_tune_resumes_after_an_interruption(fb, study, tmp_path, monkeypatch):
     assert again.n_cached == again.n_runs == resumed.n_runs
 
 
-def test_ray_engine_matches_local(fb, study, tmp_path):
+def test_ray_engine_matches_local(fb, study, tmp_path, one_ray_instance):
     """The same study on a local Ray instance (2 CPUs, no network) gives exactly the local engine's table."""
     import ray  # in the test extra, so CI runs this test
 
