@@ -118,7 +118,7 @@ MALFORMED = [
 ]
 
 
-@pytest.mark.parametrize("key,value,fragments", MALFORMED, ids=[f"{k}={v!r}"[:40] for k, v, _ in MALFORMED])
+@pytest.mark.parametrize("key,value,fragments", MALFORMED, ids=[(f"{k} deleted" if v is _DEL else f"{k}={v!r}")[:40] for k, v, _ in MALFORMED])
 def test_malformed_config_names_key_and_expectation(tmp_path, raw, key, value, fragments):
     """Each malformed key raises ConfigError naming the file, the key and what was expected."""
     doc = copy.deepcopy(raw)
