@@ -13,6 +13,8 @@ of `bcfe run`):
   the fitted table); ``fitted+cruise<v>=a<α>``: the same above v; a suffix ``@k,l`` raises
   only joints k, l.
 
+Without --run, --stats or --split: fitted, a<α> and both one-joint swaps for every joint.
+
 With --stats, per joint, on the nric run (unbounded: τ_a is all the compensation the loop
 asks for) and on the fitted run: Exp1's peak |q̇|, velocity reversals of the ideal motion,
 and per |q̇| range the time share, the 99 % quantile of |τ_a| and the fitted bound there; then
@@ -42,8 +44,6 @@ from bcfe_tools.scenarios.registry import build_scenario
 from bcfe_tools.scenarios.report import run_metrics
 from bcfe_tools.scenarios.simulate import arm_bound, simulate
 from bcfe_tools.scenarios.trace import RunSpec, ideal_run
-
-REST = 0.03  # rad/s: "near rest" in the split below (the Stribeck scale vs of the bundled plants)
 
 
 def _constant_values(robot, alpha: float) -> np.ndarray:
@@ -233,7 +233,7 @@ def main() -> None:
         stiffness(sc, robot, cfg, prof)
     for name in args.split or []:
         split(name, sc, robot, cfg, prof, args.seed, a, ideal)
-    print(f"\n{args.robot}, config {args.config}, seed {args.seed}, α = {a:g}, NRIC Kp {list(cfg.nric.Kp)} KI {list(cfg.nric.KI)}; wall {time.perf_counter() - t0:.0f} s")
+    print(f"\n{args.robot}, config {args.config}, seed {args.seed}, α = {a:g}, NRIC Kp {[float(x) for x in cfg.nric.Kp]} KI {[float(x) for x in cfg.nric.KI]}; wall {time.perf_counter() - t0:.0f} s")
 
 
 if __name__ == "__main__":
