@@ -25,7 +25,7 @@ part it prints its mean of |part| on the ticks where |d| > f, and its signed mea
 projected on sign(d) (what it contributes to the excess).
 
     python -W ignore benchmarks/exp1_bound_demand.py --config runs/<stamp>/fit-bound/bcfe.toml \\
-        [--duration 20] [--seed 0] [--scale joint1=1.682] [--rms-only]
+        [--duration 20] [--seed 0] [--scale joint1=1.682] [--rms-only] [--effects-off load_dependent_coulomb,ripple]
 
 ``--rms-only`` runs the compiled loop without recording (for the ablation table) and prints
 the Exp1 RMS against the ideal motion and the clip fraction per joint.
@@ -118,10 +118,14 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--scale", action="append", default=[], help="JOINT=FACTOR: that joint's bound × FACTOR")
     ap.add_argument("--rms-only", action="store_true")
+    ap.add_argument("--effects-off", default="", help="plant effects switched off, comma-separated "
+                    "(load_dependent_coulomb, ripple, thermal): which of them the excess needs")
     ap.add_argument("--v-rest", type=float, default=0.005,
                     help="true |q̇| below which a tick counts as at rest or reversing [rad/s] (default 0.005)")
     args = ap.parse_args()
     robot, prof = load_robot("indy7"), load_profile("indy7_default")
+    if args.effects_off:
+        prof = prof.with_effects(**{e: False for e in args.effects_off.split(",")})
     cfg = scaled(load_config(args.config), {k: float(v) for k, v in (s.split("=") for s in args.scale)})
     sc = build_scenario("exp1", robot, **({} if args.duration is None else {"duration": args.duration}))
     ideal = simulate(ideal_run("exp1"), sc, robot, cfg, prof, args.seed)
@@ -131,7 +135,7 @@ def main() -> None:
         tr = simulate(fitted_run("exp1"), sc, robot, cfg, prof, args.seed)
         m = run_metrics(sc, tr, ideal)
         clip = np.mean(np.abs(tr.tau_a) > tr.bound * (1 + 1e-9), axis=0)
-        print(f"scale {' '.join(args.scale) or 'none'}: Exp1 RMS {1e3 * m['rms_position_error_m']:.3f} mm; clipped "
+        print(f"scale {' '.join(args.scale) or 'none'}{'; off: ' + args.effects_off if args.effects_off else ''}: Exp1 RMS {1e3 * m['rms_position_error_m']:.3f} mm; clipped "
               + ", ".join(f"{j} {100 * c:.1f} %" for j, c in zip(names, clip))
               + f" (seed {args.seed}, {sc.duration:g} s, wall {time.perf_counter() - t0:.0f} s)")
         return

@@ -53,6 +53,10 @@ def fit_bound(
                                          "breakaway floor (1.2·Fs), sent to the real plant; 'nominal' — the bound "
                                          "covers the model's misfit only and the rest goes to the nominal plant "
                                          "(docs/bounds.md, \"Near rest\").")] = DEFAULT_DEFICIT,
+    pose_term: Annotated[bool, typer.Option(help="Add the pose term to the fitted bound: the load-dependent "
+                                            "Coulomb level at the joint's largest gravity load and the position "
+                                            "ripple of a joint swept about one position, which the one-pose "
+                                            "sweep cannot show (docs/bounds.md, \"The pose term\").")] = True,
 ) -> None:
     """Fit compensation bounds and write bcfe.toml for the controller."""
     from rich.markup import escape
@@ -61,7 +65,8 @@ def fit_bound(
 
     res = fit_bounds(folder, model=model, coverage=coverage, margin=margin, confidence=confidence, bins=bins, slack=slack,
                      constant=constant, weights=None if weights is None else parse_weights(weights), gains=gains,
-                     out=out, plots=plots, holdout=holdout, overwrite=overwrite, noise_window=noise_window, deficit=deficit)
+                     out=out, plots=plots, holdout=holdout, overwrite=overwrite, noise_window=noise_window, deficit=deficit,
+                     pose=pose_term)
     if constant is None:
         table = Table(title=f"bcfe fit-bound: achieved coverage per |q̇| bin ({model} model, requested "
                       f"{coverage:.1%} at {confidence:.0%} confidence, margin {margin:g})")

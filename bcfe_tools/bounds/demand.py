@@ -192,7 +192,10 @@ class DemandParts(NamedTuple):
         deficit_max: the largest sign-smoothing deficit over the steady samples (exact);
         steady_q99, settling_q99: 99 % quantiles of |d| on the steady samples (local means:
             what is bounded) and on the settling samples (raw: the settling transient, left
-            out of the bound).
+            out of the bound);
+        load_term, ripple_term: the pose term's parts added to the table (:mod:`.pose`:
+            load-dependent Coulomb at the workspace's gravity load, position ripple of a joint
+            swept about one position); NaN where no pose term was added.
     """
 
     misfit_rms: float
@@ -201,6 +204,8 @@ class DemandParts(NamedTuple):
     deficit_max: float
     steady_q99: float
     settling_q99: float
+    load_term: float = math.nan
+    ripple_term: float = math.nan
 
 
 def parts(jd: JointDemand, params, width: float = DEFAULT_SIGN_WIDTH) -> DemandParts:

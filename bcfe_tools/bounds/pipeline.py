@@ -27,6 +27,7 @@ from bcfe_tools.bounds.demand import DemandParts, JointDemand, controller_bound,
 from bcfe_tools.bounds.holdout import HeldOut, held_out_coverage
 from bcfe_tools.bounds.near_rest import COMPENSATE, DEFAULT_DEFICIT, DEFICITS
 from bcfe_tools.bounds.noise import NOISE_WINDOW_S
+from bcfe_tools.bounds.pose import PoseTerm, pose_term, with_pose_term, workspace_gravity_load
 from bcfe_tools.bounds.report import BinCoverage, bin_coverage, plot_joint
 from bcfe_tools.bounds.residuals import read_identification, read_residuals
 from bcfe_tools.config import BoundTable, ControllerConfig
@@ -46,7 +47,9 @@ class JointBound(NamedTuple):
         coverage: in-sample coverage of ``table`` on the steady samples' demand
         (:mod:`.demand`); bins: per-bin coverage (None with --constant);
         parts: what the demand is made of (:class:`~bcfe_tools.bounds.demand.DemandParts`);
-        breakaway_source: where the floor at rest came from (None with --constant).
+        breakaway_source: where the floor at rest came from (None with --constant);
+        pose: the pose term added to the table (:mod:`.pose`; None with --constant or
+        ``pose=False``).
     """
 
     joint: str
@@ -57,6 +60,7 @@ class JointBound(NamedTuple):
     bins: list[BinCoverage] | None
     parts: DemandParts | None = None
     breakaway_source: str | None = None
+    pose: PoseTerm | None = None
 
 
 class FitBoundResult(NamedTuple):
@@ -164,7 +168,8 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
                weights: tuple[float, ...] | None = None, gains: str | os.PathLike | None = None,
                out: str | os.PathLike | None = None, plots: bool = True,
                holdout: str | os.PathLike | None = None, overwrite: bool = False,
-               noise_window: float = NOISE_WINDOW_S, deficit: str = DEFAULT_DEFICIT) -> FitBoundResult:
+               noise_window: float = NOISE_WINDOW_S, deficit: str = DEFAULT_DEFICIT,
+               pose: bool = True) -> FitBoundResult:
     """Fit the bounds of an identification run and write ``bcfe.toml`` (+ plots, ``bounds.json``).
 
     Args:
@@ -185,6 +190,9 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
             ``"nominal"``: the table is the fitted bound on the model's misfit alone, and
             what the smoothed sign withholds near rest goes to the nominal plant with the
             rest of the excess (docs/bounds.md, "Near rest").
+        pose: add the pose term p_i to the fitted table, f = margin·g + p (:mod:`.pose`: the
+            load-dependent Coulomb level at the joint's largest gravity load and the position
+            ripple of a joint swept about one position, which the one-pose sweep cannot show).
     """
     check_options(coverage, margin, confidence, bins, slack, constant, weights, noise_window, deficit)
     folder = latest_stage("identify", required_file="residuals.parquet") if folder is None else Path(folder)
@@ -214,6 +222,11 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
 
         weights = default_weights(load_robot(base.robot))
     const = paper_constant_bounds(constant, weights, names) if constant is not None else None
+    load_max = None
+    if pose and const is None:
+        from bcfe_tools.robot import load_robot
+
+        load_max = dict(zip(names, workspace_gravity_load(load_robot(base.robot))))
     friction, bound, joints, demands = dict(base.friction), dict(base.bound), {}, {}
     for j, res in residuals.items():
         p = ident.params.get(j, {}).get(model)
@@ -236,9 +249,14 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
             vb = fit_velocity_bound(jd.steady, coverage, confidence, margin, bins, slack)
             fs, fs_source = ident.breakaway.get(j, (None, "none (no LuGre fit)"))
             table = controller_bound(vb.table, p, fs, margin) if deficit == COMPENSATE else vb.table
+            pt, dp = None, parts(jd, p)
+            if load_max is not None:
+                pt = pose_term(load_max[j], ident.pose_bias.get(j), float(getattr(p, "Fc", 0.0) or 0.0))
+                table = with_pose_term(table, pt.value)
+                dp = dp._replace(load_term=pt.load_term, ripple_term=pt.ripple_term)
             final = vb._replace(table=table)
             joints[j] = JointBound(j, table, vb, compare_to_constant(final, a, x), achieved_coverage(table, a, x),
-                                   bin_coverage(final, table, a, x), parts(jd, p), fs_source)
+                                   bin_coverage(final, table, a, x), dp, fs_source, pt)
         bound[j] = table
     if const is not None:  # the constant applies to every joint, identified or not
         bound = dict(const)
@@ -252,7 +270,8 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
     else:
         uncert = [j for j, jb in joints.items() if not jb.fit.certified]
         prov.update(kind="velocity", coverage=coverage, margin=margin, confidence=confidence, bins=bins, slack=slack,
-                    noise_window_s=noise_window, deficit=deficit, method=METHOD, uncertified_joints=",".join(uncert))
+                    noise_window_s=noise_window, deficit=deficit, method=METHOD, uncertified_joints=",".join(uncert),
+                    pose_term="on" if load_max is not None else "off")
     prov["kept_from_gains_file"] = ",".join(kept)  # joints not identified: feed-forward (and fit bound) from the gains file
     if temperature or t_notes:
         prov["temperature_joints"] = ",".join(temperature)
@@ -283,7 +302,8 @@ def fit_bounds(folder: str | os.PathLike | None = None, model: str = "static", c
                            per_bin_constant=None if c is None else c.constant_bins,
                            per_bin_label=None if c is None else f"{coverage:.0%} in every bin, ×{margin:g}",
                            v_floor=None if jb.fit is None else jb.fit.v_range[0] / 10,
-                           excluded=(jd.settling_dq, np.abs(jd.settling_demand)))
+                           excluded=(jd.settling_dq, np.abs(jd.settling_demand)),
+                           pose_term=None if jb.pose is None else jb.pose.value)
                 files.append(f"bound_{j}.png")
     return FitBoundResult(cfg, joints, kept, out, tuple(files), held, notes)
 
@@ -343,6 +363,8 @@ def _summary(joints: dict[str, JointBound], prov: dict, held: dict[str, HeldOut]
             d["demand_parts"] = {k: _num(v) for k, v in jb.parts._asdict().items()}
         if jb.breakaway_source is not None:
             d["breakaway_source"] = jb.breakaway_source
+        if jb.pose is not None:
+            d["pose_term"] = {k: (_num(v) if isinstance(v, float) else v) for k, v in jb.pose._asdict().items()}
         if jb.comparison is not None:
             c = jb.comparison
             d.update(certified=jb.fit.certified, **{k: v for k, v in c._asdict().items() if k != "coverage"},

@@ -49,11 +49,13 @@ def bin_coverage(vb: VelocityBound, table: BoundTable, abs_dq: np.ndarray, abs_r
 def plot_joint(path: Path, joint: str, abs_dq: np.ndarray, abs_r: np.ndarray, table: BoundTable,
                equal_constant: float | None, coverage_label: str, per_bin_constant: float | None = None,
                per_bin_label: str | None = None, v_floor: float | None = None, max_points: int = 40000,
-               seed: int = 0, excluded: tuple[np.ndarray, np.ndarray] | None = None) -> Path:
+               seed: int = 0, excluded: tuple[np.ndarray, np.ndarray] | None = None,
+               pose_term: float | None = None) -> Path:
     """The demand |d| = |friction − τ̂_f| (:mod:`.demand`) against |q̇| (log axis) with the
     bound and the constant bounds of equal overall coverage (``equal_constant``) and of the
     requested coverage in every bin; ``excluded`` (|q̇|, |d|) of the plateaus' settling
-    samples, left out of the bound, in grey.
+    samples, left out of the bound, in grey; ``pose_term`` [N m] (:mod:`.pose`) the part of the
+    table the sweep cannot show: the table without it is drawn dashed.
 
     |q̇| below ``v_floor`` [rad/s] (default: the smallest positive |q̇|) is drawn at ``v_floor``.
     """
@@ -84,6 +86,9 @@ def plot_joint(path: Path, joint: str, abs_dq: np.ndarray, abs_r: np.ndarray, ta
                label="|residual| above the bound")
     grid = np.geomspace(v_min, max(float(abs_dq.max()), v_min * 10), 500)
     ax.plot(grid, table.evaluate(grid), color="k", lw=2, label=f"bound f(|q̇|) ({coverage_label})")
+    if pose_term:
+        ax.plot(grid, table.evaluate(grid) - pose_term, color="k", lw=1, ls="--",
+                label=f"without the pose term p = {pose_term:.2f} N m (load, ripple)")
     if equal_constant is not None:
         ax.axhline(equal_constant, color="tab:orange", lw=1.5, ls="--", label="constant bound, equal overall coverage")
     if per_bin_constant is not None:

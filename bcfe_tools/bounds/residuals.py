@@ -67,7 +67,10 @@ class IdentificationSummary(NamedTuple):
         breakaway: joint -> (Fs [N m], where it came from) for joints with a LuGre fit
             (``lugre``, else ``lugre_steady``): the static level of the Stribeck curve;
         offset: joint -> the torque offset identify fitted and removed from the residual
-            table's ``friction`` column [N m] (``offset.value``; 0 when absent).
+            table's ``friction`` column [N m] (``offset.value``; 0 when absent);
+        pose_bias: joint -> identify's ``pose_bias`` entry (``load`` [N m], ``fc`` [N m],
+            ``one_position``, and the ``assumed`` ``load_coeff`` and ``ripple`` [-];
+            :mod:`bcfe_tools.identify.pose_bias`) where it has one.
     """
 
     robot: str
@@ -76,6 +79,7 @@ class IdentificationSummary(NamedTuple):
     temperature: dict[str, dict] = {}
     breakaway: dict[str, tuple[float, str]] = {}
     offset: dict[str, float] = {}
+    pose_bias: dict[str, dict] = {}
 
 
 def _params(path: Path, joint: str, model: str, d) -> Params | None:
@@ -102,7 +106,7 @@ def read_identification(folder: str | os.PathLike) -> IdentificationSummary:
     doc = load_json(path, RunError, "the identification.json of `bcfe identify`")
     if not isinstance(doc, dict) or not isinstance(doc.get("joints"), dict) or not isinstance(doc.get("robot"), str):
         raise RunError(f"{path}: expected an object with 'robot' (string) and 'joints' (object)")
-    params, temps, breakaway, offsets = {}, {}, {}, {}
+    params, temps, breakaway, offsets, poses = {}, {}, {}, {}, {}
     for joint, d in doc["joints"].items():
         if not isinstance(d, dict):
             raise RunError(f"{path}: joints.{joint} must be an object")
@@ -121,9 +125,35 @@ def read_identification(folder: str | os.PathLike) -> IdentificationSummary:
             if not isinstance(tf, dict) or any(k not in tf for k in keys):
                 raise RunError(f"{path}: joints.{joint}.temperature must hold {', '.join(keys)}")
             temps[joint] = tf
+        pb = d.get("pose_bias")
+        if pb is not None:
+            poses[joint] = _pose_bias(path, joint, pb)
     seed = doc.get("seed")
     return IdentificationSummary(doc["robot"], seed if isinstance(seed, int) else None, params, temps, breakaway,
-                          offsets)
+                          offsets, poses)
+
+
+def _pose_bias(path: Path, joint: str, pb) -> dict:
+    """identify's ``pose_bias`` entry: ``load`` and ``fc`` finite numbers ≥ 0 [N m],
+    ``one_position`` a boolean; RunError naming the key otherwise."""
+    if not isinstance(pb, dict):
+        raise RunError(f"{path}: joints.{joint}.pose_bias must be an object")
+    for k in ("load", "fc"):
+        x = pb.get(k)
+        if isinstance(x, bool) or not isinstance(x, int | float) or not (math.isfinite(x) and x >= 0):
+            raise RunError(f"{path}: joints.{joint}.pose_bias.{k} must be a finite number ≥ 0 [N m], got {x!r}")
+    if not isinstance(pb.get("one_position"), bool):
+        raise RunError(f"{path}: joints.{joint}.pose_bias.one_position must be true or false, "
+                       f"got {pb.get('one_position')!r}")
+    out = {"load": float(pb["load"]), "fc": float(pb["fc"]), "one_position": pb["one_position"]}
+    assumed = pb.get("assumed")
+    if assumed is not None:  # the typical coefficients identify assumed for its flag
+        for key, name in (("load_coeff", "load_coeff"), ("ripple", "ripple")):
+            x = assumed.get(key) if isinstance(assumed, dict) else None
+            if isinstance(x, bool) or not isinstance(x, int | float) or not (math.isfinite(x) and 0 <= x < 1):
+                raise RunError(f"{path}: joints.{joint}.pose_bias.assumed.{key} must be a number in [0, 1), got {x!r}")
+            out[name] = float(x)
+    return out
 
 
 def _breakaway(path: Path, joint: str, lugre, steady) -> tuple[float, str] | None:
