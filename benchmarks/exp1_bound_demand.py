@@ -28,7 +28,9 @@ projected on sign(d) (what it contributes to the excess).
         [--duration 20] [--seed 0] [--scale joint1=1.682] [--rms-only] [--effects-off load_dependent_coulomb,ripple]
 
 ``--rms-only`` runs the compiled loop without recording (for the ablation table) and prints
-the Exp1 RMS against the ideal motion and the clip fraction per joint.
+the Exp1 RMS against the ideal motion and the clip fraction per joint; with ``--scenario exp2``
+(``--rms-only`` only) it prints `bcfe run`'s Exp2 peak plate force, push displacement and return
+time for the same table instead.
 """
 from __future__ import annotations
 
@@ -118,6 +120,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--scale", action="append", default=[], help="JOINT=FACTOR: that joint's bound × FACTOR")
     ap.add_argument("--rms-only", action="store_true")
+    ap.add_argument("--scenario", choices=("exp1", "exp2"), default="exp1", help="exp2: with --rms-only only")
     ap.add_argument("--effects-off", default="", help="plant effects switched off, comma-separated "
                     "(load_dependent_coulomb, ripple, thermal): which of them the excess needs")
     ap.add_argument("--v-rest", type=float, default=0.005,
@@ -131,6 +134,17 @@ def main() -> None:
     ideal = simulate(ideal_run("exp1"), sc, robot, cfg, prof, args.seed)
     names = robot.joint_names
     t0 = time.perf_counter()
+    if args.scenario == "exp2":
+        if not args.rms_only:
+            raise SystemExit("--scenario exp2 needs --rms-only")
+        sc2 = build_scenario("exp2", robot)
+        tr = simulate(fitted_run("exp2"), sc2, robot, cfg, prof, args.seed)
+        m = run_metrics(sc2, tr, simulate(ideal_run("exp2"), sc2, robot, cfg, prof, args.seed))
+        rt = m.get("return_time_s")
+        print(f"scale {' '.join(args.scale) or 'none'}: Exp2 peak plate {m['peak_plate_force_n']:.1f} N, push "
+              f"{1e3 * m['push_displacement_m']:.1f} mm, return {'never' if rt is None else f'{rt:.3f} s'} "
+              f"(seed {args.seed})")
+        return
     if args.rms_only:
         tr = simulate(fitted_run("exp1"), sc, robot, cfg, prof, args.seed)
         m = run_metrics(sc, tr, ideal)

@@ -4,6 +4,8 @@ Runs `bcfe identify` twice with different seeds (the fit sweep and the held-out 
 the bounds on the first, and prints per joint: the bins, the in-sample and held-out coverage
 (held-out residuals taken against the *fitted config's* feed-forward), and the ratio of the
 mean bound to the constant bounds (equal overall coverage; requested coverage in every bin).
+The tables are the statistical part alone (``pose=False``: fit-bound's pose term, a stated
+term for loads and positions the sweep does not visit, is not what these figures measure).
 
     python benchmarks/report_bounds.py                       # seeds 3 (fit) and 4 (held out), all joints
     python benchmarks/report_bounds.py --fit-seed 1 --held-seed 2 --joints joint0,joint3 --out /tmp/rb
@@ -60,7 +62,7 @@ def main() -> None:
         for margin in (float(m) for m in args.margins.split(",")):
             t0 = time.perf_counter()
             res = fit_bounds(fit_dir, model=model, margin=margin, out=args.out / f"fit-bound-{model}-m{margin:g}",
-                             holdout=held_dir, overwrite=True)
+                             holdout=held_dir, overwrite=True, pose=False)
             dt = time.perf_counter() - t0
             print(f"## --model {model} --margin {margin:g} (coverage 0.99, confidence 0.95; fit + plots "
                   f"{dt:.2f} s)\n")
