@@ -93,6 +93,9 @@ def test_bad_pose_bias_one_line(runs, capsys):
     assert run_guarded(app, ["fit-bound", str(ident)]) == 2
     err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
     assert len(err) == 1 and "joints.joint1.pose_bias.load" in err[0]
+    _with_pose_bias(ident, {"joint1": {"load": 1.0, "fc": 10.0, "one_position": "yes"}})
     with pytest.raises(RunError, match="one_position"):
-        _with_pose_bias(ident, {"joint1": {"load": 1.0, "fc": 10.0, "one_position": "yes"}})
+        fit_bounds(ident, plots=False)
+    _with_pose_bias(ident, {"joint1": {"load": 1.0, "fc": 10.0, "one_position": True, "assumed": {"load_coeff": 2}}})
+    with pytest.raises(RunError, match=r"pose_bias\.assumed\.load_coeff"):
         fit_bounds(ident, plots=False)
