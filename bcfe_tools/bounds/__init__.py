@@ -6,7 +6,8 @@ controller config, :mod:`bcfe_tools.config`).
 - :mod:`.fit` — per-joint velocity-dependent bound from a residual table, and
   the comparison with constant bounds.
 - :mod:`.demand` — what the compensation must supply; :mod:`.noise` — the torque reading's
-  white noise averaged out of it; :mod:`.near_rest` — the table's near-rest mode.
+  white noise averaged out of it; :mod:`.near_rest` — the table's near-rest mode;
+  :mod:`.pose` — the term for loads and positions the one-pose sweep does not visit.
 - :mod:`.residuals` — reading an identify folder; :mod:`.holdout` — coverage on another run;
   :mod:`.report` — per-bin coverage rows and plots; :mod:`.pipeline` — `bcfe fit-bound`.
 - :mod:`.synthetic` — seeded synthetic residual tables for tests and examples.
