@@ -27,8 +27,10 @@ Without it SIGTERM's default action ends the process mid-work, leaving the clean
 and multiprocessing's semaphores to its resource tracker ("leaked semaphore objects").
 
 A SIGINT or SIGTERM that was ignored when the process started (a background command of a
-shell without job control) stays ignored, as Python itself does. Elsewhere than the main
-thread, where handlers cannot be set, :func:`install` does nothing.
+shell without job control, ``nohup``) stays ignored, as Python itself does: with SIGINT
+ignored, presses still do nothing, but a SIGTERM takes the clean-up path all the same (its
+press is the only one the SIGINT handler then takes). Elsewhere than the main thread, where
+handlers cannot be set, :func:`install` does nothing.
 """
 from __future__ import annotations
 
@@ -84,6 +86,13 @@ def _first_press(signum, frame) -> None:  # noqa: ARG001
     raise KeyboardInterrupt
 
 
+def _terminate_only(signum, frame) -> None:  # noqa: ARG001
+    """SIGINT of a process started with it ignored: a SIGTERM handed on as a press stops the
+    work (as :func:`_first_press`); a real press stays ignored."""
+    if _terminated:
+        _first_press(signum, frame)
+
+
 def install():
     """Make the first Ctrl-C raise KeyboardInterrupt and every later one do nothing; return
     the handler that was there (for :func:`uninstall`), or None where nothing was set."""
@@ -91,10 +100,8 @@ def install():
     if threading.current_thread() is not threading.main_thread():
         return None
     previous = signal.getsignal(signal.SIGINT)
-    if previous is signal.SIG_IGN:
-        return None
     _received = _terminated = False
-    signal.signal(signal.SIGINT, _first_press)
+    signal.signal(signal.SIGINT, _terminate_only if previous is signal.SIG_IGN else _first_press)
     term = signal.getsignal(signal.SIGTERM)
     if term is not signal.SIG_IGN and term is not _sigterm:
         _previous_term = term

@@ -139,15 +139,23 @@ def test_a_bcfe_command_pressed_until_it_exits_leaves_one_line_and_nothing_writt
     assert sorted(p.name for p in tmp_path.iterdir()) == [], list(tmp_path.iterdir())
 
 
-def test_sigterm_to_a_bcfe_command_cleans_up_like_ctrl_c(tmp_path):
+def _sigint_ignored() -> None:
+    """preexec_fn: SIGINT ignored, as in a background command of a shell without job control."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@pytest.mark.parametrize("sigint", ["default", "ignored"])
+def test_sigterm_to_a_bcfe_command_cleans_up_like_ctrl_c(tmp_path, sigint):
     """`bcfe run` with two workers sent SIGTERM (kill, a service manager) once its staged folder
     exists: exit 143, one line on stderr, no traceback, no "leaked semaphore" warning of
-    multiprocessing's resource tracker (warnings are on), and nothing left in the folder."""
+    multiprocessing's resource tracker (warnings are on), and nothing left in the folder —
+    also when the command was started with SIGINT ignored (``nohup``, a background job)."""
     out = tmp_path / "res"
     child = subprocess.Popen(
         [sys.executable, "-c", "from bcfe_cli.entry import main; main()", "run",
          "--scenario", "exp1", "--mode", "nric", "--seeds", "2", "--workers", "2", "--duration", "60", "--out", str(out)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True, cwd=tmp_path)
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True, cwd=tmp_path,
+        preexec_fn=_as_from_a_terminal if sigint == "default" else _sigint_ignored)
     try:
         deadline = time.monotonic() + 300  # a hang guard, not a time budget
         while not list(tmp_path.glob(".res.tmp-*")) and child.poll() is None and time.monotonic() < deadline:
