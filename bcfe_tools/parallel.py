@@ -55,8 +55,25 @@ Engine = Callable[..., list]  # (fn, items, workers, label, emit, deliver, **opt
 _EMIT: Callable[[int, int, str], None] | None = None
 
 
+#: Environment variable that sets the commands' default worker count (a job script's share of
+#: a shared machine; the test suite runs one worker per command unless a test asks for more).
+WORKERS_ENV = "BCFE_WORKERS"
+
+
 def default_workers(cap: int = 8) -> int:
-    """The commands' default worker count: the CPUs this process may use, at most ``cap``."""
+    """The default ``--workers`` of identify, run and tune: ``$BCFE_WORKERS`` where it is set,
+    else the CPUs this process may use, at most ``cap``. A value that is not a whole number
+    ≥ 1 is a :class:`~bcfe_tools.errors.RunError` naming the variable."""
+    raw = os.environ.get(WORKERS_ENV)
+    if raw is not None and raw.strip():
+        try:
+            n = int(raw)
+        except ValueError:
+            n = 0
+        if n < 1:
+            raise RunError(f"{WORKERS_ENV}={raw!r}: expected a whole number >= 1 (the default --workers of "
+                           "identify, run and tune), or unset it")
+        return n
     try:
         cpus = len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux

@@ -47,8 +47,9 @@ def identify(
     out: Optional[Path] = typer.Option(None, help="Output folder (default runs/<stamp>/identify): new, empty, or "
                                                   "a previous identify output with --overwrite."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace --out when it holds a previous identify output."),
-    workers: int = typer.Option(default_workers(), min=1, max=64, help="Processes for the sweeps and fits (joints "
-                                                                         "are independent; default: the CPUs this process may use, at most 8)."),
+    workers: Optional[int] = typer.Option(None, min=1, max=64, show_default=False,
+                                          help="Processes for the sweeps and fits (joints are independent; default: "
+                                               "$BCFE_WORKERS, else the CPUs this process may use, at most 8)."),
     as_json: bool = typer.Option(False, "--json", help="Print identification.json to stdout."),
     method: str = typer.Option("auto", "--method", help="auto | plateaus | trajectory: constant-velocity plateaus, "
                                                          "or τ − RNEA along any motion with the base inertial "
@@ -84,7 +85,8 @@ def identify(
                                                     warmup=warmup),
                                  method=method, asymmetric=asymmetric, load_coulomb=load_coulomb, rate=rate,
                                  control_rate=control_rate, torque_constant=torque_constant,
-                                 topic=topic, units=units, workers=workers, out=out,
+                                 topic=topic, units=units, out=out,
+                                 workers=default_workers() if workers is None else workers,
                                  overwrite=overwrite, explain=explain,
                                  progress=lambda joint, label, done, total: bar(joint, done, total, label),
                                  status=show.status)

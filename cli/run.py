@@ -37,8 +37,9 @@ def run(
     out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/run beside the config's run); "
                                               "new, empty, or a previous run output with --overwrite.")] = None,
     overwrite: Annotated[bool, typer.Option(help="Replace --out when it holds a previous run output.")] = False,
-    workers: Annotated[int, typer.Option(max=64, help="Worker processes for the runs (default: the CPUs "
-                                         "this process may use, at most 8).")] = default_workers(),
+    workers: Annotated[int | None, typer.Option(max=64, help="Worker processes for the runs (default: "
+                                                "$BCFE_WORKERS, else the CPUs this process may use, at most 8).",
+                                                show_default=False)] = None,
     profile: Annotated[str | None, typer.Option(help="Plant profile: bundled name or .toml path (default: the "
                                                 "config's robot's <robot>_default, else the generic profile of "
                                                 "`bcfe init-robot`).")] = None,
@@ -57,6 +58,7 @@ def run(
     from bcfe_tools.scenarios.runner import prepare, run_prepared
 
     runs = plan_runs(scenario, mode, alpha or None)
+    workers = default_workers() if workers is None else workers
     if workers < 1:
         raise RunError(f"--workers must be >= 1, got {workers}")
     prep = prepare(runs, config=config, out=out, overwrite=overwrite, profile=profile, seed=seed, duration=duration, save_traces=traces,

@@ -24,8 +24,9 @@ def tune(
     seeds: Annotated[int, typer.Option(help="Plant seeds per candidate and scenario (0..N-1).")] = 3,
     out: Annotated[Path | None, typer.Option(help="Output folder (default: runs/<stamp>/tune beside the fit-bound "
                                              "folder).")] = None,
-    workers: Annotated[int, typer.Option(help="Parallel runs: local processes, or CPUs of a new local Ray instance "
-                                        "(default: the CPUs this process may use, at most 8).")] = default_workers(),
+    workers: Annotated[int | None, typer.Option(help="Parallel runs: local processes, or CPUs of a new local Ray "
+                                               "instance (default: $BCFE_WORKERS, else the CPUs this process may "
+                                               "use, at most 8).", show_default=False)] = None,
     engine: Annotated[str, typer.Option(help="local (processes on this machine) or ray (pip install 'bcfe[ray]').")] = "local",
     address: Annotated[str | None, typer.Option(help="--engine ray: address of a running Ray cluster, e.g. "
                                                 "HEAD:6379 or 'auto' (default: start a local instance).")] = None,
@@ -69,6 +70,7 @@ def tune(
                              families=tuple(f.strip() for f in families.split(",") if f.strip()),
                              options=StudyScenarios(**scenario_options),
                              profile=profile, variations=variations)
+    workers = default_workers() if workers is None else workers
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[note]}"),
                   TimeElapsedColumn(), console=console, transient=False) as bar:
         task = bar.add_task("runs", total=None, note="")

@@ -2,8 +2,13 @@
 plant profile. Session-scoped: each is built once (they are read-only in tests)."""
 from __future__ import annotations
 
+import os
+
 import blas_kernels
 
+# One worker per command unless a test asks for more (--workers N): the commands' default is the
+# machine's CPUs, and in-process tests patch state that spawned workers would not see.
+os.environ["BCFE_WORKERS"] = "1"
 blas_kernels.pin()  # before numpy loads: the same OpenBLAS kernels on every CPU (tests/blas_kernels.py)
 
 import fcntl  # noqa: E402

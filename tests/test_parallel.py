@@ -213,10 +213,27 @@ def test_killing_the_parent_ends_its_workers():
 
 def test_default_workers_is_the_usable_cpus_capped(monkeypatch):
     """The commands' default --workers: the CPUs this process may use (its affinity, not the
-    machine's count), at least 1 and at most the cap."""
-    from bcfe_tools.parallel import default_workers
+    machine's count), at least 1 and at most the cap; $BCFE_WORKERS overrides it."""
+    from bcfe_tools.parallel import WORKERS_ENV, default_workers
 
+    monkeypatch.delenv(WORKERS_ENV, raising=False)
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(16)), raising=False)
     assert default_workers() == 8 and default_workers(cap=4) == 4
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {3}, raising=False)
     assert default_workers() == 1
+    monkeypatch.setenv(WORKERS_ENV, "12")
+    assert default_workers() == 12
+
+
+@pytest.mark.parametrize("value", ["0", "two", "-1", "1.5"])
+def test_a_bad_workers_variable_is_one_line_naming_it(monkeypatch, tmp_path, capsys, value):
+    """$BCFE_WORKERS that is not a whole number >= 1: exit 2, one line naming the variable, nothing written."""
+    from bcfe_cli._common import run_guarded
+    from bcfe_cli.main import app
+
+    monkeypatch.setenv("BCFE_WORKERS", value)
+    out = tmp_path / "out"
+    assert run_guarded(app, ["run", "--scenario", "exp1", "--duration", "0.1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "BCFE_WORKERS" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert not out.exists()
