@@ -8,6 +8,7 @@ import pytest
 from bcfe_tools.config import default_config
 from bcfe_tools.control import BoundedNric, ConstantBound, JointTarget, TaskTarget
 from bcfe_tools.control import _rigid
+from bcfe_tools.control._rigid import inverse_dynamics_rows
 from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.robot import load_robot
 
@@ -133,8 +134,6 @@ def test_reference_feedforward_keeps_pinocchio():
 def test_log_inverse_dynamics_equals_pinocchio_rnea(name):
     """identify's inverse dynamics over a log's rows (the numba terms: M q̈ + C q̇ + g) equals
     pinocchio's RNEA row by row to 1e-13 relative, at 300 random states with accelerations."""
-    from bcfe_tools.identify.rigid_rows import inverse_dynamics_rows
-
     body = RigidBody(load_robot(name))
     rng = np.random.default_rng(5)
     pin.seed(5)
@@ -147,8 +146,6 @@ def test_log_inverse_dynamics_equals_pinocchio_rnea(name):
 
 def test_log_inverse_dynamics_keeps_pinocchio_where_the_terms_do_not_reach():
     """A model the numba terms cannot represent (a prismatic joint) goes through pinocchio's RNEA."""
-    from bcfe_tools.identify.rigid_rows import inverse_dynamics_rows
-
     class Body:  # the two attributes inverse_dynamics_rows reads, and pinocchio's batch
         model = pin.Model()
         j = model.addJoint(0, pin.JointModelPZ(), pin.SE3.Identity(), "slide")

@@ -70,6 +70,7 @@ def workspace_gravity_load(robot, samples: int = WORKSPACE_SAMPLES, seed: int = 
     configurations drawn uniformly (seeded) within the joints' position limits (±π where a joint
     has none). A sampled maximum: it approaches the true one from below (on the Indy7 the
     20 000-sample value is within 1 % of 200 000 samples')."""
+    from bcfe_tools.control._rigid import inverse_dynamics_rows
     from bcfe_tools.dynamics import RigidBody
 
     lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
@@ -77,7 +78,7 @@ def workspace_gravity_load(robot, samples: int = WORKSPACE_SAMPLES, seed: int = 
     q = np.random.default_rng(seed).uniform(lo, hi, size=(int(samples), robot.n))
     body = RigidBody(robot)
     zero = np.zeros_like(q)
-    g = body.inverse_dynamics_batch(q, zero, zero)  # τ = g(q) at q̇ = q̈ = 0
+    g = inverse_dynamics_rows(body, q, zero, zero)  # τ = g(q) at q̇ = q̈ = 0
     return np.max(np.abs(g), axis=0)
 
 

@@ -122,6 +122,17 @@ def pack(model, frame_id: int) -> np.ndarray:
     return RB
 
 
+def packed(model, frame_id: int) -> np.ndarray | None:
+    """:func:`pack`'s RB array, or None where the numba terms cannot represent the model (out of
+    :func:`supported`'s scope, or the frame attached to the base): the caller keeps pinocchio."""
+    if supported(model) is not None:
+        return None
+    try:
+        return pack(model, frame_id)
+    except ValueError:
+        return None
+
+
 @njit(cache=True)
 def _cross(a0, a1, a2, b0, b1, b2):
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
@@ -356,7 +367,7 @@ def rigid_body(RB, q, v, frame, M, b, J, Jdq, p, R):
 
 
 @njit(cache=True)
-def inverse_dynamics_rows(RB, Q, DQ, DDQ, out, M, b, J, Jdq, p, R):
+def inverse_dynamics_block(RB, Q, DQ, DDQ, out, M, b, J, Jdq, p, R):
     """τ = M(q) q̈ + C(q, q̇) q̇ + g(q) [N m] of every row of (T, n) arrays Q, DQ, DDQ
     [rad, rad/s, rad/s²] into ``out`` (T, n), from :func:`rigid_body` (M, b, J … scratch)."""
     T, n = Q.shape
@@ -367,3 +378,19 @@ def inverse_dynamics_rows(RB, Q, DQ, DDQ, out, M, b, J, Jdq, p, R):
             for j in range(n):
                 s += M[i, j] * DDQ[k, j]
             out[k, i] = s
+
+
+def inverse_dynamics_rows(rb, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+    """RNEA τ = M q̈ + C q̇ + g [N m] of every row of (T, n) arrays [rad, rad/s, rad/s²] of a
+    :class:`~bcfe_tools.dynamics.RigidBody`: one compiled call (:func:`inverse_dynamics_block`,
+    ≈3× pinocchio's per-row call on the Indy7) where :func:`packed` represents the model, else
+    pinocchio row by row."""
+    RB = packed(rb.model, rb.tcp_id)
+    if RB is None:
+        return rb.inverse_dynamics_batch(q, dq, ddq)
+    n = rb.n
+    out = np.empty((np.shape(q)[0], n))
+    inverse_dynamics_block(RB, *(np.ascontiguousarray(a, dtype=float) for a in (q, dq, ddq)), out,
+                           np.zeros((n, n)), np.zeros(n), np.zeros((6, n)), np.zeros(6), np.zeros(3),
+                           np.zeros((3, 3)))
+    return out

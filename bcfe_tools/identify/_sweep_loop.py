@@ -48,13 +48,8 @@ class Gravity:
     @classmethod
     def of(cls, rb) -> "Gravity | None":
         """The numba gravity of a :class:`~bcfe_tools.dynamics.RigidBody`, or None where
-        :func:`~bcfe_tools.control._rigid.pack` cannot represent its model."""
-        if _rigid.supported(rb.model) is not None:
-            return None
-        try:
-            return cls(rb.model, rb.tcp_id)
-        except ValueError:
-            return None
+        :func:`~bcfe_tools.control._rigid.packed` cannot represent its model."""
+        return None if _rigid.packed(rb.model, rb.tcp_id) is None else cls(rb.model, rb.tcp_id)
 
     def scratch(self) -> tuple:
         return self.RB, self.zero, self.M, self.g, self.J, self.Jdq, self.p, self.R

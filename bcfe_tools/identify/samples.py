@@ -11,10 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bcfe_tools.control._rigid import inverse_dynamics_rows
 from bcfe_tools.dynamics import RigidBody
 from bcfe_tools.errors import LogError
 from bcfe_tools.identify.log import Log
-from bcfe_tools.identify.rigid_rows import inverse_dynamics_rows
 
 DDQ_WINDOW_S = 0.031  # [s] Savitzky–Golay window for q̈ from q̇
 

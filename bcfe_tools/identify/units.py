@@ -26,7 +26,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from bcfe_tools.errors import LogError
-from bcfe_tools.identify.rigid_rows import inverse_dynamics_rows
 
 RATIO_OK = (0.5, 2.0)  # accepted range of the derivative ratio r
 TIME_SCALES = {1e3: "ms", 1e6: "µs", 1e9: "ns"}
@@ -149,6 +148,8 @@ def _model_torque(t: np.ndarray, sig: dict, rb, step: int, scale: float = 1.0) -
         k = rb.robot.joint_index(name)
         q[:, k] = sig[name]["q"][::step] * scale
         dq[:, k] = sig[name]["dq"][::step] * scale
+    from bcfe_tools.control._rigid import inverse_dynamics_rows  # numba: loaded where the model is used
+
     return dq, inverse_dynamics_rows(rb, q, dq, np.gradient(dq, ts, axis=0))
 
 
