@@ -16,6 +16,7 @@ from rich.table import Table
 from bcfe_cli._common import console
 from bcfe_cli.scenario_options import WithScenarioOptions
 from bcfe_tools.parallel import default_workers
+from bcfe_tools.studies.objectives import MAX_RETURN_S
 
 
 def tune(
@@ -34,6 +35,10 @@ def tune(
                                                     "chooses the best tracking that meets it.")] = None,
     max_tracking_error: Annotated[float | None, typer.Option(
         help="Requirement: tracking RMS error at most this, in mm; chooses the lowest force that meets it.")] = None,
+    max_return_time: Annotated[float, typer.Option(
+        help="Requirement: after the push's release the TCP is back within 2 mm of the ideal motion within this "
+             "many seconds, in every seed and variation; a candidate that is not is neither on the front nor "
+             "chosen (inf: no requirement).")] = MAX_RETURN_S,
     n_alpha: Annotated[int, typer.Option(help="Coarse grid size of the constant bound α (plus 5, 10, 15, 30).")] = 8,
     refine: Annotated[int, typer.Option(help="Rounds of α refinement next to the front points.")] = 2,
     families: Annotated[str, typer.Option(help="Candidate families, comma-separated: alpha, fitted, scaled.")] =
@@ -69,7 +74,7 @@ def tune(
     settings = StudySettings(seeds=seeds, n_alpha=n_alpha, refine=refine, fit_settings=parse_fit_settings(fit_settings),
                              families=tuple(f.strip() for f in families.split(",") if f.strip()),
                              options=StudyScenarios(**scenario_options),
-                             profile=profile, variations=variations)
+                             profile=profile, variations=variations, max_return_s=max_return_time)
     workers = default_workers() if workers is None else workers
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[note]}"),
                   TimeElapsedColumn(), console=console, transient=False) as bar:

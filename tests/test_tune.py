@@ -74,7 +74,7 @@ def test_bcfe_run_reproduces_the_chosen_point(study, tmp_path):
     out, _ = study
     t = pd.read_parquet(out / "pareto.parquet")
     c = t[t.chosen].iloc[0]
-    (cmd,) = json.loads((out / "study.json").read_text())["reproduce"]
+    cmd, probe = json.loads((out / "study.json").read_text())["reproduce"]
     args = cmd.split()[1:]
     assert args[:3] == ["run", "--config", str(out)] and "--push-ramp" in args and "--seeds" in args
     # Exp2 from the command line as printed (--mode bounded: alpha = 15 and the config's bound)
@@ -91,6 +91,13 @@ def test_bcfe_run_reproduces_the_chosen_point(study, tmp_path):
         assert got[metric] == pytest.approx(c[key], rel=1e-9), key
         assert c[f"{key}_lo"] - tol <= got[metric] <= c[f"{key}_hi"] + tol, key
     assert bool(got["push_force_10mm_censored"]) == bool(c["push_force_10mm_censored"])
+    # the return: Exp2 with `bcfe run`'s own push (the probe's command: no push options), its latest seed
+    pargs = probe.split()[1:]
+    assert pargs[pargs.index("--scenario") + 1] == "exp2" and not any(a.startswith("--push") for a in pargs)
+    assert run_guarded(app, pargs + ["--no-traces", "--out", str(tmp_path / "probe")]) == 0
+    got = {e["run"]: e for e in json.loads((tmp_path / "probe" / "metrics.json").read_text())["runs"]}["bounded-fitted"]
+    latest = float("inf") if got["return_time_s"] is None else max(got["return_time_s_ci"] or [got["return_time_s"]])
+    assert latest == pytest.approx(c["return_time_s_worst"], rel=1e-9) and bool(c["returns"]) == (latest <= 0.3)
 
 
 def test_variations_are_bcfe_runs_robustness_options(fb, tmp_path):
@@ -133,11 +140,15 @@ def test_objectives_are_over_seeds_and_variations(fb):
             runner.results[(c.name, "exp2", seed, var)] = {"peak_plate_force_n": 100 + x, "free_rms_m": x,
                                                            "push_force_10mm_n": x, "push_force_10mm_censored": seed == 2,
                                                            "fault_ticks": int(x == 40.0)}
+            runner.results[(c.name, "exp2:own-options", seed, var)] = {"return_time_s": None if x == 20.0 else 0.1 * x,
+                                                                       "fault_ticks": 0}
     r = runner.row(c)
     assert (r["tracking_rms_m"], r["tracking_rms_m_lo"], r["tracking_rms_m_hi"]) == (6.5, 1.0, 40.0)
     assert (r["tracking_rms_m@nominal"], r["tracking_rms_m@p2-f1-e0_hi"]) == (2.0, 40.0)
     assert r["peak_plate_force_n@p2-f1-e0"] == 120.0 and r["push_force_10mm_censored"] and r["fault_ticks"] == 1
     assert r["n_seeds"] == 3 and r["n_variations"] == 2
+    # one run never came back after the push: the candidate's worst return is never, and it fails the requirement
+    assert r["return_time_s_worst"] == float("inf") and not r["returns"]
 
 
 def test_tune_resumes_after_an_interruption(fb, study, tmp_path, monkeypatch):
@@ -206,7 +217,7 @@ def _fake_run(task):
     if task.scenario == "exp1":
         return {"tracking_rms_m": 1e-3 / (1.0 + L), "fault_ticks": 0, "peak_abs_tau_a_n_m": [20.0] * 6}
     return {"peak_plate_force_n": 100.0 + L, "free_rms_m": 1e-3, "push_force_10mm_n": L,
-            "push_force_10mm_censored": False, "fault_ticks": 0}
+            "push_force_10mm_censored": False, "return_time_s": 0.1, "fault_ticks": 0}
 
 
 def test_refinement_reaches_every_family(fb, tmp_path, monkeypatch):
@@ -221,3 +232,54 @@ def test_refinement_reaches_every_family(fb, tmp_path, monkeypatch):
     assert not set(zip(fitted.coverage, fitted.margin)) & {(0.95, 1.0), (0.99, 1.2)}
     scaled = new[new.family == "scaled"]
     assert (~scaled.scale_base.isin([0.5, 1.0, 2.0]) | ~scaled.scale_wrist.isin([0.5, 1.0, 2.0])).all()
+
+
+def _late_below(level: float, never: bool = False):
+    """_fake_run whose arm does not come back after the push (1.5 s, or never) for bounds below ``level``."""
+    import tomllib
+
+    def run(task):
+        r = _fake_run(task)
+        if task.scenario == "exp2" and task.mode == "bounded":
+            vals = [v for b in tomllib.loads(task.config_toml)["bound"].values() for v in b["value"]]
+            if float(np.mean(vals)) < level:
+                r["return_time_s"] = None if never else 1.5
+        return r
+
+    return run
+
+
+def test_candidates_left_displaced_by_the_push_are_neither_on_the_front_nor_chosen(fb, tmp_path, monkeypatch):
+    """Low bounds that leave the arm off after the push (here 1.5 s or never, the requirement 0.3 s) are
+    off the front even where their two objectives are not dominated, the choice is among the others,
+    and the table says why; with --max-return-time inf every bounded candidate counts again."""
+    s = StudySettings(seeds=1, n_alpha=4, refine=0, families=("alpha",), options=OPTIONS)
+    monkeypatch.setattr(evaluation, "run_scenario", _late_below(5.0))
+    study = run_study(fb, tmp_path / "t", s, cache=None)
+    t = study.table
+    bounded = t[t["mode"] == "bounded"]
+    late = bounded[bounded.alpha < 5.0]
+    assert len(late) >= 1 and len(bounded) > len(late)
+    assert (late.return_time_s_worst == 1.5).all() and not late.returns.any() and not late.on_front.any()
+    assert bounded[bounded.returns].on_front.all()  # the fake is a strict trade-off: all that return are on it
+    assert t[t.chosen].returns.all() and "0.3 s after the push" in study.choice.reason
+    md = (tmp_path / "t" / "table.md").read_text()
+    assert "no: return" in md and "1.50" in md
+    doc = json.loads((tmp_path / "t" / "study.json").read_text())
+    assert doc["requirement"]["max_return_s"] == 0.3
+    free = run_study(fb, tmp_path / "inf", StudySettings(**{**s.__dict__, "max_return_s": float("inf")}), cache=None)
+    assert free.table[free.table["mode"] == "bounded"].on_front.all()
+    assert json.loads((tmp_path / "inf" / "study.json").read_text())["requirement"]["max_return_s"] is None
+
+
+def test_no_candidate_returning_is_one_line(fb, tmp_path, monkeypatch, capsys):
+    """When no bounded candidate comes back after the push, tune exits 2 with one line naming the
+    requirement and the earliest candidate, and writes nothing; a bad --max-return-time likewise."""
+    monkeypatch.setattr(evaluation, "run_scenario", _late_below(1e9, never=True))
+    code = run_guarded(app, ["tune", str(fb), "--out", str(tmp_path / "x"), "--no-cache"] + CLI)
+    err = capsys.readouterr().err
+    assert code == 2 and "no bounded candidate is back within 2 mm" in err and ": never" in err
+    assert "--max-return-time" in err and "Traceback" not in err and not (tmp_path / "x").exists()
+    code = run_guarded(app, ["tune", str(fb), "--out", str(tmp_path / "y"), "--max-return-time", "-1"] + CLI)
+    err = capsys.readouterr().err
+    assert code == 2 and "--max-return-time must be a positive number" in err and not (tmp_path / "y").exists()

@@ -144,6 +144,9 @@ class Scenario:
     key of :data:`bcfe_tools.studies.objectives.OBJECTIVES` -> this scenario's metric key);
     `bcfe tune` runs the scenarios that name some. ``study_options``: the option values of
     `bcfe tune`'s runs where they differ from the ``Options`` defaults.
+    ``study_probe_objectives``: objectives (of :data:`bcfe_tools.studies.objectives.KINDS`) that
+    `bcfe tune` measures on a second run of this scenario with `bcfe run`'s own options, i.e.
+    ``study_options`` left at the ``Options`` defaults (Exp2: the return after its default push).
     """
 
     name: ClassVar[str] = ""
@@ -151,6 +154,12 @@ class Scenario:
     Options: ClassVar[type] = NoOptions
     study_objectives: ClassVar[dict[str, str]] = {}
     study_options: ClassVar[dict[str, object]] = {}
+    study_probe_objectives: ClassVar[dict[str, str]] = {}
+
+    @classmethod
+    def study_measures(cls, probe: bool = False) -> dict[str, str]:
+        """The objectives (objective key -> metric key) of the study's run of this scenario, or of its probe run."""
+        return cls.study_probe_objectives if probe else cls.study_objectives
 
     def build(self, robot, duration: float | None = None, **options) -> Setup:
         """The :class:`Setup` for ``robot``; ``duration`` [s] overrides the default length;

@@ -6,7 +6,8 @@ human-like push (57 N sideways and down, 2 s with 0.2 s ramps; ``push_force``,
 ``push_duration``, ``push_ramp``) acts on the TCP and is released.
 Runs: bounded α = 15, bounded with the config's fitted f(q̇), nric. Figures: one Fig-7 per
 run. Expectations: α = 15 presses the plate with ≤ 0.3× nric's peak force, yields ≥ 3× as
-far to the push and returns within 2 mm; the fitted bound is as compliant as α = 15.
+far to the push and returns within 2 mm; the fitted bound is as compliant as α = 15 and is
+back within 2 mm 0.3 s after the release (``metrics.RETURN_WITHIN_S``).
 """
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ from bcfe_tools.plant.scene import Push
 from bcfe_tools.scenarios import rectangle as rect
 from bcfe_tools.errors import RunError
 from bcfe_tools.scenarios.base import Check, Scenario, Setup, option
+from bcfe_tools.scenarios.metrics import RETURN_WITHIN_S
 from bcfe_tools.scenarios.registry import register
 from bcfe_tools.scenarios.trace import RunSpec, Trace, bounded_run, fitted_run, nric_run
 
@@ -70,6 +72,9 @@ class Exp2(Scenario):
                         "push_force_10mm_n": "push_force_10mm_n", "push_force_10mm_censored": "push_force_10mm_censored"}
     # the study reads the force for 10 mm off a slow, nearly quasi-static ramp (docs/tune.md)
     study_options = {"push_force": (0.0, 80.0, -80.0), "push_duration": 4.0, "push_ramp": 2.0}
+    # ... and the return after `bcfe run`'s own push (the slow 113 N push leaves every bound, nric too,
+    # a few mm off at the end of the run: the return is a property of the push, docs/tune.md)
+    study_probe_objectives = {"return_time_s": "return_time_s"}
 
     def check_options(self, robot, options: Exp2Options, given: set[str]) -> Exp2Options:
         o = options
@@ -130,6 +135,11 @@ class Exp2(Scenario):
             rt = _get(entries, "bounded-a15", "return_time_s")
             out.append(Check("exp2_a15_returns", "alpha=15 returns within 2 mm after release",
                              "never" if rt is None else f"after {rt:.2f} s", rt is not None))
+        if _get(entries, "bounded-fitted", "push_displacement_m") is not None:
+            rt = _get(entries, "bounded-fitted", "return_time_s")
+            out.append(Check("fitted_returns", f"fitted f(dq) returns within 2 mm after release in <= {RETURN_WITHIN_S:g} s",
+                             f"never{note}" if rt is None else f"after {rt:.2f} s{note}",
+                             rt is not None and rt <= RETURN_WITHIN_S))
         pkf = _get(entries, "bounded-fitted", "peak_plate_force_n")
         if pkf is not None and pk15 is not None:
             out.append(Check("fitted_compliance", "fitted f(dq) peak plate force <= alpha=15's (exp2)",

@@ -17,6 +17,9 @@ from bcfe_tools.masks import true_runs
 CONTACT_THRESHOLD_N = 1.0
 #: Return tolerance after a push is released [m] (docs/scenarios.md).
 RETURN_TOLERANCE_M = 2e-3
+#: Time [s] after a push's release within which a bounded controller is expected to be back
+#: within RETURN_TOLERANCE_M (Exp2's fitted-bound expectation, `bcfe tune`'s default requirement).
+RETURN_WITHIN_S = 0.3
 
 
 def position_error(p: np.ndarray, p_ideal: np.ndarray) -> np.ndarray:

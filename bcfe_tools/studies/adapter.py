@@ -31,16 +31,40 @@ def study_scenarios() -> tuple[str, ...]:
     return tuple(n for n, sc in SCENARIOS.items() if sc.study_objectives)
 
 
+class StudyRun(NamedTuple):
+    """One kind of run a study makes of every candidate at every seed and variation: ``scenario``
+    with the study's options (``probe`` False: its ``study_objectives``), or with `bcfe run`'s
+    own options for the scenario's ``study_options`` (``probe`` True: its ``study_probe_objectives``).
+    ``key`` names it in the study's results (the scenario, or ``<scenario>:own-options``)."""
+
+    key: str
+    scenario: str
+    probe: bool
+
+
+def study_runs() -> tuple[StudyRun, ...]:
+    """The runs a study makes of each candidate: every study scenario, and its probe where it declares one."""
+    from bcfe_tools.scenarios.registry import SCENARIOS
+
+    out = []
+    for name in study_scenarios():
+        out.append(StudyRun(name, name, False))
+        if SCENARIOS[name].study_probe_objectives:
+            out.append(StudyRun(f"{name}:own-options", name, True))
+    return tuple(out)
+
+
 def objective_sources() -> dict[str, str]:
-    """Objective key -> the study scenario that measures it (the first that declares it);
-    RunError when no registered scenario measures one of the study's objectives."""
+    """Objective key (and requirement, e.g. ``return_time_s``) -> the key of the study run that
+    measures it (:func:`study_runs`, the first that declares it); RunError when no registered
+    scenario measures one of the study's objectives."""
     from bcfe_tools.scenarios.registry import SCENARIOS
     from bcfe_tools.studies.objectives import OBJECTIVES
 
     out: dict[str, str] = {}
-    for name in study_scenarios():
-        for key in SCENARIOS[name].study_objectives:
-            out.setdefault(key, name)
+    for run in study_runs():
+        for key in SCENARIOS[run.scenario].study_measures(run.probe):
+            out.setdefault(key, run.key)
     missing = [k for k in OBJECTIVES if k not in out]
     if missing:
         raise RunError(f"no registered scenario measures the study objective(s) {', '.join(missing)} "
@@ -92,6 +116,16 @@ class StudyScenarios:
                            f"(expected: {', '.join(s.name for s in specs)})")
         merged = {s.name: options.get(s.name, s.default) for s in specs}
         object.__setattr__(self, "values", tuple((k, _plain(v)) for k, v in merged.items()))
+
+    def own_options(self, scenario: str) -> "StudyScenarios":
+        """These options with ``scenario``'s ``study_options`` back at the scenario's defaults
+        (None): `bcfe run`'s own run of it, the study's probe (:class:`StudyRun`)."""
+        from bcfe_tools.scenarios.registry import SCENARIOS
+
+        reset = set(SCENARIOS[scenario].study_options)
+        out = object.__new__(StudyScenarios)
+        object.__setattr__(out, "values", tuple((k, None if k in reset else v) for k, v in self.values))
+        return out
 
     def as_dict(self) -> dict:
         """Every option (None: the scenario's default), tuples as lists (JSON)."""
@@ -151,6 +185,8 @@ class RunTask:
     """One run of a study: a candidate's config (TOML text), mode, scenario, seed, variation.
 
     variation: the non-nominal (name, value) pairs of a :class:`Variation` (empty: the nominal plant).
+    probe: the scenario's probe run (its ``study_probe_objectives``; ``options`` then hold
+    `bcfe run`'s own values for its ``study_options``, :meth:`StudyScenarios.own_options`).
     """
 
     candidate: str
@@ -161,6 +197,7 @@ class RunTask:
     options: StudyScenarios = field(default_factory=StudyScenarios)
     profile: str = "indy7_default"
     variation: tuple = ()
+    probe: bool = False
 
 
 def config_hash(config_toml: str) -> str:
@@ -250,7 +287,7 @@ def run_scenario(task: RunTask) -> dict:
     spec = fitted_run(task.scenario) if task.mode == "bounded" else nric_run(task.scenario)
     tr = simulate(spec, sc, robot, cfg, prof, task.seed, payload_kg=v.payload_kg, model_error=v.model_error)
     ideal = _ideal(_gains_only(task.config_toml), task.profile, task.scenario, task.options, v.friction_scale)
-    out = run_objectives(sc, tr, ideal, run_metrics(sc, tr, ideal))
+    out = run_objectives(sc, tr, ideal, run_metrics(sc, tr, ideal), probe=task.probe)
     out["peak_abs_tau_a_n_m"] = np.abs(tr.tau_a).max(axis=0).tolist()
     out["warnings"] = list(tr.warnings)
     return out

@@ -1,7 +1,7 @@
 """Finished runs on disk, so a study re-run reuses them and an interrupted one resumes.
 
 A run's key is the sha256 of (config hash, mode, scenario, seed, variation, scenario options,
-plant profile, code version); its result is one JSON file ``<root>/<key[:2]>/<key>.json``,
+plant profile, probe or not, code version); its result is one JSON file ``<root>/<key[:2]>/<key>.json``,
 written to a temporary name and renamed when complete, as soon as the run finishes — so an
 interruption loses at most the runs still in flight, and a half-written file is never read.
 The code version is bcfe's version plus a hash of every ``bcfe_tools`` source file a run
@@ -54,12 +54,13 @@ def run_key(task: RunTask) -> str:
     """The cache key of ``task`` (hex sha256)."""
     doc = {"config": config_hash(task.config_toml), "mode": task.mode, "scenario": task.scenario,
            "seed": int(task.seed), "variation": [list(v) for v in task.variation],
-           "options": task.options.as_dict(), "profile": task.profile, "code": code_version()}
+           "options": task.options.as_dict(), "profile": task.profile, "probe": task.probe, "code": code_version()}
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
 
 
 #: What a cached result of each scenario holds (:func:`~bcfe_tools.studies.adapter.run_scenario`):
-#: its ``study_objectives`` keys, of their kind in :data:`~bcfe_tools.studies.objectives.KINDS`,
+#: its ``study_objectives`` keys (a probe run's: ``study_probe_objectives``), of their kind in
+#: :data:`~bcfe_tools.studies.objectives.KINDS`,
 #: and these: key -> "number" (a number or null: undefined), "count" (an integer ≥ 0), "flag"
 #: (a boolean), "numbers" (an array of numbers), "texts" (an array of strings).
 _COMMON_KEYS = {"fault_ticks": "count", "peak_abs_tau_a_n_m": "numbers", "warnings": "texts"}
@@ -76,14 +77,15 @@ _KINDS = {"number": lambda x: x is None or _is_number(x),
           "texts": lambda x: isinstance(x, list) and all(isinstance(v, str) for v in x)}
 
 
-def result_problem(doc, scenario: str) -> str | None:
-    """Why ``doc`` is not a cached result of ``scenario`` (the first wrong key), or None."""
+def result_problem(doc, scenario: str, probe: bool = False) -> str | None:
+    """Why ``doc`` is not a cached result of ``scenario`` (its probe run with ``probe``; the first
+    wrong key), or None."""
     if not isinstance(doc, dict):
         return "not a JSON object"
     from bcfe_tools.scenarios.registry import SCENARIOS
     from bcfe_tools.studies.objectives import KINDS
 
-    own = SCENARIOS[scenario].study_objectives if scenario in SCENARIOS else {}
+    own = SCENARIOS[scenario].study_measures(probe) if scenario in SCENARIOS else {}
     for key, kind in {**{k: KINDS[k] for k in own}, **_COMMON_KEYS}.items():
         if key not in doc:
             return f"key '{key}' missing"
@@ -106,9 +108,9 @@ class RunCache:
     def _path(self, key: str) -> Path:
         return self.root / key[:2] / f"{key}.json"
 
-    def get(self, key: str, scenario: str | None = None) -> dict | None:
-        """The stored result of ``key`` (checked as a result of ``scenario`` when given), or
-        None: missing, or discarded (then it is rerun)."""
+    def get(self, key: str, scenario: str | None = None, probe: bool = False) -> dict | None:
+        """The stored result of ``key`` (checked as a result of ``scenario``, or of its probe run,
+        when given), or None: missing, or discarded (then it is rerun)."""
         from bcfe_tools.errors import RunError
         from bcfe_tools.reading import load_json
 
@@ -119,7 +121,7 @@ class RunCache:
             return None
         try:
             doc = load_json(p, RunError, "a tune cache entry", max_bytes=1024 * 1024, max_depth=4)
-            problem = result_problem(doc, scenario) if scenario is not None else None
+            problem = result_problem(doc, scenario, probe) if scenario is not None else None
         except RunError as exc:
             problem, doc = str(exc).removeprefix(f"{p}: "), None
         if problem is None:

@@ -1,5 +1,6 @@
 """The study's figure: tracking (RMS error) against compliance (peak plate force),
-every candidate with its interval over seeds, the front, α = 15, the fit-bound bound, the choice."""
+every candidate with its interval over seeds, the front, α = 15, the fit-bound bound, the choice,
+and a cross on the candidates that do not return after the push."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -47,6 +48,10 @@ def front_figure(table, path: Path, note: str = "") -> Path:
             for _, r in t.iterrows():
                 ax.annotate(f"{r.alpha:g}", (r.peak_plate_force_n, r.tracking_rms_m * 1e3), fontsize=6,
                             xytext=(3, 3), textcoords="offset points", color=col)
+    late = table[(table["mode"] == "bounded") & ~table.returns]
+    if not late.empty:
+        ax.plot(late.peak_plate_force_n, late.tracking_rms_m * 1e3, "x", color="tab:red", ms=9, mew=1.4,
+                label="not back after the push (not choosable)")
     f = table[table.on_front].sort_values("peak_plate_force_n")
     ax.step(f.peak_plate_force_n, f.tracking_rms_m * 1e3, where="post", color="k", lw=1.0, label="Pareto front")
     for sel, mk, label in ((table.paper_alpha, "o", "paper α = 15"), (table.fit_bound, "s", "fit-bound f(q̇)"),

@@ -5,7 +5,7 @@ from __future__ import annotations
 from bcfe_tools.studies.objectives import OBJECTIVES
 
 HEADER = ["candidate", "family", "tracking RMS [mm]", "peak plate [N]", "push 10 mm [N]", "free RMS [mm]",
-          "front", "dominated by, gives away", "marks"]
+          "return [s]", "front", "dominated by, gives away", "marks"]
 
 
 def _stat(r, key: str) -> str:
@@ -18,6 +18,12 @@ def _stat(r, key: str) -> str:
     if key == "push_force_10mm_n" and r["push_force_10mm_censored"]:
         s = "> " + s
     return s
+
+
+def _return(r) -> str:
+    """The latest return after the push over the candidate's runs [s]; 'never' when some run stayed off."""
+    x = float(r["return_time_s_worst"])
+    return "never" if x == float("inf") else f"{x:.2f}"
 
 
 def marks(r) -> str:
@@ -39,8 +45,8 @@ def row_cells(r) -> list[str]:
     dom = ""
     if isinstance(r.get("dominated_by"), str):
         dom = f"{r['dominated_by']} +{r['d_tracking_m'] * 1e3:.3f} mm +{r['d_force_n']:.1f} N"
-    front = "yes" if r.get("on_front") else ("–" if r["mode"] == "nric" else "")
-    return [r["candidate"], r["family"], *(_stat(r, k) for k in OBJECTIVES), front, dom, marks(r)]
+    front = "yes" if r.get("on_front") else ("–" if r["mode"] == "nric" else ("" if r["returns"] else "no: return"))
+    return [r["candidate"], r["family"], *(_stat(r, k) for k in OBJECTIVES), _return(r), front, dom, marks(r)]
 
 
 def selected_rows(table, all_rows: bool = False):

@@ -7,6 +7,7 @@ from pathlib import Path
 from bcfe_tools.errors import RunError
 from bcfe_tools.studies import candidates as cand
 from bcfe_tools.studies.adapter import NOMINAL, StudyScenarios, Variation
+from bcfe_tools.studies.objectives import MAX_RETURN_S
 from bcfe_tools.studies.pareto import Choice
 
 FAMILIES = ("alpha", "fitted", "scaled")
@@ -19,7 +20,8 @@ class StudySettings:
     refinement near the front; families: of :data:`FAMILIES`; fit_settings: (coverage,
     margin) pairs; scales: per-group scales; options: the scenarios; profile: plant profile;
     variations: the robustness conditions every candidate runs under (each at every seed;
-    default the nominal plant only, see :func:`variation_grid`)."""
+    default the nominal plant only, see :func:`variation_grid`); max_return_s: the return
+    requirement after the push [s] (:data:`MAX_RETURN_S`; inf: none)."""
 
     seeds: int = 3
     n_alpha: int = 8
@@ -30,8 +32,11 @@ class StudySettings:
     options: StudyScenarios = field(default_factory=StudyScenarios)
     profile: str = "indy7_default"
     variations: tuple[Variation, ...] = (NOMINAL,)
+    max_return_s: float = MAX_RETURN_S
 
     def check(self) -> None:
+        if not self.max_return_s > 0:  # inf (no requirement) passes, nan does not
+            raise RunError(f"--max-return-time must be a positive number of seconds or inf, got {self.max_return_s}")
         if not 1 <= self.seeds <= MAX_SEEDS:
             raise RunError(f"--seeds must be in 1 … {MAX_SEEDS} (as `bcfe run --seeds`), got {self.seeds}")
         if self.n_alpha < 2:

@@ -17,6 +17,7 @@ import numpy as np
 
 from bcfe_tools.config.controller import PAPER_WEIGHTS
 from bcfe_tools.errors import RunError
+from bcfe_tools.scenarios.metrics import RETURN_TOLERANCE_M
 from bcfe_tools.runs import check_folder, check_output, default_out, latest_stage, runs_root
 from bcfe_tools.studies import candidates as cand
 from bcfe_tools.studies import refine
@@ -154,9 +155,19 @@ def run_study(fit_bound=None, out=None, settings: StudySettings | None = None, w
     table["refine_round"] = [rounds[n] for n in table.candidate]
     table["fit_bound"] = table.candidate == mine.name
     table["paper_alpha"] = (table.family == "alpha") & (table.alpha == cand.PAPER_ALPHA)
-    P, U, mask, choosable = front_points(table, max_force, max_tracking)
+    P, U, mask, choosable = front_points(table)
     names = table.candidate.tolist()
+    tol_mm = RETURN_TOLERANCE_M * 1e3
+    if not choosable.any():
+        b = table[table["mode"] == "bounded"].sort_values("return_time_s_worst", kind="stable").iloc[0]
+        late = "never" if np.isinf(b.return_time_s_worst) else f"after {b.return_time_s_worst:.2f} s"
+        raise RunError(f"no bounded candidate is back within {tol_mm:g} mm of the ideal motion {s.max_return_s:g} s after the "
+                       f"push's release in every run (the earliest, {b.candidate}: {late}); relax the requirement "
+                       "with --max-return-time (inf: none)")
     choice = choose(P, U, mask, names, choosable, max_force, max_tracking)
+    if np.isfinite(s.max_return_s):
+        choice = Choice(choice.index, f"{choice.reason}; of the candidates whose TCP is back within {tol_mm:g} mm of the ideal "
+                                      f"motion {s.max_return_s:g} s after the push in every run")
     table["chosen"] = np.arange(len(table)) == choice.index
     table = table.sort_values(["tracking_rms_m", "peak_plate_force_n"], kind="stable").reset_index(drop=True)
     vary = bool(any((table[f"{k}_hi"] > table[f"{k}_lo"]).any() for k in OBJECTIVES))

@@ -4,6 +4,7 @@ config), ``candidates/*.toml``, ``study.json`` and ``table.md``; what its interv
 from __future__ import annotations
 
 import json
+import math
 import os
 
 from bcfe_tools.runs import staged_output
@@ -27,11 +28,19 @@ def seeds_note(study: Study) -> str:
 
 
 def reproduce_commands(study: Study, folder: str | os.PathLike) -> list[str]:
-    """`bcfe run` commands that reproduce the chosen config's objectives (one per variation):
-    the same scenarios, options, seeds and variation, the config from ``folder``."""
-    base = ["bcfe", "run", "--config", str(folder), "--mode", "bounded", "--seeds", str(study.settings.seeds),
-            *study.settings.options.run_options()]
-    return [" ".join(base + v.run_options()) for v in study.settings.variations]
+    """`bcfe run` commands that reproduce the chosen config's objectives (per variation: the
+    study scenarios with the study's options, then each probe run, e.g. Exp2 with `bcfe run`'s
+    own push for the return): the same options, seeds and variation, the config from ``folder``."""
+    from bcfe_tools.studies.adapter import study_runs
+
+    opts = study.settings.options
+    head = ["bcfe", "run", "--config", str(folder), "--mode", "bounded", "--seeds", str(study.settings.seeds)]
+    out = []
+    for v in study.settings.variations:
+        out.append(" ".join(head + opts.run_options() + v.run_options()))
+        out += [" ".join(head + ["--scenario", r.scenario] + opts.own_options(r.scenario).run_options() + v.run_options())
+                for r in study_runs() if r.probe]
+    return out
 
 
 def write_study(study: Study, by_name: dict, max_force, max_tracking, overwrite: bool) -> None:
@@ -53,7 +62,9 @@ def write_study(study: Study, by_name: dict, max_force, max_tracking, overwrite:
         doc = {"source": str(study.source), "code_version": code_version(), "seeds": study.settings.seeds,
                "options": study.settings.options.as_dict(), "profile": study.settings.profile,
                "alpha_free_n_m": study.alpha_free, "runs": study.n_runs, "runs_from_cache": study.n_cached,
-               "requirement": {"max_force_n": max_force, "max_tracking_error_m": max_tracking},
+               "requirement": {"max_force_n": max_force, "max_tracking_error_m": max_tracking,
+                               "max_return_s": None if math.isinf(study.settings.max_return_s)
+                               else study.settings.max_return_s},
                "chosen": chosen.candidate, "reason": study.choice.reason, "seeds_note": seeds_note(study),
                "variations": [v._asdict() | {"label": v.label} for v in study.settings.variations],
                "reproduce": reproduce_commands(study, study.out)}
