@@ -17,7 +17,7 @@ the process by signal (exit -2, no message, clean-up unfinished). Here the first
 raises KeyboardInterrupt and replaces the handler with a Python no-op, so later presses,
 also those already pending, do nothing; :func:`leave` runs the ``atexit`` functions itself
 and ends the process with ``os._exit``, so finalization, and its default SIGINT, never
-comes. How fast the machine is, and when the presses land, no longer matters.
+comes, however fast the machine is and whenever the presses land.
 
 SIGTERM (``kill``, a service manager, a job scheduler) takes the same path: its handler
 raises SIGINT in this process, so whatever handles Ctrl-C at that moment (the first-press

@@ -45,7 +45,9 @@ def tune(
         "alpha,fitted,scaled",
     fit_settings: Annotated[str, typer.Option(help="Fitted family: coverage:margin pairs, comma-separated.")] =
         "0.95:1,0.99:1,0.99:1.2,0.999:1.5",
-    profile: Annotated[str, typer.Option(help="Plant profile: bundled name or .toml path.")] = "indy7_default",
+    profile: Annotated[str | None, typer.Option(help="Plant profile: bundled name or .toml path (default: the "
+                                                "config's robot's <robot>_default, else the generic profile of "
+                                                "`bcfe init-robot`, as `bcfe run`).")] = None,
     payload: Annotated[str, typer.Option(help="Variations: unmodelled payloads at the TCP in kg, comma-separated "
                                          "(as `bcfe run --payload`), e.g. 0,3.5,7.")] = "0",
     friction_scale: Annotated[str, typer.Option(help="Variations: the plant's friction x these, comma-separated "

@@ -283,3 +283,31 @@ def test_no_candidate_returning_is_one_line(fb, tmp_path, monkeypatch, capsys):
     code = run_guarded(app, ["tune", str(fb), "--out", str(tmp_path / "y"), "--max-return-time", "-1"] + CLI)
     err = capsys.readouterr().err
     assert code == 2 and "--max-return-time must be a positive number" in err and not (tmp_path / "y").exists()
+
+
+def test_profile_is_the_robots_and_a_wrong_one_fails_before_any_run(fb, tmp_path, monkeypatch, capsys):
+    """Without --profile the study runs the config's robot's bundled profile, as `bcfe run` does, and
+    its reproduce commands name it; another arm's profile is refused in one line before any run."""
+    from bcfe_tools.config import load_config
+    from bcfe_tools.robot import load_robot
+    from bcfe_tools.studies.tune import study_profile
+
+    cfg = load_config(fb / "bcfe.toml")
+    assert study_profile(load_robot(cfg.robot), cfg, None) == f"{cfg.robot}_default"
+
+    def no_run(task):
+        raise AssertionError("a run started")
+
+    monkeypatch.setattr(evaluation, "run_scenario", no_run)
+    code = run_guarded(app, ["tune", str(fb), "--out", str(tmp_path / "x"), "--no-cache", "--profile", "ur5_default"]
+                       + CLI)
+    err = capsys.readouterr().err
+    assert code == 2 and "ur5_default.toml: key 'joints'" in err and "Traceback" not in err
+    assert not (tmp_path / "x").exists()
+    monkeypatch.setattr(evaluation, "run_scenario", _fake_run)
+    s = StudySettings(seeds=1, n_alpha=2, refine=0, families=("alpha",), options=OPTIONS)
+    study = run_study(fb, tmp_path / "t", s, cache=None)
+    assert study.settings.profile == f"{cfg.robot}_default"
+    doc = json.loads((tmp_path / "t" / "study.json").read_text())
+    assert doc["profile"] == f"{cfg.robot}_default"
+    assert all(f"--profile {cfg.robot}_default" in c for c in doc["reproduce"])

@@ -113,6 +113,17 @@ class CompiledAccess(NamedTuple):
     pout: np.ndarray
 
 
+def check_profile_fits(robot, profile: Profile) -> None:
+    """ProfileError unless ``profile`` has one joint per model joint of ``robot``, in model order."""
+    if tuple(profile.joints) != tuple(robot.joint_names):
+        raise ProfileError(
+            f"{profile.source}: key 'joints' lists {len(profile.joints)} joints "
+            f"({', '.join(profile.joints)}) but the model {robot.path} has {robot.n} "
+            f"({', '.join(robot.joint_names)}); the profile needs one [joints.<name>] "
+            "per model joint, in model order"
+        )
+
+
 class Plant:
     """The simulated real robot.
 
@@ -131,13 +142,7 @@ class Plant:
 
     def __init__(self, robot, profile: Profile, seed: int = 0, scene: Scene | None = None,
                  ideal: bool = False, rate_hz: float | None = None) -> None:
-        if tuple(profile.joints) != tuple(robot.joint_names):
-            raise ProfileError(
-                f"{profile.source}: key 'joints' lists {len(profile.joints)} joints "
-                f"({', '.join(profile.joints)}) but the model {robot.path} has {robot.n} "
-                f"({', '.join(robot.joint_names)}); the profile needs one [joints.<name>] "
-                "per model joint, in model order"
-            )
+        check_profile_fits(robot, profile)
         self.robot = robot
         self.profile = profile
         self.seed = seed

@@ -18,7 +18,8 @@ MAX_SEEDS = 100  # as `bcfe run --seeds`
 class StudySettings:
     """What to run. seeds: seeds 0..seeds-1; n_alpha: coarse α grid size; refine: rounds of
     refinement near the front; families: of :data:`FAMILIES`; fit_settings: (coverage,
-    margin) pairs; scales: per-group scales; options: the scenarios; profile: plant profile;
+    margin) pairs; scales: per-group scales; options: the scenarios; profile: plant profile
+    (None: the config's robot's, as `bcfe run` chooses; :func:`~.tune.study_profile`);
     variations: the robustness conditions every candidate runs under (each at every seed;
     default the nominal plant only, see :func:`variation_grid`); max_return_s: the return
     requirement after the push [s] (:data:`MAX_RETURN_S`; inf: none)."""
@@ -30,7 +31,7 @@ class StudySettings:
     fit_settings: tuple = cand.FIT_SETTINGS
     scales: tuple = cand.GROUP_SCALES
     options: StudyScenarios = field(default_factory=StudyScenarios)
-    profile: str = "indy7_default"
+    profile: str | None = None
     variations: tuple[Variation, ...] = (NOMINAL,)
     max_return_s: float = MAX_RETURN_S
 

@@ -11,6 +11,7 @@ over seeds -> refine α near the front -> front, choice -> outputs (staged): ``p
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -49,6 +50,21 @@ def fit_bound_source(fit_bound) -> tuple[Path, object, Path, str]:
                        "tune needs the identification the bound was fitted from (run `bcfe identify && "
                        "bcfe fit-bound` first)")
     return path.parent, cfg, Path(str(src)), str(cfg.provenance.get("model", "static"))
+
+
+def study_profile(robot, config, profile: str | None) -> str:
+    """The plant profile of the study's runs: ``profile``, else the config's robot's bundled
+    ``<robot>_default`` (else the generic one), as `bcfe run` chooses; checked against the
+    robot and the config's control rate before any run (ProfileError, ConfigError)."""
+    from bcfe_tools.arm_defaults import profile_for
+    from bcfe_tools.plant import load_profile
+    from bcfe_tools.plant.plant import check_profile_fits, plant_steps_per_period
+
+    name = profile_for(config.robot, profile)
+    prof = load_profile(name)
+    check_profile_fits(robot, prof)
+    plant_steps_per_period(prof, config.control_rate_hz)
+    return name
 
 
 def alpha_free(runs: list[dict], weights=PAPER_WEIGHTS) -> float:
@@ -110,6 +126,7 @@ def run_study(fit_bound=None, out=None, settings: StudySettings | None = None, w
     from bcfe_tools.studies.adapter import study_scenarios
 
     robot = load_robot(base.robot)
+    s = replace(s, profile=study_profile(robot, base, s.profile))
     for name in study_scenarios():  # a bad option fails before any run
         get_scenario(name).options(robot, **options_for(name, s.options.scenario_options()))
     store = RunCache(cache_root)

@@ -34,7 +34,8 @@ def reproduce_commands(study: Study, folder: str | os.PathLike) -> list[str]:
     from bcfe_tools.studies.adapter import study_runs
 
     opts = study.settings.options
-    head = ["bcfe", "run", "--config", str(folder), "--mode", "bounded", "--seeds", str(study.settings.seeds)]
+    head = ["bcfe", "run", "--config", str(folder), "--mode", "bounded", "--seeds", str(study.settings.seeds),
+            "--profile", str(study.settings.profile)]
     out = []
     for v in study.settings.variations:
         out.append(" ".join(head + opts.run_options() + v.run_options()))
