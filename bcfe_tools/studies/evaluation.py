@@ -23,7 +23,7 @@ class CandidateRuns:
                  on_progress: Progress | None):
         self.s, self.cache, self.workers, self.engine, self.address = settings, cache, workers, engine, address
         self.on_progress = on_progress
-        self.results: dict[tuple[str, str, int, Variation], dict] = {}  # (candidate, scenario, seed, variation)
+        self.results: dict[tuple[str, str, int, Variation], dict] = {}  # (candidate, study run key, seed, variation)
         self.n_runs = self.n_cached = 0
         self.runs = study_runs()  # the registered scenarios that measure the objectives, and their probes
         self.sources = objective_sources()  # objective -> the key of the study run that measures it
