@@ -16,7 +16,6 @@ from rich.table import Table
 from bcfe_cli._common import console
 from bcfe_cli.scenario_options import WithScenarioOptions
 from bcfe_tools.parallel import default_workers
-from bcfe_tools.studies.objectives import MAX_RETURN_S
 
 
 def tune(
@@ -35,10 +34,11 @@ def tune(
                                                     "chooses the best tracking that meets it.")] = None,
     max_tracking_error: Annotated[float | None, typer.Option(
         help="Requirement: tracking RMS error at most this, in mm; chooses the lowest force that meets it.")] = None,
-    max_return_time: Annotated[float, typer.Option(
+    max_return_time: Annotated[float | None, typer.Option(
         help="Requirement: after the push's release the TCP is back within 2 mm of the ideal motion within this "
              "many seconds, in every seed and variation; a candidate that is not is neither on the front nor "
-             "chosen (inf: no requirement).")] = MAX_RETURN_S,
+             "chosen (default: 0.3 s, the return `bcfe run` expects of the fitted bound; inf: no requirement).",
+        show_default=False)] = None,
     n_alpha: Annotated[int, typer.Option(help="Coarse grid size of the constant bound α (plus 5, 10, 15, 30).")] = 8,
     refine: Annotated[int, typer.Option(help="Rounds of α refinement next to the front points.")] = 2,
     families: Annotated[str, typer.Option(help="Candidate families, comma-separated: alpha, fitted, scaled.")] =
@@ -67,6 +67,7 @@ def tune(
     from bcfe_tools.studies.adapter import StudyScenarios
     from bcfe_tools.studies.report import HEADER, row_cells, selected_rows
     from bcfe_tools.studies.parsing import parse_fit_settings, parse_list, variation_grid
+    from bcfe_tools.studies.objectives import MAX_RETURN_S
     from bcfe_tools.studies.settings import StudySettings
     from bcfe_tools.studies.tune import run_study
     from bcfe_tools.studies.writing import reproduce_commands, seeds_note
@@ -76,7 +77,8 @@ def tune(
     settings = StudySettings(seeds=seeds, n_alpha=n_alpha, refine=refine, fit_settings=parse_fit_settings(fit_settings),
                              families=tuple(f.strip() for f in families.split(",") if f.strip()),
                              options=StudyScenarios(**scenario_options),
-                             profile=profile, variations=variations, max_return_s=max_return_time)
+                             profile=profile, variations=variations,
+                             max_return_s=MAX_RETURN_S if max_return_time is None else max_return_time)
     workers = default_workers() if workers is None else workers
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[note]}"),
                   TimeElapsedColumn(), console=console, transient=False) as bar:

@@ -283,6 +283,10 @@ def test_no_candidate_returning_is_one_line(fb, tmp_path, monkeypatch, capsys):
     code = run_guarded(app, ["tune", str(fb), "--out", str(tmp_path / "y"), "--max-return-time", "-1"] + CLI)
     err = capsys.readouterr().err
     assert code == 2 and "--max-return-time must be a positive number" in err and not (tmp_path / "y").exists()
+    from bcfe_tools.studies.objectives import MAX_RETURN_S
+
+    assert run_guarded(app, ["tune", "--help"]) == 0  # the help states the default the study uses
+    assert f"default: {MAX_RETURN_S:g} s" in " ".join(capsys.readouterr().out.split())
 
 
 def test_profile_is_the_robots_and_a_wrong_one_fails_before_any_run(fb, tmp_path, monkeypatch, capsys):
