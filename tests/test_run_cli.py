@@ -81,6 +81,7 @@ def test_two_workers_give_the_same_metrics_as_one(tmp_path, runs_root):
     (["--workers", "0"], "--workers"),
     (["--plate-intrusion", "0.5"], "--plate-intrusion"),
     (["--speed", "0"], "--speed"),
+    (["--profile", "ur5_default"], "key 'joints'"),  # another arm's plant
 ])
 def test_bad_option_is_one_line_and_exit_2(tmp_path, runs_root, capsys, args, needle):
     """A bad option value exits 2 with one error line naming it and writes nothing."""

@@ -88,11 +88,12 @@ def pose_term(load_max: float, pose_bias: dict | None, fc: float) -> PoseTerm:
     ``load_coeff``, ``ripple`` [-] where identify stated what it assumed; None: L̄ = 0 and no
     ripple part, the sweep's positions unknown), ``fc`` the model's Coulomb level used when
     ``pose_bias`` has none [N m]."""
-    load_coeff = float((pose_bias or {}).get("load_coeff", LOAD_COEFF))
-    ripple = float((pose_bias or {}).get("ripple", RIPPLE))
-    sweep = float(pose_bias.get("load", 0.0)) if pose_bias else 0.0
-    fc = float(pose_bias.get("fc", fc)) if pose_bias else float(fc)
-    one = bool(pose_bias["one_position"]) if pose_bias and "one_position" in pose_bias else None
+    pb = pose_bias or {}
+    load_coeff = float(pb.get("load_coeff", LOAD_COEFF))
+    ripple = float(pb.get("ripple", RIPPLE))
+    sweep = float(pb.get("load", 0.0))
+    fc = float(pb.get("fc", fc))
+    one = bool(pb["one_position"]) if "one_position" in pb else None
     lt = load_coeff * max(float(load_max) - sweep, sweep, 0.0)
     rt = ripple * abs(fc) if one else 0.0
     return PoseTerm(lt, rt, float(load_max), sweep, fc, one, load_coeff, ripple)

@@ -82,6 +82,11 @@ class IdentificationSummary(NamedTuple):
     pose_bias: dict[str, dict] = {}
 
 
+def _finite(x) -> bool:
+    """``x`` is a finite JSON number (not a boolean)."""
+    return not isinstance(x, bool) and isinstance(x, int | float) and math.isfinite(x)
+
+
 def _params(path: Path, joint: str, model: str, d) -> Params | None:
     if d is None:
         return None
@@ -116,7 +121,7 @@ def read_identification(folder: str | os.PathLike) -> IdentificationSummary:
             breakaway[joint] = fs
         off = d.get("offset")
         value = off.get("value", 0.0) if isinstance(off, dict) else 0.0
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        if not _finite(value):
             raise RunError(f"{path}: joints.{joint}.offset.value must be a finite number [N m], got {value!r}")
         offsets[joint] = float(value)
         tf = d.get("temperature")
@@ -140,7 +145,7 @@ def _pose_bias(path: Path, joint: str, pb) -> dict:
         raise RunError(f"{path}: joints.{joint}.pose_bias must be an object")
     for k in ("load", "fc"):
         x = pb.get(k)
-        if isinstance(x, bool) or not isinstance(x, int | float) or not (math.isfinite(x) and x >= 0):
+        if not (_finite(x) and x >= 0):
             raise RunError(f"{path}: joints.{joint}.pose_bias.{k} must be a finite number ≥ 0 [N m], got {x!r}")
     if not isinstance(pb.get("one_position"), bool):
         raise RunError(f"{path}: joints.{joint}.pose_bias.one_position must be true or false, "
@@ -148,11 +153,11 @@ def _pose_bias(path: Path, joint: str, pb) -> dict:
     out = {"load": float(pb["load"]), "fc": float(pb["fc"]), "one_position": pb["one_position"]}
     assumed = pb.get("assumed")
     if assumed is not None:  # the typical coefficients identify assumed for its flag
-        for key, name in (("load_coeff", "load_coeff"), ("ripple", "ripple")):
+        for key in ("load_coeff", "ripple"):
             x = assumed.get(key) if isinstance(assumed, dict) else None
-            if isinstance(x, bool) or not isinstance(x, int | float) or not (math.isfinite(x) and 0 <= x < 1):
+            if not (_finite(x) and 0 <= x < 1):
                 raise RunError(f"{path}: joints.{joint}.pose_bias.assumed.{key} must be a number in [0, 1), got {x!r}")
-            out[name] = float(x)
+            out[key] = float(x)
     return out
 
 
@@ -163,7 +168,7 @@ def _breakaway(path: Path, joint: str, lugre, steady) -> tuple[float, str] | Non
     if steady is None:
         return None
     fs = steady.get("Fs") if isinstance(steady, dict) else None
-    if isinstance(fs, bool) or not isinstance(fs, int | float) or not (math.isfinite(fs) and fs > 0):
+    if not (_finite(fs) and fs > 0):
         raise RunError(f"{path}: joints.{joint}.lugre_steady.Fs must be a finite number > 0 [N m], got {fs!r}")
     return float(fs), "lugre_steady.Fs"
 

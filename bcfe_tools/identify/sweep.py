@@ -309,9 +309,9 @@ def run_sweeps(robot, profile, joints: list[str], design: SweepDesign, seed: int
     rate [Hz] (:func:`sweep_joint`; checked against the plant before any sweep).
     """
     from bcfe_tools.parallel import parallel_map
-    from bcfe_tools.plant.plant import plant_steps_per_period
+    from bcfe_tools.plant.plant import check_profile_fits
 
-    plant_steps_per_period(profile, rate_hz)
+    check_profile_fits(robot, profile, rate_hz)
 
     ks = [robot.joint_index(j) for j in joints]
     names = [robot.joint_names[k] for k in ks]

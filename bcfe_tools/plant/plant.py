@@ -113,8 +113,14 @@ class CompiledAccess(NamedTuple):
     pout: np.ndarray
 
 
-def check_profile_fits(robot, profile: Profile) -> None:
-    """ProfileError unless ``profile`` has one joint per model joint of ``robot``, in model order."""
+def check_profile_fits(robot, profile: Profile, rate_hz: float | None = None) -> int:
+    """The plant steps per control period of a ``rate_hz`` loop (:func:`plant_steps_per_period`)
+    of ``profile`` on ``robot``: the check every command makes before it simulates.
+
+    Raises:
+        ProfileError: ``profile`` does not have one joint per model joint, in model order.
+        ConfigError: the plant cannot run at ``rate_hz``.
+    """
     if tuple(profile.joints) != tuple(robot.joint_names):
         raise ProfileError(
             f"{profile.source}: key 'joints' lists {len(profile.joints)} joints "
@@ -122,6 +128,7 @@ def check_profile_fits(robot, profile: Profile) -> None:
             f"({', '.join(robot.joint_names)}); the profile needs one [joints.<name>] "
             "per model joint, in model order"
         )
+    return plant_steps_per_period(profile, rate_hz)
 
 
 class Plant:
@@ -142,14 +149,13 @@ class Plant:
 
     def __init__(self, robot, profile: Profile, seed: int = 0, scene: Scene | None = None,
                  ideal: bool = False, rate_hz: float | None = None) -> None:
-        check_profile_fits(robot, profile)
+        per = check_profile_fits(robot, profile, rate_hz)
         self.robot = robot
         self.profile = profile
         self.seed = seed
         self.scene = scene if scene is not None else Scene()
         self.ideal = ideal
         self.n = n = robot.n
-        per = plant_steps_per_period(profile, rate_hz)
         self.dt = profile.dt * per                              # control period [s]
         h = profile.dt / profile.substeps                       # physics step [s]
         self.model = build_model(robot, self.scene, profile.plate, h)

@@ -93,10 +93,10 @@ def prepare(runs: list[RunSpec], config=None, out=None, profile: str | None = No
         raise
     scenarios = {n: ctx.scenario(n, robot) for n in dict.fromkeys(r.scenario for r in runs)}
     loaded.cache_clear()
-    from bcfe_tools.plant.plant import plant_steps_per_period
+    from bcfe_tools.plant.plant import check_profile_fits
 
-    _, cfg_, prof_ = loaded(ctx)  # fail fast on a bad profile before spawning workers
-    plant_steps_per_period(prof_, cfg_.control_rate_hz)  # and on a rate the plant cannot run
+    _, cfg_, prof_ = loaded(ctx)  # fail fast on a bad profile before spawning workers:
+    check_profile_fits(robot, prof_, cfg_.control_rate_hz)  # another arm's, or a rate the plant cannot run
     _check_controller(robot, cfg_, [sc.q0 for sc in scenarios.values()], label)
     out_path = out if out is not None else default_out("run", None if cfg_path is None else cfg_path.parent, root,
                                                        overwrite)

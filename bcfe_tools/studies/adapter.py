@@ -34,12 +34,15 @@ def study_scenarios() -> tuple[str, ...]:
 class StudyRun(NamedTuple):
     """One kind of run a study makes of every candidate at every seed and variation: ``scenario``
     with the study's options (``probe`` False: its ``study_objectives``), or with `bcfe run`'s
-    own options for the scenario's ``study_options`` (``probe`` True: its ``study_probe_objectives``).
-    ``key`` names it in the study's results (the scenario, or ``<scenario>:own-options``)."""
+    own options for the scenario's ``study_options`` (``probe`` True: its ``study_probe_objectives``)."""
 
-    key: str
     scenario: str
     probe: bool
+
+    @property
+    def key(self) -> str:
+        """Its name in the study's results: the scenario, or ``<scenario>:own-options``."""
+        return f"{self.scenario}:own-options" if self.probe else self.scenario
 
 
 def study_runs() -> tuple[StudyRun, ...]:
@@ -48,9 +51,9 @@ def study_runs() -> tuple[StudyRun, ...]:
 
     out = []
     for name in study_scenarios():
-        out.append(StudyRun(name, name, False))
+        out.append(StudyRun(name, False))
         if SCENARIOS[name].study_probe_objectives:
-            out.append(StudyRun(f"{name}:own-options", name, True))
+            out.append(StudyRun(name, True))
     return tuple(out)
 
 

@@ -58,12 +58,10 @@ def study_profile(robot, config, profile: str | None) -> str:
     robot and the config's control rate before any run (ProfileError, ConfigError)."""
     from bcfe_tools.arm_defaults import profile_for
     from bcfe_tools.plant import load_profile
-    from bcfe_tools.plant.plant import check_profile_fits, plant_steps_per_period
+    from bcfe_tools.plant.plant import check_profile_fits
 
     name = profile_for(config.robot, profile)
-    prof = load_profile(name)
-    check_profile_fits(robot, prof)
-    plant_steps_per_period(prof, config.control_rate_hz)
+    check_profile_fits(robot, load_profile(name), config.control_rate_hz)
     return name
 
 
